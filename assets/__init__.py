@@ -1,0 +1,1 @@
+"""Model assets shipped with hrc_sim (MJCF files and their constants)."""
