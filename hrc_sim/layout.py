@@ -15,7 +15,7 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True)
 class BoxType:
-    """One of the two cardboard box types: outer size (x, y, z) in m, wall thickness, mass, colour."""
+    """A cardboard box type: outer size (x, y, z) in m, wall thickness, mass, colour."""
 
     name: str
     size: Vec3
@@ -84,7 +84,7 @@ class Layout:
     def box_position(self, p: str) -> Vec3:
         """World position of the centre of box position ``p`` ("L" or "R") on the table top."""
         if p not in self.box_positions:
-            raise ValueError(f"unknown box position {p!r}; expected one of {sorted(self.box_positions)}")
+            raise ValueError(f"unknown box position {p!r}; expected L or R")
         x, y = self.box_positions[p]
         return (x, y, self.table_top)
 
