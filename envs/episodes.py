@@ -1,0 +1,97 @@
+"""Episodes of the packaging task, precomputed: one per (session, phase), with every decision.
+
+The person's motion does not depend on what the robot does, and an episode ends as soon as the
+robot acts, so everything an episode can yield is known in advance: the decision frames, how early
+each decision is (``t_b``), the reward every action would earn at each decision, and the
+behaviour tree's state. The gymnasium env and the trainer both index this table, which is why
+the fast mode is fast.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from py_trees.common import Status
+
+from hrc_sim.behavior import BT_DIM, bt_state
+from hrc_sim.task import N_ACTIONS, PhaseKind, Truth
+from hrc_sim.timing import RewardModel
+
+DECISION_FRAMES = 25
+
+
+@dataclass
+class Session:
+    """One recorded (or generated) session: suit frames and the annotated phases."""
+
+    name: str
+    partner: str
+    fps: float
+    frames: np.ndarray  # (T, J, 3) float32 world joint positions, metres, z up
+    phases: list[dict]  # the annotation's phases (kind, start_s, end_s, event_s, truth)
+
+
+@dataclass
+class Episode:
+    """One phase as an RL episode: its decisions and what each action would earn at each."""
+
+    session: int
+    phase_index: int
+    kind: PhaseKind
+    truth: Truth
+    start_s: float
+    event_s: float
+    decision_frames: np.ndarray  # (D,) int: index one past the last frame seen at decision i
+    t_b: np.ndarray  # (D,) float: event_s - decision time
+    rewards: np.ndarray  # (D, A) float32: reward of each action at decision i (wait = 0)
+    bt: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, BT_DIM)))
+
+    @property
+    def n_decisions(self) -> int:
+        return int(self.decision_frames.shape[0])
+
+
+def _truth(raw: dict) -> Truth:
+    return Truth(int(raw["box_type"]), str(raw["position"]), raw["next"])
+
+
+def build_episodes(sessions: Sequence[Session], reward: RewardModel,
+                   decision_frames: int = DECISION_FRAMES) -> list[Episode]:
+    """All episodes with at least one decision before their event, in session order."""
+    episodes: list[Episode] = []
+    for s_idx, session in enumerate(sessions):
+        known: Truth | None = None  # what the barcode told the robot in this session
+        n_frames = session.frames.shape[0]
+        for p_idx, phase in enumerate(session.phases):
+            kind: PhaseKind = phase["kind"]
+            truth = _truth(phase["truth"])
+            start, event = float(phase["start_s"]), float(phase["event_s"])
+            first = max(int(round(start * session.fps)), 0) + decision_frames
+            last = min(int(np.ceil(event * session.fps)), n_frames + 1)
+            frames = np.arange(first, last, decision_frames)
+            frames = frames[frames / session.fps < event]
+            if kind == "box":
+                known = None
+            if frames.size:
+                t_b = event - frames / session.fps
+                rewards = np.array([[reward.reward(kind, truth, a, tb) for a in range(N_ACTIONS)]
+                                    for tb in t_b], dtype=np.float32)
+                stage = "box" if kind == "box" else "after_box"
+                bts = [bt_state(stage, known.box_type if known else None,
+                                known.position if known else None,
+                                Status.INVALID if i == 0 else Status.FAILURE)
+                       for i in range(frames.size)]
+                episodes.append(Episode(s_idx, p_idx, kind, truth, start, event, frames, t_b,
+                                        rewards, np.stack(bts)))
+            if kind == "box":
+                known = truth
+    return episodes
+
+
+def windows(session: Session, episode: Episode,
+            decision_frames: int = DECISION_FRAMES) -> np.ndarray:
+    """The suit frames seen at each decision: (D, N, J, 3) float32."""
+    idx = episode.decision_frames[:, None] - decision_frames + np.arange(decision_frames)[None]
+    return session.frames[np.clip(idx, 0, session.frames.shape[0] - 1)]
