@@ -1,0 +1,62 @@
+"""Atomic save and safe load of checkpoints made of plain tensors, numbers, strings and dicts.
+
+Everything ``agents`` saves is a nested dict of tensors and Python scalars / lists / strings, so
+``torch.load(path, weights_only=True)`` reads it without unpickling arbitrary objects.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from agents.errors import CheckpointError
+
+FORMAT_VERSION = 1
+
+
+def save_checkpoint(obj: dict[str, Any], path: str | os.PathLike[str]) -> None:
+    """Write ``obj`` to ``path`` atomically (temp file in the same folder, then ``os.replace``).
+
+    A reader never sees a half-written file: either the old checkpoint or the new one.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(obj, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_checkpoint(path: str | os.PathLike[str], kind: str | None = None) -> dict[str, Any]:
+    """Read a checkpoint with ``weights_only=True``; check its ``kind`` tag when one is given.
+
+    Raises:
+        CheckpointError: one line naming the file, when it is missing, unreadable or of the
+            wrong kind.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint file does not exist")
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a corrupt file
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise CheckpointError(
+            f"{path}: not a readable checkpoint ({type(exc).__name__}: {first[:120]})"
+        ) from None
+    if not isinstance(obj, dict):
+        raise CheckpointError(f"{path}: checkpoint holds a {type(obj).__name__}, not a dict")
+    if kind is not None and obj.get("kind") != kind:
+        raise CheckpointError(f"{path}: checkpoint is a {obj.get('kind')!r}, expected {kind!r}")
+    return obj

@@ -1,0 +1,428 @@
+"""Deep recurrent Q-learning over VAE latents and the behavior tree's state (paper §3.3, eq. 2).
+
+Episode convention (one phase of a session = one episode). Step ``t`` holds the observation
+``o_t = [s_t, bt_t]`` (latent of the window ending at decision ``t`` and the tree's state vector),
+the action ``a_t`` taken there and the reward ``r_t``. Rewards are sparse: ``r_t = 0`` except at
+the last step, which is terminal (the robot acted, or the event came while waiting). Action 0 is
+"wait to collect more data" by convention.
+
+Targets (eq. 2): ``y_t = r_t + gamma * max_a' Q_target(sigma_{t+1}, a')`` for a non-terminal
+step, ``y_t = r_t`` for the terminal one, where ``sigma_{t+1} = [o_0 .. o_{t+1}]`` is processed by
+the target network's LSTM from the start of the episode. (The paper writes ``bt_i`` in the target;
+we feed the tree state that belongs to step ``t+1``, which is what the online net sees there.)
+
+Sampling: the replay holds whole episodes. A minibatch of "128 experiences" is built by drawing
+episodes uniformly without replacement until they hold at least 128 steps, so every stored step
+is equally likely to be in a batch (inclusion probability = that of its episode); the batch is
+padded to its longest episode and the loss is the mean squared TD error over its valid steps. The
+LSTM always starts from a zero state at the episode's first step, so no burn-in is needed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
+from agents.errors import CheckpointError, ShapeError
+from agents.sequences import pad_sequences
+
+WAIT = 0
+
+
+def make_observations(latents: np.ndarray, bt: np.ndarray) -> np.ndarray:
+    """Concatenate latents (T, L) and tree states (T, B) -- or one (B,) for all steps -- into
+    the LSTM inputs (T, L + B), float32."""
+    latents = np.asarray(latents, dtype=np.float32)
+    bt = np.asarray(bt, dtype=np.float32)
+    if latents.ndim != 2:
+        raise ShapeError(f"latents must be (T, latent_dim), got {latents.shape}")
+    if bt.ndim == 1:
+        bt = np.broadcast_to(bt, (len(latents), bt.shape[0]))
+    if bt.ndim != 2 or len(bt) != len(latents):
+        raise ShapeError(f"bt must be (bt_dim,) or (T={len(latents)}, bt_dim), got {bt.shape}")
+    return np.concatenate([latents, bt], axis=1)
+
+
+class RecurrentQNet(nn.Module):
+    """LSTM over [latent, bt] then 2 dense layers -> one Q-value per action."""
+
+    def __init__(self, latent_dim: int, bt_dim: int, n_actions: int, hidden: int = 64,
+                 dense: int = 64):
+        super().__init__()
+        self.obs_dim = latent_dim + bt_dim
+        self.lstm = nn.LSTM(self.obs_dim, hidden, batch_first=True)
+        self.head = nn.Sequential(nn.Linear(hidden, dense), nn.ReLU(), nn.Linear(dense, n_actions))
+
+    def forward(
+        self, obs: Tensor, state: tuple[Tensor, Tensor] | None = None
+    ) -> tuple[Tensor, tuple[Tensor, Tensor]]:
+        """obs (B, T, latent+bt) -> (Q (B, T, n_actions), LSTM state (h, c))."""
+        if obs.dim() != 3 or obs.shape[-1] != self.obs_dim:
+            raise ShapeError(f"obs must be (B, T, {self.obs_dim}), got {tuple(obs.shape)}")
+        h, state = self.lstm(obs, state)
+        return self.head(h), state
+
+
+def dqn_targets(target_q: Tensor, rewards: Tensor, dones: Tensor, gamma: float) -> Tensor:
+    """Eq. 2 targets for every step of padded episodes.
+
+    Args:
+        target_q: (B, T, A) target-network values along each episode: ``target_q[:, t]`` is
+            ``Q_target(sigma_t, .)``.
+        rewards: (B, T) rewards ``r_t``.
+        dones: (B, T) 1.0 where step ``t`` is terminal.
+        gamma: discount factor.
+
+    Returns:
+        (B, T) ``r_t + gamma * (1 - done_t) * max_a' target_q[:, t + 1, a']``; the last column
+        cannot bootstrap and gets ``r_t`` (it must be terminal or masked out).
+    """
+    next_max = target_q[:, 1:].max(dim=-1).values
+    next_max = torch.cat([next_max, torch.zeros_like(next_max[:, :1])], dim=1)
+    return rewards + gamma * (1.0 - dones) * next_max
+
+
+def sequence_td_loss(q: Tensor, actions: Tensor, targets: Tensor, mask: Tensor,
+                     kind: Literal["mse", "huber"] = "mse") -> Tensor:
+    """Mean over valid steps of the squared (or Huber) TD error ``Q(sigma_t, a_t) - y_t``."""
+    q_a = q.gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+    if kind == "mse":
+        err = (q_a - targets).pow(2)
+    elif kind == "huber":
+        err = F.smooth_l1_loss(q_a, targets, reduction="none")
+    else:
+        raise ValueError(f"loss kind must be 'mse' or 'huber', not {kind!r}")
+    return (err * mask).sum() / mask.sum().clamp_min(1.0)
+
+
+@dataclass
+class EpisodeBatch:
+    """Padded episodes: obs (B,T,D), actions (B,T) int64, rewards/dones/mask (B,T) float32.
+
+    ``mask`` is 1 on steps that enter the loss (real steps; the last step of a truncated,
+    non-terminal episode is excluded since it has no next observation to bootstrap from).
+    """
+
+    obs: Tensor
+    actions: Tensor
+    rewards: Tensor
+    dones: Tensor
+    mask: Tensor
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.mask.sum().item())
+
+    def to(self, device: torch.device | str) -> EpisodeBatch:
+        return EpisodeBatch(*(getattr(self, f).to(device) for f in
+                              ("obs", "actions", "rewards", "dones", "mask")))
+
+
+class EpisodeReplay:
+    """Replay buffer of whole episodes, first-in first-out once ``capacity_steps`` is exceeded."""
+
+    def __init__(self, latent_dim: int, bt_dim: int, capacity_steps: int = 200_000):
+        self.latent_dim, self.bt_dim, self.capacity_steps = latent_dim, bt_dim, capacity_steps
+        self._obs: list[np.ndarray] = []
+        self._actions: list[np.ndarray] = []
+        self._rewards: list[np.ndarray] = []
+        self._terminal: list[bool] = []
+        self._n_steps = 0
+
+    def __len__(self) -> int:
+        return len(self._obs)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of stored steps (experiences)."""
+        return self._n_steps
+
+    def add_episode(self, latents: np.ndarray, bt: np.ndarray, actions: np.ndarray,
+                    rewards: np.ndarray, terminal: bool = True) -> None:
+        """Store one episode: latents (T, L), bt (T, B) or (B,), actions (T,), rewards (T,).
+
+        ``terminal=False`` marks an episode cut short (its last step is not trained on).
+        """
+        obs = make_observations(latents, bt)
+        actions = np.asarray(actions, dtype=np.int64).reshape(-1)
+        rewards = np.asarray(rewards, dtype=np.float32).reshape(-1)
+        t = len(obs)
+        if t == 0 or len(actions) != t or len(rewards) != t:
+            raise ShapeError(f"episode lengths differ or are zero: obs {t}, actions "
+                             f"{len(actions)}, rewards {len(rewards)}")
+        if obs.shape[1] != self.latent_dim + self.bt_dim:
+            raise ShapeError(f"observation size {obs.shape[1]} != latent_dim + bt_dim = "
+                             f"{self.latent_dim + self.bt_dim}")
+        self._obs.append(obs)
+        self._actions.append(actions)
+        self._rewards.append(rewards)
+        self._terminal.append(bool(terminal))
+        self._n_steps += t
+        while self._n_steps > self.capacity_steps and len(self._obs) > 1:
+            self._n_steps -= len(self._obs.pop(0))
+            self._actions.pop(0)
+            self._rewards.pop(0)
+            self._terminal.pop(0)
+
+    def sample(self, rng: np.random.Generator, batch_steps: int = 128) -> EpisodeBatch:
+        """Episodes drawn uniformly without replacement until they hold >= ``batch_steps``
+        steps (or all episodes when fewer are stored), padded into one batch."""
+        if not self._obs:
+            raise ValueError("EpisodeReplay.sample: the buffer is empty")
+        order = rng.permutation(len(self._obs))
+        lengths = np.fromiter((len(self._obs[i]) for i in order), dtype=np.int64,
+                              count=len(order))
+        k = int(np.searchsorted(np.cumsum(lengths), batch_steps) + 1)
+        return self._batch(order[: min(k, len(order))])
+
+    def _batch(self, idx: np.ndarray) -> EpisodeBatch:
+        obs, mask = pad_sequences([self._obs[i] for i in idx])
+        actions, _ = pad_sequences([self._actions[i] for i in idx])
+        rewards, _ = pad_sequences([self._rewards[i] for i in idx])
+        dones = np.zeros_like(mask)
+        for b, i in enumerate(idx):
+            last = len(self._obs[i]) - 1
+            if self._terminal[i]:
+                dones[b, last] = 1.0
+            else:
+                mask[b, last] = 0.0
+        return EpisodeBatch(torch.from_numpy(obs), torch.from_numpy(actions),
+                            torch.from_numpy(rewards), torch.from_numpy(dones),
+                            torch.from_numpy(mask))
+
+    def state_dict(self) -> dict[str, Any]:
+        """Contents as plain tensors (for resuming a run; ``weights_only`` loadable)."""
+        d = self.latent_dim + self.bt_dim
+
+        def cat(parts: list[np.ndarray], empty: np.ndarray) -> Tensor:
+            return torch.from_numpy(np.concatenate(parts) if parts else empty)
+
+        return {
+            "latent_dim": self.latent_dim, "bt_dim": self.bt_dim,
+            "capacity_steps": self.capacity_steps,
+            "lengths": torch.tensor([len(o) for o in self._obs], dtype=torch.long),
+            "obs": cat(self._obs, np.zeros((0, d), np.float32)),
+            "actions": cat(self._actions, np.zeros(0, np.int64)),
+            "rewards": cat(self._rewards, np.zeros(0, np.float32)),
+            "terminal": torch.tensor(self._terminal, dtype=torch.bool),
+        }
+
+    @classmethod
+    def from_state_dict(cls, d: dict[str, Any]) -> EpisodeReplay:
+        rep = cls(int(d["latent_dim"]), int(d["bt_dim"]), int(d["capacity_steps"]))
+        bounds = np.cumsum([0, *d["lengths"].tolist()])
+        obs, act, rew = d["obs"].numpy(), d["actions"].numpy(), d["rewards"].numpy()
+        for e, term in enumerate(d["terminal"].tolist()):
+            a, b = bounds[e], bounds[e + 1]
+            rep._obs.append(obs[a:b].copy())
+            rep._actions.append(act[a:b].copy())
+            rep._rewards.append(rew[a:b].copy())
+            rep._terminal.append(bool(term))
+            rep._n_steps += int(b - a)
+        return rep
+
+
+@dataclass
+class EpsilonSchedule:
+    """Exploration rate over training progress ``t`` (iterations or steps: the caller's unit).
+
+    ``linear``: straight line from ``start`` to ``end`` over ``duration``;
+    ``exponential``: geometric, ``start * (end / start) ** (t / duration)``; both hold ``end``
+    afterwards.
+    """
+
+    start: float = 1.0
+    end: float = 0.05
+    duration: float = 50.0
+    kind: Literal["linear", "exponential"] = "linear"
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.end <= 1.0 and 0.0 <= self.start <= 1.0) or self.duration <= 0:
+            raise ValueError("EpsilonSchedule: start/end must lie in [0, 1], duration > 0")
+        if self.kind not in ("linear", "exponential"):
+            raise ValueError(f"EpsilonSchedule: kind must be linear|exponential, not {self.kind!r}")
+        if self.kind == "exponential" and (self.start <= 0 or self.end <= 0):
+            raise ValueError("EpsilonSchedule: exponential decay needs start, end > 0")
+
+    def __call__(self, t: float) -> float:
+        f = min(max(t / self.duration, 0.0), 1.0)
+        if self.kind == "linear":
+            return self.start + f * (self.end - self.start)
+        return self.start * math.exp(f * math.log(self.end / self.start))
+
+
+@dataclass
+class DRQNConfig:
+    """Sizes and optimiser settings of a :class:`DRQNAgent` (plain data, saved in checkpoints)."""
+
+    latent_dim: int = 16
+    """Size of the VAE latent fed to the LSTM."""
+    bt_dim: int = 4
+    """Size of the behavior-tree state vector."""
+    n_actions: int = 6
+    """Number of actions; action 0 is wait."""
+    hidden: int = 64
+    """LSTM hidden size (the paper swept it)."""
+    dense: int = 64
+    """Width of the first of the two dense layers."""
+    gamma: float = 0.99
+    """Discount factor of eq. 2."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    grad_clip: float = 10.0
+    """Max global gradient norm (0 disables clipping)."""
+    loss: str = "mse"
+    """'mse' (eq. 2 as written) or 'huber'."""
+
+
+class DRQNAgent:
+    """Online and target recurrent Q-networks, an Adam optimiser and incremental acting.
+
+    ``act`` keeps the LSTM state between calls within an episode: call :meth:`reset` at each
+    episode's start, then pass the growing history; only the new steps are fed to the LSTM.
+    """
+
+    kind = "DRQNAgent"
+
+    def __init__(self, cfg: DRQNConfig, seed: int = 0, device: str | torch.device = "cpu"):
+        self.cfg = cfg
+        self.device = torch.device(device)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self.online = RecurrentQNet(cfg.latent_dim, cfg.bt_dim, cfg.n_actions, cfg.hidden,
+                                        cfg.dense).to(self.device)
+        self.target = RecurrentQNet(cfg.latent_dim, cfg.bt_dim, cfg.n_actions, cfg.hidden,
+                                    cfg.dense).to(self.device)
+        self.target.requires_grad_(False)
+        self.sync_target()
+        self.optimizer = torch.optim.Adam(self.online.parameters(), lr=cfg.lr)
+        self.rng = np.random.default_rng(seed)
+        """Generator for replay sampling when a caller passes none (saved in checkpoints)."""
+        self.n_updates = 0
+        self.reset()
+
+    # -- acting ------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the LSTM state: call at the start of every episode."""
+        self._state: tuple[Tensor, Tensor] | None = None
+        self._seen = 0
+        self._last_q: np.ndarray | None = None
+
+    @torch.no_grad()
+    def q_values(self, latents_so_far: np.ndarray, bt: np.ndarray) -> np.ndarray:
+        """Q-values (n_actions,) at the latest step of the episode so far.
+
+        Args:
+            latents_so_far: (t, latent_dim), every latent since the episode began.
+            bt: (bt_dim,) the current tree state (used for all steps not fed yet), or
+                (t, bt_dim) aligned with ``latents_so_far``.
+        """
+        latents_so_far = np.asarray(latents_so_far, dtype=np.float32)
+        t = len(latents_so_far)
+        if t < self._seen:
+            raise ShapeError(f"history shrank from {self._seen} to {t} steps: call reset() "
+                             "at the start of each episode")
+        if t == 0:
+            raise ShapeError("q_values needs at least one latent")
+        if t > self._seen:
+            bt = np.asarray(bt, dtype=np.float32)
+            new_bt = bt if bt.ndim == 1 else bt[self._seen:t]
+            obs = make_observations(latents_so_far[self._seen:t], new_bt)
+            x = torch.from_numpy(obs).unsqueeze(0).to(self.device)
+            q, self._state = self.online(x, self._state)
+            self._last_q = q[0, -1].cpu().numpy()
+            self._seen = t
+        assert self._last_q is not None
+        return self._last_q.copy()
+
+    def act(self, latents_so_far: np.ndarray, bt: np.ndarray, epsilon: float,
+            rng: np.random.Generator) -> int:
+        """Epsilon-greedy action at the latest step (ties go to the lowest index, i.e. wait).
+
+        Always draws one uniform number from ``rng`` (and one integer when exploring), so runs
+        with the same seed consume the generator identically.
+        """
+        q = self.q_values(latents_so_far, bt)
+        if rng.random() < epsilon:
+            return int(rng.integers(self.cfg.n_actions))
+        return int(np.argmax(q))
+
+    # -- learning ----------------------------------------------------------------------------
+    def loss(self, batch: EpisodeBatch) -> Tensor:
+        """Eq. 2 over a padded batch of episodes (mean over valid steps)."""
+        batch = batch.to(self.device)
+        q, _ = self.online(batch.obs)
+        with torch.no_grad():
+            target_q, _ = self.target(batch.obs)
+            y = dqn_targets(target_q, batch.rewards, batch.dones, self.cfg.gamma)
+        return sequence_td_loss(q, batch.actions, y, batch.mask, self.cfg.loss)  # type: ignore[arg-type]
+
+    def update(self, batch: EpisodeBatch) -> float:
+        """One Adam step on the eq. 2 loss of ``batch``; returns the loss before the step."""
+        loss = self.loss(batch)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        if self.cfg.grad_clip > 0:
+            nn.utils.clip_grad_norm_(self.online.parameters(), self.cfg.grad_clip)
+        self.optimizer.step()
+        self.n_updates += 1
+        return float(loss.item())
+
+    def sync_target(self) -> None:
+        """Copy the online parameters into the target network (theta^- <- theta)."""
+        self.target.load_state_dict(self.online.state_dict())
+
+    # -- checkpoints -------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Config, both networks, optimiser, update count and sampling-RNG state: plain data."""
+        return {"kind": self.kind, "format_version": FORMAT_VERSION, "config": asdict(self.cfg),
+                "online": self.online.state_dict(), "target": self.target.state_dict(),
+                "optimizer": self.optimizer.state_dict(), "n_updates": self.n_updates,
+                "rng_state": _rng_state_to_plain(self.rng)}
+
+    def load_state_dict(self, d: dict[str, Any]) -> None:
+        self.online.load_state_dict(d["online"])
+        self.target.load_state_dict(d["target"])
+        self.optimizer.load_state_dict(d["optimizer"])
+        self.n_updates = int(d["n_updates"])
+        self.rng.bit_generator.state = _rng_state_from_plain(d["rng_state"])
+        self.reset()
+
+    def save(self, path: str) -> None:
+        save_checkpoint(self.state_dict(), path)
+
+    @classmethod
+    def from_state_dict(cls, d: dict[str, Any], path: str = "<checkpoint>",
+                        device: str | torch.device = "cpu") -> DRQNAgent:
+        try:
+            agent = cls(DRQNConfig(**d["config"]), device=device)
+            agent.load_state_dict(d)
+        except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+            msg = str(exc).splitlines()[0][:120] if str(exc) else type(exc).__name__
+            raise CheckpointError(f"{path}: does not match {cls.kind} ({msg})") from None
+        return agent
+
+    @classmethod
+    def load(cls, path: str, device: str | torch.device = "cpu") -> DRQNAgent:
+        return cls.from_state_dict(load_checkpoint(path, cls.kind), str(path), device)
+
+
+def _rng_state_to_plain(rng: np.random.Generator) -> dict[str, Any]:
+    """numpy generator state with its big integers as decimal strings (weights_only safe)."""
+    st = rng.bit_generator.state
+    return {"bit_generator": st["bit_generator"],
+            "state": {k: str(v) for k, v in st["state"].items()},
+            "has_uint32": int(st["has_uint32"]), "uinteger": int(st["uinteger"])}
+
+
+def _rng_state_from_plain(d: dict[str, Any]) -> dict[str, Any]:
+    return {"bit_generator": d["bit_generator"],
+            "state": {k: int(v) for k, v in d["state"].items()},
+            "has_uint32": int(d["has_uint32"]), "uinteger": int(d["uinteger"])}
