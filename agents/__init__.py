@@ -29,7 +29,7 @@ from agents.drqn import (
 )
 from agents.errors import AgentsError, CheckpointError, GraphError, ShapeError
 from agents.graph import spatial_adjacency
-from agents.stgcn import BetaVAE, STGCNBlock, VAEConfig, count_parameters
+from agents.stgcn import BetaVAE, STGCNBlock, VAEConfig, count_parameters, window_from_frames
 from agents.supervised import (
     ClassifierConfig,
     LabelledEpisodes,
@@ -52,5 +52,5 @@ __all__ = [
     "UncertaintyPolicy", "VAEConfig", "VAETrainConfig", "count_parameters", "dqn_targets",
     "encode_windows", "fit_classifier", "fit_iteration", "load_checkpoint", "load_vae",
     "make_observations", "predict_with_uncertainty", "pretrain_vae",
-    "save_checkpoint", "sequence_td_loss", "spatial_adjacency",
+    "save_checkpoint", "sequence_td_loss", "spatial_adjacency", "window_from_frames",
 ]

@@ -1,10 +1,10 @@
 """ST-GCN beta-VAE over short skeleton windows (paper §3.2, eq. 1; Yan et al. 2018).
 
-A window is a float32 tensor of shape (3, N, J): channels x, y, z in metres, N frames (25 in the
-paper), J joints. The caller centres windows (e.g. on the first frame's hips, z up);
-:class:`BetaVAE` additionally standardises them with buffers fitted on the training windows
-(:meth:`BetaVAE.set_normalization`: per channel and joint mean, one std per channel), and its
-reconstruction loss lives in that standardised space.
+A window is a float32 tensor of shape (3, N, J): channels x, y, z in metres (z up), N frames (25
+in the paper), J joints; :func:`window_from_frames` makes one from the suit's (N, J, 3) frames,
+in world coordinates by default or body-centred on request. :class:`BetaVAE` standardises them
+with buffers fitted on the training windows (:meth:`BetaVAE.set_normalization`: a mean per
+channel and joint, one std per channel), and its reconstruction loss lives in that space.
 
 Encoder: 4 ST-GCN blocks (graph conv over the 3-partition skeleton adjacency with learnable edge
 importance, then a temporal conv, plus a residual), flatten, 1 dense layer -> mean and
@@ -302,7 +302,7 @@ class BetaVAE(nn.Module):
         except (KeyError, TypeError, RuntimeError) as exc:
             msg = str(exc).splitlines()[0][:120]
             raise CheckpointError(f"{path}: does not match {cls.kind} ({msg})") from None
-        return model
+        return model.eval()  # ready for encoding; call .train() to fine-tune
 
     @classmethod
     def _from_config_dict(cls, d: dict[str, Any]) -> BetaVAE:
@@ -313,6 +313,23 @@ class BetaVAE(nn.Module):
         return cls.from_checkpoint(load_checkpoint(path, cls.kind), str(path))
 
 
+def window_from_frames(frames: np.ndarray, center: int | None = None) -> np.ndarray:
+    """Suit frames (N, J, 3) in metres -> a VAE window (3, N, J), float32.
+
+    By default the world coordinates are kept: where the person stands (at the box shelf, at
+    the table, left or right) is part of what the robot must read, and the VAE standardises the
+    scale itself. With ``center`` given, the window is shifted so that this joint's x, y in the
+    first frame is at the origin (z, height above the floor, is kept): a body-centred view.
+    """
+    f = np.asarray(frames, dtype=np.float32)
+    if f.ndim != 3 or f.shape[2] != 3:
+        raise ShapeError(f"frames must be (N, J, 3), got {f.shape}")
+    if center is not None:
+        f = f.copy()
+        f[..., :2] -= f[0, center, :2]
+    return np.ascontiguousarray(f.transpose(2, 0, 1))
+
+
 def count_parameters(module: nn.Module) -> int:
     """Number of trainable parameters."""
     return sum(p.numel() for p in module.parameters() if p.requires_grad)
@@ -320,5 +337,5 @@ def count_parameters(module: nn.Module) -> int:
 
 __all__ = [
     "BetaVAE", "GraphConv", "STGCNBlock", "STGCNDecoder", "STGCNEncoder", "VAEConfig",
-    "count_parameters",
+    "count_parameters", "window_from_frames",
 ]
