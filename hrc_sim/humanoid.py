@@ -10,7 +10,8 @@ What is taken from dm_control and what is changed (the derivation, Menagerie sty
 * A ``freejoint`` named ``root`` is added to the ``root`` body, whose rest pose is set to
   dm_control's upright pose (``_UPRIGHT_POS_V2020``, ``_UPRIGHT_QUAT``), so ``qpos0`` stands at
   the origin facing +x with its left on +y, z up (the XML itself is y-up).
-* The motor actuators are removed: playback is kinematic (qpos is written every step).
+* The motor actuators are removed: playback is kinematic (qpos is written every step). The XML's
+  ``<size njmax nconmax>`` is dropped (MuJoCo sizes these itself; it clashed on attach).
 * One site per keypoint (:data:`KEYPOINT_BODIES`) is added at the joint centre (the body origin),
   except ``pelvis``, which sits at the midpoint of the two hip joints: every source skeleton puts
   its root joint somewhere else in the pelvis, while the hip-joint midpoint means the same thing
@@ -274,6 +275,7 @@ def humanoid_spec(shape: BodyShape | None = None) -> mujoco.MjSpec:
     shape = shape or BodyShape()
     spec = mujoco.MjSpec.from_file(str(XML))
     spec.modelname = "humanoid"
+    spec.njmax = spec.nconmax = -1  # the XML's <size> would clash with a scene's when attached
     for act in list(spec.actuators):
         spec.delete(act)
     for joint, new_range in RANGE_FIXES.items():
@@ -308,6 +310,22 @@ def humanoid_spec(shape: BodyShape | None = None) -> mujoco.MjSpec:
             pos = 0.5 * (np.asarray(bodies["lfemur"].pos) + np.asarray(bodies["rfemur"].pos))
         bodies[body_name].add_site(name=SITE_PREFIX + kp, pos=pos, **site_style)
     return spec
+
+
+def attach_humanoid(
+    spec: mujoco.MjSpec,
+    frame: mujoco.MjsFrame,
+    shape: BodyShape | None = None,
+    prefix: str = "human/",
+) -> None:
+    """Attach the humanoid under ``frame`` of ``spec`` (the scene's ``human_attach`` frame).
+
+    Every name gets ``prefix`` (``human/root`` is the free joint, ``human/kp_l_wrist`` a site).
+    The free joint's ``qpos`` is a world pose: once playback writes retargeted ``qpos``, the
+    frame's offset only decides where the humanoid stands at ``qpos0``. Use
+    ``functools.partial(attach_humanoid, shape=result.shape)`` as the scene's attach callback.
+    """
+    frame.attach_body(humanoid_spec(shape).body("root"), prefix, "")
 
 
 @functools.lru_cache(maxsize=16)
