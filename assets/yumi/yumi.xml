@@ -19,30 +19,32 @@
       <joint axis="0 0 1" armature="0.04" actuatorgravcomp="true"/>
       <position inheritrange="1"/>
       <site group="4" rgba="1 0.3 0.1 1" size="0.004"/>
-      <!-- Arm axes. kp sets the bandwidth, kv (plus the joint's own damping) damps it near
-           critical at the home pose; forcerange is our torque budget (see README). -->
+      <!-- Arm axes. Joint damping: gearbox viscous friction (det2stoc estimates). kp sets the
+           servo bandwidth (about 36-50 rad/s at home), kv plus the joint damping makes it about
+           critically damped there; forcerange is our torque budget, twice the worst static
+           gravity + payload torque on axes 1, 2, 7, 3 (see README). -->
       <default class="axis_1">
-        <joint damping="1.0"/>
+        <joint damping="1.06"/>
         <position kp="400" kv="22" forcerange="-42 42"/>
       </default>
       <default class="axis_2">
-        <joint damping="1.0"/>
+        <joint damping="1.09"/>
         <position kp="400" kv="22" forcerange="-42 42"/>
       </default>
       <default class="axis_7">
-        <joint damping="0.6"/>
+        <joint damping="0.61"/>
         <position kp="250" kv="12" forcerange="-24 24"/>
       </default>
       <default class="axis_3">
-        <joint damping="0.6"/>
-        <position kp="250" kv="12" forcerange="-24 24"/>
+        <joint damping="0.08"/>
+        <position kp="250" kv="12.5" forcerange="-24 24"/>
       </default>
       <default class="axis_4">
-        <joint damping="0.1"/>
+        <joint damping="0.08"/>
         <position kp="100" kv="4" forcerange="-8 8"/>
       </default>
       <default class="axis_5">
-        <joint damping="0.1"/>
+        <joint damping="0.08"/>
         <position kp="100" kv="4" forcerange="-8 8"/>
       </default>
       <default class="axis_6">
