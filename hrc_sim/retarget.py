@@ -135,7 +135,10 @@ class IKConfig:
         tol: stop once an iteration lowers the summed squared error by less than this (m^2).
         rescue_err: a limb whose keypoint error exceeds this after a frame's iterations is
             re-solved from the seeds of :data:`TWIST_SEEDS` (m).
-        rescue_iterations: iterations per seed.
+        rescue_iterations: iterations per seed (at most; they stop early once converged).
+        rescue_margin: after a rescue that leaves a limb above ``rescue_err``, the next one waits
+            until its error has grown by this much (a pose the limits make unreachable would
+            otherwise be re-tried every frame) (m).
     """
 
     posture_cost: float = 1e-2
@@ -146,6 +149,7 @@ class IKConfig:
     tol: float = 1e-6
     rescue_err: float = 0.03
     rescue_iterations: int = 20
+    rescue_margin: float = 0.01
 
 
 TWIST_SEEDS: dict[str, tuple[str, tuple[str, ...], tuple[float, ...]]] = {
@@ -417,6 +421,7 @@ def retarget(
     index = {n: i for i, n in enumerate(names)}
     rescues = [(model.joint(joint).qposadr[0], [index[k] for k in kps if k in index], seeds)
                for joint, kps, seeds in TWIST_SEEDS.values()]
+    stuck = [0.0] * len(rescues)  # per limb: its error after a rescue that did not fix it
     n_frames = kp.shape[0]
     qpos = np.empty((n_frames, model.nq))
     errors = np.empty((n_frames, len(names)))
@@ -428,21 +433,27 @@ def retarget(
         else:
             sq = solve(kp[t], config.iterations, config.max_iterations)
         err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
-        for adr, kp_ids, seeds in rescues:
-            if not kp_ids or err[kp_ids].max() <= config.rescue_err:
+        for i, (adr, kp_ids, seeds) in enumerate(rescues):
+            limb_err = err[kp_ids].max() if kp_ids else 0.0
+            if limb_err <= config.rescue_err:
+                stuck[i] = 0.0
                 continue
+            if limb_err <= stuck[i] + config.rescue_margin:
+                continue  # the last rescue of this limb found nothing better; the pose is hard
             best_q, best_sq = configuration.q.copy(), sq
             for seed in seeds:
                 q_try = best_q.copy()
                 q_try[adr] = seed
                 configuration.update(q_try)
                 n_it = config.first_iterations if t == 0 else config.rescue_iterations
-                sq_try = solve(kp[t], n_it, n_it)
+                sq_try = solve(kp[t], min(5, n_it), n_it)
                 if sq_try < best_sq:
                     best_q, best_sq = configuration.q.copy(), sq_try
             configuration.update(best_q)
             sq = best_sq
             err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
+            limb_err = err[kp_ids].max()
+            stuck[i] = limb_err if limb_err > config.rescue_err else 0.0
         q = configuration.q
         q[3:7] /= np.linalg.norm(q[3:7])
         qpos[t] = q
