@@ -89,7 +89,9 @@ class SceneOptions:
 def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     """The packaging cell as an (uncompiled) MjSpec."""
     lay = options.layout
-    spec = mujoco.MjSpec()
+    # The robot's own spec is the base: its defaults, options, actuators and ``home`` keyframe
+    # stay as written (attaching it instead would rename or drop them); props are added after it.
+    spec = mujoco.MjSpec.from_file(str(YUMI_XML)) if options.with_robot else mujoco.MjSpec()
     spec.modelname = "packaging_cell"
     spec.option.timestep = 0.002
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -118,9 +120,7 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     top = lay.table_top
     _table(world, "work_table", lay.table_center, lay.table_half_size, top, lay.table_thickness)
     if options.with_robot:
-        robot = mujoco.MjSpec.from_file(str(YUMI_XML))
-        frame = world.add_frame(name="yumi_mount", pos=[0, 0, top + lay.yumi_body_height])
-        frame.attach_body(robot.body("yumi_body"), "", "")
+        spec.body("yumi_body").pos = [0.0, 0.0, top + lay.yumi_body_height]
 
     for k in (1, 2):
         cx, cy, cz = lay.bin_center(k)
@@ -173,10 +173,10 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     tape.add_geom(name="tape_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.05, 0.025],
                   rgba=[0.85, 0.7, 0.35, 1.0], mass=0.15, **_PROP)
 
-    world.add_camera(name="overview", pos=[2.9, -2.4, 2.4],
-                     xyaxes=_look_at((2.9, -2.4, 2.4), (1.1, 0.0, 0.6)), fovy=50)
-    world.add_camera(name="robot", pos=[-0.35, 0.0, top + 0.75],
-                     xyaxes=_look_at((-0.35, 0.0, top + 0.75), (0.8, 0.0, top)), fovy=70)
+    world.add_camera(name="overview", pos=[2.7, -2.2, 2.2],
+                     xyaxes=_look_at((2.7, -2.2, 2.2), (1.0, 0.0, 0.7)), fovy=55)
+    world.add_camera(name="robot", pos=[-0.55, 0.0, top + 1.05],
+                     xyaxes=_look_at((-0.55, 0.0, top + 1.05), (0.75, 0.0, top)), fovy=60)
     hx, hy = lay.human_start
     human = world.add_frame(name="human_attach", pos=[hx, hy, 0.0])
     if options.attach_humanoid is not None:
