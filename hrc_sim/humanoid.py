@@ -242,17 +242,32 @@ def keypoint_sites() -> dict[str, str]:
 _LENGTHWISE = (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER)
 
 
-def _scale_body_contents(body: mujoco.MjsBody, along: float, radial: float) -> None:
-    """Scale a body's geoms and sites: positions and lengths by ``along``, thickness by ``radial``.
+def _scale_body_contents(
+    body: mujoco.MjsBody, along: float, radial: float, bone: np.ndarray | None
+) -> None:
+    """Scale a body's geoms and sites: by ``along`` in the bone's direction, ``radial`` across.
 
-    Capsule and cylinder sizes are (radius, half-length); other shapes scale by ``radial``.
+    Positions split into the part along ``bone`` (a unit vector in the body frame) and the part
+    across it. A capsule or cylinder whose axis lies along the bone (within 45 degrees) gets its
+    half-length scaled by ``along``, its radius by ``radial``; every other size by ``radial``.
+    With no bone direction, everything scales by ``along``.
     """
     for el in list(body.geoms) + list(body.sites):
-        el.pos = np.asarray(el.pos) * along
+        pos = np.asarray(el.pos, dtype=float)
         size = np.array(el.size, dtype=float)
+        if bone is None:
+            el.pos = pos * along
+            lengthwise = True
+        else:
+            axial = (pos @ bone) * bone
+            el.pos = axial * along + (pos - axial) * radial
+            quat = np.asarray(el.quat, dtype=float)
+            axis = np.empty(3)
+            mujoco.mju_rotVecQuat(axis, np.array([0.0, 0.0, 1.0]), quat / np.linalg.norm(quat))
+            lengthwise = abs(axis @ bone) > np.cos(np.pi / 4)
         if el.type in _LENGTHWISE:
             size[0] *= radial
-            size[1] *= along
+            size[1] *= along if lengthwise else radial
         else:
             size *= radial
         el.size = size
@@ -287,15 +302,19 @@ def humanoid_spec(shape: BodyShape | None = None) -> mujoco.MjSpec:
     # segment claims scales with the overall factor.
     pos_factor = {name: np.full(3, s) for name in bodies}
     bone_factor = dict.fromkeys(bodies, s)
+    bone_dir: dict[str, np.ndarray | None] = dict.fromkeys(bodies)
     for seg_name, seg in SEGMENTS.items():
         f = shape.factor(seg_name)
         for body_name, axes in seg.moves:
             pos_factor[body_name][list(axes)] = f
         for body_name in seg.bones:
             bone_factor[body_name] = f
+            # the bone runs towards the child body this segment moves (its rest offset)
+            child = next(bodies[c].pos for c, _ in seg.moves if bodies[c].parent.name == body_name)
+            bone_dir[body_name] = np.asarray(child) / np.linalg.norm(child)
     for body_name, body in bodies.items():
         body.pos = np.asarray(body.pos, dtype=float) * pos_factor[body_name]
-        _scale_body_contents(body, bone_factor[body_name], s)
+        _scale_body_contents(body, bone_factor[body_name], s, bone_dir[body_name])
     for cam in spec.cameras:
         cam.pos = np.asarray(cam.pos) * s
 

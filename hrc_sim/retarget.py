@@ -135,7 +135,7 @@ class IKConfig:
         tol: stop once an iteration lowers the summed squared error by less than this (m^2).
         rescue_err: a limb whose keypoint error exceeds this after a frame's iterations is
             re-solved from the seeds of :data:`TWIST_SEEDS` (m).
-        rescue_iterations: iterations per seed (at most; they stop early once converged).
+        rescue_iterations: iterations per seed.
         rescue_margin: after a rescue that leaves a limb above ``rescue_err``, the next one waits
             until its error has grown by this much (a pose the limits make unreachable would
             otherwise be re-tried every frame) (m).
@@ -446,7 +446,7 @@ def retarget(
                 q_try[adr] = seed
                 configuration.update(q_try)
                 n_it = config.first_iterations if t == 0 else config.rescue_iterations
-                sq_try = solve(kp[t], min(5, n_it), n_it)
+                sq_try = solve(kp[t], n_it, n_it)
                 if sq_try < best_sq:
                     best_q, best_sq = configuration.q.copy(), sq_try
             configuration.update(best_q)
