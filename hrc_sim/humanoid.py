@@ -1,7 +1,9 @@
 """The CMU humanoid (dm_control's ``humanoid_CMU_V2020``) as a kinematic body with keypoint sites.
 
-One job: build the MJCF of the humanoid that the retargeter solves on and the scene plays back,
-optionally reshaped so its segment lengths match a source skeleton.
+One job: build the model (an ``MjSpec``) of the humanoid that the retargeter solves on and the
+scene plays back, optionally reshaped so its segment lengths match a source skeleton. Public:
+:func:`humanoid_spec`, :func:`humanoid_model`, :func:`attach_humanoid`, :func:`keypoint_sites`,
+:class:`BodyShape`, :data:`KEYPOINTS`.
 
 What is taken from dm_control and what is changed (the derivation, Menagerie style):
 
@@ -19,8 +21,8 @@ What is taken from dm_control and what is changed (the derivation, Menagerie sty
 * :class:`BodyShape` rescales segments (the body ``pos`` of the child, plus the capsule lengths
   of the bone) so that keypoint distances match the source; a uniform scale is the special case
   where every factor is equal. Capsule radii, hands, feet widths and the head scale with the
-  overall factor ``BodyShape.scale``.
-
+  overall factor ``BodyShape.scale``. Segment list and which body offsets each one moves:
+  :data:`SEGMENTS`. Masses follow the geoms (irrelevant to kinematic playback).
 * One joint range is mirrored: ``rhumerusrz``. The right humerus frame is the mirror image of
   the left one (its quaternion is the left one's reflected in the sagittal plane), and every other
   left/right pair of ranges in the XML is mirrored accordingly (``lclaviclerz`` [0, 0.35] vs

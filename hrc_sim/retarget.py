@@ -21,6 +21,16 @@ them. The method:
    to convergence; every later frame warm-starts from the previous solution and runs a few
    iterations (more while the error is still falling).
 
+Why our own mappings and not ``hrc_sim.mocap``'s (``CMU_MAPPING`` etc., made for the ST-GCN's 17
+keypoints): the retargeter also tracks ``chest`` and ``neck`` and needs the hip-joint midpoint as
+``pelvis`` (a BVH root joint sits 2 to 10 cm away from it depending on the rig); the
+MotionBuilder rig's ``Neck`` coincides with ``Spine1`` (zero offset), so its base of the neck is
+``Neck1``.
+
+Known limits: keypoints carry no orientation, so the hands' roll and the wrists, fingers and toes
+follow the posture target; the rigid pelvis and torso of the humanoid cannot bend where a source
+spine has more or fewer joints, which is where most of the remaining error sits (1 to 2 cm).
+
 Run ``python -m hrc_sim.retarget CLIP.bvh --out OUT.npz``; it writes ``qpos`` (T, nq), ``fps``,
 ``errors`` (T, K, metres), ``keypoints`` (names), ``targets`` and the body shape, and prints
 ``mean_err_cm=... max_err_cm=...``.
