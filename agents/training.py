@@ -134,7 +134,7 @@ def pretrain_vae(
 
 
 @torch.no_grad()
-def encode_windows(vae: BetaVAE, windows: np.ndarray, batch_size: int = 1024) -> np.ndarray:
+def encode_windows(vae: BetaVAE, windows: np.ndarray, batch_size: int = 256) -> np.ndarray:
     """Latent means of windows (M, 3, N, J) -> float32 (M, latent_dim), batched, in eval mode.
 
     The VAE's training/eval mode is restored afterwards.
