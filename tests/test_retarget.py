@@ -236,6 +236,26 @@ def test_rokoko_clip_retargets_and_the_cli_writes_the_npz(tmp_path: Path) -> Non
     assert [p.name for p in tmp_path.iterdir()] != [] and not list(tmp_path.glob("*.tmp*"))
 
 
+def test_synthetic_session_meets_the_error_bounds(tmp_path: Path) -> None:
+    """A session from our generator (``python -m hrc_sim.mocap generate``): three 2 s slices."""
+    import importlib.util
+
+    if importlib.util.find_spec("hrc_sim.mocap.__main__") is None:
+        pytest.skip("hrc_sim.mocap has no generator CLI yet (python -m hrc_sim.mocap generate)")
+    mocap = pytest.importorskip("hrc_sim.mocap")
+    proc = subprocess.run(
+        [sys.executable, "-m", "hrc_sim.mocap", "generate", "--sessions", "1", "--seed", "3",
+         "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    (bvh,) = sorted(tmp_path.glob("session_*.bvh"))
+    clip = mocap.read_bvh(bvh)
+    n = int(2 * clip.fps)
+    for start in np.linspace(0, clip.n_frames - n, 3).astype(int):
+        result = retarget_clip(clip.slice(start, start + n))
+        assert result.mean_err <= 0.03 and result.max_err <= 0.08, (start, result.summary())
+        _assert_valid_motion(result)
+
+
 # --- bad input ---
 
 
