@@ -334,8 +334,10 @@ def _posture(model: mujoco.MjModel) -> np.ndarray:
     """A relaxed standing pose: legs straight under the hips, arms down, knees and elbows bent a
     little (the PostureTask's target; joint limits respected)."""
     q = model.qpos0.copy()
-    bends = {"lfemurrz": 0.0, "rfemurrz": 0.0, "ltibiarx": 0.1, "rtibiarx": 0.1,
-             "lhumerusrz": 1.2, "rhumerusrz": 1.2, "lradiusrx": 0.3, "rradiusrx": 0.3}
+    # (the femur bodies are turned 20 degrees out in the XML: rz -/+0.35 brings the legs under
+    # the hips; the humerus frames are mirrored, so the right arm comes down with rz < 0)
+    bends = {"lfemurrz": -0.35, "rfemurrz": 0.35, "ltibiarx": 0.1, "rtibiarx": 0.1,
+             "lhumerusrz": 1.3, "rhumerusrz": -1.3, "lradiusrx": 0.3, "rradiusrx": 0.3}
     for joint, value in bends.items():
         jnt = model.joint(joint)
         lo, hi = jnt.range
