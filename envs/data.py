@@ -1,0 +1,75 @@
+"""Sessions for the env: the default synthetic data set, or a folder of BVH + annotation files.
+
+Split by partner so that test partners are never trained on: the generator's partners have a
+fixed split (:func:`hrc_sim.mocap.partners_for_split`); for a folder of other partners, the
+sorted partner ids' last quarter (at least one) is the test split.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from envs.episodes import Session
+
+SPLITS = ("train", "test", "all")
+
+
+class DataError(ValueError):
+    """A data folder is missing, empty, or has no session of the requested split."""
+
+
+def _partner_of(json_path: Path) -> str:
+    try:
+        return str(json.loads(json_path.read_text())["partner"])
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise DataError(f"{json_path}: cannot read the partner id ({exc})") from None
+
+
+def split_partners(partners: list[str], split: str) -> set[str]:
+    """The partner ids that belong to ``split``."""
+    from hrc_sim.mocap import partners_for_split
+
+    if split == "all":
+        return set(partners)
+    known = set(partners_for_split("train")) | set(partners_for_split("test"))
+    if set(partners) <= known:
+        return set(partners_for_split(split)) & set(partners)
+    ordered = sorted(set(partners))
+    n_test = max(1, len(ordered) // 4)
+    return set(ordered[-n_test:]) if split == "test" else set(ordered[:-n_test])
+
+
+def session_files(folder: Path) -> list[Path]:
+    """The ``session_*.bvh`` files of a folder that have their ``.json`` annotation beside them."""
+    if not folder.is_dir():
+        raise DataError(f"{folder}: not a folder of sessions")
+    files = [p for p in sorted(folder.glob("session_*.bvh")) if p.with_suffix(".json").is_file()]
+    if not files:
+        raise DataError(f"{folder}: no session_*.bvh with a .json annotation beside it")
+    return files
+
+
+def load_sessions(data: str | Path | None = None, split: str = "train", sessions: int = 200,
+                  seed: int = 0) -> list[Session]:
+    """Load the sessions of ``split`` (the default synthetic set when ``data`` is None)."""
+    from hrc_sim.mocap import default_dataset, load_session
+
+    if split not in SPLITS:
+        raise DataError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
+    folder = Path(data) if data is not None else default_dataset(sessions=sessions, seed=seed)
+    files = session_files(folder)
+    partners = {f: _partner_of(f.with_suffix(".json")) for f in files}
+    wanted = split_partners(list(partners.values()), split)
+    out = []
+    for f in files:
+        if partners[f] not in wanted:
+            continue
+        clip, ann = load_session(f)
+        frames = clip.positions().astype(np.float32)
+        out.append(Session(f.stem, partners[f], float(clip.fps), frames, list(ann["phases"])))
+    if not out:
+        raise DataError(f"{folder}: no session of the {split!r} split")
+    return out

@@ -1,0 +1,110 @@
+"""Glue between the env's precomputed episodes and the learners: windows, latents, Q-values.
+
+Like ``hrc_sim/train.py`` this module sits on top of ``envs`` and ``agents`` (the core modules
+never import it). It exists so that training, evaluation, rendering and the benchmarks run a
+trained model over episodes the same way: suit windows -> frozen VAE latents (computed once per
+window) -> the recurrent Q-function over a whole episode in one batched LSTM pass. Because the
+tree's state does not change while the robot waits, the Q-values along an episode do not depend
+on the actions taken, and a greedy or epsilon-greedy walk over them is exactly a rollout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from agents import DRQNAgent, encode_windows, load_vae
+from agents.sequences import pad_sequences
+from envs.episodes import Episode, windows
+from hrc_sim.task import WAIT
+
+
+def episode_windows(env, episodes: Sequence[Episode] | None = None) -> list[np.ndarray]:
+    """VAE windows (D, 3, N, J) float32 for every decision of each episode."""
+    eps = env.episodes if episodes is None else episodes
+    return [np.ascontiguousarray(windows(env.sessions[e.session], e).transpose(0, 3, 1, 2))
+            for e in eps]
+
+
+def encode_episodes(vae, wins: Sequence[np.ndarray], batch_size: int = 1024) -> list[np.ndarray]:
+    """Latent means (D, latent) per episode, encoded in one batched pass."""
+    if not wins:
+        return []
+    lat = encode_windows(vae, np.concatenate(wins), batch_size=batch_size)
+    bounds = np.cumsum([0, *(len(w) for w in wins)])
+    return [lat[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+
+@torch.no_grad()
+def episode_q_values(net: torch.nn.Module, latents: Sequence[np.ndarray],
+                     bts: Sequence[np.ndarray], chunk: int = 512) -> list[np.ndarray]:
+    """Q (D, A) along each episode from the recurrent net, padded batches of ``chunk``."""
+    out: list[np.ndarray] = []
+    for start in range(0, len(latents), chunk):
+        obs = [np.concatenate([lat, bt], axis=1).astype(np.float32)
+               for lat, bt in zip(latents[start:start + chunk], bts[start:start + chunk],
+                                  strict=True)]
+        padded, _ = pad_sequences(obs)
+        q, _ = net(torch.from_numpy(padded))
+        q = q.numpy()
+        out.extend(q[i, :len(o)] for i, o in enumerate(obs))
+    return out
+
+
+def greedy_choice(q: np.ndarray) -> tuple[int, int]:
+    """(decision index, action): the first decision whose best action is not ``wait``.
+
+    Ties go to ``wait`` (the lowest index). Waiting through every decision returns
+    (D - 1, WAIT), i.e. the reactive plan.
+    """
+    best = q.argmax(axis=1)
+    acting = np.flatnonzero(best != WAIT)
+    if acting.size:
+        return int(acting[0]), int(best[acting[0]])
+    return len(q) - 1, WAIT
+
+
+def epsilon_greedy_walk(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> tuple[int,
+                                                                                          int]:
+    """An epsilon-greedy rollout over precomputed Q-values: (decision index, action)."""
+    n_actions = q.shape[1]
+    for i in range(len(q)):
+        a = int(rng.integers(n_actions)) if rng.random() < epsilon else int(q[i].argmax())
+        if a != WAIT:
+            return i, a
+    return len(q) - 1, WAIT
+
+
+class LearnerPolicy:
+    """A trained run (VAE + Q-function) as an episode policy ``(episode, i, rng) -> action``.
+
+    Q-values of an episode are computed once, at its first decision, and cached.
+    """
+
+    def __init__(self, run: Path, env) -> None:
+        self.vae = load_vae(str(run / "vae.pt"))
+        self.agent = DRQNAgent.from_state_dict(
+            _load_agent_state(run / "checkpoint.pt"), str(run / "checkpoint.pt"))
+        self.env = env
+        self._cache: dict[int, np.ndarray] = {}
+
+    def q_values(self, ep: Episode) -> np.ndarray:
+        """Q (D, A) along ``ep``."""
+        key = id(ep)
+        if key not in self._cache:
+            lat = encode_episodes(self.vae, episode_windows(self.env, [ep]))
+            self._cache[key] = episode_q_values(self.agent.online, lat, [ep.bt])[0]
+        return self._cache[key]
+
+    def __call__(self, ep: Episode, i: int, rng: np.random.Generator) -> int:
+        q = self.q_values(ep)[i]
+        return int(q.argmax())
+
+
+def _load_agent_state(path: Path) -> dict:
+    from agents import load_checkpoint
+
+    return load_checkpoint(path, "TrainRun")["agent"]

@@ -1,0 +1,350 @@
+"""Train the paper's learner: ST-GCN beta-VAE, then recurrent Q-learning (DRQN) on its latents.
+
+``python -m hrc_sim.train`` with no arguments uses the default synthetic data set (generated and
+cached on first use), the shipped physics-measured durations (``--reward timing``), pretrains
+the VAE, trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences
+(the paper's §4.2), evaluates on the test partners against reactive, random and oracle, and
+writes ``runs/<name>/``: ``config.json``, ``metrics.json``, ``vae.pt``, ``checkpoint.pt``
+(written atomically every iteration; ``--resume`` continues from it), ``learning_curve.png``
+and TensorBoard event files.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from hrc_sim.timing import write_json_atomic
+
+RUN_KIND = "TrainRun"
+
+
+@dataclass
+class TrainConfig:
+    """Configuration of one training run (every field is a command-line flag)."""
+
+    out: Path = Path("runs/default")
+    """Run folder for config.json, metrics.json, checkpoints, the curve and TensorBoard events."""
+    seed: int = 0
+    """Seed of the networks, exploration and replay sampling."""
+    reward: Literal["timing", "fixed"] = "timing"
+    """Reward model: durations measured in physics (timing) or the paper's Table 1 (fixed)."""
+    latent_dim: int = 16
+    """Size of the VAE latent (the paper swept it)."""
+    lstm_hidden: int = 64
+    """LSTM hidden size of the Q-function (the paper swept it)."""
+    iterations: int = 100
+    """Training iterations (paper: 100)."""
+    updates_per_iteration: int = 50
+    """Minibatch updates per iteration (paper: 50)."""
+    batch_size: int = 128
+    """Experiences (steps) per minibatch (paper: 128)."""
+    episodes_per_iteration: int = 64
+    """Epsilon-greedy episodes collected into the replay before each iteration's updates."""
+    sessions: int = 200
+    """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
+    data: Path | None = None
+    """A folder of session_*.bvh + .json to train on instead of the synthetic set."""
+    data_seed: int = 0
+    """Seed of the default synthetic data set."""
+    durations: Path | None = None
+    """A durations.json for the timing rewards (default: the one shipped with the package)."""
+    resume: bool = False
+    """Continue an interrupted run in --out from its last checkpoint."""
+    vae_epochs: int = 4
+    """VAE pretraining epochs."""
+    vae_windows: int = 6000
+    """Windows drawn from the training sessions for VAE pretraining (0 = all)."""
+    beta: float = 1.0
+    """Weight of the KL term of the beta-VAE (paper eq. 1)."""
+    gamma: float = 0.99
+    """Discount factor of the Q-target (paper eq. 2)."""
+    lr: float = 1e-3
+    """Adam learning rate of the Q-function."""
+    epsilon_start: float = 1.0
+    """Exploration rate at the first iteration."""
+    epsilon_end: float = 0.05
+    """Exploration rate after the decay."""
+    epsilon_decay: float = 0.6
+    """Fraction of the iterations over which epsilon decays linearly."""
+    curve_episodes: int = 400
+    """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
+    threads: int = 2
+    """torch CPU threads."""
+    progress: bool = True
+    """Show progress bars."""
+
+    def validate(self) -> None:
+        """Refuse values that cannot make a run, with a one-line message."""
+        positive = ("latent_dim", "lstm_hidden", "iterations", "updates_per_iteration",
+                    "batch_size", "episodes_per_iteration", "sessions", "vae_epochs", "threads")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got "
+                                 f"{getattr(self, name)}")
+        if not 0 <= self.epsilon_end <= self.epsilon_start <= 1:
+            raise ValueError("epsilon must satisfy 0 <= --epsilon-end <= --epsilon-start <= 1")
+        if not 0 < self.gamma <= 1:
+            raise ValueError(f"--gamma must lie in (0, 1], got {self.gamma}")
+
+
+@dataclass
+class RunState:
+    """What a checkpoint holds beyond the agent: progress, the curve and the RNG of rollouts."""
+
+    iteration: int = 0
+    curve: list[dict[str, float]] = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+def _rng_plain(rng: np.random.Generator) -> dict[str, Any]:
+    st = rng.bit_generator.state
+    return {"bit_generator": st["bit_generator"], "has_uint32": int(st["has_uint32"]),
+            "uinteger": int(st["uinteger"]),
+            "state": {k: str(v) for k, v in st["state"].items()}}
+
+
+def _rng_restore(rng: np.random.Generator, d: dict[str, Any]) -> None:
+    rng.bit_generator.state = {"bit_generator": d["bit_generator"],
+                               "has_uint32": int(d["has_uint32"]),
+                               "uinteger": int(d["uinteger"]),
+                               "state": {k: int(v) for k, v in d["state"].items()}}
+
+
+def _config_json(cfg: TrainConfig) -> dict[str, Any]:
+    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not enabled, leave=False, file=sys.stderr)
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Run (or resume) training as configured; returns the metrics written to metrics.json."""
+    import torch
+
+    from agents import (
+        DRQNAgent,
+        DRQNConfig,
+        EpisodeReplay,
+        EpsilonSchedule,
+        VAEConfig,
+        VAETrainConfig,
+        fit_iteration,
+        load_checkpoint,
+        load_vae,
+        pretrain_vae,
+        save_checkpoint,
+    )
+    from envs.packaging import PackagingEnv
+    from envs.policies import POLICIES, run_episode
+    from hrc_sim.behavior import BT_DIM
+    from hrc_sim.evaluate import summarize
+    from hrc_sim.pipeline import (
+        encode_episodes,
+        episode_q_values,
+        episode_windows,
+        epsilon_greedy_walk,
+        greedy_choice,
+    )
+    from hrc_sim.task import N_ACTIONS
+
+    cfg.validate()
+    t_start = time.perf_counter()
+    torch.set_num_threads(cfg.threads)
+    out = cfg.out
+    ckpt_path = out / "checkpoint.pt"
+    if cfg.resume and not ckpt_path.is_file():
+        raise ValueError(f"{ckpt_path}: nothing to resume (no checkpoint)")
+    if not cfg.resume and ckpt_path.exists():
+        raise ValueError(f"{out}: already holds a run; pass --resume or choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    if cfg.resume:
+        saved = json.loads((out / "config.json").read_text())
+        mine = _config_json(cfg)
+        differ = [k for k in saved if k not in ("resume", "progress", "threads")
+                  and saved[k] != mine.get(k)]
+        if differ:
+            raise ValueError(f"{out / 'config.json'}: --resume with different settings: "
+                             f"{', '.join(differ)}")
+    write_json_atomic(out / "config.json", _config_json(cfg))
+
+    kw = dict(reward=cfg.reward, data=str(cfg.data) if cfg.data else None,
+              sessions=cfg.sessions, seed=cfg.data_seed,
+              durations=str(cfg.durations) if cfg.durations else None)
+    train_env = PackagingEnv(split="train", **kw)
+    test_env = PackagingEnv(split="test", **kw)
+    train_eps, test_eps = train_env.episodes, test_env.episodes
+    train_win = episode_windows(train_env)
+    test_win = episode_windows(test_env)
+
+    from hrc_sim.mocap import ROKOKO21
+
+    vae_path = out / "vae.pt"
+    if vae_path.is_file():
+        vae = load_vae(str(vae_path))
+    else:
+        vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=25,
+                            latent_dim=cfg.latent_dim, beta=cfg.beta)
+        vae = pretrain_vae(np.concatenate(train_win), vae_cfg,
+                           VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows),
+                           seed=cfg.seed, progress=cfg.progress)
+        vae.save(str(vae_path))
+    train_lat = encode_episodes(vae, train_win)
+    test_lat = encode_episodes(vae, test_win)
+    train_bt = [e.bt for e in train_eps]
+    test_bt = [e.bt for e in test_eps]
+
+    agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
+                                 hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr),
+                      seed=cfg.seed)
+    replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
+    rng = np.random.default_rng(cfg.seed + 1)
+    state = RunState()
+    if cfg.resume:
+        ck = load_checkpoint(ckpt_path, RUN_KIND)
+        agent = DRQNAgent.from_state_dict(ck["agent"], str(ckpt_path))
+        replay = EpisodeReplay.from_state_dict(ck["replay"])
+        _rng_restore(rng, ck["rng"])
+        state = RunState(int(ck["iteration"]), json.loads(ck["curve"]), float(ck["wall_s"]))
+    curve_idx = np.random.default_rng(cfg.seed + 2).choice(
+        len(train_eps), size=min(cfg.curve_episodes, len(train_eps)), replace=False)
+    schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
+                               max(cfg.epsilon_decay * cfg.iterations, 1e-9))
+
+    def greedy_mean(lat, bts, eps) -> float:
+        qs = episode_q_values(agent.online, lat, bts)
+        return float(np.mean([eps[k].rewards[i, a] for k, q in enumerate(qs)
+                              for i, a in [greedy_choice(q)]]))
+
+    from torch.utils.tensorboard import SummaryWriter
+
+    writer = SummaryWriter(str(out / "tensorboard"), purge_step=state.iteration)
+    bar = _bar(cfg.iterations, "q-learning", cfg.progress)
+    bar.update(state.iteration)
+    t_loop = time.perf_counter()
+    wall_before = state.wall_s + (t_loop - t_start)
+    for it in range(state.iteration, cfg.iterations):
+        eps_now = schedule(it)
+        picks = rng.choice(len(train_eps), size=cfg.episodes_per_iteration)
+        qs = episode_q_values(agent.online, [train_lat[k] for k in picks],
+                              [train_bt[k] for k in picks])
+        rollout = []
+        for k, q in zip(picks, qs, strict=True):
+            i, a = epsilon_greedy_walk(q, eps_now, rng)
+            ep = train_eps[k]
+            actions = np.zeros(i + 1, dtype=np.int64)
+            actions[i] = a
+            rewards = np.zeros(i + 1, dtype=np.float32)
+            rewards[i] = ep.rewards[i, a]
+            rollout.append(float(rewards[i]))
+            replay.add_episode(train_lat[k][:i + 1], ep.bt[:i + 1], actions, rewards)
+        loss = fit_iteration(agent, replay, updates=cfg.updates_per_iteration,
+                             batch_size=cfg.batch_size, rng=agent.rng)
+        point = {"iteration": it + 1, "epsilon": eps_now, "loss": float(loss),
+                 "rollout_reward_s": float(np.mean(rollout)),
+                 "mean_reward_s": greedy_mean([train_lat[k] for k in curve_idx],
+                                              [train_bt[k] for k in curve_idx],
+                                              [train_eps[k] for k in curve_idx]),
+                 "heldout_reward_s": greedy_mean(test_lat, test_bt, test_eps)}
+        state.curve.append(point)
+        for key, value in point.items():
+            if key != "iteration":
+                writer.add_scalar(key, value, it + 1)
+        wall = wall_before + (time.perf_counter() - t_loop)
+        save_checkpoint({"kind": RUN_KIND, "agent": agent.state_dict(),
+                         "replay": replay.state_dict(), "rng": _rng_plain(rng),
+                         "iteration": it + 1, "curve": json.dumps(state.curve),
+                         "wall_s": wall}, ckpt_path)
+        bar.update(1)
+        bar.set_postfix(reward=f"{point['mean_reward_s']:+.2f}", eps=f"{eps_now:.2f}")
+    bar.close()
+    writer.flush()
+    writer.close()
+
+    # Held-out evaluation on the test partners, beside the reference policies.
+    qs = episode_q_values(agent.online, test_lat, test_bt)
+    learner = [float(e.rewards[i, a]) for e, q in zip(test_eps, qs, strict=True)
+               for i, a in [greedy_choice(q)]]
+    kinds = [e.kind for e in test_eps]
+    held = summarize(learner, kinds)
+    ref = {}
+    for name in ("reactive", "random", "oracle"):
+        prng = np.random.default_rng(cfg.seed + 3)
+        ref[name] = summarize([run_episode(e, POLICIES[name], prng)[0] for e in test_eps], kinds)
+    wall_total = (state.wall_s if state.iteration >= cfg.iterations else
+                  wall_before + (time.perf_counter() - t_loop))
+    metrics = {
+        "heldout_mean_reward_s": held["mean_reward_s"],
+        "heldout_ci95_s": held["ci95_s"],
+        "heldout_by_phase": held["by_phase"],
+        "heldout_episodes": held["episodes"],
+        "oracle_mean_reward_s": ref["oracle"]["mean_reward_s"],
+        "random_mean_reward_s": ref["random"]["mean_reward_s"],
+        "reactive_mean_reward_s": ref["reactive"]["mean_reward_s"],
+        "fraction_of_oracle": (held["mean_reward_s"] / ref["oracle"]["mean_reward_s"]
+                               if ref["oracle"]["mean_reward_s"] else 0.0),
+        "reward_model": train_env.reward_model.name,
+        "train_episodes": len(train_eps),
+        "curve": [{k: v for k, v in p.items()} for p in state.curve],
+        "wall_s": float(wall_total),
+    }
+    write_json_atomic(out / "metrics.json", metrics)
+    plot_learning_curve(state.curve, out / "learning_curve.png", metrics)
+    return metrics
+
+
+def plot_learning_curve(curve: list[dict[str, float]], path: Path,
+                        metrics: dict[str, Any] | None = None) -> None:
+    """The greedy policy's mean reward per iteration (train sample and held-out), as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    its = [p["iteration"] for p in curve]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    ax.plot(its, [p["mean_reward_s"] for p in curve], label="greedy, training partners")
+    ax.plot(its, [p["heldout_reward_s"] for p in curve], label="greedy, held-out partners")
+    if metrics:
+        ax.axhline(metrics["oracle_mean_reward_s"], ls="--", c="k", lw=1, label="oracle")
+        ax.axhline(0.0, ls=":", c="grey", lw=1, label="reactive")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("mean time saved per phase [s]")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the flags (one per :class:`TrainConfig` field) and train."""
+    import tyro
+
+    cfg = tyro.cli(TrainConfig, args=argv, description=__doc__)
+    try:
+        metrics = train(cfg)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"held-out mean time saved per phase: {metrics['heldout_mean_reward_s']:+.3f} s "
+          f"± {metrics['heldout_ci95_s']:.3f} (oracle {metrics['oracle_mean_reward_s']:+.3f}, "
+          f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0) in "
+          f"{metrics['wall_s']:.0f} s -> {cfg.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
