@@ -373,7 +373,7 @@ def write_bvh(clip: Clip, path: str | os.PathLike) -> None:
     order = _depth_first(sk)
     values = np.concatenate([root, angles[:, order].reshape(clip.n_frames, -1)], axis=1)
     text = "\n".join(_hierarchy_text(_reorder(sk, order), WRITE_UNIT_M))
-    fmt = " ".join(["%.5f"] * values.shape[1]) + "\n"
+    fmt = " ".join(["%.4f"] * values.shape[1]) + "\n"
     body = "".join(fmt % tuple(r) for r in values.tolist())
     header = f"{text}\nMOTION\nFrames: {clip.n_frames}\nFrame Time: {1.0 / clip.fps:.8f}\n"
     path = Path(path)

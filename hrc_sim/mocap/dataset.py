@@ -1,0 +1,163 @@
+"""The default synthetic data set (generated once, cached by its parameters) and session loading.
+
+Cache: ``$HRC_SIM_CACHE/sessions/<key>/`` (default ``~/.cache/hrc_sim/sessions/<key>/``) where
+``<key>`` hashes the generator version, the session count, the seed, every
+:class:`~hrc_sim.mocap.generator.GeneratorConfig` field and the layout. A finished data set holds
+``manifest.json``; it is generated in a temporary sibling folder and renamed into place, so a
+crash never leaves a half data set that looks complete.
+
+Partner split: sessions by ``p0``..``p5`` are "train", by ``p6``/``p7`` "test"
+(:func:`~hrc_sim.mocap.partners.partners_for_split`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from hrc_sim.layout import DEFAULT_LAYOUT
+from hrc_sim.mocap.bvh import read_bvh
+from hrc_sim.mocap.clip import Clip
+from hrc_sim.mocap.generator import GENERATOR_VERSION, SCHEMA, GeneratorConfig, generate_sessions
+from hrc_sim.mocap.partners import partners_for_split
+from hrc_sim.mocap.skeleton import MocapError
+
+KINDS = ("box", "bubble", "wrap")
+PHASE_KEYS = {"kind", "start_s", "end_s", "event_s", "truth"}
+TRUTH_KEYS = {"box_type", "position", "next"}
+TOP_KEYS = {"schema", "fps", "partner", "seed", "phases"}
+
+
+def cache_root() -> Path:
+    """``$HRC_SIM_CACHE`` or ``~/.cache/hrc_sim``."""
+    env = os.environ.get("HRC_SIM_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "hrc_sim"
+
+
+def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
+    """Hash of everything that determines the data set's content."""
+    spec = {"version": GENERATOR_VERSION, "sessions": sessions, "seed": seed,
+            "config": config.as_dict(), "layout": repr(DEFAULT_LAYOUT)}
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig | None = None,
+                    cache_dir: str | os.PathLike | None = None, workers: int | None = None
+                    ) -> Path:
+    """The folder of the synthetic data set with these parameters, generated on first use.
+
+    A second call with the same parameters only checks that the folder is complete.
+    """
+    cfg = config or GeneratorConfig()
+    root = Path(cache_dir) if cache_dir is not None else cache_root() / "sessions"
+    key = dataset_key(sessions, seed, cfg)
+    final = root / key
+    if (final / "manifest.json").is_file():
+        return final
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
+    try:
+        generate_sessions(sessions, seed, tmp, cfg, workers)
+        manifest = {"key": key, "sessions": sessions, "seed": seed, "schema": SCHEMA,
+                    "generator_version": GENERATOR_VERSION, "config": cfg.as_dict()}
+        (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
+        if final.exists():  # an incomplete leftover (no manifest) or a racing process
+            if (final / "manifest.json").is_file():
+                return final
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return final
+
+
+def session_files(folder: str | os.PathLike, split: str = "all") -> list[Path]:
+    """BVH files of a data set folder whose partner belongs to ``split``, sorted by name."""
+    partners = set(partners_for_split(split))
+    out = []
+    for bvh in sorted(Path(folder).glob("session_*.bvh")):
+        ann = json.loads(bvh.with_suffix(".json").read_text())
+        if ann.get("partner") in partners:
+            out.append(bvh)
+    return out
+
+
+def _line_of(text: str, needle: str, occurrence: int = 0) -> int:
+    pos = -1
+    for _ in range(occurrence + 1):
+        pos = text.find(needle, pos + 1)
+        if pos < 0:
+            return 1
+    return text.count("\n", 0, pos) + 1
+
+
+def validate_annotation(ann: object, src: str, text: str, duration_s: float | None = None,
+                        fps: float | None = None) -> dict:
+    """Check an annotation against schema 1; MocapError ``"<file>:<line>: <problem>"``."""
+
+    def fail(problem: str, needle: str = "{", occurrence: int = 0) -> MocapError:
+        return MocapError(f"{src}:{_line_of(text, needle, occurrence)}: {problem}")
+
+    if not isinstance(ann, dict):
+        raise fail("the annotation must be a JSON object")
+    if ann.get("schema") != SCHEMA:
+        raise fail(f"schema {ann.get('schema')!r} is not {SCHEMA}", '"schema"')
+    if set(ann) != TOP_KEYS:
+        raise fail(f"keys {sorted(ann)} differ from {sorted(TOP_KEYS)}")
+    if fps is not None and abs(float(ann["fps"]) - fps) > 1e-3 * fps:
+        raise fail(f"fps {ann['fps']} does not match the clip's {fps:g}", '"fps"')
+    phases = ann["phases"]
+    if not isinstance(phases, list) or not phases:
+        raise fail("no phases", '"phases"')
+    prev_event = 0.0
+    for i, ph in enumerate(phases):
+        if not isinstance(ph, dict) or set(ph) != PHASE_KEYS:
+            raise fail(f"phase {i}: keys must be {sorted(PHASE_KEYS)}", '"kind"', i)
+        if ph["kind"] not in KINDS:
+            raise fail(f"phase {i}: unknown kind {ph['kind']!r}", '"kind"', i)
+        truth = ph["truth"]
+        if not isinstance(truth, dict) or set(truth) != TRUTH_KEYS:
+            raise fail(f"phase {i}: truth keys must be {sorted(TRUTH_KEYS)}", '"truth"', i)
+        if truth["box_type"] not in (1, 2) or truth["position"] not in ("L", "R") or \
+                truth["next"] not in ("bubble", "wrap"):
+            raise fail(f"phase {i}: bad truth {truth}", '"truth"', i)
+        try:
+            start, end, event = (float(ph[k]) for k in ("start_s", "end_s", "event_s"))
+        except (TypeError, ValueError):
+            raise fail(f"phase {i}: times must be numbers", '"kind"', i) from None
+        if abs(start - prev_event) > 1e-6:
+            raise fail(f"phase {i}: start_s {start} is not the previous event {prev_event}",
+                       '"start_s"', i)
+        if not start < event <= end:
+            raise fail(f"phase {i}: times must satisfy start_s < event_s <= end_s "
+                       f"({start}, {event}, {end})", '"start_s"', i)
+        if duration_s is not None and end > duration_s + 1e-6:
+            raise fail(f"phase {i}: end_s {end} is after the clip's end {duration_s:g}",
+                       '"end_s"', i)
+        prev_event = event
+    return ann
+
+
+def load_session(bvh_path: str | os.PathLike) -> tuple[Clip, dict]:
+    """A session's clip and its validated annotation (the ``.json`` beside the ``.bvh``).
+
+    Raises:
+        MocapError: a bad BVH or annotation (one line, naming the file and line).
+    """
+    bvh_path = Path(bvh_path)
+    js = bvh_path.with_suffix(".json")
+    clip = read_bvh(bvh_path)
+    try:
+        text = js.read_text()
+    except OSError as e:
+        raise MocapError(f"{js}:0: cannot read the annotation: {e.strerror}") from None
+    try:
+        ann = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MocapError(f"{js}:{e.lineno}: invalid JSON: {e.msg}") from None
+    return clip, validate_annotation(ann, str(js), text, clip.duration_s, clip.fps)
