@@ -45,14 +45,19 @@ class Layout:
     yumi_body_height: float = 0.10  # yumi_body origin above the table top (URDF world_joint)
 
     # Bins on the table, bin k (k = 1, 2) holds items for box type k. Bin 1 is on YuMi's right.
-    bin_centers: tuple[tuple[float, float], tuple[float, float]] = ((0.33, -0.30), (0.33, 0.30))
-    bin_half_size: Vec3 = (0.07, 0.07, 0.04)
+    # The bins are long along y so that three items stand in a row with room between them and
+    # beside the end ones for a gripper (item2 is 50 mm long; the grippers close along x);
+    # centred at |y| = 0.35 to clear box 2 at its position (IK-checked reach, hrc_sim.robot).
+    bin_centers: tuple[tuple[float, float], tuple[float, float]] = ((0.33, -0.35), (0.33, 0.35))
+    bin_half_size: Vec3 = (0.07, 0.11, 0.04)
     bin_wall: float = 0.006
     items_per_bin: int = 3
 
-    # Box positions on the table, in front of the robot.
+    # Box positions on the table, in front of the robot. Each arm serves its own bin and both
+    # positions; the mink IK reaches into a box at the far position only up to x = 0.44 at
+    # |y| = 0.12 (arm stretched), so the positions sit at x = 0.40 (margin for the jitter).
     box_positions: dict[str, tuple[float, float]] = field(
-        default_factory=lambda: {"L": (0.47, 0.13), "R": (0.47, -0.13)}
+        default_factory=lambda: {"L": (0.40, 0.11), "R": (0.40, -0.11)}
     )
     scanner_offset: Vec3 = (0.16, 0.0, 0.03)  # scanner site relative to a box position
 

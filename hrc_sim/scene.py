@@ -202,7 +202,7 @@ def _mid(points: tuple[tuple[float, float], ...]) -> tuple[float, float]:
 def _item_grid(lay: Layout, k: int) -> list[tuple[float, float]]:
     """Item offsets from the bin centre, spread along the bin's y axis."""
     n = lay.items_per_bin
-    span = lay.bin_half_size[1] - lay.bin_wall - 0.03
+    span = lay.bin_half_size[1] - lay.bin_wall - 0.045  # room beside the end items for a gripper
     ys = np.linspace(-span, span, n) if n > 1 else np.zeros(1)
     return [(0.0, float(y)) for y in ys]
 

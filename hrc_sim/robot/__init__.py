@@ -1,0 +1,1 @@
+"""YuMi robot skills (see the submodules)."""

@@ -1,0 +1,15 @@
+"""The robot skills' exception classes: one per failure kind, all ``ValueError`` subclasses."""
+
+from __future__ import annotations
+
+
+class RobotError(ValueError):
+    """Base class of the robot skills' errors."""
+
+
+class IKUnreachable(RobotError):
+    """The IK could not bring a TCP to a waypoint within tolerance (out of reach or blocked)."""
+
+
+class UnknownSkill(RobotError):
+    """A skill variant name that :mod:`hrc_sim.timing` does not define."""
