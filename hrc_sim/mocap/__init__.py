@@ -1,12 +1,28 @@
 """Human motion: skeletons, clips, BVH files and synthetic packaging sessions.
 
-Public API (see each module): :class:`Skeleton`, :data:`ROKOKO21`, :class:`Clip`,
-:func:`keypoints`, :func:`read_bvh`, :func:`write_bvh`, :class:`MocapError`, the keypoint
-mappings, and the generator / data-set entry points.
+- :mod:`~hrc_sim.mocap.skeleton`: :class:`Skeleton`, :data:`ROKOKO21`, keypoint mappings,
+  :class:`MocapError`;
+- :mod:`~hrc_sim.mocap.clip`: :class:`Clip` (forward kinematics), :func:`keypoints`;
+- :mod:`~hrc_sim.mocap.bvh`: :func:`read_bvh`, :func:`write_bvh` (axes and units documented);
+- :mod:`~hrc_sim.mocap.generator`: :class:`GeneratorConfig`, :func:`generate_session`,
+  :func:`generate_sessions` (the annotation schema is documented there);
+- :mod:`~hrc_sim.mocap.dataset`: :func:`default_dataset`, :func:`load_session`,
+  :func:`session_files`;
+- :mod:`~hrc_sim.mocap.partners`: the eight partner styles and :func:`partners_for_split`;
+- :mod:`~hrc_sim.mocap.metrics`: realism figures (walking speed, foot skate, joint speeds).
 """
 
 from hrc_sim.mocap.bvh import read_bvh, write_bvh
 from hrc_sim.mocap.clip import Clip, keypoints
+from hrc_sim.mocap.dataset import default_dataset, load_session, session_files
+from hrc_sim.mocap.generator import (
+    GeneratorConfig,
+    Session,
+    generate_session,
+    generate_sessions,
+    write_session,
+)
+from hrc_sim.mocap.partners import PARTNERS, PartnerStyle, partners_for_split
 from hrc_sim.mocap.skeleton import (
     CC_MAPPING,
     CMU_MAPPING,
@@ -20,6 +36,9 @@ from hrc_sim.mocap.skeleton import (
 )
 
 __all__ = [
-    "CC_MAPPING", "CMU_MAPPING", "CMU_MAX_MAPPING", "KEYPOINTS", "ROKOKO21", "ROKOKO21_MAPPING",
-    "Clip", "MocapError", "Skeleton", "keypoints", "mapping_for", "read_bvh", "write_bvh",
+    "CC_MAPPING", "CMU_MAPPING", "CMU_MAX_MAPPING", "KEYPOINTS", "PARTNERS", "ROKOKO21",
+    "ROKOKO21_MAPPING", "Clip", "GeneratorConfig", "MocapError", "PartnerStyle", "Session",
+    "Skeleton", "default_dataset", "generate_session", "generate_sessions", "keypoints",
+    "load_session", "mapping_for", "partners_for_split", "read_bvh", "session_files",
+    "write_bvh", "write_session",
 ]

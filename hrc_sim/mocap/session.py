@@ -423,7 +423,7 @@ class PackagingPlan:
                 1.0, float(np.linalg.norm(d)) / 1.5)
             pre_goal = goal - APPROACH * f_goal
             room = float(np.linalg.norm(pre_goal - via))
-            if room > 0.25:
+            if room > 0.1:
                 route.append(via)
             if self.rng.random() < self.k.hesitation_prob * self.st.hesitation:
                 if wrong is not None and room > 0.5 and self.rng.random() < 1 / 3:
