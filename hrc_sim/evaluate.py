@@ -93,15 +93,19 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     from envs.packaging import PackagingEnv
     from envs.policies import POLICIES
 
-    reward = args.reward
+    reward, run = args.reward, None
     if args.checkpoint is not None:
-        from hrc_sim.learner_policy import load_learner_policy
-
-        policy, name, reward = load_learner_policy(args.checkpoint, args.reward)
-    else:
-        policy, name = POLICIES[args.policy], args.policy
+        run = args.checkpoint if args.checkpoint.is_dir() else args.checkpoint.parent
+        if not (run / "checkpoint.pt").is_file() or not (run / "vae.pt").is_file():
+            raise ValueError(f"{run}: not a training run (needs checkpoint.pt and vae.pt)")
     env = PackagingEnv(reward=reward, split=args.split,
                        data=str(args.data) if args.data else None, mode="fast")
+    if run is not None:
+        from hrc_sim.pipeline import LearnerPolicy
+
+        policy, name = LearnerPolicy(run, env), f"learner:{run}"
+    else:
+        policy, name = POLICIES[args.policy], args.policy
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
     if args.mode == "physics":
         from envs.physics import evaluate_physics

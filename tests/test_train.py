@@ -1,0 +1,112 @@
+"""Tiny real training runs of ``python -m hrc_sim.train`` and evaluation of the result."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+import agents
+from hrc_sim.train import TrainConfig, main, train
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def sessions(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sessions")
+    res = subprocess.run([sys.executable, "-m", "hrc_sim.mocap", "generate", "--sessions", "8",
+                          "--seed", "3", "--out", str(out)], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def _cfg(sessions: Path, out: Path, **over) -> TrainConfig:
+    base = dict(out=out, data=sessions, reward="fixed", iterations=3, updates_per_iteration=4,
+                batch_size=32, episodes_per_iteration=8, vae_epochs=1, vae_windows=300,
+                latent_dim=4, lstm_hidden=8, curve_episodes=20, threads=1, progress=False)
+    base.update(over)
+    return TrainConfig(**base)
+
+
+def _strip(m: dict) -> dict:
+    return {k: v for k, v in m.items() if k != "wall_s"}
+
+
+def test_tiny_run_writes_every_output_and_is_deterministic(sessions, tmp_path):
+    m1 = train(_cfg(sessions, tmp_path / "a"))
+    run = tmp_path / "a"
+    for name in ("config.json", "metrics.json", "vae.pt", "checkpoint.pt", "learning_curve.png"):
+        assert (run / name).is_file(), name
+    assert list((run / "tensorboard").glob("events.out.tfevents.*"))
+    saved = json.loads((run / "metrics.json").read_text())
+    for key in ("heldout_mean_reward_s", "heldout_ci95_s", "oracle_mean_reward_s",
+                "random_mean_reward_s", "reactive_mean_reward_s", "curve", "wall_s"):
+        assert key in saved, key
+    assert [p["iteration"] for p in saved["curve"]] == [1, 2, 3]
+    assert saved["curve"][0]["epsilon"] == 1.0 and saved["reactive_mean_reward_s"] == 0.0
+    assert saved["oracle_mean_reward_s"] > 1.0 > saved["random_mean_reward_s"]
+    assert json.loads((run / "config.json").read_text())["latent_dim"] == 4
+    m2 = train(_cfg(sessions, tmp_path / "b"))
+    assert _strip(m1) == _strip(m2)
+    m3 = train(_cfg(sessions, tmp_path / "c", seed=1))
+    assert _strip(m3)["curve"] != _strip(m1)["curve"]
+
+
+def test_resume_after_a_stop_continues_from_the_last_iteration(sessions, tmp_path, monkeypatch):
+    full = train(_cfg(sessions, tmp_path / "full"))
+    real = agents.save_checkpoint
+    calls = {"n": 0}
+
+    def stop_after_first(obj, path):
+        real(obj, path)
+        calls["n"] += 1
+        if obj.get("kind") == "TrainRun" and obj["iteration"] == 1:
+            raise KeyboardInterrupt("stopped after iteration 1")
+
+    monkeypatch.setattr(agents, "save_checkpoint", stop_after_first)
+    with pytest.raises(KeyboardInterrupt):
+        train(_cfg(sessions, tmp_path / "cut"))
+    monkeypatch.setattr(agents, "save_checkpoint", real)
+    assert not (tmp_path / "cut" / "metrics.json").exists()
+    resumed = train(_cfg(sessions, tmp_path / "cut", resume=True))
+    assert _strip(resumed) == _strip(full)
+
+
+def test_cli_refuses_bad_runs_in_one_line(sessions, tmp_path, capsys):
+    assert main(["--data", str(sessions), "--out", str(tmp_path / "r"), "--resume",
+                 "--no-progress"]) == 1
+    assert "nothing to resume" in capsys.readouterr().err
+    assert main(["--data", str(sessions), "--iterations", "0", "--out",
+                 str(tmp_path / "r")]) == 1
+    assert "--iterations must be >= 1" in capsys.readouterr().err
+    run = tmp_path / "bad"
+    train(_cfg(sessions, run, iterations=1))
+    (run / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    cfg = _cfg(sessions, run, iterations=1, resume=True)
+    with pytest.raises(agents.CheckpointError, match="checkpoint.pt: not a readable checkpoint"):
+        train(cfg)
+
+
+def test_evaluate_cli_on_a_checkpoint_matches_the_run(sessions, tmp_path):
+    run = tmp_path / "run"
+    metrics = train(_cfg(sessions, run))
+    out = tmp_path / "eval.json"
+    res = subprocess.run([sys.executable, "-m", "hrc_sim.evaluate", "--checkpoint", str(run),
+                          "--split", "test", "--reward", "fixed", "--data", str(sessions),
+                          "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    ev = json.loads(out.read_text())
+    assert ev["episodes"] == metrics["heldout_episodes"]
+    assert ev["mean_reward_s"] == pytest.approx(metrics["heldout_mean_reward_s"], abs=1e-6)
+    for policy, expected in (("reactive", 0.0), ("oracle", metrics["oracle_mean_reward_s"])):
+        res = subprocess.run([sys.executable, "-m", "hrc_sim.evaluate", "--policy", policy,
+                              "--reward", "fixed", "--data", str(sessions), "--out", str(out)],
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0, res.stderr
+        assert json.loads(out.read_text())["mean_reward_s"] == pytest.approx(expected)
