@@ -50,10 +50,11 @@ def figures(kps: list[tuple[np.ndarray, float]]) -> dict[str, float]:
         share.append(fs["contact_share"])
         walk = walking_frames(kp, fps)
         if walk.sum() > fps:
-            w = kp[walk]
-            speeds.append(joint_speed_percentiles(w, fps))
-            wrist.append(joint_speed_percentiles(w, fps, joints=("l_hand", "r_hand")))
-            ankle.append(joint_speed_percentiles(w, fps, joints=("l_foot", "r_foot")))
+            speeds.append(joint_speed_percentiles(kp, fps, frames=walk))
+            wrist.append(joint_speed_percentiles(kp, fps, joints=("l_hand", "r_hand"),
+                                                 frames=walk))
+            ankle.append(joint_speed_percentiles(kp, fps, joints=("l_foot", "r_foot"),
+                                                 frames=walk))
     out = {"bouts": len(bouts), "bout_speed_min": min(bouts, default=np.nan),
            "bout_speed_median": float(np.median(bouts)) if bouts else np.nan,
            "bout_speed_max": max(bouts, default=np.nan), "skate_cm_s": 100 * float(np.mean(skate)),

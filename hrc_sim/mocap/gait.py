@@ -1,8 +1,8 @@
 """Locomotion building blocks: smooth paths, speed profiles, footstep schedules, foot tracks.
 
 The gait model: a continuous gait phase ``phi`` counts steps; during step k (``floor(phi) = k``)
-foot ``k % 2`` (0 = left, 1 = right) swings while ``phi`` runs from k + 0.1 to k + 0.9, so both
-feet are on the ground for 20 % of each step. A foot lands where the pelvis will be at its
+foot ``k % 2`` (0 = left, 1 = right) swings while ``phi`` runs from k + 0.07 to k + 0.93, so both
+feet are on the ground for 14 % of each step. A foot lands where the pelvis will be at its
 mid-stance (half a step later) plus half the step width to its side, and stays there, exactly,
 until it lifts again: the stance foot is planted by construction. Cadence rises with speed.
 """
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SWING_START, SWING_END = 0.1, 0.9
+SWING_START, SWING_END = 0.07, 0.93
 
 
 def min_jerk(u: np.ndarray) -> np.ndarray:
@@ -24,7 +24,7 @@ def min_jerk(u: np.ndarray) -> np.ndarray:
     return u**3 * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
-def swing_progress(u: np.ndarray, start: float = 0.12, end: float = 0.94, ramp: float = 0.25
+def swing_progress(u: np.ndarray, start: float = 0.1, end: float = 0.96, ramp: float = 0.25
                    ) -> np.ndarray:
     """Horizontal progress 0 -> 1 of a swinging foot over swing time u in [0, 1].
 
@@ -181,7 +181,7 @@ def gait_phase(speed: np.ndarray, fps: float, cadence: float, v_cruise: float,
 
 
 def schedule_steps(phi: np.ndarray, first_foot: int, foothold: Callable) -> list[Step]:
-    """Steps of one walk: step k swings foot (first_foot + k) % 2 between phi = k+0.1 and k+0.9.
+    """Steps of one walk: step k swings foot (first_foot + k) % 2 between phi = k+0.07 and k+0.93.
 
     ``foothold(k, phi_mid, foot) -> (pos (2,), yaw)`` gives the landing point of step k, for a
     foot whose mid-stance falls at gait phase ``phi_mid`` (clipped to the walk's end).

@@ -58,8 +58,14 @@ def walking_bouts(kp: np.ndarray, fps: float, min_s: float = 1.0, v_min: float =
 
 
 def joint_speed_percentiles(kp: np.ndarray, fps: float, q: tuple[float, ...] = (50, 95, 99),
-                            joints: tuple[str, ...] = KEYPOINTS) -> dict[str, float]:
-    """Percentiles of joint speed (m/s) over frames and the given keypoints."""
+                            joints: tuple[str, ...] = KEYPOINTS,
+                            frames: np.ndarray | None = None) -> dict[str, float]:
+    """Percentiles of joint speed (m/s) over frames and the given keypoints.
+
+    Speeds are differentiated over the whole clip and then restricted to ``frames`` (a boolean
+    mask or indices), so gaps between selected frames never count as motion.
+    """
     idx = [KEYPOINTS.index(j) for j in joints]
-    v = np.linalg.norm(_velocity(kp[:, idx], fps), axis=2).ravel()
+    v = np.linalg.norm(_velocity(kp[:, idx], fps), axis=2)
+    v = (v if frames is None else v[frames]).ravel()
     return {f"p{int(x)}": float(np.percentile(v, x)) for x in q}
