@@ -7,7 +7,10 @@ sorted partner ids' last quarter (at least one) is the test split.
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -67,9 +70,51 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
     for f in files:
         if partners[f] not in wanted:
             continue
-        clip, ann = load_session(f)
-        frames = clip.positions().astype(np.float32)
-        out.append(Session(f.stem, partners[f], float(clip.fps), frames, list(ann["phases"])))
+        frames, fps, phases = _cached_frames(f, load_session)
+        out.append(Session(f.stem, partners[f], fps, frames, phases))
     if not out:
         raise DataError(f"{folder}: no session of the {split!r} split")
     return out
+
+
+def frames_cache_dir() -> Path:
+    """Where suit frames parsed from BVH are cached (``$HRC_SIM_CACHE/frames``)."""
+    from hrc_sim.mocap.dataset import cache_root
+
+    return cache_root() / "frames"
+
+
+def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dict]]:
+    """World joint positions (T, J, 3) float32, fps and phases of a session.
+
+    Parsing a BVH and its forward kinematics cost about a second per session, so the result is
+    cached under a hash of the BVH's and the annotation's bytes (a changed file is re-read).
+    The annotation is validated against the clip on the first read.
+    """
+    from hrc_sim.mocap.dataset import validate_annotation
+
+    ann_path = bvh.with_suffix(".json")
+    ann_text = ann_path.read_text()
+    digest = hashlib.blake2b(bvh.read_bytes(), digest_size=16)
+    digest.update(ann_text.encode())
+    cached = frames_cache_dir() / f"{digest.hexdigest()}.npz"
+    if cached.is_file():
+        try:
+            with np.load(cached) as z:
+                frames, fps = z["frames"], float(z["fps"])
+            ann = validate_annotation(json.loads(ann_text), str(ann_path), ann_text,
+                                      frames.shape[0] / fps, fps)
+            return frames, fps, list(ann["phases"])
+        except (OSError, KeyError, ValueError):
+            cached.unlink(missing_ok=True)  # a damaged cache entry: read the BVH again
+    clip, ann = load_session(bvh)
+    frames = clip.positions().astype(np.float32)
+    cached.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=cached.parent, suffix=".npz")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, frames=frames, fps=np.float64(clip.fps))
+        os.replace(tmp, cached)
+    except OSError:
+        Path(tmp).unlink(missing_ok=True)
+    return frames, float(clip.fps), list(ann["phases"])
