@@ -47,8 +47,9 @@ class Layout:
     # Bins on the table, bin k (k = 1, 2) holds items for box type k. Bin 1 is on YuMi's right.
     # The bins are long along y so that three items stand in a row with room between them and
     # beside the end ones for a gripper (item2 is 50 mm long; the grippers close along x);
-    # centred at |y| = 0.35 to clear box 2 at its position (IK-checked reach, hrc_sim.robot).
-    bin_centers: tuple[tuple[float, float], tuple[float, float]] = ((0.33, -0.35), (0.33, 0.35))
+    # centred at |y| = 0.36 so that a gripper pinching the rim of box 2 (up to 1 cm off its
+    # position) clears the bin wall, yet the far items stay in reach (IK-checked, hrc_sim.robot).
+    bin_centers: tuple[tuple[float, float], tuple[float, float]] = ((0.33, -0.36), (0.33, 0.36))
     bin_half_size: Vec3 = (0.07, 0.11, 0.04)
     bin_wall: float = 0.006
     items_per_bin: int = 3

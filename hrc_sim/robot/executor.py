@@ -18,7 +18,7 @@ all times are simulated time (``data.time``). The executor records the largest r
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable
 
 import mujoco
 import numpy as np
@@ -32,23 +32,56 @@ from assets.yumi import (
     SIDES,
     TCP_SITES,
 )
-from hrc_sim.robot.planner import ARM_ORDER, HOME, SIDE_SLICE, VMAX, Goal, TcpTarget, step_times
+from hrc_sim.robot.planner import ARM_ORDER, SIDE_SLICE, VMAX, step_times
 
-SETTLE_POS_TOL = 0.002  # m, TCP distance to its goal at which an arm has arrived
-SETTLE_JOINT_TOL = 0.01  # rad, joint distance to home at which an arm has arrived
+SETTLE_JOINT_TOL = 0.005  # rad: every joint this close to its planned end: the arm has arrived
 SETTLE_SPEED = 0.05  # rad/s, every arm joint slower than this: the arm has stopped
 CHECK_EVERY = 5  # physics steps between checks of the (costlier) end conditions
+ACCEL_LIMITS = 8.0 * VMAX  # rad/s^2: the reference reaches an axis' top speed in 0.125 s at best
+
+
+def rate_profile(path: np.ndarray, speed: float, ramp_s: float, smooth_s: float,
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Path-parameter rates at the path's points: as fast as ``speed`` allows, slower at corners.
+
+    The path parameter ``s`` is the path's own lower-bound time, so ``ds/dt = 1`` drives the
+    slowest joint of every step at its axis speed limit. At a corner the joint velocities change
+    by ``ds/dt * du`` (``u = dq/ds`` of the two steps); spread over the smoothing window that
+    must stay within ``ACCEL_LIMITS``, which caps ``ds/dt`` there. A forward and a backward pass
+    then limit the rate's change to ``speed / ramp_s`` per unit of time (zero at both ends).
+
+    Returns:
+        ``(s_pts, rates)``: the parameter at each path point and the rate there, each (n,).
+    """
+    times = step_times(path)
+    s_pts = np.concatenate([[0.0], np.cumsum(times)])
+    n = len(s_pts)
+    cap = np.full(n, speed)
+    moving = times > 1e-12
+    u = np.zeros_like(np.diff(path, axis=0))
+    u[moving] = np.diff(path, axis=0)[moving] / times[moving, None]
+    du = np.abs(np.diff(u, axis=0))  # (n - 2, 14) at the inner points
+    with np.errstate(divide="ignore"):
+        corner = np.min(ACCEL_LIMITS * max(smooth_s, 1e-3) / np.maximum(du, 1e-12), axis=1)
+    cap[1:-1] = np.minimum(cap[1:-1], corner)
+    cap[0] = cap[-1] = 0.0
+    accel = speed / ramp_s
+    rate = cap.copy()
+    for i in range(1, n):  # forward: accelerate at most ``accel``
+        rate[i] = min(rate[i], np.sqrt(rate[i - 1] ** 2 + 2.0 * accel * times[i - 1]))
+    for i in range(n - 2, -1, -1):  # backward: brake at most ``accel``
+        rate[i] = min(rate[i], np.sqrt(rate[i + 1] ** 2 + 2.0 * accel * times[i]))
+    return s_pts, rate
 
 
 def time_scale(path: np.ndarray, speed: float, ramp_s: float, dt: float,
                smooth_s: float = 0.06) -> tuple[np.ndarray, np.ndarray]:
     """Reference positions and velocities at every physics step along ``path``.
 
-    The path parameter follows a trapezoidal rate profile; the resulting joint reference is then
-    averaged over a sliding window of ``smooth_s``, which rounds the path's corners (where the
-    IK's limiting joint changes from one step to the next) into bounded accelerations. An
-    average never exceeds the largest speed it averages, so the reference stays within
-    ``speed`` times the axis limits.
+    The path parameter follows :func:`rate_profile` (constant acceleration between path points);
+    the resulting joint reference is then averaged over a sliding window of ``smooth_s``, which
+    rounds the remaining corners. An average never exceeds the largest speed it averages, so the
+    reference stays within ``speed`` times the axis limits.
 
     Args:
         path: (n, 14) arm joint path.
@@ -60,25 +93,19 @@ def time_scale(path: np.ndarray, speed: float, ramp_s: float, dt: float,
     Returns:
         ``(q_ref, qd_ref)``, each (steps, 14); empty when the path does not move.
     """
-    s_pts = np.concatenate([[0.0], np.cumsum(step_times(path))])
-    total = s_pts[-1]
-    if total <= 1e-9:
+    s_pts, rate = rate_profile(path, speed, ramp_s, smooth_s)
+    if s_pts[-1] <= 1e-9:
         return np.zeros((0, path.shape[1])), np.zeros((0, path.shape[1]))
-    accel = speed / ramp_s
-    if total < speed * ramp_s:  # never reaches the peak: triangular profile
-        t_acc = np.sqrt(total / accel)
-        peak = accel * t_acc
-        t_end = 2.0 * t_acc
-    else:
-        t_acc, peak = ramp_s, speed
-        t_end = total / speed + ramp_s
-    t = np.arange(1, int(np.ceil(t_end / dt)) + 1) * dt
-    t = np.minimum(t, t_end)
-    s = np.where(
-        t < t_acc, 0.5 * accel * t**2,
-        np.where(t < t_end - t_acc, 0.5 * accel * t_acc**2 + peak * (t - t_acc),
-                 total - 0.5 * accel * np.maximum(t_end - t, 0.0) ** 2))
-    s = np.clip(s, 0.0, total)
+    ds = np.diff(s_pts)
+    seg_t = np.where(ds > 0, 2.0 * ds / np.maximum(rate[:-1] + rate[1:], 1e-12), 0.0)
+    t_pts = np.concatenate([[0.0], np.cumsum(seg_t)])
+    t = np.arange(1, int(np.ceil(t_pts[-1] / dt)) + 1) * dt
+    t = np.minimum(t, t_pts[-1])
+    k = np.clip(np.searchsorted(t_pts, t, side="right") - 1, 0, len(ds) - 1)
+    tau = t - t_pts[k]
+    acc = np.where(ds[k] > 0, (rate[k + 1] ** 2 - rate[k] ** 2) / (2.0 * np.maximum(ds[k], 1e-12)),
+                   0.0)
+    s = np.clip(s_pts[k] + rate[k] * tau + 0.5 * acc * tau**2, s_pts[k], s_pts[k + 1])
     q_ref = np.stack([np.interp(s, s_pts, path[:, j]) for j in range(path.shape[1])], axis=1)
     width = max(1, int(round(smooth_s / dt)))
     if width > 1:
@@ -119,6 +146,7 @@ class Executor:
         self.grip_target = {s: float(data.ctrl[self.grip_act[s]]) for s in SIDES}
         self.grip_mode = {s: "position" for s in SIDES}
         self.max_speed_ratio = 0.0
+        self._inv_vmax = 1.0 / VMAX
 
     # -- state ------------------------------------------------------------------------------
 
@@ -143,6 +171,17 @@ class Executor:
                 return False
         return True
 
+    def rests_on_other(self, geoms: np.ndarray) -> bool:
+        """One of ``geoms`` touches something that is neither a finger nor one of ``geoms``."""
+        d = self.data
+        if d.ncon == 0:
+            return False
+        pairs = d.contact.geom[: d.ncon]
+        fingers = np.concatenate([g for s in SIDES for g in self.finger_geoms[s]])
+        mine = np.isin(pairs, geoms)
+        other = np.where(mine[:, 0], pairs[:, 1], pairs[:, 0])
+        return bool(np.any((mine[:, 0] ^ mine[:, 1]) & ~np.isin(other, fingers)))
+
     def fingers_touch_anything(self, side: str) -> bool:
         """Each finger of ``side`` touches some geom outside its own gripper."""
         d = self.data
@@ -163,13 +202,15 @@ class Executor:
         """Advance physics ``n`` steps, ramping the gripper setpoints and tracking speed."""
         m, d = self.model, self.data
         rate = GRIPPER_MAX_SPEED * self.dt
+        ctrl, qvel, dadr, inv_vmax = d.ctrl, d.qvel, self.dadr, self._inv_vmax
+        grips = [(self.grip_act[s], self.grip_target[s]) for s in SIDES]
         for _ in range(n):
-            for s in SIDES:
-                a = self.grip_act[s]
-                target = self.grip_target[s]
-                d.ctrl[a] += np.clip(target - d.ctrl[a], -rate, rate)
+            for a, target in grips:
+                c = ctrl[a]
+                if c != target:
+                    ctrl[a] = c + min(max(target - c, -rate), rate)
             mujoco.mj_step(m, d)
-            ratio = float(np.max(np.abs(d.qvel[self.dadr]) / VMAX))
+            ratio = float((np.abs(qvel[dadr]) * inv_vmax).max())
             if ratio > self.max_speed_ratio:
                 self.max_speed_ratio = ratio
 
@@ -194,27 +235,22 @@ class Executor:
         else:
             d.ctrl[self.arm_act] = path[-1]
 
-    def settle(self, goals: Mapping[str, Goal], home: np.ndarray, timeout: float = 1.5) -> bool:
-        """Step until every arm in ``goals`` is at its goal and slow; False on timeout."""
+    def settle(self, end: np.ndarray, sides: Iterable[str], timeout: float = 1.5,
+               supported: Callable[[], bool] | None = None) -> bool:
+        """Step until the arms ``sides`` have stopped at the planned configuration ``end``
+        (14,), or, when placing something, stopped once ``supported()`` says it rests on its
+        support; False on timeout."""
         d = self.data
-        sides = list(goals)
-        dofs = np.concatenate([self.dadr[SIDE_SLICE[s]] for s in sides])
+        idx = np.concatenate([np.arange(14)[SIDE_SLICE[s]] for s in sides])
         t_end = d.time + timeout
         while True:
-            if np.max(np.abs(d.qvel[dofs])) < SETTLE_SPEED and all(
-                    self._arrived(s, g, home) for s, g in goals.items()):
+            if np.max(np.abs(d.qvel[self.dadr[idx]])) < SETTLE_SPEED and (
+                    np.max(np.abs(d.qpos[self.qadr[idx]] - end[idx])) < SETTLE_JOINT_TOL
+                    or (supported is not None and supported())):
                 return True
             if d.time >= t_end:
                 return False
             self.step(CHECK_EVERY)
-
-    def _arrived(self, side: str, goal: Goal, home: np.ndarray) -> bool:
-        if goal == HOME:
-            sl = SIDE_SLICE[side]
-            return bool(np.max(np.abs(self.data.qpos[self.qadr[sl]] - home[sl])) < SETTLE_JOINT_TOL)
-        assert isinstance(goal, TcpTarget)
-        err = np.linalg.norm(self.data.site_xpos[self.tcp[side]] - np.asarray(goal.pos))
-        return bool(err < SETTLE_POS_TOL)
 
     def grip(self, sides: Iterable[str], timeout: float = 1.5) -> bool:
         """Close ``sides``' grippers at the gripper speed until both fingers of each touch

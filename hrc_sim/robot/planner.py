@@ -69,6 +69,9 @@ home pose's own branch cannot reach the far position. Found by a seeded random-r
 in this scene; the left arm uses its mirror image (``MIRROR_SIGNS``). Joint-space moves solve
 their goal from here, and the low-cost posture task pulls toward it."""
 
+BOX_MARGIN = 0.015  # m: the arms keep this far from box walls (a box stands up to 1 cm off)
+WALL_PAD = 0.03  # m: box walls are planned this much taller: a fast arm sags below its plan
+
 HOME = "home"
 """A waypoint target that means "this arm's home posture" (joint space, not a TCP pose)."""
 
@@ -218,6 +221,11 @@ class Planner:
                                                                          "scanner_base"))]
         fixed += _colliding_geoms(m, {m.body("yumi_body").id})
         boxes = [g for g in range(m.ngeom) if m.geom(g).name.startswith("box")]
+        for g in boxes:  # the planner sees the box walls taller than they are (see WALL_PAD)
+            if "_wall_" in m.geom(g).name:
+                m.geom_size[g, 2] += WALL_PAD / 2
+                m.geom_pos[g, 2] += WALL_PAD / 2
+                m.geom_rbound[g] += WALL_PAD
         self.arm_geoms = arms
         pairs = [(arms["r"], arms["l"]), (arms["r"], fixed), (arms["l"], fixed)]
         for s in SIDES:  # the wrist can fold the hand onto the forearm
@@ -230,8 +238,12 @@ class Planner:
             mink.VelocityLimit(m, {j: VELOCITY_LIMITS[j] for j in ARM_ORDER}),
             mink.CollisionAvoidanceLimit(m, pairs, **common),
         ]
+        # The box stands wherever the person put it (the skills plan on its nominal pose and
+        # bend the plan to the real one): keep a margin that covers that jitter.
         self._limit_boxes = mink.CollisionAvoidanceLimit(
-            m, [(arms["r"], boxes), (arms["l"], boxes)], **common)
+            m, [(arms["r"], boxes), (arms["l"], boxes)],
+            minimum_distance_from_collisions=BOX_MARGIN,
+            collision_detection_distance=BOX_MARGIN + 0.03)
 
     # -- the static world -------------------------------------------------------------------
 
@@ -293,7 +305,8 @@ class Planner:
             if isinstance(goal, TcpTarget) and joint:
                 seed = start.copy()
                 seed[SIDE_SLICE[side]] = self.work[SIDE_SLICE[side]]
-                q_goal = self._integrate(seed, {side: goal}, {}, avoid_boxes, name)
+                # only the goal configuration matters here, not the way from the seed to it
+                q_goal = self._integrate(seed, {side: goal}, {}, False, name)
                 joints[side] = q_goal[-1][SIDE_SLICE[side]]
         path = self._integrate(start, frames, joints, avoid_boxes, name)
         pos_err, ori_err = self._errors(path[-1], goals)
@@ -382,9 +395,10 @@ class Planner:
         limits = [self._limits_base[2]] + ([self._limit_boxes] if avoid_boxes else [])
         fromto = np.zeros(6)
         for lim in limits:
+            near = lim.minimum_distance_from_collisions + 1e-3
             for g1, g2 in lim.geom_id_pairs:
-                dist = mujoco.mj_geomDistance(m, d, g1, g2, 0.01, fromto)
-                if dist < lim.minimum_distance_from_collisions + 1e-3:
+                dist = mujoco.mj_geomDistance(m, d, g1, g2, near + 0.01, fromto)
+                if dist < near:
                     names = [m.geom(g).name or m.body(m.geom_bodyid[g]).name for g in (g1, g2)]
                     if any(n for n in names):
                         found.append(" vs ".join(names))

@@ -49,8 +49,9 @@ DROP_CLEARANCE = 0.005  # m: an item is let go this far above the floor it is pu
 PRESHAPE_MARGIN = 0.008  # m per finger: the jaw opens this much wider than what it grasps
 RELEASE_OPENING = 0.008  # m per finger: how far the fingers open to let go
 RIM_DEPTH = 0.022  # m: fingertips this far below the box rim when pinching a wall
-HOVER_CLEARANCE = 0.03  # m: a held item's bottom this far above the tallest box when hovering
-RELEASE_OFFSET = 0.02  # m: release point this far from the box centre toward the robot and arm
+HOVER_CLEARANCE = 0.05  # m: a held item's bottom this far above the tallest box when hovering
+RELEASE_OFFSET = (0.01, 0.02)  # m: release point this far from the box centre toward the robot
+# (x) and toward the arm's side (y): shorter reach, and the gripper stays clear of the walls
 GRASP_YAWS = (0.0, math.pi)  # candidate jaw yaws for item grasps (the nominal plan picks one)
 RIM_YAWS = (math.pi / 2, -math.pi / 2)
 SETTLE_BEFORE_TRIAL_S = 0.05
@@ -304,8 +305,8 @@ class SkillWorld:
             assert ctx.box_k is not None and ctx.box_pose is not None
             bt = lay.box_types[ctx.box_k - 1]
             b = ctx.box_pose
-            toward_arm = -RELEASE_OFFSET if side == "r" else RELEASE_OFFSET
-            lx, ly = -RELEASE_OFFSET, toward_arm
+            lx = -RELEASE_OFFSET[0]
+            ly = -RELEASE_OFFSET[1] if side == "r" else RELEASE_OFFSET[1]
             x = b.x + math.cos(b.yaw) * lx - math.sin(b.yaw) * ly
             y = b.y + math.sin(b.yaw) * lx + math.cos(b.yaw) * ly
             z = lay.table_top + bt.wall + DROP_CLEARANCE + grip + move.dz
@@ -344,7 +345,7 @@ class SkillWorld:
             for i, move in self._moves(script):
                 goals = self.goals(move, nominal, script)
                 seg = self.planner.plan(q, goals, joint=move.joint,
-                                        avoid_boxes=not move.holding_box,
+                                        avoid_boxes=not move.touches_box,
                                         name=f"{script.name}.{move.name}")
                 plan.segments[i] = seg
                 q = seg.end
@@ -366,7 +367,7 @@ class SkillWorld:
                 end = seg.end
                 err = (seg.pos_err_m, seg.ori_err_deg)
             else:
-                fix = self.planner.plan(seg.end, goals, avoid_boxes=not move.holding_box,
+                fix = self.planner.plan(seg.end, goals, avoid_boxes=not move.touches_box,
                                         name=f"{script.name}.{move.name}")
                 end, err = fix.end, (fix.pos_err_m, fix.ori_err_deg)
             path = _bend(seg.path, q - seg.path[0], end - seg.end)
@@ -418,9 +419,11 @@ class SkillWorld:
                 elif step.gripper == "open":
                     for s in sides:
                         ex.set_gripper(s, GRIPPER_TRAVEL)
-                ex.follow(seg.path, step.speed)
+                ex.follow(seg.path, step.speed, step.ramp)
                 lower += seg.lower_bound_s
-                if step.fine and not ex.settle(seg.goals, self.home):
+                held = box_geoms if script in (LIFT, UNLIFT) else item_geom
+                supported = (lambda g=held: ex.rests_on_other(g)) if step.place else None
+                if step.fine and not ex.settle(seg.end, list(seg.goals), supported=supported):
                     return fail(f"{step.name}: the arm did not settle at its goal")
             elif isinstance(step, Grip):
                 before = {s: ex.opening(s) for s in sides}
