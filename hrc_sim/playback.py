@@ -26,7 +26,7 @@ the weld's reaction would need a body to act on. Over the last ``place_blend_s``
 placement the carried pose is blended (minimum jerk) into the resting pose: a box to its
 position (L or R) on the table top, flat, its yaw snapped to a quarter turn; a sheet onto the
 box's floor; the tape back onto its table. The blend absorbs what the suit's hands are off the
-object (millimetres on our synthetic sessions, see ``place_error`` in :class:`Carry`) so that the
+object (see ``place_error`` in :class:`Carry`) so that the
 object arrives at rest, at zero speed, and is then handed to the physics: a box and the tape rest
 on their tables under gravity and contacts; a sheet is laid into the box and from then on
 follows the box (kinematically, without collisions: our sheet is a rigid plate wider than the
@@ -208,8 +208,8 @@ class Carry:
         pos, quat: (n, 3) and (n, 4) world pose per clip frame from the pick frame to the place
             frame (inclusive), blended into the resting pose at the end.
         box: for a sheet, the box body it is laid into.
-        place_error: distance between the hand-carried pose and the resting pose where the
-            blend starts (m): how far the suit's hands are off the object.
+        place_error: distance between the hand-carried pose (without the blend) and the resting
+            pose at the placement (m): how far the suit's hands are off the object there.
     """
 
     body: str
@@ -333,7 +333,7 @@ class CarryPlanner:
                 rrot = _quat_z(np.round(carried_yaw / (np.pi / 2)) * (np.pi / 2))
             w = _min_jerk(np.arange(1, nb + 1) / nb)
             a = slice(len(idx) - nb, len(idx))
-            err = float(np.linalg.norm(pos[-nb - 1] - rpos))
+            err = float(np.linalg.norm(pos[-1] - rpos))
             pos[a] = (1 - w)[:, None] * pos[a] + w[:, None] * rpos
             quat[a] = _nlerp(quat[a], np.broadcast_to(rrot, (nb, 4)), w)
             self.pose[body] = (np.asarray(rpos, dtype=float), np.asarray(quat[-1]))
@@ -608,25 +608,27 @@ class ScenePlayer:
         if not 0 <= f0 < f1 - 1:
             raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} for a "
                                 f"{self.clip.duration_s:.2f} s clip")
-        result = cached_retarget(bvh_path, self.clip, f0, f1, cache_dir=cache_dir)
-        self._specs: list[mujoco.MjSpec] = []  # attached specs must outlive the compile
         n_sheets = max(1, _count_bubbles(self.annotation))
         self.sheets: list[str] = []
+        # plan the carries first, on the props alone (fails fast, before the retargeting)
+        props = build_spec(SceneOptions(layout, False, lambda spec, _: self.sheets.extend(
+            _add_sheets(spec, n_sheets)))).compile()
+        planner = CarryPlanner(self.clip, self.annotation, props, self.sheets, layout, config)
+        self.carries, self.handoffs = planner.plan()
+        result = cached_retarget(bvh_path, self.clip, f0, f1, cache_dir=cache_dir)
+        self._specs: list[mujoco.MjSpec] = []  # attached specs must outlive the compile
 
         def attach(spec: mujoco.MjSpec, frame: mujoco.MjsFrame) -> None:
-            self.sheets = _add_sheets(spec, n_sheets)
+            _add_sheets(spec, n_sheets)
             self._attach_humanoid(frame, result.shape)
 
-        spec = build_spec(SceneOptions(layout, with_robot, attach))
-        self.model = spec.compile()
+        self.model = build_spec(SceneOptions(layout, with_robot, attach)).compile()
         self.data = mujoco.MjData(self.model)
         self.human = HumanPlayback(self.model, result, f0)
         self.layout = layout
         self.config = config
         self.control_dt = config.control_dt or 1.0 / fps
         self.substeps = max(1, int(round(self.control_dt / self.model.opt.timestep)))
-        planner = CarryPlanner(self.clip, self.annotation, self.model, self.sheets, layout, config)
-        self.carries, self.handoffs = planner.plan()
         self.scanner = Scanner(self.model, layout, scanner)
         self.events: list[PlaybackEvent] = []
         self.stop_s = f1 / fps - 1.0 / fps
@@ -702,6 +704,9 @@ class ScenePlayer:
                                (c.place_s is None or c.place_s >= t0) for c in self.carries)
         self._kinematics(t0)
         mujoco.mj_forward(m, d)
+        # a box that was put down before t0 was read then: the slice does not read it again
+        self.scanner.read = {b for b in ("box1", "box2")
+                             if self.mode[b] == ("rest",) and self.scanner.at(d, b) is not None}
 
     def _enter_box(self, sheet: str) -> None:
         box = self._box_of[sheet]
