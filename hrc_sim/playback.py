@@ -35,7 +35,8 @@ box, a real one crumples).
 When the person grasps and lets go (the annotation gives phases, not carry intervals):
 
 * a box of a ``box`` phase (type ``truth.box_type``) is grasped when the wrists' midpoint
-  arrives at the box in its storage (within ``grasp_eps`` of its closest approach in the phase);
+  arrives at the box in its storage (within ``grasp_eps`` of its closest approach in the phase
+  where the hands stop);
   it is put down at the phase's ``event_s`` (the annotated moment it rests at its position);
 * a sheet of a ``bubble`` phase: grasped by the wrist that comes closest to the top sheet of the
   stack, on arrival; laid into the box at ``event_s``;
@@ -181,6 +182,8 @@ class PlaybackConfig:
     Attributes:
         control_dt: seconds per control step (``None``: one clip frame).
         grasp_eps: a hand has arrived at an object once within this of its closest approach (m).
+        still_speed: a hand slower than this has stopped (the closest approach counts where it
+            stops) (m/s).
         reach_max: the closest approach must be under this, or the session is refused (m).
         place_blend_s: carried pose -> resting pose blend before a placement (s).
         lift_tol: the tape has left its table once this high above its resting pose (m).
@@ -191,6 +194,7 @@ class PlaybackConfig:
     grasp_eps: float = 0.01
     reach_max: float = 0.15
     place_blend_s: float = 0.4
+    still_speed: float = 0.05
     lift_tol: float = 0.01
     return_radius: float = 0.10
 
@@ -273,9 +277,15 @@ class _Hands:
         return self.wrist[hands[0]], self.hip_yaw
 
 
-def _arrival(d: np.ndarray, eps: float) -> tuple[int, float]:
-    """Frame (index into ``d``) where a hand arrives at its closest approach, and that distance."""
-    k = int(np.argmin(d))
+def _arrival(d: np.ndarray, speed: np.ndarray, eps: float, still: float) -> tuple[int, float]:
+    """Frame (index into ``d``) where a hand arrives to grasp or put down, and its distance there.
+
+    The hand's closest approach while it is still (``speed < still``; a reach that first heads
+    between two objects can pass closer to the chosen one than where it stops), or the closest
+    approach at all when it never stops; then back to where it first came within ``eps``.
+    """
+    still_d = np.where(speed < still, d, np.inf)
+    k = int(np.argmin(still_d)) if np.isfinite(still_d).any() else int(np.argmin(d))
     i = k
     while i > 0 and d[i - 1] <= d[k] + eps:
         i -= 1
@@ -337,14 +347,15 @@ class CarryPlanner:
             pos[a] = (1 - w)[:, None] * pos[a] + w[:, None] * rpos
             quat[a] = _nlerp(quat[a], np.broadcast_to(rrot, (nb, 4)), w)
             self.pose[body] = (np.asarray(rpos, dtype=float), np.asarray(quat[-1]))
-        return Carry(body, kind, phase, hands, i0 / self.fps, None if i1 is None else i1 / self.fps,
-                     pos, quat, box, err)
+        return Carry(body, kind, phase, hands, float(i0 / self.fps),
+                     None if i1 is None else float(i1 / self.fps), pos, quat, box, err)
 
     def _closest(self, hands: tuple[str, ...], target: np.ndarray, lo: int, hi: int, what: str,
                  phase: int) -> tuple[int, float]:
         origin, _ = self.hands.frame(hands)
         d = np.linalg.norm(origin[lo:hi + 1] - target, axis=1)
-        i, dmin = _arrival(d, self.cfg.grasp_eps)
+        i, dmin = _arrival(d, self._speed(origin)[lo:hi + 1], self.cfg.grasp_eps,
+                           self.cfg.still_speed)
         if dmin > self.cfg.reach_max:
             raise PlaybackError(
                 f"{self.src}: phase {phase}: the hands never reach {what} (closest "
@@ -397,7 +408,7 @@ class CarryPlanner:
                 rest = self.start["tape"]
                 carries.append(self._carry("tape", "tape", i, (hand,), i0, i1, rest))
                 if i1 is not None and box is not None:
-                    handoffs.append(Handoff(i1 / self.fps, (box, *in_box)))
+                    handoffs.append(Handoff(float(i1 / self.fps), (box, *in_box)))
                     for b in (box, *in_box):
                         self.pose[b] = tuple(x.copy() for x in self.start[b])
                     box, in_box = None, []
@@ -412,8 +423,12 @@ class CarryPlanner:
             return None
         a = near[0]
         b = a + (np.nonzero(d[a:] >= self.cfg.return_radius)[0][:1].tolist() or [len(d) - a])[0]
-        i, _ = _arrival(d[a:b], self.cfg.grasp_eps)
+        speed = self._speed(self.hands.wrist[hand])[lo + a:lo + b]
+        i, _ = _arrival(d[a:b], speed, self.cfg.grasp_eps, self.cfg.still_speed)
         return lo + a + i
+
+    def _speed(self, track: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(np.gradient(track, axis=0), axis=1) * self.fps
 
 
 # --- The scanner ------------------------------------------------------------------------------
@@ -700,9 +715,11 @@ class ScenePlayer:
             if c.kind == "sheet" and c.place_s is not None and c.place_s < t0 and \
                     not any(c.body in h.bodies and h.time_s < t0 for h in self.handoffs):
                 self._enter_box(c.body)
-        self.tape_lifted = any(c.kind == "tape" and c.pick_s < t0 and
-                               (c.place_s is None or c.place_s >= t0) for c in self.carries)
-        self._kinematics(t0)
+        self._kinematics(t0)  # its events are dropped: they happened before the slice
+        # a tape already off its table at t0 was picked before the slice
+        tape_z = d.qpos[self._free_adr("tape")[0] + 2]
+        self.tape_lifted = self.mode["tape"][0] == "held" and \
+            tape_z > self._tape_rest_z + self.config.lift_tol
         mujoco.mj_forward(m, d)
         # a box that was put down before t0 was read then: the slice does not read it again
         self.scanner.read = {b for b in ("box1", "box2")
