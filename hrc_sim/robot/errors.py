@@ -9,7 +9,3 @@ class RobotError(ValueError):
 
 class IKUnreachable(RobotError):
     """The IK could not bring a TCP to a waypoint within tolerance (out of reach or blocked)."""
-
-
-class UnknownSkill(RobotError):
-    """A skill variant name that :mod:`hrc_sim.timing` does not define."""

@@ -21,12 +21,12 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from assets.yumi import GRIPPER_TRAVEL, HOME_KEYFRAME, SIDES
+from assets.yumi import GRIPPER_MAX_SPEED, GRIPPER_TRAVEL, HOME_KEYFRAME, SIDES
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.robot import checks
 from hrc_sim.robot.errors import IKUnreachable
 from hrc_sim.robot.executor import Executor
-from hrc_sim.robot.planner import HOME, SIDE_SLICE, Goal, Planner, Segment, TcpTarget, step_times
+from hrc_sim.robot.planner import HOME, Goal, Planner, Segment, TcpTarget, step_times
 from hrc_sim.robot.waypoints import (
     LIFT,
     PLACE,
@@ -437,7 +437,7 @@ class SkillWorld:
                     opening = max(before.values()) + RELEASE_OPENING
                     if not ex.release(sides, opening):
                         return fail("release: the fingers did not open")
-                lower += max(abs(ex.opening(s) - before[s]) for s in sides) / _gripper_speed()
+                lower += max(abs(ex.opening(s) - before[s]) for s in sides) / GRIPPER_MAX_SPEED
             elif isinstance(step, Wait):
                 assert ctx.box_k is not None
                 if not ex.wait_until(lambda: checks.box_lifted(self.model, d, self.layout,
@@ -487,12 +487,6 @@ class SkillWorld:
         return plan.segments[max(plan.segments)].end
 
 
-def _gripper_speed() -> float:
-    from assets.yumi import GRIPPER_MAX_SPEED
-
-    return GRIPPER_MAX_SPEED
-
-
 def _same_goals(a: Mapping[str, Goal], b: Mapping[str, Goal]) -> bool:
     return a.keys() == b.keys() and all(
         (a[s] == b[s]) if not isinstance(a[s], TcpTarget) else (
@@ -511,5 +505,5 @@ def _bend(path: np.ndarray, d_start: np.ndarray, d_end: np.ndarray) -> np.ndarra
     return path + (1.0 - w) * d_start + w * d_end
 
 
-__all__ = ["ARM_FOR_ITEM", "BoxPose", "Context", "ItemPose", "SIDE_SLICE", "SkillResult",
+__all__ = ["ARM_FOR_ITEM", "BoxPose", "Context", "ItemPose", "SkillResult",
            "SkillWorld"]
