@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 
 from hrc_sim import measure
 from hrc_sim.robot import checks
+from hrc_sim.robot.episodes import EpisodeSpec, run_episode
 from hrc_sim.robot.errors import IKUnreachable
 from hrc_sim.robot.executor import time_scale
 from hrc_sim.robot.planner import VMAX, TcpTarget, step_times
@@ -82,9 +84,18 @@ def test_an_unreachable_target_raises_a_clear_error_quickly(world):
     # a skill aimed at it fails as a trial, with the IK's reason, and does not move the robot
     world.reset(None, box=(1, "R"))
     ctx = world.context(1, None, "R", box_k=1)
-    far = ctx.__class__(**{**ctx.__dict__, "box_pose": BoxPose(1.3, -0.1)})
+    far = replace(ctx, box_pose=BoxPose(1.3, -0.1))
     result = world.run(LIFT, far)
     assert not result.success and result.reason.startswith("IK:")
+
+
+def test_same_seed_same_trial(world):
+    spec = EpisodeSpec("pick_reroute_return", 2, "R", 4)
+    first = run_episode(world, spec, seed=11)
+    again = run_episode(world, spec, seed=11)
+    assert {v: r.duration_s for v, r in first.items()} == {v: r.duration_s for v, r in
+                                                             again.items()}
+    assert all(r.success for r in first.values())
 
 
 def test_reference_respects_the_speed_limits():
