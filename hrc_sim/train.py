@@ -64,6 +64,9 @@ class TrainConfig:
     """Windows drawn from the training sessions for VAE pretraining (0 = all)."""
     beta: float = 1.0
     """Weight of the KL term of the beta-VAE (paper eq. 1)."""
+    aux_weight: float = 0.0
+    """Weight of the VAE's supervised auxiliary activity-classification loss (paper Fig. 5);
+    0 = the plain unsupervised beta-VAE. Labels: see :func:`activity_label`."""
     gamma: float = 0.99
     """Discount factor of the Q-target (paper eq. 2)."""
     lr: float = 1e-3
@@ -93,6 +96,18 @@ class TrainConfig:
             raise ValueError("epsilon must satisfy 0 <= --epsilon-end <= --epsilon-start <= 1")
         if not 0 < self.gamma <= 1:
             raise ValueError(f"--gamma must lie in (0, 1], got {self.gamma}")
+        if self.aux_weight < 0:
+            raise ValueError(f"--aux-weight must be >= 0, got {self.aux_weight}")
+
+
+ACTIVITIES = ("box1_L", "box1_R", "box2_L", "box2_R", "bubble", "wrap")
+"""Activity classes of the auxiliary loss: the annotated phase, and in the box phase the box type
+and where it goes (what the person is doing; the Q-learner itself never sees these labels)."""
+
+
+def activity_label(kind: str, box_type: int, position: str) -> int:
+    """Index in :data:`ACTIVITIES` of a phase's annotated activity."""
+    return ACTIVITIES.index(f"box{box_type}_{position}" if kind == "box" else kind)
 
 
 @dataclass
@@ -195,9 +210,15 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     else:
         vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=25,
                             latent_dim=cfg.latent_dim, beta=cfg.beta)
+        labels = None
+        if cfg.aux_weight > 0:
+            labels = np.concatenate([
+                np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
+                for e, w in zip(train_eps, train_win, strict=True)])
         vae = pretrain_vae(np.concatenate(train_win), vae_cfg,
-                           VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows),
-                           seed=cfg.seed, progress=cfg.progress)
+                           VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows,
+                                          aux_weight=cfg.aux_weight),
+                           seed=cfg.seed, labels=labels, progress=cfg.progress)
         vae.save(str(vae_path))
     train_lat = encode_episodes(vae, train_win)
     test_lat = encode_episodes(vae, test_win)

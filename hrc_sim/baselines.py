@@ -1,0 +1,333 @@
+"""The supervised baselines of paper §4.3 on a trained run's latents, over a threshold grid.
+
+``python -m hrc_sim.baselines RUN [--updates U] [--methods bootstrap dropout both]`` reads a
+training run (``runs/<name>/``: config.json, vae.pt, checkpoint.pt), rebuilds its train and test
+episodes, encodes them with the run's VAE, trains the three classifiers (bootstrapping, MC
+dropout, both; :mod:`agents.supervised`) on the generator's labels, and writes
+``RUN/baselines.json``: for every method and every threshold (0.05 to 0.95) the held-out mean
+reward with its 95% interval, the wrong-action rate and the mean ``t_b`` when acting; the best
+threshold (chosen on the test partners like the paper, and, honestly, on the training partners);
+the RL learner of the same run on the same episodes, and the paired margin RL - best baseline.
+
+Our setup versus the paper's: the paper trains the classifier end to end (encoder, LSTM and
+heads). Here the classifier reads the run's *frozen* VAE latents (the same representation the
+Q-learner reads), and only the LSTM and the dense layers are trained (CPU budget). Labels: the
+right action of the phase (:func:`hrc_sim.task.correct_action`) at every decision of it.
+
+Policy: wait while the uncertainty is above the threshold, otherwise take the most probable
+proactive action (:class:`BaselinePolicy`, an episode policy ``(episode, i, rng) -> action`` for
+:func:`hrc_sim.evaluate.evaluate_episodes`, the same interface the Q-node's
+:class:`hrc_sim.pipeline.LearnerPolicy` has; for step-by-step use inside the behaviour tree,
+:class:`agents.UncertaintyPolicy` has the DRQN agent's ``reset``/``act`` interface).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents import (
+    ClassifierConfig,
+    LabelledEpisodes,
+    SupervisedPolicyNet,
+    fit_classifier,
+    predict_with_uncertainty,
+)
+from envs.episodes import Episode
+from hrc_sim.evaluate import summarize
+from hrc_sim.task import N_ACTIONS, WAIT, correct_action
+from hrc_sim.timing import write_json_atomic
+
+METHODS = ("bootstrap", "dropout", "both")
+THRESHOLDS = tuple(round(0.05 * k, 2) for k in range(1, 20))
+"""The paper's threshold range, 0.05 to 0.95 in steps of 0.05."""
+
+
+@dataclass
+class BaselineConfig:
+    """Training and evaluation settings of the supervised baselines."""
+
+    methods: tuple[str, ...] = METHODS
+    """Which of bootstrap | dropout | both to train."""
+    thresholds: tuple[float, ...] = THRESHOLDS
+    """Uncertainty thresholds to evaluate (wait while uncertainty > threshold)."""
+    n_heads: int = 5
+    """Bootstrap heads K (bootstrap and both)."""
+    dropout: float = 0.2
+    """MC-dropout rate on the last dense layer's output (dropout and both)."""
+    dense: int = 64
+    """Width of the dense layer before the heads."""
+    updates: int = 1000
+    """Adam steps of each classifier."""
+    batch_size: int = 128
+    """Labelled steps (whole episodes) per Adam step."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    n_samples: int = 20
+    """MC-dropout passes per prediction."""
+    measure: str = "entropy"
+    """Uncertainty measure (entropy | max_prob | variance; see agents.supervised)."""
+
+    def validate(self) -> None:
+        """One-line errors for settings that cannot make a baseline."""
+        bad = [m for m in self.methods if m not in METHODS]
+        if bad or not self.methods:
+            raise ValueError(f"methods must be among {', '.join(METHODS)}, got {self.methods}")
+        if not self.thresholds or not all(0 <= t <= 1 for t in self.thresholds):
+            raise ValueError(f"thresholds must lie in [0, 1], got {self.thresholds}")
+        for name in ("n_heads", "dense", "updates", "batch_size", "n_samples"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+
+
+@dataclass
+class Predictions:
+    """Per episode: action probabilities (D, A) (wait = 0) and uncertainty (D,) in [0, 1]."""
+
+    probs: list[np.ndarray] = field(default_factory=list)
+    uncertainty: list[np.ndarray] = field(default_factory=list)
+
+
+def train_baseline(method: str, latents: Sequence[np.ndarray], bts: Sequence[np.ndarray],
+                   episodes: Sequence[Episode], cfg: BaselineConfig, hidden: int,
+                   seed: int = 0) -> tuple[SupervisedPolicyNet, list[float]]:
+    """Fit one classifier on every decision of ``episodes`` labelled with the phase's right
+    action; returns the net (eval mode) and its per-update losses."""
+    latent_dim, bt_dim = latents[0].shape[1], bts[0].shape[1]
+    ccfg = ClassifierConfig.for_method(method, n_heads=cfg.n_heads, dropout=cfg.dropout,
+                                       latent_dim=latent_dim, bt_dim=bt_dim,
+                                       n_actions=N_ACTIONS, hidden=hidden, dense=cfg.dense)
+    net = SupervisedPolicyNet(ccfg, seed=seed)
+    data = LabelledEpisodes(latent_dim, bt_dim, ccfg.n_heads, np.random.default_rng(seed))
+    for lat, bt, ep in zip(latents, bts, episodes, strict=True):
+        data.add_episode(lat, bt, correct_action(ep.kind, ep.truth))
+    losses = fit_classifier(net, data, updates=cfg.updates, batch_size=cfg.batch_size,
+                            lr=cfg.lr, seed=seed)
+    return net, losses
+
+
+def predict_episodes(net: SupervisedPolicyNet, latents: Sequence[np.ndarray],
+                     bts: Sequence[np.ndarray], n_samples: int = 20, measure: str = "entropy",
+                     seed: int = 0) -> Predictions:
+    """Probabilities and uncertainty at every decision, all episodes in one padded pass.
+
+    The LSTM is causal, so padding an episode at its end leaves its own steps unchanged.
+    """
+    lengths = [len(lat) for lat in latents]
+    t_max = max(lengths)
+
+    def pad(arrs: Sequence[np.ndarray]) -> np.ndarray:
+        out = np.zeros((len(arrs), t_max, arrs[0].shape[1]), dtype=np.float32)
+        for k, a in enumerate(arrs):
+            out[k, :len(a)] = a
+        return out
+
+    gen = torch.Generator().manual_seed(seed)
+    probs, u = predict_with_uncertainty(net, pad(latents), pad(bts), n_samples=n_samples,
+                                        measure=measure, generator=gen)  # type: ignore[arg-type]
+    return Predictions([probs[k, :n] for k, n in enumerate(lengths)],
+                       [u[k, :n] for k, n in enumerate(lengths)])
+
+
+def threshold_choice(probs: np.ndarray, uncertainty: np.ndarray,
+                     threshold: float) -> tuple[int, int]:
+    """(decision index, action): the first decision whose uncertainty is <= ``threshold`` takes
+    its most probable action; never certain enough -> (D - 1, WAIT), the reactive plan."""
+    sure = np.flatnonzero(uncertainty <= threshold)
+    if sure.size:
+        return int(sure[0]), int(probs[sure[0]].argmax())
+    return len(probs) - 1, WAIT
+
+
+def score_choices(episodes: Sequence[Episode],
+                  choices: Sequence[tuple[int, int]]) -> dict[str, Any]:
+    """Mean reward (with CI and per phase), wrong-action rate and mean t_b when acting."""
+    rewards = [float(ep.rewards[i, a]) for ep, (i, a) in zip(episodes, choices, strict=True)]
+    out = summarize(rewards, [ep.kind for ep in episodes])
+    acted = [(ep, i, a) for ep, (i, a) in zip(episodes, choices, strict=True) if a != WAIT]
+    out["acting_rate"] = len(acted) / max(len(episodes), 1)
+    out["wrong_action_rate"] = (sum(a != correct_action(ep.kind, ep.truth) for ep, _, a in acted)
+                                / max(len(episodes), 1))
+    out["mean_t_b_when_acting_s"] = float(np.mean([ep.t_b[i] for ep, i, _ in acted])
+                                          if acted else 0.0)
+    out["rewards"] = rewards
+    return out
+
+
+def sweep_thresholds(pred: Predictions, episodes: Sequence[Episode],
+                     thresholds: Sequence[float]) -> list[dict[str, Any]]:
+    """:func:`score_choices` at every threshold (per-episode rewards kept for pairing)."""
+    rows = []
+    for th in thresholds:
+        choices = [threshold_choice(p, u, th) for p, u in zip(pred.probs, pred.uncertainty,
+                                                              strict=True)]
+        rows.append({"threshold": float(th), **score_choices(episodes, choices)})
+    return rows
+
+
+class BaselinePolicy:
+    """A trained baseline at one threshold as an episode policy ``(episode, i, rng) -> action``.
+
+    Predictions for all of the env's episodes are made once, on first use, by the same padded
+    pass as :func:`predict_episodes` (same seed -> the same MC-dropout samples), so
+    :func:`hrc_sim.evaluate.evaluate_episodes` reproduces :func:`sweep_thresholds`.
+    """
+
+    def __init__(self, net: SupervisedPolicyNet, threshold: float, env: Any,
+                 latents: Sequence[np.ndarray], n_samples: int = 20, measure: str = "entropy",
+                 seed: int = 0) -> None:
+        if len(latents) != len(env.episodes):
+            raise ValueError(f"latents for {len(latents)} episodes, the env has "
+                             f"{len(env.episodes)}")
+        self.net, self.threshold, self.env, self.latents = net, threshold, env, latents
+        self.n_samples, self.measure, self.seed = n_samples, measure, seed
+        self._choice: dict[int, tuple[int, int]] | None = None
+
+    def _prepare(self) -> dict[int, tuple[int, int]]:
+        eps = self.env.episodes
+        pred = predict_episodes(self.net, self.latents, [e.bt for e in eps], self.n_samples,
+                                self.measure, self.seed)
+        return {id(e): threshold_choice(p, u, self.threshold)
+                for e, p, u in zip(eps, pred.probs, pred.uncertainty, strict=True)}
+
+    def __call__(self, ep: Episode, i: int, rng: np.random.Generator) -> int:
+        if self._choice is None:
+            self._choice = self._prepare()
+        if id(ep) not in self._choice:
+            raise ValueError("BaselinePolicy: the episode is not one of its env's episodes")
+        at, a = self._choice[id(ep)]
+        return a if i >= at else WAIT
+
+
+def paired_margin(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
+    """Mean of a - b over the same episodes, with its 95% half-width (normal approximation)."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    ci = 1.96 * d.std(ddof=1) / np.sqrt(d.size) if d.size > 1 else 0.0
+    return {"mean_s": float(d.mean()), "ci95_s": float(ci), "episodes": int(d.size)}
+
+
+def _strip(row: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in row.items() if k != "rewards"}
+
+
+def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any, Any] | None = None,
+                  seed: int | None = None, write: bool = True) -> dict[str, Any]:
+    """Train and evaluate the baselines on a training run's latents; see the module docstring.
+
+    Args:
+        run: a run folder of :mod:`hrc_sim.train` (config.json, vae.pt, checkpoint.pt).
+        cfg: baseline settings (defaults when None).
+        envs: (train env, test env) already built for this run's data and reward (saves the
+            loading); None builds them from the run's config.json.
+        seed: seed of the classifiers and MC samples (default: the run's seed).
+        write: write ``run/baselines.json`` (atomically).
+    """
+    from agents import DRQNAgent, load_checkpoint, load_vae
+    from hrc_sim.pipeline import encode_episodes, episode_q_values, episode_windows, greedy_choice
+
+    cfg = cfg or BaselineConfig()
+    cfg.validate()
+    run = Path(run)
+    for name in ("config.json", "vae.pt", "checkpoint.pt"):
+        if not (run / name).is_file():
+            raise ValueError(f"{run}: not a finished training run (no {name})")
+    rc = json.loads((run / "config.json").read_text())
+    seed = int(rc["seed"]) if seed is None else seed
+    t0 = time.perf_counter()
+    if envs is None:
+        from envs.packaging import PackagingEnv
+
+        kw = dict(reward=rc["reward"], data=rc.get("data"), sessions=rc["sessions"],
+                  seed=rc["data_seed"], durations=rc.get("durations"))
+        envs = (PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw))
+    train_env, test_env = envs
+    vae = load_vae(str(run / "vae.pt"))
+    train_lat = encode_episodes(vae, episode_windows(train_env))
+    test_lat = encode_episodes(vae, episode_windows(test_env))
+    train_eps, test_eps = train_env.episodes, test_env.episodes
+    t_encode = time.perf_counter() - t0
+
+    ckpt = run / "checkpoint.pt"
+    agent = DRQNAgent.from_state_dict(load_checkpoint(ckpt, "TrainRun")["agent"], str(ckpt))
+    rl_choices = [greedy_choice(q) for q in
+                  episode_q_values(agent.online, test_lat, [e.bt for e in test_eps])]
+    rl = score_choices(test_eps, rl_choices)
+
+    methods: dict[str, Any] = {}
+    for m_idx, method in enumerate(cfg.methods):
+        t1 = time.perf_counter()
+        net, losses = train_baseline(method, train_lat, [e.bt for e in train_eps], train_eps,
+                                     cfg, hidden=int(rc["lstm_hidden"]), seed=seed + 10 * m_idx)
+        t_fit = time.perf_counter() - t1
+        test_rows = sweep_thresholds(
+            predict_episodes(net, test_lat, [e.bt for e in test_eps], cfg.n_samples,
+                             cfg.measure, seed), test_eps, cfg.thresholds)
+        train_rows = sweep_thresholds(
+            predict_episodes(net, train_lat, [e.bt for e in train_eps], cfg.n_samples,
+                             cfg.measure, seed), train_eps, cfg.thresholds)
+        best = max(range(len(test_rows)), key=lambda k: test_rows[k]["mean_reward_s"])
+        honest = max(range(len(train_rows)), key=lambda k: train_rows[k]["mean_reward_s"])
+        methods[method] = {
+            "thresholds": [_strip(r) for r in test_rows],
+            "train_thresholds": [{"threshold": r["threshold"],
+                                  "mean_reward_s": r["mean_reward_s"]} for r in train_rows],
+            "best": _strip(test_rows[best]),
+            "best_on_train": {"threshold": train_rows[honest]["threshold"],
+                              **_strip(test_rows[honest])},
+            "margin_rl_minus_best": paired_margin(rl["rewards"], test_rows[best]["rewards"]),
+            "final_loss": float(np.mean(losses[-50:])),
+            "fit_s": t_fit,
+        }
+    best_method = max(methods, key=lambda m: methods[m]["best"]["mean_reward_s"])
+    result = {
+        "run": str(run), "reward_model": test_env.reward_model.name, "config": asdict(cfg),
+        "seed": seed, "frozen_encoder": True,
+        "rl": _strip(rl), "methods": methods, "best_method": best_method,
+        "best_threshold": methods[best_method]["best"]["threshold"],
+        "margin_rl_minus_best": methods[best_method]["margin_rl_minus_best"],
+        "encode_s": t_encode, "wall_s": time.perf_counter() - t0,
+    }
+    if write:
+        write_json_atomic(run / "baselines.json", result)
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Train and evaluate the baselines on one training run."""
+    parser = argparse.ArgumentParser(prog="python -m hrc_sim.baselines", description=main.__doc__)
+    parser.add_argument("run", type=Path, help="a training run folder runs/<name>")
+    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    parser.add_argument("--updates", type=int, default=BaselineConfig.updates)
+    parser.add_argument("--n-samples", type=int, default=BaselineConfig.n_samples)
+    parser.add_argument("--seed", type=int, default=None, help="default: the run's seed")
+    parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(max(1, args.threads))
+    try:
+        res = run_baselines(args.run, BaselineConfig(methods=tuple(args.methods),
+                                                     updates=args.updates,
+                                                     n_samples=args.n_samples), seed=args.seed)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    for method, m in res["methods"].items():
+        b = m["best"]
+        print(f"{method:9s} best threshold {b['threshold']:.2f}: {b['mean_reward_s']:+.3f} s "
+              f"± {b['ci95_s']:.3f}")
+    mg = res["margin_rl_minus_best"]
+    print(f"RL {res['rl']['mean_reward_s']:+.3f} s; RL - best baseline {mg['mean_s']:+.3f} s "
+          f"± {mg['ci95_s']:.3f} -> {args.run / 'baselines.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

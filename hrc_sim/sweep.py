@@ -1,0 +1,461 @@
+"""Run a grid of training runs (TrainConfig overrides x seeds) in parallel processes or on Ray.
+
+``python -m hrc_sim.sweep CONFIG [--jobs N] [--executor process|ray] [--address ADDR]
+[--out DIR] [--dry-run]``. CONFIG is a JSON or TOML file::
+
+    {
+      "name": "fig4",                     # optional, for the summary
+      "out": "runs/paper",                # folder of the job folders (relative to the CWD)
+      "base": {"reward": "timing"},       # TrainConfig overrides of every job
+      "grid": {"latent_dim": [8, 16, 32], "lstm_hidden": [32, 64, 128]},  # cartesian product
+      "seeds": [0, 1, 2, 3, 4]
+    }
+
+Each job is one :func:`hrc_sim.train.train` run in ``<out>/<job>/``; the job's name lists the
+settings that differ from :class:`~hrc_sim.train.TrainConfig`'s defaults (``seed`` always), so
+two sweeps that share ``out`` share their common jobs (Fig. 4's latent 16 x hidden 64 run is
+Fig. 5's run without the auxiliary loss). A job folder with ``metrics.json`` is finished and is
+skipped on a rerun (after checking that its ``config.json`` matches); one with only a checkpoint
+is resumed. ``<out>/summary-<name>.json`` lists every job of the sweep with its held-out result.
+
+Executors: ``process`` (default) runs ``--jobs`` local processes (spawned; torch threads per job
+``max(1, cpus // jobs)`` unless the config sets ``threads``). ``ray`` sends each job to a Ray
+cluster (``--address``, default: a running local instance or a new one); the job trains in a
+temporary folder on whichever node runs it and returns the folder's files, which the driver
+writes into ``<out>/<job>/``, so results land in one place without a shared file system. The
+nodes need hrc_sim installed (``pip install hrc_sim[ray]``) and generate the default data set on
+first use (it is deterministic and cached per node).
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import dataclasses
+import hashlib
+import itertools
+import json
+import multiprocessing as mp
+import os
+import re
+import sys
+import tempfile
+import time
+import types
+import typing
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hrc_sim.timing import write_json_atomic
+from hrc_sim.train import TrainConfig
+
+TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
+SWEEP_MANAGED = {"out", "seed", "resume", "progress"}
+"""TrainConfig fields the sweep sets itself (not allowed in ``base`` or ``grid``)."""
+IGNORED_ON_MATCH = {"out", "resume", "progress", "threads"}
+"""Fields that may differ between a finished job's config.json and a rerun."""
+
+
+class SweepConfigError(ValueError):
+    """A sweep config file is unreadable or does not describe a grid of TrainConfig runs."""
+
+
+@dataclass
+class Job:
+    """One training run of a sweep: its folder name and the full TrainConfig overrides."""
+
+    name: str
+    overrides: dict[str, Any]
+    """Every TrainConfig field the sweep sets, seed included (values as in the config file)."""
+
+    def train_config(self, out: Path, threads: int | None = None) -> TrainConfig:
+        """The TrainConfig of this job writing to ``out`` (threads unless the config sets it)."""
+        kw = {k: _to_field(k, v) for k, v in self.overrides.items()}
+        if threads is not None and "threads" not in kw:
+            kw["threads"] = threads
+        kw.setdefault("progress", False)
+        return TrainConfig(out=out, **kw)
+
+
+@dataclass
+class Sweep:
+    """A parsed sweep config: where the jobs go and which they are."""
+
+    name: str
+    out: Path
+    jobs: list[Job] = field(default_factory=list)
+    source: str = "<dict>"
+
+    @property
+    def summary_path(self) -> Path:
+        return self.out / f"summary-{self.name}.json"
+
+
+# -- parsing ------------------------------------------------------------------------------------
+
+_HINTS = typing.get_type_hints(TrainConfig)
+_FIELDS = {f.name: f for f in dataclasses.fields(TrainConfig)}
+
+
+def _check_value(src: str, key: str, value: Any) -> None:
+    """Refuse a value whose type cannot be the TrainConfig field's (one-line message)."""
+    hint = _HINTS[key]
+    args = typing.get_args(hint)
+    origin = typing.get_origin(hint)
+    if origin is typing.Literal:
+        if value not in args:
+            raise SweepConfigError(f"{src}: {key} must be one of {', '.join(map(repr, args))}, "
+                                   f"not {value!r}")
+        return
+    allowed: tuple[type, ...]
+    if origin in (typing.Union, types.UnionType):
+        allowed = tuple(a for a in args if a is not type(None))
+        if value is None:
+            return
+    else:
+        allowed = (hint,)
+    ok = False
+    for t in allowed:
+        if t is Path and isinstance(value, str):
+            ok = True
+        elif t is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+            ok = True
+        elif t is int and isinstance(value, int) and not isinstance(value, bool):
+            ok = True
+        elif t is bool and isinstance(value, bool):
+            ok = True
+        elif t is str and isinstance(value, str):
+            ok = True
+    if not ok:
+        names = "/".join("path" if t is Path else t.__name__ for t in allowed)
+        raise SweepConfigError(f"{src}: {key} must be a {names}, not {value!r}")
+
+
+def _to_field(key: str, value: Any) -> Any:
+    hint = _HINTS[key]
+    if isinstance(value, str) and (hint is Path or Path in typing.get_args(hint)):
+        return Path(value)
+    if hint is float and isinstance(value, int):
+        return float(value)
+    return value
+
+
+def _default(key: str) -> Any:
+    f = _FIELDS[key]
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    return f.default_factory()  # type: ignore[misc]
+
+
+def _slug(value: Any) -> str:
+    text = str(value)
+    return re.sub(r"[^A-Za-z0-9.+-]", "~", text)
+
+
+def job_name(overrides: dict[str, Any]) -> str:
+    """Folder name of a job: the settings that differ from TrainConfig's defaults, and the seed.
+
+    Keys sorted, ``key-value`` joined by ``_``, then ``seed-N``; a long name is shortened with
+    a hash of the full one (the seed stays readable).
+    """
+    parts = [f"{k}-{_slug(v)}" for k, v in sorted(overrides.items())
+             if k != "seed" and _to_field(k, v) != _default(k)]
+    name = "_".join(parts)
+    if len(name) > 100:
+        digest = hashlib.sha256(name.encode()).hexdigest()[:10]
+        name = f"{name[:80]}~{digest}"
+    return f"{name}_seed-{overrides.get('seed', 0)}" if name else f"seed-{overrides.get('seed', 0)}"
+
+
+def parse_sweep(raw: Any, src: str = "<dict>", out: Path | None = None) -> Sweep:
+    """Validate a sweep description (the file's content) and expand it into jobs."""
+    if not isinstance(raw, dict):
+        raise SweepConfigError(f"{src}: the top level must be a table/object")
+    unknown = set(raw) - TOP_KEYS
+    if unknown:
+        raise SweepConfigError(f"{src}: unknown key(s) {', '.join(sorted(unknown))}; "
+                               f"expected {', '.join(sorted(TOP_KEYS))}")
+    name = raw.get("name", Path(src).stem if src != "<dict>" else "sweep")
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9._-]+", name):
+        raise SweepConfigError(f"{src}: name must be letters, digits, '.', '_' or '-', "
+                               f"not {name!r}")
+    out_raw = raw.get("out", "runs/sweeps")
+    if not isinstance(out_raw, str) or not out_raw:
+        raise SweepConfigError(f"{src}: out must be a folder path (string)")
+    base = raw.get("base", {})
+    grid = raw.get("grid", {})
+    seeds = raw.get("seeds", [0])
+    for key, val, what in (("base", base, "a table of TrainConfig settings"),
+                           ("grid", grid, "a table of lists of TrainConfig settings")):
+        if not isinstance(val, dict):
+            raise SweepConfigError(f"{src}: {key} must be {what}")
+        for k in val:
+            if k not in _FIELDS:
+                raise SweepConfigError(f"{src}: {key}.{k} is not a TrainConfig field")
+            if k in SWEEP_MANAGED:
+                raise SweepConfigError(f"{src}: {key}.{k} is set by the sweep itself "
+                                       f"(use 'seeds' / 'out')")
+    both = set(base) & set(grid)
+    if both:
+        raise SweepConfigError(f"{src}: {', '.join(sorted(both))} in both base and grid")
+    for k, v in base.items():
+        _check_value(src, k, v)
+    for k, vals in grid.items():
+        if not isinstance(vals, list) or not vals:
+            raise SweepConfigError(f"{src}: grid.{k} must be a non-empty list")
+        for v in vals:
+            _check_value(src, k, v)
+    if (not isinstance(seeds, list) or not seeds
+            or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)):
+        raise SweepConfigError(f"{src}: seeds must be a non-empty list of integers")
+    if len(set(seeds)) != len(seeds):
+        raise SweepConfigError(f"{src}: seeds repeat")
+    jobs = []
+    keys = list(grid)
+    for combo in itertools.product(*(grid[k] for k in keys)):
+        for seed in seeds:
+            ov = {**base, **dict(zip(keys, combo, strict=True)), "seed": seed}
+            try:
+                Job("check", ov).train_config(Path("check")).validate()
+            except ValueError as exc:
+                raise SweepConfigError(f"{src}: {exc}") from None
+            jobs.append(Job(job_name(ov), ov))
+    names = [j.name for j in jobs]
+    if len(set(names)) != len(names):
+        raise SweepConfigError(f"{src}: the grid repeats a configuration")
+    return Sweep(name, Path(out) if out is not None else Path(out_raw), jobs, src)
+
+
+def load_sweep(path: str | os.PathLike, out: Path | None = None) -> Sweep:
+    """Read a JSON (``.json``) or TOML (``.toml``) sweep config; see :func:`parse_sweep`."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise SweepConfigError(f"{p}: cannot read ({exc.strerror or exc})") from None
+    if p.suffix == ".toml":
+        import tomllib
+
+        try:
+            raw = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise SweepConfigError(f"{p}: not valid TOML ({exc})") from None
+    elif p.suffix == ".json":
+        try:
+            raw = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise SweepConfigError(f"{p}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    else:
+        raise SweepConfigError(f"{p}: expected a .json or .toml file")
+    return parse_sweep(raw, str(p), out)
+
+
+# -- running ------------------------------------------------------------------------------------
+
+def job_state(folder: Path, job: Job) -> str:
+    """'done' (metrics.json present and config matches), 'partial' (checkpoint only) or 'new'.
+
+    Raises SweepConfigError when the folder holds a run of different settings.
+    """
+    cfg_path = folder / "config.json"
+    if cfg_path.is_file():
+        try:
+            saved = json.loads(cfg_path.read_text())
+        except json.JSONDecodeError:
+            raise SweepConfigError(f"{cfg_path}: not valid JSON (a damaged job folder)") from None
+        mine = dataclasses.asdict(job.train_config(folder))
+        differ = [k for k in saved if k not in IGNORED_ON_MATCH and k in mine
+                  and saved[k] != (str(mine[k]) if isinstance(mine[k], Path) else mine[k])]
+        if differ:
+            raise SweepConfigError(f"{cfg_path}: job {job.name} already holds a run with "
+                                   f"other settings ({', '.join(differ)})")
+    if (folder / "metrics.json").is_file():
+        return "done"
+    return "partial" if (folder / "checkpoint.pt").is_file() else "new"
+
+
+def _run_local(job: Job, folder: str, threads: int, resume: bool) -> dict[str, Any]:
+    """Worker: one training run into ``folder`` (runs in a spawned process)."""
+    from hrc_sim.train import train
+
+    cfg = job.train_config(Path(folder), threads)
+    cfg.resume = resume
+    return _result(train(cfg))
+
+
+def _result(metrics: dict[str, Any]) -> dict[str, Any]:
+    keys = ("heldout_mean_reward_s", "heldout_ci95_s", "oracle_mean_reward_s",
+            "random_mean_reward_s", "fraction_of_oracle", "reward_model", "wall_s")
+    return {k: metrics[k] for k in keys if k in metrics}
+
+
+def _run_shipped(job: Job, threads: int, files: dict[str, bytes]) -> dict[str, Any]:
+    """Worker for remote executors: train in a temporary folder (seeded with ``files`` of a
+    partial run), return {"result": ..., "files": {relative path: bytes}}."""
+    with tempfile.TemporaryDirectory(prefix=f"hrc_sweep_{job.name[:40]}_") as tmp:
+        folder = Path(tmp) / job.name
+        folder.mkdir()
+        for rel, data in files.items():
+            (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+            (folder / rel).write_bytes(data)
+        result = _run_local(job, str(folder), threads, resume=bool(files))
+        out = {str(p.relative_to(folder)): p.read_bytes()
+               for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {"result": result, "files": out}
+
+
+def _write_files(folder: Path, files: dict[str, bytes]) -> None:
+    """Write a shipped run folder; metrics.json last, each file atomically."""
+    order = sorted(files, key=lambda r: (r == "metrics.json", r))
+    for rel in order:
+        target = folder / rel
+        if ".." in Path(rel).parts or Path(rel).is_absolute():
+            raise ValueError(f"refusing to write {rel!r} outside {folder}")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_name(f".{target.name}.tmp")
+        tmp.write_bytes(files[rel])
+        os.replace(tmp, target)
+
+
+def _summary(sweep: Sweep, records: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    return {"name": sweep.name, "config": sweep.source, "out": str(sweep.out),
+            "jobs": [{"name": j.name, "overrides": j.overrides, **records.get(j.name, {})}
+                     for j in sweep.jobs]}
+
+
+def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
+              address: str | None = None,
+              log: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run every unfinished job of ``sweep``; returns (and writes) the summary.
+
+    A failing job does not stop the others: its record holds ``status: "failed"`` and the error.
+    """
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    if executor not in ("process", "ray"):
+        raise ValueError(f"unknown executor {executor!r}; expected process or ray")
+    sweep.out.mkdir(parents=True, exist_ok=True)
+    cpus = os.cpu_count() or 1
+    n_jobs = max(1, jobs or cpus)
+    threads = max(1, cpus // n_jobs)
+    records: dict[str, dict[str, Any]] = {}
+    todo: list[tuple[Job, str]] = []
+    for job in sweep.jobs:
+        state = job_state(sweep.out / job.name, job)
+        if state == "done":
+            metrics = json.loads((sweep.out / job.name / "metrics.json").read_text())
+            records[job.name] = {"status": "done", "skipped": True, **_result(metrics)}
+        else:
+            todo.append((job, state))
+    log(f"sweep {sweep.name}: {len(sweep.jobs)} jobs, {len(sweep.jobs) - len(todo)} finished, "
+        f"{len(todo)} to run ({executor}) -> {sweep.out}")
+    write_json_atomic(sweep.summary_path, _summary(sweep, records))
+
+    def finished(job: Job, t0: float, result: dict[str, Any] | None, exc: BaseException | None):
+        if exc is None and result is not None:
+            records[job.name] = {"status": "done", "skipped": False, **result}
+            log(f"  done {job.name}: held-out {result['heldout_mean_reward_s']:+.3f} s "
+                f"({time.perf_counter() - t0:.0f} s)")
+        else:
+            msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
+            records[job.name] = {"status": "failed", "error": msg}
+            log(f"  FAILED {job.name}: {msg}")
+        write_json_atomic(sweep.summary_path, _summary(sweep, records))
+
+    if todo and executor == "process":
+        ctx = mp.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=min(n_jobs, len(todo)), mp_context=ctx) as pool:
+            t0 = time.perf_counter()
+            futs = {pool.submit(_run_local, job, str(sweep.out / job.name), threads,
+                                state == "partial"): job for job, state in todo}
+            for fut in cf.as_completed(futs):
+                exc = fut.exception()
+                finished(futs[fut], t0, None if exc else fut.result(), exc)
+    elif todo:
+        _run_ray(sweep, todo, address, finished)
+    summary = _summary(sweep, records)
+    write_json_atomic(sweep.summary_path, summary)
+    return summary
+
+
+def _run_ray(sweep: Sweep, todo: list[tuple[Job, str]], address: str | None,
+             finished: Callable) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("--executor ray needs Ray: pip install 'hrc_sim[ray]'") from None
+    if not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    cpus_per_job = 1
+    remote = ray.remote(num_cpus=cpus_per_job)(_run_shipped)
+    t0 = time.perf_counter()
+    refs = {}
+    for job, state in todo:
+        folder = sweep.out / job.name
+        files = ({str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*")
+                  if p.is_file()} if state == "partial" else {})
+        refs[remote.remote(job, cpus_per_job, files)] = job
+    pending = list(refs)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        job = refs[done[0]]
+        try:
+            shipped = ray.get(done[0])
+        except Exception as exc:  # a failed task re-raises its error here
+            finished(job, t0, None, exc)
+            continue
+        _write_files(sweep.out / job.name, shipped["files"])
+        finished(job, t0, shipped["result"], None)
+
+
+def load_results(sweep: Sweep) -> list[tuple[Job, dict[str, Any]]]:
+    """(job, metrics.json) of every finished job of the sweep, in the sweep's order."""
+    out = []
+    for job in sweep.jobs:
+        path = sweep.out / job.name / "metrics.json"
+        if path.is_file():
+            out.append((job, json.loads(path.read_text())))
+    return out
+
+
+def _print_plan(sweep: Sweep) -> None:
+    for job in sweep.jobs:
+        state = job_state(sweep.out / job.name, job)
+        print(f"{state:8s} {sweep.out / job.name}")
+
+
+def main(argv: Iterable[str] | None = None) -> int:
+    """Parse the flags, run the sweep, print one line per job."""
+    parser = argparse.ArgumentParser(prog="python -m hrc_sim.sweep",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("config", type=Path, help="a .json or .toml sweep config")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="parallel local processes (default: the CPU count)")
+    parser.add_argument("--executor", choices=("process", "ray"), default="process")
+    parser.add_argument("--address", default=None,
+                        help="Ray cluster address (ray executor; default: local)")
+    parser.add_argument("--out", type=Path, default=None, help="override the config's out")
+    parser.add_argument("--dry-run", action="store_true", help="list the jobs and their state")
+    args = parser.parse_args(None if argv is None else list(argv))
+    if args.jobs is not None and args.jobs < 1:
+        parser.error("--jobs must be >= 1")
+    if args.address is not None and args.executor != "ray":
+        parser.error("--address needs --executor ray")
+    try:
+        sweep = load_sweep(args.config, args.out)
+        if args.dry_run:
+            _print_plan(sweep)
+            return 0
+        summary = run_sweep(sweep, args.executor, args.jobs, args.address)
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    failed = [j["name"] for j in summary["jobs"] if j.get("status") == "failed"]
+    print(f"{len(summary['jobs']) - len(failed)}/{len(summary['jobs'])} jobs finished -> "
+          f"{sweep.summary_path}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
