@@ -42,8 +42,9 @@ from hrc_sim.mocap.session import PackagingPlan, PlanKnobs, Planner
 from hrc_sim.mocap.skeleton import ROKOKO21
 
 SCHEMA = 1
-GENERATOR_VERSION = 1
-"""Bump when the motion changes, so cached data sets are regenerated."""
+GENERATOR_VERSION = 2
+"""Bump when the motion changes, so cached data sets are regenerated (2: elbow pole back and
+down, :data:`~hrc_sim.mocap.pose.ELBOW_POLE`)."""
 
 
 @dataclass(frozen=True)

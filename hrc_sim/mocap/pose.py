@@ -9,7 +9,7 @@ trunk bend, footholds, hand goals, object poses); this module turns that into a 
 3. objects: each is a blend of a world pose and a pose carried in the body frame;
 4. wrists: a blend of a free pose (hanging, swinging with the gait) and a goal (an object's grip
    point, approached first toward a decoy between the alternatives); arms and legs by two-bone IK
-   with a pole (elbows down and out, knees along the foot);
+   with a pole (elbows back, down and a little out: :data:`ELBOW_POLE`; knees along the foot);
 5. local rotations = parent^T @ global; the clip's FK reproduces every IK target.
 
 Suit noise: slow gaussian rotation noise on pelvis, spine, chest, neck, head and clavicles, and
@@ -41,6 +41,18 @@ BEND_SHARES = (0.45, 0.30, 0.25)
 """How a trunk bend splits over pelvis (hip flexion), spine and chest."""
 
 HANDS = ("l", "r")
+
+ELBOW_POLE = (-0.8, 0.4, -1.0)
+"""Where the elbows point (body-heading frame: x forward, y out for either arm, z up): back, down
+and a little out. Two-bone IK keeps the part of it across the shoulder-wrist line, so a hanging
+or swinging arm has its elbow behind the line and a little out (the forearm bends forward), an
+arm that carries or reaches forward has its elbow below the line (elbows below the shoulders,
+hands in front of the torso), and a reach across the body or over a bent trunk keeps the elbow
+down and out. An older pole of (-0.4, 0.8, -1) put the elbow of a hanging arm out to the side
+with the forearm crossing inward, about 60 degrees of upper-arm twist: more than relaxed arms
+show, and beyond the CMU humanoid's shoulder range (retargeting errors of 9 to 13 cm at the
+wrists). A pole in the chest frame fails the other way: over a deeply bent trunk the arms point
+toward the head in that frame, where a chest-fixed pole flips the elbows above the shoulders."""
 
 
 @dataclass(frozen=True)
@@ -292,7 +304,8 @@ def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[
             held = has & (wgt > 0.5) & (carried_c > 1e-3)
             shift[oi[held], frames[held]] += correction[held]
             count[oi[held], frames[held]] += 1
-        pole = np.einsum("tij,j->ti", rz_yaw, normalize(np.array([-0.4, side * 0.8, -1.0])))
+        pole = np.einsum("tij,j->ti", rz_yaw,
+                         normalize(np.array([ELBOW_POLE[0], side * ELBOW_POLE[1], ELBOW_POLE[2]])))
         u, f, nrm, miss = two_bone_ik(ua, target, a_a, b_a, pole)
         u0 = normalize(sk.offsets[n_(f"{hand}_forearm")])
         f0 = normalize(sk.offsets[n_(f"{hand}_hand")])
