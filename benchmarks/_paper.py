@@ -1,0 +1,179 @@
+"""Shared plumbing of the paper-figure scripts: shrink flags, the sweep, RESULTS.md sections.
+
+Every script reads its grid from ``benchmarks/sweeps/<name>.json`` (the paper's protocol: 5
+seeds, 100 iterations, 200 sessions), lets the flags shrink it, runs it with
+:func:`hrc_sim.sweep.run_sweep` (jobs shared between figures through ``runs/paper/``), and
+writes ``benchmarks/results/<name>.png``, ``<name>.json`` and its own section of
+``benchmarks/RESULTS.md`` between ``<!-- BEGIN name -->`` and ``<!-- END name -->``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hrc_sim.sweep import Sweep, load_results, parse_sweep, run_sweep
+from hrc_sim.timing import write_json_atomic
+
+HERE = Path(__file__).resolve().parent
+RESULTS_MD = HERE / "RESULTS.md"
+RESULTS_DIR = HERE / "results"
+PAPER_RL_S = 3.4
+"""Paper §4.2: the trained models eliminate 3.4 s of waiting per phase on average."""
+PAPER_BASELINE_S = 2.9
+"""Paper §4.3: best baseline, bootstrapping + dropout at threshold 0.3: about 2.9 s."""
+PAPER_BASELINE_THRESHOLD = 0.3
+FULL = {"seeds": 5, "iterations": 100, "sessions": 200}
+"""The paper's protocol (what a run without shrink flags does)."""
+
+
+def parser(name: str, doc: str) -> argparse.ArgumentParser:
+    """The flags every paper script has."""
+    p = argparse.ArgumentParser(prog=f"python benchmarks/{name}.py", description=doc,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seeds", type=int, default=None, help="use the first N seeds (paper: 5)")
+    p.add_argument("--iterations", type=int, default=None, help="Q-learning iterations (100)")
+    p.add_argument("--sessions", type=int, default=None, help="synthetic sessions (200)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="any other TrainConfig override of every job (JSON value), e.g. "
+                        "--set vae_windows=1000")
+    p.add_argument("--reward", choices=("timing", "fixed"), default=None,
+                   help="reward model of training (default: the sweep config's)")
+    p.add_argument("--out", type=Path, default=None, help="job folder (default runs/paper)")
+    p.add_argument("--jobs", type=int, default=None, help="parallel local processes")
+    p.add_argument("--executor", choices=("process", "ray"), default="process")
+    p.add_argument("--address", default=None, help="Ray cluster address")
+    p.add_argument("--no-results-md", action="store_true",
+                   help="do not touch benchmarks/RESULTS.md (PNG and JSON only)")
+    return p
+
+
+def build_sweep(name: str, args: argparse.Namespace, grid: dict | None = None) -> Sweep:
+    """The sweep of ``sweeps/<name>.json`` with the shrink flags applied."""
+    raw = json.loads((HERE / "sweeps" / f"{name}.json").read_text())
+    raw.setdefault("base", {})
+    if args.seeds is not None:
+        if args.seeds < 1:
+            raise ValueError("--seeds must be >= 1")
+        raw["seeds"] = raw["seeds"][:args.seeds]
+    for key in ("iterations", "sessions", "reward"):
+        if getattr(args, key) is not None:
+            raw["base"][key] = getattr(args, key)
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        try:
+            raw["base"][key] = json.loads(value)
+        except json.JSONDecodeError:
+            raw["base"][key] = value
+    if grid is not None:
+        raw["grid"] = grid
+    for key in raw.get("grid", {}):
+        raw["base"].pop(key, None)
+    if args.out is not None:
+        raw["out"] = str(args.out)
+    return parse_sweep(raw, f"benchmarks/sweeps/{name}.json (with flags)")
+
+
+def run(sweep: Sweep, args: argparse.Namespace) -> list[tuple[Any, dict]]:
+    """Run the sweep (unfinished jobs only) and return (job, metrics) of every finished job."""
+    summary = run_sweep(sweep, args.executor, args.jobs, args.address)
+    failed = [j for j in summary["jobs"] if j.get("status") == "failed"]
+    if failed:
+        raise RuntimeError(f"{len(failed)} job(s) failed, e.g. {failed[0]['name']}: "
+                           f"{failed[0]['error']}")
+    return load_results(sweep)
+
+
+def reduced_note(sweep: Sweep) -> tuple[bool, str]:
+    """(is the paper's full protocol, a sentence saying what was run)."""
+    job = sweep.jobs[0].overrides
+    seeds = sorted({j.overrides["seed"] for j in sweep.jobs})
+    iters, sess = job.get("iterations", 100), job.get("sessions", 200)
+    others = {k: v for k, v in job.items()
+              if k not in ("seed", "iterations", "sessions", "reward")
+              and k not in {g for j in sweep.jobs for g in j.overrides
+                            if j.overrides[g] != job[g]}}
+    full = len(seeds) >= 5 and iters == 100 and sess == 200 and not others
+    text = (f"{len(seeds)} seed(s), {iters} iterations, {sess} sessions"
+            + (f", other overrides {others}" if others else "")
+            + ("" if full else " -- REDUCED, not the paper's protocol (5 seeds, 100 iterations, "
+                               "200 sessions)"))
+    return full, text
+
+
+def mean_std(values: list[list[float]] | list[float]) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and (population) standard deviation over the first axis (seeds)."""
+    a = np.asarray(values, dtype=float)
+    return a.mean(axis=0), a.std(axis=0)
+
+
+def curves(metrics: list[dict], key: str = "heldout_reward_s") -> np.ndarray:
+    """(seeds, iterations) of a curve quantity."""
+    return np.asarray([[p[key] for p in m["curve"]] for m in metrics], dtype=float)
+
+
+def band(ax, x, ys: np.ndarray, label: str, **kw) -> None:
+    """Mean line with a +-1 std band over seeds."""
+    m, s = ys.mean(axis=0), ys.std(axis=0)
+    (line,) = ax.plot(x, m, label=label, **kw)
+    ax.fill_between(x, m - s, m + s, color=line.get_color(), alpha=0.2, lw=0)
+
+
+def cost_line(metrics: list[dict]) -> str:
+    """Measured wall time per training run (as recorded in each run's metrics.json)."""
+    walls = np.array([m["wall_s"] for m in metrics])
+    per = walls.mean()
+    return (f"measured wall time per training run: {per:.0f} s (min {walls.min():.0f}, max "
+            f"{walls.max():.0f}, {len(walls)} runs) on {platform.node() or 'this machine'} "
+            f"({os.cpu_count()} CPUs, shared with other work)")
+
+
+def save_fig(fig, name: str) -> Path:
+    """Write ``results/<name>.png`` atomically."""
+    RESULTS_DIR.mkdir(exist_ok=True)
+    path = RESULTS_DIR / f"{name}.png"
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+    return path
+
+
+def save_json(name: str, obj: dict) -> Path:
+    RESULTS_DIR.mkdir(exist_ok=True)
+    path = RESULTS_DIR / f"{name}.json"
+    write_json_atomic(path, {"generated": time.strftime("%Y-%m-%d %H:%M:%S"), **obj})
+    return path
+
+
+def write_section(name: str, markdown: str, path: Path = RESULTS_MD) -> None:
+    """Replace (or append) this script's section of RESULTS.md, leaving the others as they are."""
+    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+    block = f"{begin}\n{markdown.strip()}\n{end}\n"
+    text = path.read_text() if path.is_file() else (
+        "# Benchmark results\n\nEach section is written by its script in `benchmarks/`; rerun "
+        "the script to refresh it. Sections say what was run and at what size.\n\n")
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
+    text = pattern.sub(lambda _: block, text) if pattern.search(text) else (
+        text.rstrip("\n") + "\n\n" + block)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt

@@ -1,0 +1,147 @@
+"""Paper Fig. 6: the three supervised baselines' reward against the threshold, beside RL.
+
+    python benchmarks/paper_fig6.py                       # 5 seeds, 100 iterations, 200 sessions
+    python benchmarks/paper_fig6.py --seeds 2 --iterations 5 --sessions 24 \\
+        --set vae_windows=1000 --baseline-updates 300    # a reduced check
+
+For each seed: the default RL run of ``benchmarks/sweeps/fig6.json`` (shared with Fig. 4/5 in
+``runs/paper``), then :func:`hrc_sim.baselines.run_baselines` on that run's frozen VAE latents
+(bootstrapping, MC dropout, both; thresholds 0.05 to 0.95), written to the run's
+``baselines.json`` (reused on a rerun with the same baseline settings). The figure: held-out mean
+reward per phase against the threshold, mean +- std over seeds, with RL's held-out mean. Writes
+``results/paper_fig6.{png,json}`` and the ``paper_fig6`` section of RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import asdict
+
+import _paper as P
+import numpy as np
+
+from hrc_sim.baselines import METHODS, BaselineConfig, run_baselines
+
+NAME = "paper_fig6"
+
+
+def _ci(x: np.ndarray) -> float:
+    return float(1.96 * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = P.parser(NAME, __doc__)
+    ap.add_argument("--baseline-updates", type=int, default=BaselineConfig.updates,
+                    help="Adam steps per classifier")
+    ap.add_argument("--n-samples", type=int, default=BaselineConfig.n_samples)
+    args = ap.parse_args(argv)
+    sweep = P.build_sweep("fig6", args)
+    results = P.run(sweep, args)
+    _, note = P.reduced_note(sweep)
+    bcfg = BaselineConfig(updates=args.baseline_updates, n_samples=args.n_samples)
+    envs = None
+    studies = []
+    for job, _metrics in results:
+        path = sweep.out / job.name / "baselines.json"
+        if path.is_file() and json.loads(path.read_text())["config"] == json.loads(
+                json.dumps(asdict(bcfg))):
+            studies.append(json.loads(path.read_text()))
+            continue
+        if envs is None:  # every run of the sweep shares data and reward: load them once
+            from envs.packaging import PackagingEnv
+
+            rc = json.loads((sweep.out / job.name / "config.json").read_text())
+            kw = dict(reward=rc["reward"], data=rc.get("data"), sessions=rc["sessions"],
+                      seed=rc["data_seed"], durations=rc.get("durations"))
+            envs = (PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw))
+        studies.append(run_baselines(sweep.out / job.name, bcfg, envs))
+        print(f"  baselines {job.name}: {studies[-1]['wall_s']:.0f} s", file=sys.stderr)
+    th = np.array(bcfg.thresholds)
+    rl = np.array([s["rl"]["mean_reward_s"] for s in studies])
+    plt = P.pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    out = {"protocol": note, "baseline_config": asdict(bcfg), "frozen_encoder": True,
+           "rl_mean_s": float(rl.mean()), "rl_std_s": float(rl.std()), "methods": {}}
+    rows = []
+    for method in METHODS:
+        ys = np.array([[r["mean_reward_s"] for r in s["methods"][method]["thresholds"]]
+                       for s in studies])
+        wrong = np.array([[r["wrong_action_rate"] for r in s["methods"][method]["thresholds"]]
+                          for s in studies])
+        P.band(ax, th, ys, method)
+        k = int(ys.mean(0).argmax())
+        margins = rl - ys[:, k]
+        per_seed_best = [s["methods"][method]["best"]["threshold"] for s in studies]
+        out["methods"][method] = {
+            "mean_s": ys.mean(0).tolist(), "std_s": ys.std(0).tolist(),
+            "wrong_action_rate": wrong.mean(0).tolist(),
+            "best_threshold": float(th[k]), "best_mean_s": float(ys[:, k].mean()),
+            "best_std_s": float(ys[:, k].std()),
+            "margin_rl_minus_best_s": float(margins.mean()),
+            "margin_ci95_over_seeds_s": _ci(margins),
+            "per_seed_best_threshold": per_seed_best,
+            "per_seed_paired_margin": [s["methods"][method]["margin_rl_minus_best"]
+                                       for s in studies],
+            "best_on_train_mean_s": float(np.mean([s["methods"][method]["best_on_train"]
+                                                   ["mean_reward_s"] for s in studies])),
+        }
+        ax.plot([th[k]], [ys[:, k].mean()], "o", c=ax.lines[-1].get_color())
+        o = out["methods"][method]
+        rows.append(f"| {method} | {o['best_threshold']:.2f} | {o['best_mean_s']:+.2f} ± "
+                    f"{o['best_std_s']:.2f} | {wrong.mean(0)[k]:.2f} | "
+                    f"{o['best_on_train_mean_s']:+.2f} | {o['margin_rl_minus_best_s']:+.2f} ± "
+                    f"{o['margin_ci95_over_seeds_s']:.2f} |")
+    ax.axhspan(rl.mean() - rl.std(), rl.mean() + rl.std(), color="k", alpha=0.08, lw=0)
+    ax.axhline(rl.mean(), c="k", lw=1.2, label="RL (ours)")
+    ax.axhline(P.PAPER_RL_S, c="k", ls="--", lw=1, label="paper RL 3.4 s")
+    ax.plot([P.PAPER_BASELINE_THRESHOLD], [P.PAPER_BASELINE_S], "k*", ms=10,
+            label="paper best baseline (both, 0.3)")
+    ax.axhline(0, ls=":", c="grey", lw=1)
+    ax.set_xlabel("uncertainty threshold")
+    ax.set_ylabel("held-out mean reward per phase [s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(f"Fig. 6: {note}", fontsize=7)
+    fig.tight_layout()
+    P.save_fig(fig, NAME)
+    best = max(out["methods"], key=lambda m: out["methods"][m]["best_mean_s"])
+    out["best_method"] = best
+    out["cost"] = P.cost_line([m for _, m in results])
+    out["baseline_wall_s"] = [s["wall_s"] for s in studies]
+    P.save_json(NAME, out)
+    b = out["methods"][best]
+    if not args.no_results_md:
+        P.write_section(NAME, f"""
+## Fig. 6: supervised baselines against the threshold (`benchmarks/paper_fig6.py`)
+
+Run: {note}; baselines: {bcfg.updates} Adam updates per classifier, {bcfg.n_heads} bootstrap
+heads, dropout {bcfg.dropout}, {bcfg.n_samples} MC samples, entropy uncertainty. Held-out mean
+reward per phase (test partners). "best" = the threshold with the highest seed-mean reward on
+the test partners (the paper's protocol, optimistic for the baselines); "best on train" = the
+threshold chosen on the training partners, scored on the test partners.
+
+| method | best threshold | reward at best [s] | wrong-action rate | best on train [s] \
+| RL - best [s] (95% CI over seeds) |
+| --- | --- | --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+RL (same runs, same episodes): {rl.mean():+.2f} ± {rl.std():.2f} s. Best baseline: {best} at
+{b['best_threshold']:.2f}, margin RL - baseline {b['margin_rl_minus_best_s']:+.2f} s
+(95% CI ± {b['margin_ci95_over_seeds_s']:.2f}, normal approximation over {len(studies)} seeds;
+per-seed paired CIs over episodes in the JSON).
+Paper: RL 3.4 s; best baseline bootstrapping + dropout at threshold 0.3, about 2.9 s.
+Difference in setup: the paper trains the classifier end to end; ours reads the RL run's frozen
+VAE latents (only LSTM and dense layers trained, CPU budget). {out['cost']}; baselines per seed:
+{np.mean(out['baseline_wall_s']):.0f} s. ![fig6](results/{NAME}.png)
+""")
+    print(f"{NAME}: {len(studies)} seeds -> {P.RESULTS_DIR / NAME}.png")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)

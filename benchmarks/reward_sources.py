@@ -1,0 +1,161 @@
+"""Does the paper's fixed reward table mislead the learner? Train with it and with the timing
+rewards (durations measured in physics), evaluate both policies under the timing rewards.
+
+    python benchmarks/reward_sources.py                   # 5 seeds each, the paper's protocol
+    python benchmarks/reward_sources.py --seeds 2 --iterations 5 --sessions 24 \\
+        --set vae_windows=1000                            # a reduced check
+
+Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | timing x seeds; the timing runs
+are the default runs shared with Figs. 4-6 in ``runs/paper``). Each trained policy (greedy
+over its Q-values) is scored on the test partners' episodes under both reward models: time saved
+per phase, action timing (mean ``t_b`` when acting), acting rate and wrong-action rate.
+Physics mode (robot and humanoid in closed loop, the referee) is evaluated only where
+``envs.physics`` exists; otherwise the gap is stated in the results. Writes
+``results/reward_sources.{png,json}`` and the ``reward_sources`` section of RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import _paper as P
+import numpy as np
+
+from hrc_sim.baselines import score_choices
+
+NAME = "reward_sources"
+
+
+def _greedy_choices(run: Path, env) -> list[tuple[int, int]]:
+    """The trained run's greedy (decision, action) on every episode of ``env``."""
+    from agents import DRQNAgent, load_checkpoint, load_vae
+    from hrc_sim.pipeline import encode_episodes, episode_q_values, episode_windows, greedy_choice
+
+    vae = load_vae(str(run / "vae.pt"))
+    agent = DRQNAgent.from_state_dict(load_checkpoint(run / "checkpoint.pt", "TrainRun")["agent"],
+                                      str(run / "checkpoint.pt"))
+    lat = encode_episodes(vae, episode_windows(env))
+    return [greedy_choice(q) for q in
+            episode_q_values(agent.online, lat, [e.bt for e in env.episodes])]
+
+
+def _strip(d: dict) -> dict:
+    return {k: v for k, v in d.items() if k != "rewards"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = P.parser(NAME, __doc__)
+    ap.add_argument("--durations", type=Path, default=None,
+                    help="durations.json of the timing rewards (default: the shipped one)")
+    args = ap.parse_args(argv)
+    if args.reward is not None:
+        raise ValueError("--reward makes no sense here: this benchmark trains with both")
+    if args.durations is not None:
+        args.set.append(f"durations={json.dumps(str(args.durations))}")
+    sweep = P.build_sweep(NAME, args)
+    results = P.run(sweep, args)
+    _, note = P.reduced_note(sweep)
+
+    from envs.packaging import PackagingEnv
+
+    rc = json.loads((sweep.out / results[0][0].name / "config.json").read_text())
+    timing_env = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
+                              sessions=rc["sessions"], seed=rc["data_seed"],
+                              durations=rc.get("durations"))
+    fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
+    physics = importlib.util.find_spec("envs.physics") is not None
+    if physics:  # the closed-loop referee, once it exists (not run by us so far)
+        from envs.physics import evaluate_physics
+
+        from hrc_sim.pipeline import LearnerPolicy
+
+        penv = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
+                            sessions=rc["sessions"], seed=rc["data_seed"],
+                            durations=rc.get("durations"), mode="physics")
+    evals: dict[str, list[dict]] = {"fixed": [], "timing": []}
+    for job, _metrics in results:
+        run = sweep.out / job.name
+        choices = _greedy_choices(run, timing_env)
+        row = {"job": job.name, "seed": job.overrides["seed"],
+               "under_timing": _strip(score_choices(timing_env.episodes, choices)),
+               "under_fixed": _strip(score_choices(fixed_env.episodes, choices)),
+               "physics": None}
+        if physics:
+            row["physics"] = evaluate_physics(penv, LearnerPolicy(run, penv),
+                                              np.arange(min(20, len(penv.episodes))))
+        evals[job.overrides["reward"]].append(row)
+    oracle = float(np.mean([e.rewards[0].max() for e in timing_env.episodes]))
+
+    def agg(rows: list[dict], where: str, key: str) -> tuple[float, float]:
+        x = np.array([r[where][key] for r in rows], dtype=float)
+        return float(x.mean()), float(x.std())
+
+    keys = ("mean_reward_s", "mean_t_b_when_acting_s", "acting_rate", "wrong_action_rate")
+    summary = {src: {f"{where}.{k}": agg(rows, where, k) for where in ("under_timing",
+                                                                        "under_fixed")
+                     for k in keys} for src, rows in evals.items()}
+    gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
+        summary["fixed"]["under_timing.mean_reward_s"][0]
+    plt = P.pyplot()
+    fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
+    labels = ["trained: fixed table", "trained: timing"]
+    for ax, key, title in zip(axes, keys[:2] + keys[3:], ("time saved under timing [s]",
+                                                          "mean t_b when acting [s]",
+                                                          "wrong-action rate"), strict=True):
+        means = [summary[s][f"under_timing.{key}"][0] for s in ("fixed", "timing")]
+        stds = [summary[s][f"under_timing.{key}"][1] for s in ("fixed", "timing")]
+        ax.bar(labels, means, yerr=stds, color=["tab:orange", "tab:blue"], capsize=4)
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+        ax.tick_params(axis="x", labelsize=8)
+    fig.suptitle(f"Reward sources, evaluated under the timing rewards: {note}", fontsize=7)
+    fig.tight_layout()
+    P.save_fig(fig, NAME)
+    out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
+           "timing_minus_fixed_s": gap, "physics_mode": "evaluated" if physics else
+           "not available: envs.physics does not exist yet",
+           "cost": P.cost_line([m for _, m in results])}
+    P.save_json(NAME, out)
+
+    def cell(src: str, where: str, k: str, fmt: str = "+.2f") -> str:
+        m, s = summary[src][f"{where}.{k}"]
+        return f"{m:{fmt}} ± {s:.2f}"
+
+    table = "\n".join(
+        f"| {src} | {cell(src, 'under_timing', 'mean_reward_s')} | "
+        f"{cell(src, 'under_fixed', 'mean_reward_s')} | "
+        f"{cell(src, 'under_timing', 'mean_t_b_when_acting_s', '.2f')} | "
+        f"{cell(src, 'under_timing', 'acting_rate', '.2f')} | "
+        f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} |" for src in ("fixed", "timing"))
+    phys = ("evaluated on 20 test episodes (see the JSON)" if physics else
+            "**not evaluated: the physics mode (`envs.physics`) does not exist yet**; this is a "
+            "gap, the timing-reward numbers are the reward model's prediction, not the referee's "
+            "measurement")
+    if not args.no_results_md:
+        P.write_section(NAME, f"""
+## Reward sources: fixed table vs timing rewards (`benchmarks/reward_sources.py`)
+
+Run: {note}. Both policies are greedy over their Q-values and scored on the same test-partner
+episodes; mean ± std over seeds. Oracle under the timing rewards: {oracle:.2f} s.
+
+| trained with | saved under timing [s] | saved under fixed [s] | t_b when acting [s] | \\
+acting rate | wrong-action rate |
+| --- | --- | --- | --- | --- | --- |
+{table}
+
+Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
+Physics mode: {phys}. {out['cost']}. ![reward sources](results/{NAME}.png)
+""")
+    print(f"{NAME}: timing - fixed = {gap:+.3f} s -> {P.RESULTS_DIR / NAME}.png")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
