@@ -170,6 +170,13 @@ def write_section(name: str, markdown: str, path: Path = RESULTS_MD) -> None:
     os.replace(tmp, path)
 
 
+def wrap(text: str, width: int = 110) -> str:
+    """A figure title that fits: the protocol note wrapped onto lines."""
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width))
+
+
 def pyplot():
     import matplotlib
 

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("held-out time saved per phase [s]")
     axes[0][-1].legend(fontsize=8, loc="lower right")
-    fig.suptitle(f"Fig. 4 ({'full' if full else 'reduced'}): {note}", fontsize=8)
+    fig.suptitle(P.wrap(f"Fig. 4 ({'full' if full else 'reduced'}): {note}", 160), fontsize=8)
     fig.tight_layout()
     P.save_fig(fig, NAME)
     all_m = [m for _, m in results]

@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_ylabel("held-out time saved per phase [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    ax.set_title(f"Fig. 5: {note}", fontsize=7)
+    ax.set_title(P.wrap(f"Fig. 5: {note}"), fontsize=7)
     fig.tight_layout()
     P.save_fig(fig, NAME)
     out["cost"] = P.cost_line([m for _, m in results])

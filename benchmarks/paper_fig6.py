@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_ylabel("held-out mean reward per phase [s]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
-    ax.set_title(f"Fig. 6: {note}", fontsize=7)
+    ax.set_title(P.wrap(f"Fig. 6: {note}"), fontsize=7)
     fig.tight_layout()
     P.save_fig(fig, NAME)
     best = max(out["methods"], key=lambda m: out["methods"][m]["best_mean_s"])

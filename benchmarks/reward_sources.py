@@ -111,7 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         ax.set_title(title, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
         ax.tick_params(axis="x", labelsize=8)
-    fig.suptitle(f"Reward sources, evaluated under the timing rewards: {note}", fontsize=7)
+    fig.suptitle(P.wrap(f"Reward sources, evaluated under the timing rewards: {note}", 160),
+                 fontsize=7)
     fig.tight_layout()
     P.save_fig(fig, NAME)
     out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
@@ -141,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
 Run: {note}. Both policies are greedy over their Q-values and scored on the same test-partner
 episodes; mean ± std over seeds. Oracle under the timing rewards: {oracle:.2f} s.
 
-| trained with | saved under timing [s] | saved under fixed [s] | t_b when acting [s] | \\
+| trained with | saved under timing [s] | saved under fixed [s] | t_b when acting [s] | \
 acting rate | wrong-action rate |
 | --- | --- | --- | --- | --- | --- |
 {table}

@@ -355,8 +355,8 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
     def finished(job: Job, t0: float, result: dict[str, Any] | None, exc: BaseException | None):
         if exc is None and result is not None:
             records[job.name] = {"status": "done", "skipped": False, **result}
-            log(f"  done {job.name}: held-out {result['heldout_mean_reward_s']:+.3f} s "
-                f"({time.perf_counter() - t0:.0f} s)")
+            log(f"  done {job.name}: held-out {result['heldout_mean_reward_s']:+.3f} s, "
+                f"run {result['wall_s']:.0f} s (+{time.perf_counter() - t0:.0f} s into the sweep)")
         else:
             msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
             records[job.name] = {"status": "failed", "error": msg}
