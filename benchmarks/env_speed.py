@@ -1,0 +1,55 @@
+"""Env speed: fast-mode steps per second in one process (target >= 20,000), median of 5 runs.
+
+    python benchmarks/env_speed.py [--steps 200000] [--sessions 200] [--physics-episodes 10]
+
+Physics mode (the closed-loop referee) is timed by ``--physics-episodes`` when it is available:
+real-time factor = simulated seconds / wall seconds (target >= 10).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import envs  # noqa: F401
+
+
+def fast_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
+    """Random-policy steps per second, resets included."""
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    n_actions = env.action_space.n
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        # Mostly wait, as a learner does: episodes last several decisions.
+        action = int(rng.integers(n_actions)) if rng.random() < 0.1 else 0
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--steps", type=int, default=200_000)
+    parser.add_argument("--sessions", type=int, default=200)
+    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--physics-episodes", type=int, default=0)
+    args = parser.parse_args()
+    env = gym.make("hrc_sim/Packaging-v0", reward="fixed", sessions=args.sessions).unwrapped
+    rates = [fast_steps_per_second(env, args.steps, seed) for seed in range(args.runs)]
+    print(f"fast mode: median {statistics.median(rates):,.0f} steps/s over {args.runs} runs "
+          f"(min {min(rates):,.0f}, max {max(rates):,.0f}); {len(env.episodes)} episodes")
+    if args.physics_episodes:
+        from envs.physics import real_time_factor
+
+        rtf = real_time_factor(args.physics_episodes)
+        print(f"physics mode: real-time factor {rtf:.1f}x over {args.physics_episodes} episodes")
+
+
+if __name__ == "__main__":
+    main()
