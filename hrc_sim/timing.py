@@ -1,14 +1,14 @@
 """Durations measured in physics, and the two reward models built on them.
 
-A reward row means ``reward = sign * min(t_b, cap_s)`` where ``t_b`` (s) is how early the robot
-acted. :class:`FixedTableReward` holds the paper's Table 1 exactly. :class:`TimingReward` replaces
-every cap by durations that :mod:`hrc_sim.measure` measured for YuMi in the MuJoCo scene:
+:class:`FixedTableReward` holds the paper's Table 1 exactly: ``reward = sign * min(t_b, cap_s)``
+where ``t_b`` (s) is how early the robot acted. :class:`TimingReward` replaces every cap by
+durations that :mod:`hrc_sim.measure` measured for YuMi in the MuJoCo scene:
 
 | row (phase: robot outcome)          | paper cap | timing cap (per case)                       |
 |-------------------------------------|-----------|---------------------------------------------|
 | box: right item, right position     | 4.0       | T_ready(k, p)                               |
 | box: right item, wrong position     | 3.5       | T_ready(k, p) - T_reroute(p' -> p)          |
-| box: wrong item                     | 3.5       | T_return(k')   (a lift here: T_unlift)      |
+| box: wrong item                     | 3.5       | T_return(k')   (a lift here: no cost, 0)    |
 | bubble: right item                  | 3.5       | T_ready(k, p)                               |
 | bubble: wrong item                  | 3.5       | T_return(k')                                |
 | bubble: lift the box                | 4.5       | T_unlift                                    |
@@ -19,6 +19,18 @@ Why: acting early on the right item saves at most the part of the skill that can
 box is there (pick and carry to hover, ``ready``); a wrong position costs the reroute; a wrong item
 costs putting it back; a wrong lift costs putting the box down. ``T_x`` are the measured means.
 The summary rows (``rows()``) average each row's cap over the cases that fall into it.
+
+The timing model's form: ``reward = sign * cap - max(T_first - t_b, 0)`` (``t_b >= 0``), where
+``T_first`` is the action's first skill: ``T_ready(k_a, p_a)`` for an item action (``p_a`` the
+box's known position outside the box phase), ``T_lift`` for a lift. It is what the closed-loop
+physics referee (:mod:`hrc_sim.closed_loop`) measures, where a started skill runs to its end
+before the robot reacts to the event ("finish, then fix", as the behaviour tree does): the fix
+(or the place) can only start ``max(T_first - t_b, 0)`` after the event. For the right action
+(cap = T_first) this is ``min(t_b, cap)``, the paper's form; a wrong action started shortly
+before the event costs its unfinished first skill on top of the undo (``-(cap + T_first - t_b)``
+rather than the paper's ``-t_b``); a right item at the wrong position saves less, or loses, when
+started late. A lift in the box phase (no box on the table yet) cannot start: the robot waits
+for the reactive plan, reward 0.
 """
 
 from __future__ import annotations
@@ -228,7 +240,8 @@ class RewardModel(Protocol):
         ...
 
     def reward(self, phase: PhaseKind, truth: Truth, action: int, t_b: float) -> float:
-        """``sign * min(t_b, cap_s)``; waiting until the event earns 0."""
+        """Seconds saved (lost if negative); waiting until the event earns 0. The fixed
+        table: ``sign * min(t_b, cap_s)``; the timing model: see the module docstring."""
         ...
 
     def rows(self) -> list[RewardRow]:
@@ -267,7 +280,8 @@ class FixedTableReward(_CapReward):
 
 
 class TimingReward(_CapReward):
-    """Table 1's structure with caps from measured durations (mapping in the module docstring)."""
+    """Table 1's structure with caps from measured durations, and the finish-then-fix form
+    ``sign * cap - max(T_first - t_b, 0)`` (mapping and form in the module docstring)."""
 
     name = "timing"
 
@@ -301,9 +315,27 @@ class TimingReward(_CapReward):
 
     def cap(self, phase: PhaseKind, truth: Truth, action: int) -> tuple[int, float]:
         key = outcome(phase, truth, action)
-        if key is None:
-            return 0, 0.0
+        if key is None or (phase == "box" and ACTIONS[action].kind == "lift"):
+            return 0, 0.0  # waiting; a lift with no box on the table waits too
         return self._signs[key], self._cap_seconds(key, truth, action)
+
+    def first_skill_s(self, phase: PhaseKind, truth: Truth, action: int) -> float:
+        """``T_first``: the measured duration of the action's first skill (0 for ``wait``)."""
+        a = ACTIONS[action]
+        if a.kind == "wait" or (phase == "box" and a.kind == "lift"):
+            return 0.0
+        if a.kind == "lift":
+            return self.durations.mean("lift")
+        position = a.position if phase == "box" else truth.position
+        return self.durations.mean(ready_variant(a.item, position))
+
+    def reward(self, phase: PhaseKind, truth: Truth, action: int, t_b: float) -> float:
+        """``sign * cap - max(T_first - t_b, 0)`` (see the module docstring); 0 for ``wait``."""
+        sign, cap = self.cap(phase, truth, action)
+        if sign == 0:
+            return 0.0
+        late = max(self.first_skill_s(phase, truth, action) - max(t_b, 0.0), 0.0)
+        return float(sign * cap - late)
 
     def rows(self) -> list[RewardRow]:
         """Each row's cap averaged over every (truth, action) case that falls into it."""

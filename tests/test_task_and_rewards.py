@@ -71,7 +71,13 @@ def test_timing_model_follows_the_documented_mapping():
     assert model.reward("box", T, a("item2_R"), 10.0) == pytest.approx(3.0)        # T_ready(2,R)
     assert model.reward("box", T, a("item2_L"), 10.0) == pytest.approx(3.0 - 0.8)  # - reroute
     assert model.reward("box", T, a("item1_L"), 10.0) == pytest.approx(-2.6)       # T_return(1)
-    assert model.reward("box", T, a("item1_L"), 1.0) == pytest.approx(-1.0)
+    # finish, then fix: a skill started t_b before the event ends T_first - t_b after it
+    assert model.reward("box", T, a("item1_L"), 1.0) == pytest.approx(-(2.6 + 2.0 - 1.0))
+    assert model.reward("box", T, a("item2_R"), 1.25) == pytest.approx(1.25)     # min(t_b, cap)
+    assert model.reward("box", T, a("item2_L"), 1.5) == pytest.approx(3.0 - 0.8 - (2.0 - 1.5))
+    assert model.reward("bubble", T, a("lift"), 1.0) == pytest.approx(-(3.3 + 4.1 - 1.0))
+    assert model.reward("wrap", T, a("lift"), 3.0) == pytest.approx(3.0)
+    assert model.reward("box", T, a("lift"), 3.0) == 0.0  # no box on the table: cannot start
     assert model.reward("bubble", T, a("lift"), 10.0) == pytest.approx(-3.3)       # T_unlift
     assert model.reward("wrap", T, a("lift"), 10.0) == pytest.approx(4.1)          # T_lift
     assert model.reward("wrap", T, a("item2_L"), 10.0) == pytest.approx(-2.0)      # T_return(2)
