@@ -71,7 +71,7 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
         if partners[f] not in wanted:
             continue
         frames, fps, phases = _cached_frames(f, load_session)
-        out.append(Session(f.stem, partners[f], fps, frames, phases))
+        out.append(Session(f.stem, partners[f], fps, frames, phases, str(f)))
     if not out:
         raise DataError(f"{folder}: no session of the {split!r} split")
     return out

@@ -31,6 +31,7 @@ class Session:
     fps: float
     frames: np.ndarray  # (T, J, 3) float32 world joint positions, metres, z up
     phases: list[dict]  # the annotation's phases (kind, start_s, end_s, event_s, truth)
+    path: str | None = None  # the session's BVH file (its .json beside it), for physics mode
 
 
 @dataclass

@@ -303,6 +303,7 @@ class ClosedLoopWorld:
         self._controller: Controller | None = None
         self._reactive_completion: float | None = None
         self._end_time = math.nan
+        self._next_frame = 0.0
 
     # ------------------------------------------------------------------ setup
     @property
@@ -374,7 +375,33 @@ class ClosedLoopWorld:
         p.events = []
         p.scanner.read = set()
         p._reset(t0)
+        self._fix_reused_boxes(t0)
+        self._next_frame = t0
         self.skills.executor = _SceneExecutor(m, d, self._substep)
+
+    def _fix_reused_boxes(self, t0: float) -> None:
+        """Work around ``ScenePlayer._reset``: it applies the hand-offs before ``t0`` after the
+        put-downs, so a box type used by a second box phase starts in its storage although the
+        person has put it on the table again. Put such a box (and its sheets) where it is."""
+        p, m, d = self.player, self.model, self.data
+        moved = False
+        for b in ("box1", "box2"):
+            placed = [c for c in p.carries if c.body == b and c.place_s is not None
+                      and c.place_s < t0]
+            gone = max((h.time_s for h in p.handoffs if b in h.bodies and h.time_s < t0),
+                       default=-math.inf)
+            if placed and placed[-1].place_s > gone and p.mode[b] == ("rest",):
+                p._set_pose(b, placed[-1].pos[-1], placed[-1].quat[-1])
+                moved = True
+        if not moved:
+            return
+        for c in p.carries:
+            if c.kind == "sheet" and p.mode[c.body][0] == "in_box":
+                p._set_pose(c.body, c.pos[-1], c.quat[-1])
+                p._enter_box(c.body)
+        mujoco.mj_forward(m, d)
+        p.scanner.read = {b for b in ("box1", "box2")
+                          if p.mode[b] == ("rest",) and p.scanner.at(d, b) is not None}
 
     def close(self) -> None:
         """End a running robot program (its thread)."""
@@ -384,12 +411,22 @@ class ClosedLoopWorld:
 
     # ------------------------------------------------------------------ stepping
     def _substep(self) -> None:
-        """One physics step: the person, the carried props, ``mj_step``, the scanner."""
+        """One physics step: ``mj_step``; at each suit frame also the person's pose, the carried
+        props (their poses, grasps and put-downs) and the scanner.
+
+        The person and what they carry do not collide with anything while carried, so writing
+        them once per frame instead of every substep changes nothing the physics sees (a carried
+        prop moves on with the velocity written at the frame); it halves the cost of a step.
+        """
         p, d = self.player, self.data
-        new = p._kinematics(float(d.time))
+        t = float(d.time)
+        frame = t >= self._next_frame - 1e-9
+        new = p._kinematics(t) if frame else []
         mujoco.mj_step(self.model, d)
-        free = {b for b in ("box1", "box2") if p.mode[b] == ("rest",)}
-        new += p.scanner.update(d, float(d.time), free)
+        if frame:
+            self._next_frame = (math.floor(t * p.fps + 1e-6) + 1) / p.fps
+            free = {b for b in ("box1", "box2") if p.mode[b] == ("rest",)}
+            new += p.scanner.update(d, float(d.time), free)
         if new:
             self._events += new
             if self._event is None:
@@ -430,7 +467,16 @@ class ClosedLoopWorld:
                     self._event.kind if self._event else None, self.done, saved)
 
     def run(self, on_tick: Callable[[Tick], None] | None = None) -> PhaseRun:
-        """Step until the robot's program ends; ``on_tick`` sees every control step."""
+        """Step until the robot's program ends; ``on_tick`` sees every control step.
+
+        Without ``on_tick`` or a controller nobody looks between control steps, so the robot's
+        program runs to its end in one go (no thread hand-over per step; same physics).
+        """
+        if on_tick is None and self._controller is None and self._robot is not None:
+            self._tick_end = math.inf
+            self._robot.resume()
+            if self._robot.done:
+                self._completion = self._end_time
         while not self.done:
             tick = self.step()
             if on_tick is not None:
@@ -704,6 +750,49 @@ class TreeController(Controller):
         return None if node is None else node.status.name
 
 
+def fluency(phases: list[tuple[float, PhaseRun]]) -> dict[str, float]:
+    """Hoffman's (2019) fluency metrics over a session's phases, as shares of the task time.
+
+    Args:
+        phases: ``(phase start_s, run)`` for each played phase of one session.
+
+    The task model behind the shares (the recording never waits, so the waits are modelled):
+    phases follow each other; in phase j the person works from its start to its event (*human
+    active*: the recorded motion until the barcode read, the sheet placed, the tape picked up)
+    and then waits until the robot's program for the phase has ended (*human idle*), since the
+    next step needs the robot's result (the item in the box, the box lifted). The phase lasts
+    ``max(completion, event) - start``; T is the sum. The robot is *active* while it executes a
+    skill (wrong ones and undoing included) and idle while at home or holding still for the
+    event.
+
+    Returns:
+        ``H-IDLE`` (person waiting), ``R-IDLE`` (robot idle), ``C-ACT`` (both active),
+        ``F-DEL`` (functional delay: summed gaps from the person's finishing (the event) to
+        the robot starting its next skill, where the robot was idle then; the person starts
+        the next phase as soon as the robot is done, so the other direction adds none), each
+        a share of T; ``T_s`` and ``human_wait_s`` in seconds.
+    """
+    total = wait = robot = both = delay = 0.0
+    for start, run in phases:
+        event = run.event_s if run.event_s is not None else start
+        end = max(run.completion_s, event)
+        total += end - start
+        wait += end - event
+        skills = [a for a in run.activities if a.kind != "wait"]
+        for a in skills:
+            lo, hi = max(a.start_s, start), min(a.end_s, end)
+            robot += max(hi - lo, 0.0)
+            both += max(min(hi, event) - lo, 0.0)
+        busy_at_event = any(a.start_s <= event < a.end_s for a in skills)
+        later = [a.start_s for a in skills if a.start_s >= event]
+        if not busy_at_event and later:
+            delay += min(later) - event
+    if total <= 0:
+        raise ClosedLoopError("fluency: no task time (no phase played)")
+    return {"H-IDLE": wait / total, "R-IDLE": 1.0 - robot / total, "C-ACT": both / total,
+            "F-DEL": delay / total, "T_s": total, "human_wait_s": wait}
+
+
 def decision_times(phase: dict, fps: float, frames: int = DECISION_FRAMES) -> np.ndarray:
     """Clip times of a phase's decisions (as :func:`envs.episodes.build_episodes` makes them)."""
     start, event = float(phase["start_s"]), float(phase["event_s"])
@@ -713,4 +802,4 @@ def decision_times(phase: dict, fps: float, frames: int = DECISION_FRAMES) -> np
 
 
 __all__ = ["Activity", "ClosedLoopError", "ClosedLoopWorld", "Controller", "PhaseRun",
-           "REACTIVE", "Tick", "TreeController", "decision_times", "shared_skills"]
+           "REACTIVE", "Tick", "TreeController", "decision_times", "fluency", "shared_skills"]

@@ -1,0 +1,85 @@
+"""Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
+
+    python benchmarks/physics_vs_fast.py [--episodes 30] [--seed 0] [--out FILE.json]
+
+Each trial: a random test episode (distinct), a random decision in it and a random proactive
+action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
+env's precomputed ``TimingReward``; the physics reward is
+:meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
+real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from envs.packaging import PackagingEnv
+from envs.physics import PhysicsError, PhysicsReferee
+from hrc_sim.task import ACTION_NAMES, outcome
+from hrc_sim.timing import write_json_atomic
+
+TARGET_MEAN_ERR_S = 0.3
+TARGET_RTF = 10.0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path,
+                        default=Path(__file__).parent / "results" / "physics_vs_fast.json")
+    args = parser.parse_args()
+    env = PackagingEnv(split="test")
+    referee = PhysicsReferee()
+    rng = np.random.default_rng(args.seed)
+    order = rng.permutation(len(env.episodes))
+    rows, failures = [], []
+    t0 = time.perf_counter()
+    for idx in order:
+        if len(rows) >= args.episodes:
+            break
+        ep = env.episodes[int(idx)]
+        i = int(rng.integers(ep.n_decisions))
+        a = int(rng.integers(1, len(ACTION_NAMES)))
+        try:
+            play = referee.play(ep, env.sessions[ep.session], i, a)
+        except PhysicsError as exc:
+            failures.append({"episode": int(idx), "action": ACTION_NAMES[a], "error": str(exc)})
+            print(f"FAILED episode {idx}: {exc}")
+            continue
+        row = outcome(ep.kind, ep.truth, a)
+        rows.append({"episode": int(idx), "session": env.sessions[ep.session].name,
+                     "phase": ep.kind, "row": row.robot, "action": ACTION_NAMES[a],
+                     "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
+                     "abs_err_s": abs(play["fast_s"] - play["saved_s"])})
+        r = rows[-1]
+        print(f"{len(rows):3d} ep {idx:4d} {ep.kind:6s} {ACTION_NAMES[a]:8s} t_b {r['t_b']:5.2f}  "
+              f"fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
+              f"|err| {r['abs_err_s']:.3f}  ({r['row']})", flush=True)
+    wall = time.perf_counter() - t0
+    referee.close()
+    err = np.array([r["abs_err_s"] for r in rows])
+    rtf = referee.sim_s / wall
+    summary = {"episodes": len(rows), "failures": len(failures),
+               "abs_err_mean_s": float(err.mean()), "abs_err_median_s": float(np.median(err)),
+               "abs_err_p90_s": float(np.percentile(err, 90)), "abs_err_max_s": float(err.max()),
+               "signed_err_mean_s": float(np.mean([r["physics_s"] - r["fast_s"] for r in rows])),
+               "sim_s": referee.sim_s, "wall_s": wall, "real_time_factor": rtf,
+               "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
+               "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF}
+    print(json.dumps(summary, indent=1))
+    ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
+    print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
+          f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
+          f"{'PASS' if ok else 'FAIL'}")
+    write_json_atomic(args.out, {"summary": summary, "trials": rows, "failures": failures})
+
+
+if __name__ == "__main__":
+    main()
