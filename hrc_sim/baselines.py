@@ -24,8 +24,6 @@ proactive action (:class:`BaselinePolicy`, an episode policy ``(episode, i, rng)
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -43,6 +41,7 @@ from agents import (
     predict_with_uncertainty,
 )
 from envs.episodes import Episode
+from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.evaluate import summarize
 from hrc_sim.task import N_ACTIONS, WAIT, correct_action
 from hrc_sim.timing import write_json_atomic
@@ -240,7 +239,9 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
     for name in ("config.json", "vae.pt", "checkpoint.pt"):
         if not (run / name).is_file():
             raise ValueError(f"{run}: not a finished training run (no {name})")
-    rc = json.loads((run / "config.json").read_text())
+    from hrc_sim.train import load_run_config
+
+    rc = load_run_config(run)
     seed = int(rc["seed"]) if seed is None else seed
     t0 = time.perf_counter()
     if envs is None:
@@ -316,8 +317,8 @@ def main(argv: list[str] | None = None) -> int:
         res = run_baselines(args.run, BaselineConfig(methods=tuple(args.methods),
                                                      updates=args.updates,
                                                      n_samples=args.n_samples), seed=args.seed)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except USER_ERRORS as exc:
+        report(exc)
         return 1
     for method, m in res["methods"].items():
         b = m["best"]

@@ -8,14 +8,14 @@ Writes ``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}}`` 
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hrc_sim.timing import write_json_atomic
+from hrc_sim.atomic import write_json_atomic
+from hrc_sim.cli import run_cli
 
 
 def summarize(rewards: Sequence[float], kinds: Sequence[str]) -> dict[str, Any]:
@@ -77,11 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error("--episodes must be >= 1")
-    try:
-        result = run_evaluation(args)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    return run_cli(lambda: _write(args, run_evaluation(args)))
+
+
+def _write(args: argparse.Namespace, result: dict[str, Any]) -> int:
     write_json_atomic(args.out, result)
     print(f"{result['policy']}: mean {result['mean_reward_s']:+.3f} s "
           f"± {result['ci95_s']:.3f} over {result['episodes']} episodes -> {args.out}")
@@ -95,6 +94,8 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
 
     reward, run = args.reward, None
     if args.checkpoint is not None:
+        if not args.checkpoint.exists():
+            raise ValueError(f"{args.checkpoint}: no such run folder or checkpoint")
         run = args.checkpoint if args.checkpoint.is_dir() else args.checkpoint.parent
         if not (run / "checkpoint.pt").is_file() or not (run / "vae.pt").is_file():
             raise ValueError(f"{run}: not a training run (needs checkpoint.pt and vae.pt)")
@@ -108,7 +109,11 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
         policy, name = POLICIES[args.policy], args.policy
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
     if args.mode == "physics":
-        from envs.physics import evaluate_physics
+        try:
+            from envs.physics import evaluate_physics
+        except ImportError as exc:
+            raise ValueError(f"--mode physics is not available in this installation ({exc})"
+                             ) from None
 
         out = evaluate_physics(env, policy, indices, seed=args.seed)
     else:

@@ -27,12 +27,12 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from hrc_sim.cli import run_cli
 from hrc_sim.robot.episodes import EpisodeSpec, episode_specs, run_episode
 from hrc_sim.robot.skills import SkillResult, SkillWorld
 from hrc_sim.timing import (
     DEFAULT_DURATIONS,
     SKILL_VARIANTS,
-    DurationsError,
     DurationTable,
     SkillStats,
     TimingReward,
@@ -178,25 +178,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--show", type=Path, metavar="DURATIONS",
                         help="only print the tables of an existing durations file")
     args = parser.parse_args(argv)
-    if args.show is not None:
-        try:
-            table = DurationTable.load(args.show)
-        except DurationsError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 1
-        print(format_durations(table))
-        print()
-        print(format_rewards(table))
-        return 0
-    if args.trials < 1:
-        parser.error("--trials must be >= 1")
-    if args.jobs < 1:
-        parser.error("--jobs must be >= 1")
-    try:
-        result = measure(args.trials, args.seed, args.jobs, progress=not args.no_progress)
-    except MeasureError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    if args.show is None:
+        if args.trials < 1:
+            parser.error("--trials must be >= 1")
+        if args.jobs < 1:
+            parser.error("--jobs must be >= 1")
+    return run_cli(lambda: _show(args.show) if args.show is not None else _measure(args))
+
+
+def _show(path: Path) -> int:
+    table = DurationTable.load(path)
+    print(format_durations(table))
+    print()
+    print(format_rewards(table))
+    return 0
+
+
+def _measure(args: argparse.Namespace) -> int:
+    if args.out.is_dir():
+        raise MeasureError(f"{args.out}: is a folder; --out takes the durations file to write")
+    result = measure(args.trials, args.seed, args.jobs, progress=not args.no_progress)
     result.table.save(args.out)
     print(format_durations(result.table))
     print()

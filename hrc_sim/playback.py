@@ -65,7 +65,6 @@ import argparse
 import dataclasses
 import hashlib
 import os
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -73,6 +72,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.humanoid import BodyShape, humanoid_spec, keypoint_sites
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.retarget import (
@@ -619,6 +619,9 @@ class ScenePlayer:
         fps = self.fps = float(self.clip.fps)
         n = self.clip.n_frames
         stop_s = self.clip.duration_s if stop_s is None else stop_s
+        if not (np.isfinite(start_s) and np.isfinite(stop_s)):
+            raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} "
+                                "(not finite)")
         f0, f1 = int(round(start_s * fps)), min(int(round(stop_s * fps)) + 1, n)
         if not 0 <= f0 < f1 - 1:
             raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} for a "
@@ -843,8 +846,8 @@ def main(argv: list[str] | None = None) -> int:
         t_play = time.perf_counter()
         player.run()
         wall = time.perf_counter() - t_play
-    except ValueError as e:  # PlaybackError, MocapError, RetargetError
-        print(f"error: {e}", file=sys.stderr)
+    except USER_ERRORS as e:  # PlaybackError, MocapError, RetargetError (ValueErrors), OSError
+        report(e)
         return 2
     sim = player.time - args.start
     print(f"played {sim:.2f} s in {wall:.2f} s (real-time factor {sim / max(wall, 1e-9):.1f}; "

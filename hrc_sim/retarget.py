@@ -42,7 +42,6 @@ import argparse
 import dataclasses
 import os
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -51,6 +50,8 @@ import mink
 import mujoco
 import numpy as np
 
+from hrc_sim.atomic import atomic_path
+from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.humanoid import (
     KEYPOINTS,
     BodyShape,
@@ -213,26 +214,20 @@ class RetargetResult:
         path = Path(path)
         seg_names = [n for n, _ in self.shape.segments]
         seg_values = [v for _, v in self.shape.segments]
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp.npz", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(
-                    f, qpos=self.qpos, fps=np.float64(self.fps), errors=self.errors,
-                    keypoints=np.array(self.names), targets=self.targets,
-                    shape_scale=np.float64(self.shape.scale),
-                    shape_segments=np.array(seg_names, dtype=str),
-                    shape_factors=np.array(seg_values, dtype=float),
-                )
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_path(path, suffix=".npz") as tmp, open(tmp, "wb") as f:
+            np.savez(
+                f, qpos=self.qpos, fps=np.float64(self.fps), errors=self.errors,
+                keypoints=np.array(self.names), targets=self.targets,
+                shape_scale=np.float64(self.shape.scale),
+                shape_segments=np.array(seg_names, dtype=str),
+                shape_factors=np.array(seg_values, dtype=float),
+            )
 
 
 def load_result(path: str | os.PathLike[str]) -> RetargetResult:
     """Read what :meth:`RetargetResult.save` wrote."""
     try:
-        with np.load(path) as z:
+        with np.load(path, allow_pickle=False) as z:
             shape = BodyShape(
                 scale=float(z["shape_scale"]),
                 segments=tuple(zip(z["shape_segments"].tolist(),
@@ -521,10 +516,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
                                           detect_mapping(joint_names))
         kp = kp[args.start:args.stop]
+        if len(kp) == 0:
+            raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
+                                f"frame of its {clip.n_frames}")
         result = retarget(kp, names, clip.fps, scale=args.scale)
         result.save(args.out)
-    except ValueError as e:  # RetargetError and the BVH reader's errors are ValueErrors
-        print(f"error: {e}", file=sys.stderr)
+    except USER_ERRORS as e:  # RetargetError and the BVH reader's errors are ValueErrors
+        report(e)
         return 2
     print(result.summary())
     return 0

@@ -13,8 +13,6 @@ kinematic humanoid is attached (see :mod:`hrc_sim.humanoid`).
 from __future__ import annotations
 
 import argparse
-import os
-import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +21,8 @@ import mujoco
 import numpy as np
 
 from assets.yumi import YUMI_XML
+from hrc_sim.atomic import atomic_path
+from hrc_sim.cli import USER_ERRORS, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 
@@ -235,13 +235,8 @@ def save_png(path: Path, image: np.ndarray) -> None:
     """Write a PNG atomically."""
     import imageio.v3 as iio
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
+    with atomic_path(path, suffix=".png") as tmp:
         iio.imwrite(tmp, image)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -254,11 +249,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not (16 <= args.width <= 1920 and 16 <= args.height <= 1080):
         parser.error("--width must be 16..1920 and --height 16..1080")
-    try:
-        check_rendering()
-    except GLUnavailable as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+    return run_cli(lambda: _render_cli(args), errors=(*USER_ERRORS, GLUnavailable))
+
+
+def _render_cli(args: argparse.Namespace) -> int:
+    if args.render.suffix.lower() != ".png":
+        raise ValueError(f"{args.render}: --render writes a PNG; give the file a .png name")
+    check_rendering()
     model = load_model()
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos(model)

@@ -48,7 +48,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hrc_sim.timing import write_json_atomic
+from hrc_sim.atomic import write_bytes_atomic, write_json_atomic
+from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.train import TrainConfig
 
 TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
@@ -313,10 +314,7 @@ def _write_files(folder: Path, files: dict[str, bytes]) -> None:
         target = folder / rel
         if ".." in Path(rel).parts or Path(rel).is_absolute():
             raise ValueError(f"refusing to write {rel!r} outside {folder}")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp = target.with_name(f".{target.name}.tmp")
-        tmp.write_bytes(files[rel])
-        os.replace(tmp, target)
+        write_bytes_atomic(target, files[rel])
 
 
 def _summary(sweep: Sweep, records: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -448,8 +446,8 @@ def main(argv: Iterable[str] | None = None) -> int:
             _print_plan(sweep)
             return 0
         summary = run_sweep(sweep, args.executor, args.jobs, args.address)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except USER_ERRORS as exc:
+        report(exc)
         return 1
     failed = [j["name"] for j in summary["jobs"] if j.get("status") == "failed"]
     print(f"{len(summary['jobs']) - len(failed)}/{len(summary['jobs'])} jobs finished -> "

@@ -38,12 +38,12 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+from hrc_sim.atomic import write_json_atomic  # noqa: F401  (re-exported: older imports)
 from hrc_sim.task import ACTIONS, ITEMS, POSITIONS, TABLE_ROWS, PhaseKind, RowKey, Truth, outcome
 
 SCHEMA_VERSION = 1
@@ -52,6 +52,16 @@ DEFAULT_DURATIONS = Path(__file__).parent / "data" / "durations.json"
 SKILL_FIELDS = ("mean_s", "std_s", "min_s", "max_s", "trials", "successes", "lower_bound_s",
                 "max_speed_ratio")
 ROW_FIELDS = ("phase", "human", "robot", "sign", "cap_s")
+TOP_FIELDS = ("schema", "seed", "trials", "skills", "rewards")
+"""Keys of a schema-1 file (``rewards`` is written for readers and recomputed, never read)."""
+
+
+def _no_unknown(source: str, where: str, obj: Mapping[str, Any], known: tuple[str, ...]) -> None:
+    """Refuse a key the schema does not know (a typo would otherwise be silently ignored)."""
+    unknown = sorted(set(obj) - set(known))
+    if unknown:
+        raise DurationsError(f"{source}: {where}{unknown[0]}: unknown key (schema "
+                             f"{SCHEMA_VERSION} has {', '.join(known)})")
 
 
 def _other(p: str) -> str:
@@ -174,9 +184,14 @@ class DurationTable:
         for key in ("seed", "trials", "skills"):
             if key not in raw:
                 raise DurationsError(f"{source}: {key}: missing")
+        _no_unknown(source, "", raw, TOP_FIELDS)
+        for key in ("seed", "trials"):
+            if not isinstance(raw[key], int) or isinstance(raw[key], bool):
+                raise DurationsError(f"{source}: {key}: not an integer ({raw[key]!r})")
         skills_raw = raw["skills"]
         if not isinstance(skills_raw, dict):
             raise DurationsError(f"{source}: skills: must be an object")
+        _no_unknown(source, "skills.", skills_raw, SKILL_VARIANTS)
         skills: dict[str, SkillStats] = {}
         for variant in SKILL_VARIANTS:
             if variant not in skills_raw:
@@ -184,6 +199,7 @@ class DurationTable:
             entry = skills_raw[variant]
             if not isinstance(entry, dict):
                 raise DurationsError(f"{source}: skills.{variant}: must be an object")
+            _no_unknown(source, f"skills.{variant}.", entry, SKILL_FIELDS)
             values = {}
             for field in SKILL_FIELDS:
                 if field not in entry:
@@ -214,20 +230,6 @@ class DurationTable:
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write atomically (temporary file in the same folder, then rename)."""
         write_json_atomic(Path(path), self.to_dict())
-
-
-def write_json_atomic(path: Path, doc: Any) -> None:
-    """Write ``doc`` as JSON to ``path`` so that a reader never sees a half-written file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(doc, fh, indent=1)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class RewardModel(Protocol):

@@ -12,7 +12,6 @@ and TensorBoard event files.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -21,7 +20,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from hrc_sim.timing import write_json_atomic
+from hrc_sim.atomic import atomic_path, write_json_atomic
+from hrc_sim.cli import parse_tyro, run_cli
 
 RUN_KIND = "TrainRun"
 
@@ -137,6 +137,69 @@ def _config_json(cfg: TrainConfig) -> dict[str, Any]:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
 
+RESUME_IGNORED = ("out", "resume", "progress", "threads")
+"""Settings that may differ between a run's config.json and the command that resumes it (a run
+folder may be moved; threads and progress bars do not change the results)."""
+
+
+def load_run_config(run: Path) -> dict[str, Any]:
+    """A run folder's ``config.json``, checked to hold exactly the :class:`TrainConfig` fields.
+
+    Raises:
+        ValueError: one line naming the file: unreadable, not JSON, or a missing or unknown key.
+    """
+    path = Path(run) / "config.json"
+    try:
+        saved = json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg}); "
+                         "a damaged run folder") from None
+    if not isinstance(saved, dict):
+        raise ValueError(f"{path}: must hold a JSON object of training settings")
+    fields = set(_config_json(TrainConfig()))
+    unknown, missing = sorted(set(saved) - fields), sorted(fields - set(saved))
+    if unknown or missing:
+        what = "; ".join(p for p in (f"unknown key(s) {', '.join(unknown)}" if unknown else "",
+                                     f"missing key(s) {', '.join(missing)}" if missing else "")
+                         if p)
+        raise ValueError(f"{path}: not a config of this version of hrc_sim.train ({what})")
+    return saved
+
+
+def resume_state(cfg: TrainConfig) -> bool:
+    """Check ``--out``/``--resume`` against the run folder; True when a checkpoint is resumed.
+
+    ``--resume`` of a folder that holds a run's config.json but no checkpoint yet (the run was
+    stopped during VAE pretraining or its first iteration) starts that run from the beginning,
+    reusing a finished vae.pt; ``--resume`` of a folder that does not exist is refused.
+
+    Raises:
+        ValueError: nothing to resume, a run already there without ``--resume``, or ``--resume``
+            with settings that differ from the saved ones.
+    """
+    out = cfg.out
+    ckpt = out / "checkpoint.pt"
+    if not cfg.resume:
+        if ckpt.exists():
+            raise ValueError(f"{out}: already holds a run; pass --resume or choose another --out")
+        return False
+    if not (out / "config.json").is_file():
+        if ckpt.exists():
+            raise ValueError(f"{out / 'config.json'}: missing beside the checkpoint")
+        if not out.is_dir():
+            raise ValueError(f"{ckpt}: nothing to resume (no checkpoint)")
+        return False  # stopped before config.json was written: nothing was done yet
+    saved = load_run_config(out)
+    mine = _config_json(cfg)
+    differ = [k for k in saved if k not in RESUME_IGNORED and saved[k] != mine.get(k)]
+    if differ:
+        raise ValueError(f"{out / 'config.json'}: --resume with different settings: "
+                         f"{', '.join(differ)}")
+    return ckpt.is_file()
+
+
 def _bar(total: int, desc: str, enabled: bool):
     from tqdm.auto import tqdm
 
@@ -178,26 +241,16 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     torch.set_num_threads(cfg.threads)
     out = cfg.out
     ckpt_path = out / "checkpoint.pt"
-    if cfg.resume and not ckpt_path.is_file():
-        raise ValueError(f"{ckpt_path}: nothing to resume (no checkpoint)")
-    if not cfg.resume and ckpt_path.exists():
-        raise ValueError(f"{out}: already holds a run; pass --resume or choose another --out")
-    out.mkdir(parents=True, exist_ok=True)
-    if cfg.resume:
-        saved = json.loads((out / "config.json").read_text())
-        mine = _config_json(cfg)
-        differ = [k for k in saved if k not in ("resume", "progress", "threads")
-                  and saved[k] != mine.get(k)]
-        if differ:
-            raise ValueError(f"{out / 'config.json'}: --resume with different settings: "
-                             f"{', '.join(differ)}")
-    write_json_atomic(out / "config.json", _config_json(cfg))
+    from_checkpoint = resume_state(cfg)
 
+    # Bad data or durations fail here, before anything is written into the run folder.
     kw = dict(reward=cfg.reward, data=str(cfg.data) if cfg.data else None,
               sessions=cfg.sessions, seed=cfg.data_seed,
               durations=str(cfg.durations) if cfg.durations else None)
     train_env = PackagingEnv(split="train", **kw)
     test_env = PackagingEnv(split="test", **kw)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "config.json", _config_json(cfg))
     train_eps, test_eps = train_env.episodes, test_env.episodes
     train_win = episode_windows(train_env)
     test_win = episode_windows(test_env)
@@ -205,7 +258,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     from hrc_sim.mocap import ROKOKO21
 
     vae_path = out / "vae.pt"
-    if vae_path.is_file():
+    if cfg.resume and vae_path.is_file():  # written atomically, after config.json: complete
         vae = load_vae(str(vae_path))
     else:
         vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=25,
@@ -231,7 +284,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
     rng = np.random.default_rng(cfg.seed + 1)
     state = RunState()
-    if cfg.resume:
+    if from_checkpoint:
         ck = load_checkpoint(ckpt_path, RUN_KIND)
         agent = DRQNAgent.from_state_dict(ck["agent"], str(ckpt_path))
         replay = EpisodeReplay.from_state_dict(ck["replay"])
@@ -344,22 +397,20 @@ def plot_learning_curve(curve: list[dict[str, float]], path: Path,
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    os.replace(tmp, path)
+    try:
+        with atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the flags (one per :class:`TrainConfig` field) and train."""
-    import tyro
+    cfg = parse_tyro(TrainConfig, argv, description=__doc__)
+    return run_cli(lambda: _report(cfg, train(cfg)))
 
-    cfg = tyro.cli(TrainConfig, args=argv, description=__doc__)
-    try:
-        metrics = train(cfg)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
+
+def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
     print(f"held-out mean time saved per phase: {metrics['heldout_mean_reward_s']:+.3f} s "
           f"± {metrics['heldout_ci95_s']:.3f} (oracle {metrics['oracle_mean_reward_s']:+.3f}, "
           f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0) in "

@@ -15,9 +15,9 @@ import sys
 import time
 from pathlib import Path
 
+from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.mocap.bvh import read_bvh
 from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
-from hrc_sim.mocap.skeleton import MocapError
 
 _KNOBS = [f for f in dataclasses.fields(GeneratorConfig) if f.type in ("float", "int", float, int)]
 
@@ -72,8 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                     t = ph["truth"]
                     print(f"  {ph['kind']:6s} {ph['start_s']:7.2f} -> {ph['event_s']:7.2f} s  "
                           f"box {t['box_type']} at {t['position']}, next {t['next']}")
-    except MocapError as e:
-        print(f"error: {e}", file=sys.stderr)
+    except USER_ERRORS as e:  # MocapError (a ValueError) names the file and line; OSError too
+        report(e)
         return 2
     return 0
 

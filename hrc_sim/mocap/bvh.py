@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from hrc_sim.atomic import write_text_atomic
 from hrc_sim.mocap.clip import Clip
 from hrc_sim.mocap.rotations import euler_to_matrix, matrix_to_euler
 from hrc_sim.mocap.skeleton import MocapError, Skeleton
@@ -65,6 +65,11 @@ class _Joint:
     end_site: np.ndarray | None = None
 
 
+def _clip_repr(text: str, limit: int = 160) -> str:
+    """A message kept to one readable line (a garbled file can hold one enormous token)."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 class _Tokens:
     """Whitespace tokens of the HIERARCHY block with their 1-based line numbers."""
 
@@ -82,7 +87,7 @@ class _Tokens:
         self.last_line = len(lines)
 
     def error(self, line: int, problem: str) -> MocapError:
-        return MocapError(f"{self.src}:{line}: {problem}")
+        return MocapError(f"{self.src}:{line}: {_clip_repr(problem)}")
 
     def next(self, what: str) -> tuple[str, int]:
         if self.pos >= len(self.items):
@@ -198,8 +203,9 @@ def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
         if not parts:
             continue
         if len(parts) != n_channels:
+            last = not any(rest.strip() for rest in lines[k + 1:k + 2]) and k + 2 >= len(lines)
             raise MocapError(f"{src}:{k + 1}: {len(parts)} values, but the hierarchy declares "
-                             f"{n_channels} channels")
+                             f"{n_channels} channels{' (truncated?)' if last else ''}")
         rows.append(parts)
         line_nos.append(k + 1)
     if len(rows) < n_frames:
@@ -261,6 +267,9 @@ def read_bvh(path: str | os.PathLike, scale: float | None = None) -> Clip:
             does not match, a non-numeric or non-finite value, a malformed hierarchy.
     """
     src = str(path)
+    if scale is not None and not (math.isfinite(scale) and scale > 0):
+        raise MocapError(f"{src}:0: unit scale must be a positive number of metres per unit, "
+                         f"got {scale!r}")
     try:
         data = Path(path).read_bytes()
     except OSError as e:
@@ -376,16 +385,7 @@ def write_bvh(clip: Clip, path: str | os.PathLike) -> None:
     fmt = " ".join(["%.4f"] * values.shape[1]) + "\n"
     body = "".join(fmt % tuple(r) for r in values.tolist())
     header = f"{text}\nMOTION\nFrames: {clip.n_frames}\nFrame Time: {1.0 / clip.fps:.8f}\n"
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="\n") as f:
-            f.write(header)
-            f.write(body)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, header + body)
 
 
 def _depth_first(sk: Skeleton) -> list[int]:

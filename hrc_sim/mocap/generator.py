@@ -26,13 +26,13 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 
+from hrc_sim.atomic import write_text_atomic
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.mocap.bvh import write_bvh
 from hrc_sim.mocap.clip import Clip
@@ -154,17 +154,6 @@ def generate_session(index: int, seed: int = 0, config: GeneratorConfig | None =
     return Session(clip, annotation, objects, diag)
 
 
-def _atomic_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def session_paths(out_dir: Path, index: int) -> tuple[Path, Path]:
     """``out_dir/session_XXXX.bvh`` and ``.json``."""
     return out_dir / f"session_{index:04d}.bvh", out_dir / f"session_{index:04d}.json"
@@ -176,7 +165,7 @@ def write_session(session: Session, out_dir: Path, index: int) -> tuple[Path, Pa
     out_dir.mkdir(parents=True, exist_ok=True)
     bvh, js = session_paths(out_dir, index)
     write_bvh(session.clip, bvh)
-    _atomic_text(js, json.dumps(session.annotation, indent=1) + "\n")
+    write_text_atomic(js, json.dumps(session.annotation, indent=1) + "\n")
     return bvh, js
 
 
