@@ -53,11 +53,15 @@ def _activities(run: PhaseRun) -> list[dict[str, Any]]:
 class PhysicsReferee:
     """Plays episodes closed loop and measures the time saved (see the module docstring).
 
+    Args:
+        cache_dir: retarget cache folder (default :func:`hrc_sim.playback.cache_root`).
+
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, cache_dir: str | None = None) -> None:
+        self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.playback.cache_root())
         self.skills = shared_skills()
         self._worlds: OrderedDict[str, ClosedLoopWorld] = OrderedDict()
         self._reactive: dict[tuple[str, int], PhaseRun] = {}
@@ -73,7 +77,7 @@ class PhysicsReferee:
         if key not in self._worlds:
             if not Path(key).is_file():
                 raise PhysicsError(f"{key}: session file not found")
-            self._worlds[key] = ClosedLoopWorld(key, skills=self.skills)
+            self._worlds[key] = ClosedLoopWorld(key, skills=self.skills, cache_dir=self.cache_dir)
             while len(self._worlds) > KEEP_WORLDS:
                 _, old = self._worlds.popitem(last=False)
                 old.close()

@@ -706,7 +706,9 @@ class TreeController(Controller):
         else:
             self.subtree = self.tree.box_phase
         first = int(round(float(self.phase["start_s"]) * self.fps)) + DECISION_FRAMES
-        self.next_frame = max(first, int(math.ceil(world.time * self.fps - 1e-6)))
+        now = int(math.ceil(world.time * self.fps - 1e-6))
+        # the next decision on the env's grid (every N frames from the phase's start)
+        self.next_frame = first + DECISION_FRAMES * max(0, -(-(now - first) // DECISION_FRAMES))
         self.seen_event = False
         self.was_acting = False
         self._observe(world)
