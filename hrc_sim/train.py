@@ -80,7 +80,7 @@ class TrainConfig:
     curve_episodes: int = 400
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
     threads: int = 2
-    """torch CPU threads."""
+    """torch CPU threads for the VAE (the Q-learning always runs on one)."""
     progress: bool = True
     """Show progress bars."""
 
@@ -277,6 +277,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     test_lat = encode_episodes(vae, test_win)
     train_bt = [e.bt for e in train_eps]
     test_bt = [e.bt for e in test_eps]
+    # The Q-function's batches are tiny: one thread is fastest, and several threads on a busy
+    # 2-core machine were measured 30x slower (thread oversubscription).
+    torch.set_num_threads(1)
 
     agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
                                  hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr),
