@@ -1,0 +1,575 @@
+"""Headless rollout videos: a policy drives YuMi through a whole session in physics, on film.
+
+``python -m hrc_sim.render (--policy oracle|reactive|random | --checkpoint runs/<name>)
+--session I [--split test] [--seconds S] [--camera overview|robot] [--width 640 --height 480]
+[--fps 30] --out rollout.mp4 [--gif]`` (also ``--data DIR`` for a folder of sessions and
+``--seed`` for the random policy).
+
+One job: play session ``I`` of the split closed loop (:class:`hrc_sim.closed_loop.ClosedLoopWorld`,
+the behaviour tree's value node asking the policy at every decision) and film it. The phases are
+played one after another: a phase starts at its annotated start or, when the robot is still
+finishing the previous phase, when that program ends (the robot cannot work on two phases at
+once, so the decisions it is busy for are skipped); if that is later than ``EVENT_LEAD_S`` before
+the phase's event (the event would be missed), the clip's clock goes back to then and the
+overlay says so. The video's clock is the filmed simulated time, so ``--seconds S`` gives
+``round(S * fps)`` frames. Each phase starts from a fresh cell (:mod:`hrc_sim.closed_loop`'s
+simplification: items back in their bins). When the robot
+acted proactively in a phase, the same phase is played once more, unfilmed, with the reactive
+plan from the same start; the difference of the two completions is that phase's time saved,
+measured in physics, and the overlay's "saved so far" is their sum.
+
+Each frame carries an overlay: the session, clock and phase, the tree's value-node status and
+the running skill, the last decision and the action chosen, the policy's values at it (Q-values
+of a trained run; class probabilities and uncertainty for a baseline via
+:func:`baseline_readout`; none for the reference policies), and the time saved so far.
+
+Rendering stays off the physics loop: :class:`ClosedLoopWorld` steps at its control rate and a
+frame is drawn only when the video's clock reaches the next frame time, by one
+``mujoco.Renderer`` made once. ``MUJOCO_GL`` is chosen by ``hrc_sim/__init__`` before mujoco is
+imported (EGL, else OSMesa); with neither, the command prints one line and exits 1. The MP4
+(H.264, imageio-ffmpeg) and the optional GIF (half size, at most 10 frames/s, overlay redrawn at
+that size) are written to temporary files beside the outputs and renamed when complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+# Python runs hrc_sim/__init__ (which sets MUJOCO_GL: EGL, else OSMesa) before this module's
+# body, so mujoco below is imported with the backend chosen.
+import mujoco
+import numpy as np
+
+from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, Tick, TreeController
+from hrc_sim.gl import GLUnavailable, check_rendering
+from hrc_sim.scene import CAMERAS
+from hrc_sim.task import ACTION_NAMES, WAIT
+
+REFERENCE_POLICIES = ("oracle", "reactive", "random")
+MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
+GIF_MAX_FPS = 10.0
+EVENT_LEAD_S = 0.5  # a phase starts at least this long before its annotated event
+SHADOW_SIZE = 1024  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain
+MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
+
+
+class RenderError(ValueError):
+    """Bad arguments or input for a rollout video (a session index, a run folder, a size)."""
+
+
+# ---------------------------------------------------------------------------- what is shown
+@dataclasses.dataclass(frozen=True)
+class Readout:
+    """What a policy "thought" at one decision.
+
+    Attributes:
+        label: ``"Q"`` (Q-values, seconds) or ``"p"`` (class probabilities).
+        values: one value per action, in :data:`hrc_sim.task.ACTION_NAMES` order.
+        uncertainty: the baseline's uncertainty in [0, 1] (None for Q-values).
+    """
+
+    label: str
+    values: np.ndarray
+    uncertainty: float | None = None
+
+
+ReadoutFn = Callable[[Any, int], "Readout | None"]
+"""``readout(episode, decision index) -> Readout | None``."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Decision:
+    """One call of the value node: clip time, episode decision index (None: outside the
+    episode, answered ``wait``), the action chosen and the policy's readout."""
+
+    time_s: float
+    index: int | None
+    action: int
+    readout: Readout | None
+
+
+@dataclasses.dataclass
+class PhaseOutcome:
+    """One played phase: the action committed (``reactive`` if none before the event), its
+    start, completion, the reactive reference's completion and the time saved (physics)."""
+
+    phase_index: int
+    kind: str
+    action: str
+    start_s: float
+    completion_s: float
+    reactive_completion_s: float
+    saved_s: float
+
+
+@dataclasses.dataclass
+class Hud:
+    """Everything the overlay shows, updated every control step by :func:`play_session`."""
+
+    session: str
+    policy: str
+    n_phases: int
+    tick: Tick | None = None
+    decisions: list[Decision] = dataclasses.field(default_factory=list)
+    outcomes: list[PhaseOutcome] = dataclasses.field(default_factory=list)
+    phase_start_s: float = 0.0
+    elapsed_s: float = 0.0
+    note: str | None = None
+
+    @property
+    def saved_s(self) -> float:
+        """Time saved against the reactive plan over the finished phases (s)."""
+        return float(sum(o.saved_s for o in self.outcomes))
+
+    def lines(self) -> list[tuple[str, tuple[int, int, int]]]:
+        """The overlay's text lines with their colours."""
+        white, grey, yellow = (255, 255, 255), (190, 190, 190), (255, 220, 90)
+        t = self.tick
+        if t is None:
+            return [(f"{self.session}  {self.policy}", white)]
+        out = [(f"{self.session}  {self.policy}  t={t.time_s:6.2f} s", white),
+               (f"phase {t.phase_index + 1}/{self.n_phases}: {t.phase_kind}"
+                f"{'  event: ' + t.event if t.event else ''}", white),
+               (f"tree node: {t.node_status or '-'}  skill: {t.skill or '-'}", grey)]
+        mine = [d for d in self.decisions if d.time_s >= self.phase_start_s]
+        if mine:
+            d = mine[-1]
+            at = f"decision {d.index}" if d.index is not None else "decision"
+            out.append((f"{at} @ {d.time_s:.2f} s: {ACTION_NAMES[d.action]}", yellow))
+            if d.readout is not None:
+                out += _readout_lines(d.readout)
+        else:
+            out.append(("decision: none yet", grey))
+        if t.action != ACTION_NAMES[WAIT]:
+            out.append((f"robot: {t.action}", yellow))
+        if self.note:
+            out.append((self.note, grey))
+        s = self.saved_s
+        colour = (120, 230, 120) if s > 1e-6 else (255, 120, 120) if s < -1e-6 else white
+        out.append((f"saved so far: {s:+.2f} s ({len(self.outcomes)} phase"
+                    f"{'' if len(self.outcomes) == 1 else 's'} done)", colour))
+        return out
+
+
+def _readout_lines(r: Readout) -> list[tuple[str, tuple[int, int, int]]]:
+    best = int(np.argmax(r.values))
+    cells = [f"{'>' if a == best else ' '}{name} {v:+.2f}" if r.label == "Q"
+             else f"{'>' if a == best else ' '}{name} {v:.2f}"
+             for a, (name, v) in enumerate(zip(ACTION_NAMES, r.values, strict=True))]
+    rows = [("  ".join(cells[k:k + 3]), (200, 220, 255)) for k in range(0, len(cells), 3)]
+    rows[0] = (f"{r.label}: " + rows[0][0], rows[0][1])
+    rows[1:] = [("   " + text, c) for text, c in rows[1:]]
+    if r.uncertainty is not None:
+        rows.append((f"uncertainty: {r.uncertainty:.2f}", (200, 220, 255)))
+    return rows
+
+
+# ---------------------------------------------------------------------------- the overlay
+@lru_cache(maxsize=8)
+def _font(size: int):
+    from matplotlib import get_data_path
+    from PIL import ImageFont
+
+    return ImageFont.truetype(str(Path(get_data_path()) / "fonts/ttf/DejaVuSansMono.ttf"), size)
+
+
+def font_size(height: int) -> int:
+    """Overlay font size (px) for a frame ``height`` px high."""
+    return max(8, round(height / 30))
+
+
+def draw_overlay(frame: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]]) -> np.ndarray:
+    """``frame`` (H, W, 3) uint8 with ``lines`` on a translucent panel at its top left."""
+    from PIL import Image, ImageDraw
+
+    h, w = frame.shape[:2]
+    size = font_size(h)
+    font = _font(size)
+    pad, step = max(2, size // 3), size + max(1, size // 5)
+    img = Image.fromarray(frame)
+    widths = [font.getlength(text) for text, _ in lines]
+    box = (0, 0, min(w, int(max(widths, default=0)) + 2 * pad), min(h, len(lines) * step + 2 * pad))
+    panel = Image.new("RGBA", img.size, (0, 0, 0, 0))
+    draw = ImageDraw.Draw(panel)
+    draw.rectangle(box, fill=(0, 0, 0, 150))
+    for k, (text, colour) in enumerate(lines):
+        draw.text((pad, pad + k * step), text, font=font, fill=(*colour, 255))
+    return np.asarray(Image.alpha_composite(img.convert("RGBA"), panel).convert("RGB"))
+
+
+def half_size(frame: np.ndarray) -> np.ndarray:
+    """A frame at half its width and height (2x2 box filter; odd edges dropped)."""
+    h, w = frame.shape[0] // 2 * 2, frame.shape[1] // 2 * 2
+    f = frame[:h, :w].astype(np.uint16)
+    return ((f[0::2, 0::2] + f[1::2, 0::2] + f[0::2, 1::2] + f[1::2, 1::2] + 2) // 4).astype(
+        np.uint8)
+
+
+# ---------------------------------------------------------------------------- policies
+class _Decider:
+    """The value node's ``policy(observation) -> action`` for one phase, from an episode
+    policy ``(episode, i, rng) -> action``: the decision index is the episode's latest
+    decision at the world's clock; past the annotated event (the physics event is late) or
+    without an episode for the phase it answers ``wait``."""
+
+    def __init__(self, policy: Callable, episode: Any, world: ClosedLoopWorld,
+                 rng: np.random.Generator, readout: ReadoutFn | None, hud: Hud) -> None:
+        self.policy, self.ep, self.world, self.rng = policy, episode, world, rng
+        self.readout, self.hud = readout, hud
+        self.fps = world.player.fps
+
+    def __call__(self, observation: Any) -> int:
+        ep, t = self.ep, self.world.time
+        i: int | None = None
+        if ep is not None and t < ep.event_s:
+            k = int(np.searchsorted(ep.decision_frames, round(t * self.fps), side="right")) - 1
+            i = k if k >= 0 else None
+        a = int(self.policy(ep, i, self.rng)) if i is not None else WAIT
+        r = self.readout(ep, i) if (self.readout is not None and i is not None) else None
+        self.hud.decisions.append(Decision(t, i, a, r))
+        return a
+
+
+def q_readout(policy: Any) -> ReadoutFn:
+    """Readouts of a policy with ``q_values(episode) -> (D, A)`` (a trained run)."""
+    return lambda ep, i: Readout("Q", np.asarray(policy.q_values(ep)[i], dtype=float))
+
+
+def baseline_readout(policy: Any) -> ReadoutFn:
+    """Readouts of a :class:`hrc_sim.baselines.BaselinePolicy`: the class probabilities and
+    the uncertainty it thresholds, from the same padded pass over its env's episodes that
+    makes its choices (so the display agrees with what it does)."""
+    from hrc_sim.baselines import predict_episodes
+
+    cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def readout(ep: Any, i: int) -> Readout:
+        if not cache:
+            eps = policy.env.episodes
+            pred = predict_episodes(policy.net, policy.latents, [e.bt for e in eps],
+                                    policy.n_samples, policy.measure, policy.seed)
+            cache.update({id(e): (p, u) for e, p, u in zip(eps, pred.probs, pred.uncertainty,
+                                                             strict=True)})
+        p, u = cache[id(ep)]
+        return Readout("p", np.asarray(p[i], dtype=float), float(u[i]))
+
+    return readout
+
+
+# ---------------------------------------------------------------------------- the rollout
+def play_session(world: ClosedLoopWorld, env: Any, policy: Callable, hud: Hud,
+                 on_step: Callable[[Hud], bool] | None = None, seed: int = 0,
+                 readout: ReadoutFn | None = None) -> list[PhaseOutcome]:
+    """Play every phase of ``world``'s session under ``policy`` (see the module docstring).
+
+    Args:
+        world: the session's closed-loop world.
+        env: a :class:`envs.packaging.PackagingEnv` over this one session (its episodes give
+            the decisions, and a trained policy's windows).
+        policy: an episode policy ``(episode, i, rng) -> action``.
+        hud: updated in place every control step.
+        on_step: called after every control step; returning False stops the rollout.
+        seed: the rng of the policy.
+        readout: what to show of the policy at each decision.
+
+    Returns:
+        The finished phases (the last may be missing when ``on_step`` stopped early).
+    """
+    rng = np.random.default_rng(seed)
+    episodes = {ep.phase_index: ep for ep in env.episodes}
+    session = env.sessions[0]
+    clock = float(world.phases[0]["start_s"])
+    filmed = 0.0
+    for index, phase in enumerate(world.phases):
+        start = max(float(phase["start_s"]), clock)
+        latest = float(phase["event_s"]) - EVENT_LEAD_S
+        hud.note = None
+        if start > latest:  # the robot was busy past this phase's event: replay from before it
+            start = max(float(phase["start_s"]), latest)
+            hud.note = f"clock back {clock - start:.1f} s: robot was busy past this event"
+        decider = _Decider(policy, episodes.get(index), world, rng, readout, hud)
+        world.begin(index, start, controller=TreeController(decider, frames=session.frames))
+        hud.phase_start_s = start
+        while not world.done:
+            hud.tick = world.step()
+            hud.elapsed_s = filmed + hud.tick.time_s - start
+            if on_step is not None and not on_step(hud):
+                world.close()
+                return hud.outcomes
+        run = world.result()
+        clock, filmed = run.completion_s, hud.elapsed_s
+        reactive_done = run.completion_s
+        if run.decision_s is not None:  # it acted early: the reactive plan, unfilmed, same start
+            world.begin(index, start, action=REACTIVE)
+            reactive_done = world.run().completion_s
+        hud.outcomes.append(PhaseOutcome(index, run.phase_kind, run.action if run.decision_s
+                                         is not None else REACTIVE, start, run.completion_s,
+                                         reactive_done, reactive_done - run.completion_s))
+    world.close()
+    return hud.outcomes
+
+
+@dataclasses.dataclass(frozen=True)
+class VideoSpec:
+    """What to film: size (px, even), frames per second, camera, the first ``seconds`` of the
+    session (None: all of it), whether to draw the overlay and to write a GIF."""
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    camera: str = "overview"
+    seconds: float | None = None
+    overlay: bool = True
+    gif: bool = False
+
+    def check(self) -> None:
+        """Raise :class:`RenderError` for a size, rate or camera the renderer cannot do."""
+        if not (16 <= self.width <= MAX_WIDTH and 16 <= self.height <= MAX_HEIGHT):
+            raise RenderError(f"--width must be 16..{MAX_WIDTH} and --height 16..{MAX_HEIGHT} "
+                              f"(got {self.width}x{self.height})")
+        if self.width % 2 or self.height % 2:
+            raise RenderError(f"--width and --height must be even for H.264 "
+                              f"(got {self.width}x{self.height})")
+        if not 1 <= self.fps <= 100:
+            raise RenderError(f"--fps must be 1..100 (the control rate), got {self.fps:g}")
+        if self.camera not in CAMERAS:
+            raise RenderError(f"unknown camera {self.camera!r}; expected one of "
+                              f"{', '.join(CAMERAS)}")
+        if self.seconds is not None and not self.seconds > 0:
+            raise RenderError(f"--seconds must be > 0, got {self.seconds:g}")
+
+
+@dataclasses.dataclass
+class RolloutVideo:
+    """What :func:`render_rollout` wrote and measured."""
+
+    out: Path
+    gif: Path | None
+    frames: int
+    sim_s: float
+    wall_s: float
+    render_s: float
+    outcomes: list[PhaseOutcome]
+
+    @property
+    def saved_s(self) -> float:
+        return float(sum(o.saved_s for o in self.outcomes))
+
+
+class FrameRenderer:
+    """One ``mujoco.Renderer`` for a whole video (made once; shadows and multisampling set
+    for video, see :data:`SHADOW_SIZE`)."""
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str) -> None:
+        vis = model.vis.quality
+        saved = (vis.shadowsize, vis.offsamples)
+        vis.shadowsize, vis.offsamples = SHADOW_SIZE, MSAA_SAMPLES  # read when the context is made
+        try:
+            self.renderer = mujoco.Renderer(model, height=height, width=width)
+        finally:
+            vis.shadowsize, vis.offsamples = saved
+        self.camera = camera
+
+    def __call__(self, data: mujoco.MjData) -> np.ndarray:
+        """The current state as an (H, W, 3) uint8 frame."""
+        self.renderer.update_scene(data, camera=self.camera)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+@contextlib.contextmanager
+def _temp_beside(path: Path, suffix: str) -> Iterator[Path]:
+    """A temporary path beside ``path`` renamed onto it when the block succeeds."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def gif_path(out: Path) -> Path:
+    """Where ``--gif`` writes: beside the MP4, same name, ``.gif``."""
+    return out.with_suffix(".gif")
+
+
+def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str | os.PathLike,
+                   spec: VideoSpec = VideoSpec(), policy_name: str = "policy", seed: int = 0,
+                   readout: ReadoutFn | None = None) -> RolloutVideo:
+    """Play the session (:func:`play_session`) and write the MP4 (and GIF) atomically."""
+    import imageio
+
+    spec.check()
+    out = Path(out)
+    if out.suffix.lower() != ".mp4":
+        raise RenderError(f"{out}: --out must be an .mp4 file")
+    session = env.sessions[0]
+    hud = Hud(session.name, policy_name, len(world.phases))
+    n_max = None if spec.seconds is None else max(1, round(spec.seconds * spec.fps))
+    gif_every = max(1, math.ceil(spec.fps / GIF_MAX_FPS - 1e-9))
+    gif_frames: list[np.ndarray] = []
+    frames = 0
+    render_s = 0.0
+    renderer = FrameRenderer(world.model, spec.width, spec.height, spec.camera)
+    wall = time.perf_counter()
+    try:
+        gif_target = gif_path(out) if spec.gif else None
+        with contextlib.ExitStack() as stack:
+            tmp = stack.enter_context(_temp_beside(out, ".mp4"))
+            writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=spec.fps,
+                                        codec="libx264", pixelformat="yuv420p",
+                                        macro_block_size=1, quality=7)
+            try:
+                def on_step(h: Hud) -> bool:
+                    nonlocal frames, render_s
+                    while (n_max is None or frames < n_max) and \
+                            h.elapsed_s >= frames / spec.fps - 1e-9:
+                        r0 = time.perf_counter()
+                        raw = renderer(world.data)
+                        lines = h.lines() if spec.overlay else []
+                        writer.append_data(draw_overlay(raw, lines) if lines else raw)
+                        if gif_target is not None and frames % gif_every == 0:
+                            small = half_size(raw)
+                            gif_frames.append(draw_overlay(small, lines) if lines else small)
+                        render_s += time.perf_counter() - r0
+                        frames += 1
+                    return n_max is None or frames < n_max
+
+                outcomes = play_session(world, env, policy, hud, on_step, seed, readout)
+            finally:
+                writer.close()
+            if frames == 0:
+                raise RenderError(f"{out}: the rollout produced no frame")
+            if gif_target is not None:
+                gif_tmp = stack.enter_context(_temp_beside(gif_target, ".gif"))
+                import imageio.v3 as iio
+
+                iio.imwrite(gif_tmp, np.stack(gif_frames), extension=".gif",
+                            duration=1000.0 * gif_every / spec.fps, loop=0)
+    finally:
+        renderer.close()
+    return RolloutVideo(out, gif_target, frames, hud.elapsed_s, time.perf_counter() - wall,
+                        render_s, outcomes)
+
+
+# ---------------------------------------------------------------------------- the command
+def _session_folder(data: str | None, sessions: int, seed: int) -> Path:
+    if data is not None:
+        return Path(data)
+    from hrc_sim.mocap import default_dataset
+
+    return default_dataset(sessions=sessions, seed=seed)
+
+
+def _run_config(run: Path) -> dict[str, Any]:
+    if not (run / "checkpoint.pt").is_file() or not (run / "vae.pt").is_file():
+        raise RenderError(f"{run}: not a training run (needs checkpoint.pt and vae.pt)")
+    try:
+        return json.loads((run / "config.json").read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise RenderError(f"{run / 'config.json'}: cannot read the run's config ({exc})") from None
+
+
+def setup(policy: str | None, checkpoint: Path | None, session: int, split: str = "test",
+          data: str | None = None) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
+    """(world, one-session env, episode policy, its name, readout) for the command.
+
+    A checkpoint's run decides the data set and the reward (its ``config.json``); the
+    reference policies use ``data`` or the default synthetic set and the timing reward.
+    """
+    from envs.data import load_sessions
+    from envs.packaging import PackagingEnv
+
+    reward, sessions, data_seed, run = "timing", 200, 0, None
+    if checkpoint is not None:
+        run = checkpoint if checkpoint.is_dir() else checkpoint.parent
+        cfg = _run_config(run)
+        reward, sessions = cfg.get("reward", reward), int(cfg.get("sessions", sessions))
+        data_seed, data = int(cfg.get("data_seed", data_seed)), data or cfg.get("data")
+    folder = _session_folder(data, sessions, data_seed)
+    split_sessions = load_sessions(data=str(folder), split=split)
+    if not 0 <= session < len(split_sessions):
+        raise RenderError(f"{folder}: --session {session} out of range: the {split!r} split has "
+                          f"{len(split_sessions)} sessions (0..{len(split_sessions) - 1})")
+    chosen = split_sessions[session]
+    bvh = folder / f"{chosen.name}.bvh"
+    env = PackagingEnv(reward=reward, session_list=[chosen])
+    world = ClosedLoopWorld(bvh)
+    if run is not None:
+        from hrc_sim.pipeline import LearnerPolicy
+
+        learner = LearnerPolicy(run, env)
+        return world, env, learner, f"learner {run.name}", q_readout(learner)
+    from envs.policies import POLICIES
+
+    return world, env, POLICIES[policy], str(policy), None
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (``error: ...``, exit 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command's arguments."""
+    p = _Parser(prog="python -m hrc_sim.render", description=main.__doc__)
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", choices=REFERENCE_POLICIES)
+    who.add_argument("--checkpoint", type=Path, help="a training run runs/<name> (or its .pt)")
+    p.add_argument("--session", type=int, required=True, help="index in the split's sessions")
+    p.add_argument("--split", choices=("train", "test", "all"), default="test")
+    p.add_argument("--data", default=None, help="a folder of session_*.bvh/.json (default: the "
+                   "synthetic set; a checkpoint's own data set)")
+    p.add_argument("--seconds", type=float, default=None, help="only the first S seconds")
+    p.add_argument("--camera", choices=CAMERAS, default="overview")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
+    p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
+    p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Film a policy playing a session closed loop in physics (MP4, optional GIF)."""
+    args = build_parser().parse_args(argv)
+    spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif)
+    try:
+        spec.check()
+        if args.out.suffix.lower() != ".mp4":
+            raise RenderError(f"{args.out}: --out must be an .mp4 file")
+        if args.session < 0:
+            raise RenderError(f"--session must be >= 0, got {args.session}")
+        backend = check_rendering()
+        world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
+                                                  args.split, args.data)
+        video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
+    except (GLUnavailable, ValueError, OSError) as exc:
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
+    gif = f" and {video.gif} ({video.gif.stat().st_size / 1e6:.2f} MB)" if video.gif else ""
+    print(f"wrote {video.out}{gif}: {video.frames} frames {spec.width}x{spec.height} @ "
+          f"{spec.fps:g} fps ({backend}), {video.sim_s:.1f} s simulated in {video.wall_s:.1f} s; "
+          f"saved {video.saved_s:+.2f} s over {len(video.outcomes)} finished phases")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
