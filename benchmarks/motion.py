@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrc_sim.mocap import keypoints, mapping_for, read_bvh
+from hrc_sim.mocap import ROKOKO21, Clip, keypoints, mapping_for, read_bvh
 from hrc_sim.mocap.dataset import load_session
 from hrc_sim.mocap.gait import gaussian_smooth
 from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
@@ -93,6 +93,14 @@ def main() -> None:
         size_mb = sum(p.stat().st_size for p in paths) / 1e6
     print(f"generated {len(paths)} sessions ({frames / 100 / 60:.1f} min of 100 Hz motion, "
           f"{size_mb:.0f} MB BVH) in {gen_s:.1f} s; reading them back took {load_s:.1f} s")
+    long = Clip(ROKOKO21, 100.0, np.zeros((60_000, 3)),
+                np.broadcast_to(np.eye(3), (60_000, ROKOKO21.n_joints, 3, 3)).copy())
+    fk = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        long.positions()
+        fk.append(time.perf_counter() - t0)
+    print(f"forward kinematics of a 10-minute 100 Hz clip: median {np.median(fk):.3f} s (5 runs)")
     rows = {"ours": figures(ours)}
     if CMU.is_dir():
         for f in sorted(CMU.glob("*.bvh")):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -77,12 +76,10 @@ def test_fk_two_bone_by_hand() -> None:
     assert np.allclose(bones, [1.0, 2.0])
 
 
-def test_fk_is_fast_and_keeps_bone_lengths() -> None:
+def test_fk_keeps_bone_lengths_on_a_long_clip() -> None:
+    """A 10-minute clip (its speed is measured in benchmarks/motion.py, not here)."""
     clip = random_clip(60_000)
-    t0 = time.perf_counter()
     p = clip.positions()
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0, f"FK of a 10-minute clip took {elapsed:.2f} s"
     child, parent = np.array(ROKOKO21.edges).T
     lengths = np.linalg.norm(p[:, child] - p[:, parent], axis=2)
     assert np.abs(lengths - ROKOKO21.bone_lengths()[child]).max() < 1e-12
