@@ -44,17 +44,20 @@ import time
 from collections.abc import Callable, Iterator
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-# Python runs hrc_sim/__init__ (which sets MUJOCO_GL: EGL, else OSMesa) before this module's
-# body, so mujoco below is imported with the backend chosen.
-import mujoco
 import numpy as np
 
-from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, Tick, TreeController
 from hrc_sim.gl import GLUnavailable, check_rendering
-from hrc_sim.scene import CAMERAS
 from hrc_sim.task import ACTION_NAMES, WAIT
+
+# mujoco (and every module that imports it) is imported lazily: with MUJOCO_GL naming a backend
+# whose library is missing, ``import mujoco`` itself fails, and the command must say so in one
+# line (:func:`load_gl`). hrc_sim/__init__ has set MUJOCO_GL (EGL, else OSMesa) before this runs.
+if TYPE_CHECKING:
+    import mujoco
+
+    from hrc_sim.closed_loop import ClosedLoopWorld, Tick
 
 REFERENCE_POLICIES = ("oracle", "reactive", "random")
 MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
@@ -120,7 +123,7 @@ class Hud:
     session: str
     policy: str
     n_phases: int
-    tick: Tick | None = None
+    tick: Tick | None = None  # the world's last control step
     decisions: list[Decision] = dataclasses.field(default_factory=list)
     outcomes: list[PhaseOutcome] = dataclasses.field(default_factory=list)
     phase_start_s: float = 0.0
@@ -138,9 +141,10 @@ class Hud:
         t = self.tick
         if t is None:
             return [(f"{self.session}  {self.policy}", white)]
-        out = [(f"{self.session}  {self.policy}  t={t.time_s:6.2f} s", white),
-               (f"phase {t.phase_index + 1}/{self.n_phases}: {t.phase_kind}"
-                f"{'  event: ' + t.event if t.event else ''}", white),
+        title = f"{self.session}  {self.policy}"
+        out = [(title if len(title) <= 42 else title[:41] + "~", white),
+               (f"t={t.time_s:6.2f} s  phase {t.phase_index + 1}/{self.n_phases}: "
+                f"{t.phase_kind}{'  event: ' + t.event if t.event else ''}", white),
                (f"tree node: {t.node_status or '-'}  skill: {t.skill or '-'}", grey)]
         mine = [d for d in self.decisions if d.time_s >= self.phase_start_s]
         if mine:
@@ -286,6 +290,8 @@ def play_session(world: ClosedLoopWorld, env: Any, policy: Callable, hud: Hud,
     Returns:
         The finished phases (the last may be missing when ``on_step`` stopped early).
     """
+    from hrc_sim.closed_loop import REACTIVE, TreeController
+
     rng = np.random.default_rng(seed)
     episodes = {ep.phase_index: ep for ep in env.episodes}
     session = env.sessions[0]
@@ -343,6 +349,8 @@ class VideoSpec:
                               f"(got {self.width}x{self.height})")
         if not 1 <= self.fps <= 100:
             raise RenderError(f"--fps must be 1..100 (the control rate), got {self.fps:g}")
+        from hrc_sim.scene import CAMERAS
+
         if self.camera not in CAMERAS:
             raise RenderError(f"unknown camera {self.camera!r}; expected one of "
                               f"{', '.join(CAMERAS)}")
@@ -372,6 +380,8 @@ class FrameRenderer:
     for video, see :data:`SHADOW_SIZE`)."""
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str) -> None:
+        import mujoco
+
         vis = model.vis.quality
         saved = (vis.shadowsize, vis.offsamples)
         vis.shadowsize, vis.offsamples = SHADOW_SIZE, MSAA_SAMPLES  # read when the context is made
@@ -508,6 +518,8 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     chosen = split_sessions[session]
     bvh = folder / f"{chosen.name}.bvh"
     env = PackagingEnv(reward=reward, session_list=[chosen])
+    from hrc_sim.closed_loop import ClosedLoopWorld
+
     world = ClosedLoopWorld(bvh)
     if run is not None:
         from hrc_sim.pipeline import LearnerPolicy
@@ -537,7 +549,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="a folder of session_*.bvh/.json (default: the "
                    "synthetic set; a checkpoint's own data set)")
     p.add_argument("--seconds", type=float, default=None, help="only the first S seconds")
-    p.add_argument("--camera", choices=CAMERAS, default="overview")
+    p.add_argument("--camera", default="overview", help="a camera of hrc_sim.scene: "
+                   "overview (default) or robot")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.add_argument("--fps", type=float, default=30.0)
@@ -547,17 +560,31 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def load_gl() -> str:
+    """Import mujoco and make a tiny offscreen context: the GL backend's name, or
+    :class:`GLUnavailable` in one line (also when ``import mujoco`` fails on its backend)."""
+    backend = os.environ.get("MUJOCO_GL", "<unset>")
+    try:
+        import mujoco  # noqa: F401
+    except Exception as exc:  # mujoco raises whatever its GL module's import raised
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise GLUnavailable(f"no headless OpenGL (MUJOCO_GL={backend}): mujoco cannot load it "
+                            f"({type(exc).__name__}: {reason}); install Mesa's EGL (libegl1) or "
+                            "OSMesa (libosmesa6), or set MUJOCO_GL") from None
+    return check_rendering()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Film a policy playing a session closed loop in physics (MP4, optional GIF)."""
     args = build_parser().parse_args(argv)
     spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif)
     try:
+        backend = load_gl()
         spec.check()
         if args.out.suffix.lower() != ".mp4":
             raise RenderError(f"{args.out}: --out must be an .mp4 file")
         if args.session < 0:
             raise RenderError(f"--session must be >= 0, got {args.session}")
-        backend = check_rendering()
         world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
                                                   args.split, args.data)
         video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
