@@ -194,22 +194,23 @@ def font_size(height: int) -> int:
 
 
 def draw_overlay(frame: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]]) -> np.ndarray:
-    """``frame`` (H, W, 3) uint8 with ``lines`` on a translucent panel at its top left."""
+    """``frame`` (H, W, 3) uint8 with ``lines`` on a darkened panel at its top left (only the
+    panel's pixels are touched: cheap next to the render)."""
     from PIL import Image, ImageDraw
 
     h, w = frame.shape[:2]
     size = font_size(h)
     font = _font(size)
     pad, step = max(2, size // 3), size + max(1, size // 5)
-    img = Image.fromarray(frame)
     widths = [font.getlength(text) for text, _ in lines]
-    box = (0, 0, min(w, int(max(widths, default=0)) + 2 * pad), min(h, len(lines) * step + 2 * pad))
-    panel = Image.new("RGBA", img.size, (0, 0, 0, 0))
+    bw, bh = min(w, int(max(widths, default=0)) + 2 * pad), min(h, len(lines) * step + 2 * pad)
+    out = frame.copy()
+    panel = Image.fromarray((frame[:bh, :bw].astype(np.uint16) * 105 // 255).astype(np.uint8))
     draw = ImageDraw.Draw(panel)
-    draw.rectangle(box, fill=(0, 0, 0, 150))
     for k, (text, colour) in enumerate(lines):
-        draw.text((pad, pad + k * step), text, font=font, fill=(*colour, 255))
-    return np.asarray(Image.alpha_composite(img.convert("RGBA"), panel).convert("RGB"))
+        draw.text((pad, pad + k * step), text, font=font, fill=colour)
+    out[:bh, :bw] = np.asarray(panel)
+    return out
 
 
 def half_size(frame: np.ndarray) -> np.ndarray:

@@ -1,0 +1,138 @@
+"""Rollout-video speed (hrc_sim.render): frames/s through EGL, and what filming an episode costs.
+
+Generates one synthetic session into a temporary folder and builds its closed-loop world, then
+
+1. renders ``--frames`` frames at ``--width x --height`` (640x480) of the cell in motion (the
+   oracle's first phase; physics stepped between frames, not timed) with one
+   ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.render` (1024 shadow map, no MSAA),
+   the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
+   pipeline (render + overlay + H.264 encode);
+2. plays the first phase (one episode) under the oracle unrendered, then the same span filmed at
+   ``--fps`` (30) and the same size, and prints both wall times and their ratio.
+
+``python benchmarks/render_speed.py [--width 640 --height 480 --fps 30 --frames 60 --seed 3]``
+prints one line per number and ``--json OUT`` writes them too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import hrc_sim  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
+from envs.data import load_sessions
+from envs.packaging import PackagingEnv
+from envs.policies import oracle
+from hrc_sim import render as R
+from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
+from hrc_sim.gl import check_rendering
+from hrc_sim.mocap import generate_session, write_session
+
+
+def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, frames: int,
+                      video_settings: bool, pipeline: Path | None = None) -> float:
+    """Frames/s of rendering (and, with ``pipeline``, overlay + encoding into that file)."""
+    import imageio
+    import mujoco
+
+    hud = R.Hud(env.sessions[0].name, "oracle", len(world.phases))
+    decider = R._Decider(oracle, env.episodes[0], world, np.random.default_rng(0), None, hud)
+    world.begin(0, 0.0, controller=TreeController(decider, frames=env.sessions[0].frames))
+    if video_settings:
+        renderer = R.FrameRenderer(world.model, width, height, "overview")
+        draw = renderer
+    else:
+        plain = mujoco.Renderer(world.model, height=height, width=width)
+
+        def draw(data):
+            plain.update_scene(data, camera="overview")
+            return plain.render()
+    writer = (imageio.get_writer(pipeline, format="FFMPEG", fps=30, codec="libx264",
+                                 pixelformat="yuv420p", macro_block_size=1, quality=7)
+              if pipeline is not None else None)
+    draw(world.data)  # warm-up (context, shadow map, textures)
+    spent = 0.0
+    for _ in range(frames):
+        for _ in range(3):  # 30 ms of physics between frames (not timed)
+            hud.tick = world.step()
+        t = time.perf_counter()
+        img = draw(world.data)
+        if writer is not None:
+            writer.append_data(R.draw_overlay(img, hud.lines()))
+        spent += time.perf_counter() - t
+    if writer is not None:
+        t = time.perf_counter()
+        writer.close()
+        spent += time.perf_counter() - t
+    if video_settings:
+        renderer.close()
+    else:
+        plain.close()
+    world.close()
+    return frames / spent
+
+
+def episode_cost(world: ClosedLoopWorld, env, out: Path, width: int, height: int,
+                 fps: float) -> dict[str, float]:
+    """Wall seconds of the first phase unrendered and filmed (same simulated span)."""
+    hud = R.Hud(env.sessions[0].name, "oracle", len(world.phases))
+    t = time.perf_counter()
+    R.play_session(world, env, oracle, hud, on_step=lambda h: h.tick.phase_index == 0
+                   and not world.done)
+    unrendered = time.perf_counter() - t
+    span = hud.elapsed_s
+    video = R.render_rollout(world, env, oracle, out, R.VideoSpec(width, height, fps,
+                                                                  seconds=span), "oracle")
+    return {"episode_sim_s": span, "unrendered_wall_s": unrendered,
+            "rendered_wall_s": video.wall_s, "rendered_frames": video.frames,
+            "render_share": video.render_s / video.wall_s,
+            "ratio_rendered_to_unrendered": video.wall_s / unrendered}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--width", type=int, default=640)
+    parser.add_argument("--height", type=int, default=480)
+    parser.add_argument("--fps", type=float, default=30.0)
+    parser.add_argument("--frames", type=int, default=60)
+    parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    backend = check_rendering()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        bvh, _ = write_session(generate_session(0, args.seed), tmp, 0)
+        env = PackagingEnv(session_list=load_sessions(data=str(tmp), split="all"))
+        t = time.perf_counter()
+        world = ClosedLoopWorld(bvh)
+        print(f"world built in {time.perf_counter() - t:.1f} s (retargeting cached after the "
+              f"first run); MUJOCO_GL={backend}")
+        size = f"{args.width}x{args.height}"
+        res = {"backend": backend, "size": size}
+        res["fps_video_settings"] = frames_per_second(world, env, args.width, args.height,
+                                                      args.frames, True)
+        res["fps_scene_settings"] = frames_per_second(world, env, args.width, args.height,
+                                                      args.frames, False)
+        res["fps_pipeline"] = frames_per_second(world, env, args.width, args.height,
+                                                args.frames, True, tmp / "pipe.mp4")
+        print(f"render {size} through {backend}: {res['fps_video_settings']:.1f} frames/s "
+              f"(video settings), {res['fps_scene_settings']:.1f} frames/s (scene's settings); "
+              f"render + overlay + H.264: {res['fps_pipeline']:.1f} frames/s")
+        res.update(episode_cost(world, env, tmp / "episode.mp4", args.width, args.height,
+                                args.fps))
+        print(f"first phase ({res['episode_sim_s']:.1f} s simulated): unrendered "
+              f"{res['unrendered_wall_s']:.2f} s, filmed at {size} {args.fps:g} fps "
+              f"({res['rendered_frames']} frames) {res['rendered_wall_s']:.1f} s = "
+              f"{res['ratio_rendered_to_unrendered']:.0f}x (rendering "
+              f"{100 * res['render_share']:.0f}% of it)")
+    if args.json is not None:
+        args.json.write_text(json.dumps(res, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
