@@ -7,6 +7,9 @@ action (``wait`` is left out: it is 0 in both modes by construction). The fast r
 env's precomputed ``TimingReward``; the physics reward is
 :meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
 real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
+On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
+(simulated / this process's CPU seconds) is the figure an idle core would give. The first run
+also retargets each session once (cached on disk); run twice to time the referee alone.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     order = rng.permutation(len(env.episodes))
     rows, failures = [], []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for idx in order:
         if len(rows) >= args.episodes:
             break
@@ -62,7 +65,7 @@ def main() -> None:
         print(f"{len(rows):3d} ep {idx:4d} {ep.kind:6s} {ACTION_NAMES[a]:8s} t_b {r['t_b']:5.2f}  "
               f"fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
               f"|err| {r['abs_err_s']:.3f}  ({r['row']})", flush=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     referee.close()
     err = np.array([r["abs_err_s"] for r in rows])
     rtf = referee.sim_s / wall
@@ -72,6 +75,7 @@ def main() -> None:
                "signed_err_mean_s": float(np.mean([r["physics_s"] - r["fast_s"] for r in rows])),
                "sim_s": referee.sim_s, "wall_s": wall, "real_time_factor": rtf,
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
+               "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
                "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF}
     print(json.dumps(summary, indent=1))
     ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
