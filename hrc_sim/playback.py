@@ -85,6 +85,7 @@ from hrc_sim.retarget import (
     retarget,
 )
 from hrc_sim.scene import SceneOptions, build_spec, home_qpos
+from hrc_sim.stability import check_stable
 
 HUMAN_PREFIX = "human/"
 CACHE_VERSION = 1
@@ -794,6 +795,7 @@ class ScenePlayer:
             mujoco.mj_step(m, d)
             free = {b for b in ("box1", "box2") if self.mode[b] == ("rest",)}
             events += self.scanner.update(d, float(d.time), free)
+        check_stable(d, f"playback of {self.clip.source}")
         events += self._kinematics(float(d.time))
         mujoco.mj_kinematics(m, d)
         self.events += events

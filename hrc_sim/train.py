@@ -208,6 +208,21 @@ def _bar(total: int, desc: str, enabled: bool):
 
 def train(cfg: TrainConfig) -> dict[str, Any]:
     """Run (or resume) training as configured; returns the metrics written to metrics.json."""
+    # Bad settings, a bad run folder, bad data or durations fail first, before torch is even
+    # imported and before anything is written into the run folder.
+    cfg.validate()
+    t_start = time.perf_counter()
+    out = cfg.out
+    ckpt_path = out / "checkpoint.pt"
+    from_checkpoint = resume_state(cfg)
+    from envs.packaging import PackagingEnv
+
+    kw = dict(reward=cfg.reward, data=str(cfg.data) if cfg.data else None,
+              sessions=cfg.sessions, seed=cfg.data_seed,
+              durations=str(cfg.durations) if cfg.durations else None)
+    train_env = PackagingEnv(split="train", **kw)
+    test_env = PackagingEnv(split="test", **kw)
+
     import torch
 
     from agents import (
@@ -223,7 +238,6 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         pretrain_vae,
         save_checkpoint,
     )
-    from envs.packaging import PackagingEnv
     from envs.policies import POLICIES, run_episode
     from hrc_sim.behavior import BT_DIM
     from hrc_sim.evaluate import summarize
@@ -236,19 +250,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     )
     from hrc_sim.task import N_ACTIONS
 
-    cfg.validate()
-    t_start = time.perf_counter()
     torch.set_num_threads(cfg.threads)
-    out = cfg.out
-    ckpt_path = out / "checkpoint.pt"
-    from_checkpoint = resume_state(cfg)
-
-    # Bad data or durations fail here, before anything is written into the run folder.
-    kw = dict(reward=cfg.reward, data=str(cfg.data) if cfg.data else None,
-              sessions=cfg.sessions, seed=cfg.data_seed,
-              durations=str(cfg.durations) if cfg.durations else None)
-    train_env = PackagingEnv(split="train", **kw)
-    test_env = PackagingEnv(split="test", **kw)
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "config.json", _config_json(cfg))
     train_eps, test_eps = train_env.episodes, test_env.episodes

@@ -33,6 +33,7 @@ from assets.yumi import (
     TCP_SITES,
 )
 from hrc_sim.robot.planner import ARM_ORDER, SIDE_SLICE, VMAX, step_times
+from hrc_sim.stability import check_stable
 
 SETTLE_JOINT_TOL = 0.005  # rad: every joint this close to its planned end: the arm has arrived
 SETTLE_SPEED = 0.05  # rad/s, every arm joint slower than this: the arm has stopped
@@ -199,7 +200,11 @@ class Executor:
     # -- stepping ---------------------------------------------------------------------------
 
     def step(self, n: int = 1) -> None:
-        """Advance physics ``n`` steps, ramping the gripper setpoints and tracking speed."""
+        """Advance physics ``n`` steps, ramping the gripper setpoints and tracking speed.
+
+        Raises:
+            SimulationUnstable: MuJoCo warned (NaN/inf state, bad acceleration, ...).
+        """
         m, d = self.model, self.data
         rate = GRIPPER_MAX_SPEED * self.dt
         ctrl, qvel, dadr, inv_vmax = d.ctrl, d.qvel, self.dadr, self._inv_vmax
@@ -213,6 +218,7 @@ class Executor:
             ratio = float((np.abs(qvel[dadr]) * inv_vmax).max())
             if ratio > self.max_speed_ratio:
                 self.max_speed_ratio = ratio
+        check_stable(d, "robot executor")  # MuJoCo resets the data on a NaN: never go on
 
     def set_gripper(self, side: str, opening: float) -> None:
         """Start moving ``side``'s fingers to ``opening`` (m per finger) at the gripper speed."""
