@@ -51,6 +51,10 @@ UNIT_SCALES: dict[str, float] = {
 HIP_HEIGHT_M = 0.95
 """Typical adult hip (root) height the detection aims at."""
 
+MAX_ABS_VALUE = 1e7
+"""Largest magnitude accepted for any number in a file (10 km in millimetres): anything beyond is
+a damaged file, and would overflow the forward kinematics."""
+
 WRITE_UNIT_M = 0.01
 WRITE_ORDER = "YXZ"
 
@@ -111,6 +115,8 @@ class _Tokens:
             raise self.error(line, f"{what}: cannot parse {tok!r} as a number") from None
         if not math.isfinite(value):
             raise self.error(line, f"{what}: non-finite value {tok!r}")
+        if abs(value) > MAX_ABS_VALUE:
+            raise self.error(line, f"{what}: implausible value {tok!r} (|x| > {MAX_ABS_VALUE:g})")
         return value
 
 
@@ -231,6 +237,11 @@ def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
         r, c = np.argwhere(bad)[0]
         raise MocapError(f"{src}:{line_nos[r]}: non-finite value {rows[r][c]!r} in channel "
                          f"{c + 1}")
+    huge = np.abs(values) > MAX_ABS_VALUE
+    if huge.any():
+        r, c = np.argwhere(huge)[0]
+        raise MocapError(f"{src}:{line_nos[r]}: implausible value {rows[r][c]!r} in channel "
+                         f"{c + 1} (|x| > {MAX_ABS_VALUE:g})")
     return values.reshape(n_frames, n_channels), frame_time, line_nos
 
 
