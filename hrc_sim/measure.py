@@ -156,7 +156,7 @@ def format_durations(table: DurationTable) -> str:
 def format_rewards(table: DurationTable) -> str:
     """The fixed (paper Table 1) and timing-derived reward tables side by side."""
     timing = TimingReward(table).rows()
-    lines = ["reward = sign * min(t_b, cap_s); caps in s",
+    lines = ["caps in s; fixed: sign * min(t_b, cap); timing: sign * cap - max(T_first - t_b, 0)",
              f"{'phase':<7} {'robot outcome':<27} {'sign':>4} {'fixed':>6} {'timing':>7} "
              f"{'diff':>6}"]
     for f, t in zip(fixed_rows(), timing, strict=True):

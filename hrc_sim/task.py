@@ -15,8 +15,8 @@ barcode told the robot), so an item action's position part is ignored there: "it
 "item k into the box". A lift in the box phase (no box on the table yet) is a wrong action and
 takes the box phase's wrong-item row (our extension: the paper's table has no such row).
 
-``t_b = t_event - t_decision`` is how early the robot acted; every reward is
-``sign * min(t_b, cap_s)`` (see :mod:`hrc_sim.timing`).
+``t_b = t_event - t_decision`` is how early the robot acted; the paper's rewards are
+``sign * min(t_b, cap_s)``, the measured ones a finish-then-fix form (see :mod:`hrc_sim.timing`).
 """
 
 from __future__ import annotations

@@ -107,7 +107,7 @@ class DurationsError(ValueError):
 
 @dataclass(frozen=True)
 class RewardRow:
-    """One row of a reward table: ``reward = sign * min(t_b, cap_s)``."""
+    """One row of a reward table: its sign and cap (how a model uses them: its ``reward``)."""
 
     phase: PhaseKind
     human: str
