@@ -46,7 +46,7 @@ class TrainConfig:
     """Minibatch updates per iteration (paper: 50)."""
     batch_size: int = 128
     """Experiences (steps) per minibatch (paper: 128)."""
-    episodes_per_iteration: int = 64
+    episodes_per_iteration: int = 256
     """Epsilon-greedy episodes collected into the replay before each iteration's updates."""
     sessions: int = 200
     """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
@@ -75,7 +75,7 @@ class TrainConfig:
     """Exploration rate at the first iteration."""
     epsilon_end: float = 0.05
     """Exploration rate after the decay."""
-    epsilon_decay: float = 0.6
+    epsilon_decay: float = 0.3
     """Fraction of the iterations over which epsilon decays linearly."""
     curve_episodes: int = 400
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
