@@ -69,7 +69,6 @@ def main(argv: list[str] | None = None) -> int:
     physics = importlib.util.find_spec("envs.physics") is not None
     if physics:  # the closed-loop referee, once it exists (not run by us so far)
         from envs.physics import evaluate_physics
-
         from hrc_sim.pipeline import LearnerPolicy
 
         penv = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
