@@ -305,8 +305,11 @@ def work(tmp_path_factory) -> Path:
 def _run(case: Case, d: Path) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(ROOT), "HRC_SIM_CACHE": str(d / "cache")}
     argv = [a.replace("{d}", str(d)) for a in case.argv]
-    return subprocess.run([sys.executable, "-m", case.module, *argv], capture_output=True,
-                          text=True, timeout=120, cwd=d, env=env)
+    cmd = [sys.executable, "-m", case.module, *argv]
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=d, env=env)
+    except subprocess.TimeoutExpired:  # a bad input should fail fast: fail this row only
+        return subprocess.CompletedProcess(cmd, -9, "", "did not stop within 60 s")
 
 
 @pytest.fixture(scope="module")
