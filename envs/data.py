@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from envs.episodes import Session
+from hrc_sim.atomic import atomic_path
 
 SPLITS = ("train", "test", "all")
 
@@ -109,12 +108,9 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
             cached.unlink(missing_ok=True)  # a damaged cache entry: read the BVH again
     clip, ann = load_session(bvh)
     frames = clip.positions().astype(np.float32)
-    cached.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=cached.parent, suffix=".npz")
     try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, frames=frames, fps=np.float64(clip.fps))
-        os.replace(tmp, cached)
+        with atomic_path(cached, suffix=".npz") as tmp:
+            np.savez(tmp, frames=frames, fps=np.float64(clip.fps))
     except OSError:
-        Path(tmp).unlink(missing_ok=True)
+        pass  # a cache that cannot be written only costs the parse next time
     return frames, float(clip.fps), list(ann["phases"])
