@@ -177,6 +177,17 @@ def wrap(text: str, width: int = 110) -> str:
     return "\n".join(textwrap.wrap(text, width))
 
 
+def exit_with(main) -> None:
+    """Run a script's ``main`` and exit with its code; our errors become one ``error:`` line."""
+    import sys
+
+    try:
+        sys.exit(main())
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
+
+
 def pyplot():
     import matplotlib
 

@@ -12,8 +12,6 @@ default configuration and live in ``runs/paper`` beside the paper-figure runs (F
 
 from __future__ import annotations
 
-import sys
-
 import _paper as P
 import numpy as np
 
@@ -80,8 +78,4 @@ run. ![learning](results/{NAME}.png)
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    P.exit_with(main)

@@ -12,8 +12,6 @@ and the ``paper_fig4`` section of RESULTS.md.
 
 from __future__ import annotations
 
-import sys
-
 import _paper as P
 import numpy as np
 
@@ -86,8 +84,4 @@ size. {out['cost']}. ![fig4](results/{NAME}.png)
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    P.exit_with(main)

@@ -12,8 +12,6 @@ and the ``paper_fig5`` section of RESULTS.md.
 
 from __future__ import annotations
 
-import sys
-
 import _paper as P
 import numpy as np
 
@@ -73,8 +71,4 @@ carrying, bubble, wrap). {out['cost']}. ![fig5](results/{NAME}.png)
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    P.exit_with(main)

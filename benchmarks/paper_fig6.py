@@ -140,8 +140,4 @@ VAE latents (only LSTM and dense layers trained, CPU budget). {out['cost']}; bas
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    P.exit_with(main)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import _paper as P
@@ -154,8 +153,4 @@ Physics mode: {phys}. {out['cost']}. ![reward sources](results/{NAME}.png)
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (ValueError, RuntimeError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
+    P.exit_with(main)
