@@ -12,6 +12,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from agents.errors import CheckpointError
@@ -68,3 +69,18 @@ def load_checkpoint(path: str | os.PathLike[str], kind: str | None = None) -> di
     if kind is not None and obj.get("kind") != kind:
         raise CheckpointError(f"{path}: checkpoint is a {obj.get('kind')!r}, expected {kind!r}")
     return obj
+
+
+def rng_state_to_plain(rng: np.random.Generator) -> dict[str, Any]:
+    """A numpy generator's state with its big integers as decimal strings (weights_only safe)."""
+    st = rng.bit_generator.state
+    return {"bit_generator": st["bit_generator"],
+            "state": {k: str(v) for k, v in st["state"].items()},
+            "has_uint32": int(st["has_uint32"]), "uinteger": int(st["uinteger"])}
+
+
+def rng_state_from_plain(d: dict[str, Any]) -> dict[str, Any]:
+    """The inverse of :func:`rng_state_to_plain`: a state to assign to ``bit_generator.state``."""
+    return {"bit_generator": d["bit_generator"],
+            "state": {k: int(v) for k, v in d["state"].items()},
+            "has_uint32": int(d["has_uint32"]), "uinteger": int(d["uinteger"])}

@@ -29,7 +29,13 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
+from agents.checkpoint import (
+    FORMAT_VERSION,
+    load_checkpoint,
+    rng_state_from_plain,
+    rng_state_to_plain,
+    save_checkpoint,
+)
 from agents.errors import CheckpointError, ShapeError
 from agents.sequences import pad_sequences
 
@@ -385,14 +391,14 @@ class DRQNAgent:
         return {"kind": self.kind, "format_version": FORMAT_VERSION, "config": asdict(self.cfg),
                 "online": self.online.state_dict(), "target": self.target.state_dict(),
                 "optimizer": self.optimizer.state_dict(), "n_updates": self.n_updates,
-                "rng_state": _rng_state_to_plain(self.rng)}
+                "rng_state": rng_state_to_plain(self.rng)}
 
     def load_state_dict(self, d: dict[str, Any]) -> None:
         self.online.load_state_dict(d["online"])
         self.target.load_state_dict(d["target"])
         self.optimizer.load_state_dict(d["optimizer"])
         self.n_updates = int(d["n_updates"])
-        self.rng.bit_generator.state = _rng_state_from_plain(d["rng_state"])
+        self.rng.bit_generator.state = rng_state_from_plain(d["rng_state"])
         self.reset()
 
     def save(self, path: str) -> None:
@@ -412,17 +418,3 @@ class DRQNAgent:
     @classmethod
     def load(cls, path: str, device: str | torch.device = "cpu") -> DRQNAgent:
         return cls.from_state_dict(load_checkpoint(path, cls.kind), str(path), device)
-
-
-def _rng_state_to_plain(rng: np.random.Generator) -> dict[str, Any]:
-    """numpy generator state with its big integers as decimal strings (weights_only safe)."""
-    st = rng.bit_generator.state
-    return {"bit_generator": st["bit_generator"],
-            "state": {k: str(v) for k, v in st["state"].items()},
-            "has_uint32": int(st["has_uint32"]), "uinteger": int(st["uinteger"])}
-
-
-def _rng_state_from_plain(d: dict[str, Any]) -> dict[str, Any]:
-    return {"bit_generator": d["bit_generator"],
-            "state": {k: int(v) for k, v in d["state"].items()},
-            "has_uint32": int(d["has_uint32"]), "uinteger": int(d["uinteger"])}

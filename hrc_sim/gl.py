@@ -30,10 +30,19 @@ def choose_backend() -> str | None:
 
 
 def check_rendering() -> str:
-    """Create and free a tiny offscreen context; raise :class:`GLUnavailable` when none works."""
-    import mujoco
+    """Create and free a tiny offscreen context; raise :class:`GLUnavailable` when none works.
 
+    Also when ``import mujoco`` itself fails on its GL backend (it raises whatever its GL
+    module's import raised).
+    """
     backend = os.environ.get("MUJOCO_GL", "<unset>")
+    try:
+        import mujoco
+    except Exception as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise GLUnavailable(f"no headless OpenGL (MUJOCO_GL={backend}): mujoco cannot load it "
+                            f"({type(exc).__name__}: {reason}); install Mesa's EGL (libegl1) or "
+                            "OSMesa (libosmesa6), or set MUJOCO_GL") from None
     try:
         model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
         with mujoco.Renderer(model, 8, 8):

@@ -562,16 +562,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def load_gl() -> str:
-    """Import mujoco and make a tiny offscreen context: the GL backend's name, or
-    :class:`GLUnavailable` in one line (also when ``import mujoco`` fails on its backend)."""
-    backend = os.environ.get("MUJOCO_GL", "<unset>")
-    try:
-        import mujoco  # noqa: F401
-    except Exception as exc:  # mujoco raises whatever its GL module's import raised
-        reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise GLUnavailable(f"no headless OpenGL (MUJOCO_GL={backend}): mujoco cannot load it "
-                            f"({type(exc).__name__}: {reason}); install Mesa's EGL (libegl1) or "
-                            "OSMesa (libosmesa6), or set MUJOCO_GL") from None
+    """The GL backend's name once a tiny offscreen context works (see :func:`check_rendering`)."""
     return check_rendering()
 
 

@@ -119,20 +119,6 @@ class RunState:
     wall_s: float = 0.0
 
 
-def _rng_plain(rng: np.random.Generator) -> dict[str, Any]:
-    st = rng.bit_generator.state
-    return {"bit_generator": st["bit_generator"], "has_uint32": int(st["has_uint32"]),
-            "uinteger": int(st["uinteger"]),
-            "state": {k: str(v) for k, v in st["state"].items()}}
-
-
-def _rng_restore(rng: np.random.Generator, d: dict[str, Any]) -> None:
-    rng.bit_generator.state = {"bit_generator": d["bit_generator"],
-                               "has_uint32": int(d["has_uint32"]),
-                               "uinteger": int(d["uinteger"]),
-                               "state": {k: int(v) for k, v in d["state"].items()}}
-
-
 def _config_json(cfg: TrainConfig) -> dict[str, Any]:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
@@ -238,6 +224,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         pretrain_vae,
         save_checkpoint,
     )
+    from agents.checkpoint import rng_state_from_plain, rng_state_to_plain
     from envs.policies import POLICIES, run_episode
     from hrc_sim.behavior import BT_DIM
     from hrc_sim.evaluate import summarize
@@ -293,7 +280,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         ck = load_checkpoint(ckpt_path, RUN_KIND)
         agent = DRQNAgent.from_state_dict(ck["agent"], str(ckpt_path))
         replay = EpisodeReplay.from_state_dict(ck["replay"])
-        _rng_restore(rng, ck["rng"])
+        rng.bit_generator.state = rng_state_from_plain(ck["rng"])
         state = RunState(int(ck["iteration"]), json.loads(ck["curve"]), float(ck["wall_s"]))
     curve_idx = np.random.default_rng(cfg.seed + 2).choice(
         len(train_eps), size=min(cfg.curve_episodes, len(train_eps)), replace=False)
@@ -341,7 +328,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                 writer.add_scalar(key, value, it + 1)
         wall = wall_before + (time.perf_counter() - t_loop)
         save_checkpoint({"kind": RUN_KIND, "agent": agent.state_dict(),
-                         "replay": replay.state_dict(), "rng": _rng_plain(rng),
+                         "replay": replay.state_dict(), "rng": rng_state_to_plain(rng),
                          "iteration": it + 1, "curve": json.dumps(state.curve),
                          "wall_s": wall}, ckpt_path)
         bar.update(1)
