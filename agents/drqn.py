@@ -76,7 +76,8 @@ class RecurrentQNet(nn.Module):
         return self.head(h), state
 
 
-def dqn_targets(target_q: Tensor, rewards: Tensor, dones: Tensor, gamma: float) -> Tensor:
+def dqn_targets(target_q: Tensor, rewards: Tensor, dones: Tensor, gamma: float,
+                online_q: Tensor | None = None) -> Tensor:
     """Eq. 2 targets for every step of padded episodes.
 
     Args:
@@ -85,14 +86,22 @@ def dqn_targets(target_q: Tensor, rewards: Tensor, dones: Tensor, gamma: float) 
         rewards: (B, T) rewards ``r_t``.
         dones: (B, T) 1.0 where step ``t`` is terminal.
         gamma: discount factor.
+        online_q: (B, T, A) online-network values for Double DQN (van Hasselt et al. 2016):
+            the next action is chosen by the online net and valued by the target net, which
+            removes the max operator's upward bias. None = eq. 2 as written.
 
     Returns:
-        (B, T) ``r_t + gamma * (1 - done_t) * max_a' target_q[:, t + 1, a']``; the last column
-        cannot bootstrap and gets ``r_t`` (it must be terminal or masked out).
+        (B, T) ``r_t + gamma * (1 - done_t) * max_a' target_q[:, t + 1, a']`` (or the Double
+        DQN value); the last column cannot bootstrap and gets ``r_t`` (it must be terminal or
+        masked out).
     """
-    next_max = target_q[:, 1:].max(dim=-1).values
-    next_max = torch.cat([next_max, torch.zeros_like(next_max[:, :1])], dim=1)
-    return rewards + gamma * (1.0 - dones) * next_max
+    if online_q is None:
+        next_v = target_q[:, 1:].max(dim=-1).values
+    else:
+        pick = online_q[:, 1:].argmax(dim=-1, keepdim=True)
+        next_v = target_q[:, 1:].gather(-1, pick).squeeze(-1)
+    next_v = torch.cat([next_v, torch.zeros_like(next_v[:, :1])], dim=1)
+    return rewards + gamma * (1.0 - dones) * next_v
 
 
 def sequence_td_loss(q: Tensor, actions: Tensor, targets: Tensor, mask: Tensor,
@@ -286,6 +295,8 @@ class DRQNConfig:
     """Max global gradient norm (0 disables clipping)."""
     loss: str = "mse"
     """'mse' (eq. 2 as written) or 'huber'."""
+    double: bool = False
+    """Double DQN targets (online net picks the next action, target net values it)."""
 
 
 class DRQNAgent:
@@ -367,7 +378,8 @@ class DRQNAgent:
         q, _ = self.online(batch.obs)
         with torch.no_grad():
             target_q, _ = self.target(batch.obs)
-            y = dqn_targets(target_q, batch.rewards, batch.dones, self.cfg.gamma)
+            y = dqn_targets(target_q, batch.rewards, batch.dones, self.cfg.gamma,
+                            q.detach() if self.cfg.double else None)
         return sequence_td_loss(q, batch.actions, y, batch.mask, self.cfg.loss)  # type: ignore[arg-type]
 
     def update(self, batch: EpisodeBatch) -> float:

@@ -159,17 +159,23 @@ def fit_iteration(
     batch_size: int = 128,
     rng: np.random.Generator | None = None,
     sync_target: bool = True,
+    sync_every: int | None = None,
 ) -> float:
     """One training iteration of the paper: ``updates`` minibatch updates of ``batch_size``
     experiences (steps) each, sampled as whole episodes; returns the mean loss.
 
     With ``sync_target`` the target network is first set to the current parameters, so during
-    the iteration ``theta^-`` is the parameter set the previous iteration ended with.
+    the iteration ``theta^-`` is the parameter set the previous iteration ended with; with
+    ``sync_every = k`` it is also synced after every ``k`` updates of the iteration.
     """
     rng = agent.rng if rng is None else rng
     if sync_target:
         agent.sync_target()
-    losses = [agent.update(replay.sample(rng, batch_size)) for _ in range(updates)]
+    losses = []
+    for u in range(updates):
+        if sync_every and u and u % sync_every == 0:
+            agent.sync_target()
+        losses.append(agent.update(replay.sample(rng, batch_size)))
     return float(np.mean(losses)) if losses else float("nan")
 
 

@@ -77,6 +77,15 @@ class TrainConfig:
     """Exploration rate after the decay."""
     epsilon_decay: float = 0.3
     """Fraction of the iterations over which epsilon decays linearly."""
+    explore_act: float = 5 / 6
+    """Probability that an exploratory decision acts (a random non-wait action) rather than
+    waits; 5/6 = a uniformly random action over the 6 (textbook epsilon-greedy)."""
+    double_dqn: bool = False
+    """Double DQN targets (the online net picks the next action, the target net values it)."""
+    q_loss: Literal["mse", "huber"] = "mse"
+    """TD loss: squared error (paper eq. 2) or Huber."""
+    target_sync: int = 50
+    """Minibatch updates between target-network syncs (50 = once per paper iteration)."""
     curve_episodes: int = 400
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
     threads: int = 2
@@ -96,6 +105,10 @@ class TrainConfig:
             raise ValueError("epsilon must satisfy 0 <= --epsilon-end <= --epsilon-start <= 1")
         if not 0 < self.gamma <= 1:
             raise ValueError(f"--gamma must lie in (0, 1], got {self.gamma}")
+        if not 0 < self.explore_act <= 1:
+            raise ValueError(f"--explore-act must lie in (0, 1], got {self.explore_act}")
+        if self.target_sync < 1:
+            raise ValueError(f"--target-sync must be >= 1, got {self.target_sync}")
         if self.aux_weight < 0:
             raise ValueError(f"--aux-weight must be >= 0, got {self.aux_weight}")
 
@@ -271,7 +284,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     torch.set_num_threads(1)
 
     agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
-                                 hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr),
+                                 hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr,
+                                 loss=cfg.q_loss, double=cfg.double_dqn),
                       seed=cfg.seed)
     replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
     rng = np.random.default_rng(cfg.seed + 1)
@@ -306,7 +320,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                               [train_bt[k] for k in picks])
         rollout = []
         for k, q in zip(picks, qs, strict=True):
-            i, a = epsilon_greedy_walk(q, eps_now, rng)
+            i, a = epsilon_greedy_walk(q, eps_now, rng, cfg.explore_act)
             ep = train_eps[k]
             actions = np.zeros(i + 1, dtype=np.int64)
             actions[i] = a
@@ -315,7 +329,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
             rollout.append(float(rewards[i]))
             replay.add_episode(train_lat[k][:i + 1], ep.bt[:i + 1], actions, rewards)
         loss = fit_iteration(agent, replay, updates=cfg.updates_per_iteration,
-                             batch_size=cfg.batch_size, rng=agent.rng)
+                             batch_size=cfg.batch_size, rng=agent.rng,
+                             sync_every=cfg.target_sync)
         point = {"iteration": it + 1, "epsilon": eps_now, "loss": float(loss),
                  "rollout_reward_s": float(np.mean(rollout)),
                  "mean_reward_s": greedy_mean([train_lat[k] for k in curve_idx],

@@ -211,6 +211,47 @@ def test_q_targets_and_loss_match_eq2_by_hand():
     assert agent.loss(batch).item() == pytest.approx(np.mean(errs), rel=1e-6)
 
 
+def test_double_dqn_targets_value_the_online_choice_with_the_target_net():
+    gamma = 0.9
+    # target values [1, 5, 2]; the online net prefers action 2, so Double DQN bootstraps from
+    # Q_target(., 2) = 2 where eq. 2 takes the max, 5.
+    target_q = torch.tensor([[[1.0, 5.0, 2.0]] * 3])
+    online_q = torch.tensor([[[0.5, 1.0, 1.5]] * 3])
+    rewards = torch.tensor([[0.0, 0.0, 3.0]])
+    dones = torch.tensor([[0.0, 0.0, 1.0]])
+    plain = dqn_targets(target_q, rewards, dones, gamma)
+    double = dqn_targets(target_q, rewards, dones, gamma, online_q)
+    torch.testing.assert_close(plain, torch.tensor([[gamma * 5, gamma * 5, 3.0]]))
+    torch.testing.assert_close(double, torch.tensor([[gamma * 2, gamma * 2, 3.0]]))
+    agent = DRQNAgent(DRQNConfig(latent_dim=2, bt_dim=1, n_actions=3, hidden=4, dense=4,
+                                 gamma=gamma, double=True))
+    _constant_net(agent.target, [1.0, 5.0, 2.0])
+    _constant_net(agent.online, [0.5, 1.0, 1.5])
+    rep = EpisodeReplay(2, 1)
+    rep.add_episode(np.zeros((2, 2)), np.zeros((2, 1)), [0, 1], [0.0, -1.0])
+    # online Q(a_t) = [0.5, 1.0]; targets [gamma * 2, -1]
+    errs = [(0.5 - gamma * 2) ** 2, (1.0 + 1.0) ** 2]
+    assert agent.loss(rep._batch(np.array([0]))).item() == pytest.approx(np.mean(errs), rel=1e-6)
+
+
+def test_fit_iteration_syncs_the_target_every_k_updates():
+    agent = DRQNAgent(DRQNConfig(latent_dim=2, bt_dim=1, n_actions=3, hidden=4, dense=4))
+    rep = EpisodeReplay(2, 1)
+    rep.add_episode(np.zeros((3, 2)), np.zeros((3, 1)), [0, 0, 2], [0.0, 0.0, 2.0])
+    syncs = []
+    original = agent.sync_target
+    agent.sync_target = lambda: (syncs.append(agent.n_updates), original())[1]
+    fit_iteration(agent, rep, updates=10, batch_size=4, sync_every=4)
+    assert syncs == [0, 4, 8]
+    syncs.clear()
+    fit_iteration(agent, rep, updates=10, batch_size=4)
+    assert syncs == [10]
+    # the target holds the parameters the iteration started from, not the updated ones
+    pairs = zip(agent.online.state_dict().values(), agent.target.state_dict().values(),
+                strict=True)
+    assert not all(torch.equal(a, b) for a, b in pairs)
+
+
 def test_replay_samples_whole_episodes_with_correct_masks():
     rep = EpisodeReplay(latent_dim=2, bt_dim=1, capacity_steps=1000)
     lengths = [3, 7, 1, 5, 4, 6]
