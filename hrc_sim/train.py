@@ -90,6 +90,9 @@ class TrainConfig:
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
     threads: int = 2
     """torch CPU threads for the VAE (the Q-learning always runs on one)."""
+    vae_cache: bool = True
+    """Reuse a VAE pretrained before on the same windows with the same settings and seed
+    ($HRC_SIM_CACHE/vae; a sweep over LSTM sizes or reward models pretrains it once)."""
     progress: bool = True
     """Show progress bars."""
 
@@ -136,7 +139,7 @@ def _config_json(cfg: TrainConfig) -> dict[str, Any]:
     return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
 
 
-RESUME_IGNORED = ("out", "resume", "progress", "threads")
+RESUME_IGNORED = ("out", "resume", "progress", "threads", "vae_cache")
 """Settings that may differ between a run's config.json and the command that resumes it (a run
 folder may be moved; threads and progress bars do not change the results)."""
 
@@ -197,6 +200,32 @@ def resume_state(cfg: TrainConfig) -> bool:
         raise ValueError(f"{out / 'config.json'}: --resume with different settings: "
                          f"{', '.join(differ)}")
     return ckpt.is_file()
+
+
+VAE_CACHE_VERSION = 1
+"""Bump when the VAE's architecture or pretraining changes, so that old cache entries miss."""
+
+
+def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: Any,
+                   train_cfg: Any, seed: int) -> Path:
+    """Where the VAE pretrained on exactly these windows (and labels) with these settings and
+    seed is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
+
+    The key hashes the training windows' bytes themselves, so a changed data set, generator or
+    window extraction cannot hit an entry made from other data.
+    """
+    import hashlib
+
+    from hrc_sim.mocap.dataset import cache_root
+
+    h = hashlib.blake2b(digest_size=16)
+    h.update(json.dumps({"version": VAE_CACHE_VERSION, "seed": seed, "model": asdict(model_cfg),
+                         "train": asdict(train_cfg), "shape": list(windows.shape)},
+                        sort_keys=True).encode())
+    h.update(np.ascontiguousarray(windows).data)
+    if labels is not None:
+        h.update(np.ascontiguousarray(labels, dtype=np.int64).data)
+    return cache_root() / "vae" / f"{h.hexdigest()}.pt"
 
 
 def _bar(total: int, desc: str, enabled: bool):
@@ -265,15 +294,31 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     else:
         vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=25,
                             latent_dim=cfg.latent_dim, beta=cfg.beta)
+        vae_train = VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows,
+                                   aux_weight=cfg.aux_weight)
+        x_vae = np.concatenate(train_win)
         labels = None
         if cfg.aux_weight > 0:
             labels = np.concatenate([
                 np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
                 for e, w in zip(train_eps, train_win, strict=True)])
-        vae = pretrain_vae(np.concatenate(train_win), vae_cfg,
-                           VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows,
-                                          aux_weight=cfg.aux_weight),
-                           seed=cfg.seed, labels=labels, progress=cfg.progress)
+        cached = (vae_cache_path(x_vae, labels, vae_cfg, vae_train, cfg.seed)
+                  if cfg.vae_cache else None)
+        if cached is not None and cached.is_file():
+            try:
+                vae = load_vae(str(cached))
+            except ValueError:  # a damaged cache entry: pretrain again
+                cached.unlink(missing_ok=True)
+        if cached is None or not cached.is_file():
+            vae = pretrain_vae(x_vae, vae_cfg, vae_train, seed=cfg.seed, labels=labels,
+                               progress=cfg.progress)
+            if cached is not None:
+                try:
+                    cached.parent.mkdir(parents=True, exist_ok=True)
+                    vae.save(str(cached))
+                except OSError:
+                    pass  # a cache that cannot be written only costs the pretraining next time
+        del x_vae
         vae.save(str(vae_path))
     train_lat = encode_episodes(vae, train_win)
     test_lat = encode_episodes(vae, test_win)

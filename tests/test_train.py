@@ -29,7 +29,8 @@ def sessions(tmp_path_factory) -> Path:
 def _cfg(sessions: Path, out: Path, **over) -> TrainConfig:
     base = dict(out=out, data=sessions, reward="fixed", iterations=3, updates_per_iteration=4,
                 batch_size=32, episodes_per_iteration=8, vae_epochs=1, vae_windows=300,
-                latent_dim=4, lstm_hidden=8, curve_episodes=20, threads=1, progress=False)
+                latent_dim=4, lstm_hidden=8, curve_episodes=20, threads=1, progress=False,
+                vae_cache=False)
     base.update(over)
     return TrainConfig(**base)
 
@@ -56,6 +57,29 @@ def test_tiny_run_writes_every_output_and_is_deterministic(sessions, tmp_path):
     assert _strip(m1) == _strip(m2)
     m3 = train(_cfg(sessions, tmp_path / "c", seed=1))
     assert _strip(m3)["curve"] != _strip(m1)["curve"]
+
+
+def test_the_vae_cache_is_reused_only_for_the_same_windows_settings_and_seed(
+        sessions, tmp_path, monkeypatch):
+    monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
+    entries = lambda: sorted((tmp_path / "cache" / "vae").glob("*.pt"))  # noqa: E731
+    plain = train(_cfg(sessions, tmp_path / "plain"))
+    a = train(_cfg(sessions, tmp_path / "a", vae_cache=True))
+    assert len(entries()) == 1
+    first = entries()[0]
+    assert _strip(a) == _strip(plain)  # the cached VAE is the one pretraining gives
+    b = train(_cfg(sessions, tmp_path / "b", vae_cache=True, lstm_hidden=16))
+    assert len(entries()) == 1  # another LSTM size reuses it
+    va = agents.load_vae(str(tmp_path / "a" / "vae.pt")).state_dict()
+    vb = agents.load_vae(str(tmp_path / "b" / "vae.pt")).state_dict()
+    assert all(torch.equal(va[k], vb[k]) for k in va)
+    assert b["curve"] != a["curve"]
+    train(_cfg(sessions, tmp_path / "c", vae_cache=True, seed=1))
+    train(_cfg(sessions, tmp_path / "d", vae_cache=True, vae_windows=200))
+    assert len(entries()) == 3  # another seed, another window sample: new entries
+    first.write_bytes(b"damaged")
+    again = train(_cfg(sessions, tmp_path / "e", vae_cache=True))  # damaged entries are redone
+    assert _strip(again) == _strip(a) and len(entries()) == 3
 
 
 def test_resume_after_a_stop_continues_from_the_last_iteration(sessions, tmp_path, monkeypatch):
