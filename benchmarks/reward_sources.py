@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
                               durations=rc.get("durations"))
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
     physics = importlib.util.find_spec("envs.physics") is not None
-    if physics:  # the closed-loop referee, once it exists (not run by us so far)
+    if physics:
         from envs.physics import evaluate_physics
         from hrc_sim.pipeline import LearnerPolicy
 
@@ -95,6 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     summary = {src: {f"{where}.{k}": agg(rows, where, k) for where in ("under_timing",
                                                                         "under_fixed")
                      for k in keys} for src, rows in evals.items()}
+    if physics:
+        for src, rows in evals.items():
+            for key in ("mean_reward_s", "fast_mean_reward_s"):
+                x = np.array([r["physics"][key] for r in rows], dtype=float)
+                summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
     gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
         summary["fixed"]["under_timing.mean_reward_s"][0]
     plt = P.pyplot()
@@ -129,7 +134,15 @@ def main(argv: list[str] | None = None) -> int:
         f"{cell(src, 'under_timing', 'mean_t_b_when_acting_s', '.2f')} | "
         f"{cell(src, 'under_timing', 'acting_rate', '.2f')} | "
         f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} |" for src in ("fixed", "timing"))
-    phys = ("evaluated on 20 test episodes (see the JSON)" if physics else
+    n_phys = min(20, len(timing_env.episodes))
+    phys = ("\n".join([
+        f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene) played the first "
+        f"{n_phys} test episodes of each policy; time saved per phase, mean ± std over seeds:",
+        "", "| trained with | measured in physics [s] | predicted by the timing model, same "
+        "episodes [s] |", "| --- | --- | --- |",
+        *(f"| {src} | {cell(src, 'physics', 'mean_reward_s')} | "
+          f"{cell(src, 'physics', 'fast_mean_reward_s')} |" for src in ("fixed", "timing")),
+        ""]) if physics else
             "**not evaluated: the physics mode (`envs.physics`) does not exist yet**; this is a "
             "gap, the timing-reward numbers are the reward model's prediction, not the referee's "
             "measurement")
@@ -146,7 +159,9 @@ acting rate | wrong-action rate |
 {table}
 
 Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
-Physics mode: {phys}. {out['cost']}. ![reward sources](results/{NAME}.png)
+Physics mode: {phys}
+
+{out['cost']}. ![reward sources](results/{NAME}.png)
 """)
     print(f"{NAME}: timing - fixed = {gap:+.3f} s -> {P.RESULTS_DIR / NAME}.png")
     return 0

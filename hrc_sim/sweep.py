@@ -50,12 +50,12 @@ from typing import Any
 
 from hrc_sim.atomic import write_bytes_atomic, write_json_atomic
 from hrc_sim.cli import USER_ERRORS, report
-from hrc_sim.train import TrainConfig
+from hrc_sim.train import TrainConfig, config_json
 
 TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
 SWEEP_MANAGED = {"out", "seed", "resume", "progress"}
 """TrainConfig fields the sweep sets itself (not allowed in ``base`` or ``grid``)."""
-IGNORED_ON_MATCH = {"out", "resume", "progress", "threads"}
+IGNORED_ON_MATCH = {"out", "resume", "progress", "threads", "vae_cache"}
 """Fields that may differ between a finished job's config.json and a rerun."""
 
 
@@ -266,9 +266,11 @@ def job_state(folder: Path, job: Job) -> str:
             saved = json.loads(cfg_path.read_text())
         except json.JSONDecodeError:
             raise SweepConfigError(f"{cfg_path}: not valid JSON (a damaged job folder)") from None
-        mine = dataclasses.asdict(job.train_config(folder))
-        differ = [k for k in saved if k not in IGNORED_ON_MATCH and k in mine
-                  and saved[k] != (str(mine[k]) if isinstance(mine[k], Path) else mine[k])]
+        mine = config_json(job.train_config(folder))
+        # a key missing on either side is a difference too: a run made before a setting
+        # existed is not a run with that setting's current default
+        differ = [k for k in sorted(set(saved) | set(mine)) if k not in IGNORED_ON_MATCH
+                  and saved.get(k, "<missing>") != mine.get(k, "<missing>")]
         if differ:
             raise SweepConfigError(f"{cfg_path}: job {job.name} already holds a run with "
                                    f"other settings ({', '.join(differ)})")

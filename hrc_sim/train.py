@@ -77,9 +77,12 @@ class TrainConfig:
     """Exploration rate after the decay."""
     epsilon_decay: float = 0.3
     """Fraction of the iterations over which epsilon decays linearly."""
-    explore_act: float = 5 / 6
+    explore_act: tuple[float, float] = (0.05, 0.05)
     """Probability that an exploratory decision acts (a random non-wait action) rather than
-    waits; 5/6 = a uniformly random action over the 6 (textbook epsilon-greedy)."""
+    waits, drawn per episode log-uniformly between the two values (equal values: fixed).
+    5/6 is textbook epsilon-greedy (a uniformly random action over the 6), under which an
+    episode almost never gets past its first few decisions; 0.05 spreads the exploratory
+    stopping time over the phase (mean 20 decisions = 5 s)."""
     double_dqn: bool = False
     """Double DQN targets (the online net picks the next action, the target net values it)."""
     q_loss: Literal["mse", "huber"] = "mse"
@@ -108,8 +111,9 @@ class TrainConfig:
             raise ValueError("epsilon must satisfy 0 <= --epsilon-end <= --epsilon-start <= 1")
         if not 0 < self.gamma <= 1:
             raise ValueError(f"--gamma must lie in (0, 1], got {self.gamma}")
-        if not 0 < self.explore_act <= 1:
-            raise ValueError(f"--explore-act must lie in (0, 1], got {self.explore_act}")
+        lo, hi = self.explore_act
+        if not 0 < lo <= hi <= 1:
+            raise ValueError(f"--explore-act LO HI must satisfy 0 < LO <= HI <= 1, got {lo} {hi}")
         if self.target_sync < 1:
             raise ValueError(f"--target-sync must be >= 1, got {self.target_sync}")
         if self.aux_weight < 0:
@@ -135,8 +139,10 @@ class RunState:
     wall_s: float = 0.0
 
 
-def _config_json(cfg: TrainConfig) -> dict[str, Any]:
-    return {k: (str(v) if isinstance(v, Path) else v) for k, v in asdict(cfg).items()}
+def config_json(cfg: TrainConfig) -> dict[str, Any]:
+    """The settings as config.json holds them (paths as strings, tuples as lists), so that a
+    saved config and a live one compare equal."""
+    return json.loads(json.dumps(asdict(cfg), default=str))
 
 
 RESUME_IGNORED = ("out", "resume", "progress", "threads", "vae_cache")
@@ -160,7 +166,7 @@ def load_run_config(run: Path) -> dict[str, Any]:
                          "a damaged run folder") from None
     if not isinstance(saved, dict):
         raise ValueError(f"{path}: must hold a JSON object of training settings")
-    fields = set(_config_json(TrainConfig()))
+    fields = set(config_json(TrainConfig()))
     unknown, missing = sorted(set(saved) - fields), sorted(fields - set(saved))
     if unknown or missing:
         what = "; ".join(p for p in (f"unknown key(s) {', '.join(unknown)}" if unknown else "",
@@ -194,7 +200,7 @@ def resume_state(cfg: TrainConfig) -> bool:
             raise ValueError(f"{ckpt}: nothing to resume (no checkpoint)")
         return False  # stopped before config.json was written: nothing was done yet
     saved = load_run_config(out)
-    mine = _config_json(cfg)
+    mine = config_json(cfg)
     differ = [k for k in saved if k not in RESUME_IGNORED and saved[k] != mine.get(k)]
     if differ:
         raise ValueError(f"{out / 'config.json'}: --resume with different settings: "
@@ -281,7 +287,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     torch.set_num_threads(cfg.threads)
     out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "config.json", _config_json(cfg))
+    write_json_atomic(out / "config.json", config_json(cfg))
     train_eps, test_eps = train_env.episodes, test_env.episodes
     train_win = episode_windows(train_env)
     test_win = episode_windows(test_env)
@@ -289,8 +295,11 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     from hrc_sim.mocap import ROKOKO21
 
     vae_path = out / "vae.pt"
+    t_vae = time.perf_counter()
+    vae_source = "pretrained"
     if cfg.resume and vae_path.is_file():  # written atomically, after config.json: complete
         vae = load_vae(str(vae_path))
+        vae_source = "resumed"
     else:
         vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=25,
                             latent_dim=cfg.latent_dim, beta=cfg.beta)
@@ -307,6 +316,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         if cached is not None and cached.is_file():
             try:
                 vae = load_vae(str(cached))
+                vae_source = "cache"
             except ValueError:  # a damaged cache entry: pretrain again
                 cached.unlink(missing_ok=True)
         if cached is None or not cached.is_file():
@@ -320,6 +330,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                     pass  # a cache that cannot be written only costs the pretraining next time
         del x_vae
         vae.save(str(vae_path))
+    vae_s = time.perf_counter() - t_vae
     train_lat = encode_episodes(vae, train_win)
     test_lat = encode_episodes(vae, test_win)
     train_bt = [e.bt for e in train_eps]
@@ -365,7 +376,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                               [train_bt[k] for k in picks])
         rollout = []
         for k, q in zip(picks, qs, strict=True):
-            i, a = epsilon_greedy_walk(q, eps_now, rng, cfg.explore_act)
+            lo, hi = cfg.explore_act
+            p_act = lo if lo == hi else float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+            i, a = epsilon_greedy_walk(q, eps_now, rng, p_act)
             ep = train_eps[k]
             actions = np.zeros(i + 1, dtype=np.int64)
             actions[i] = a
@@ -423,6 +436,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         "train_episodes": len(train_eps),
         "curve": [{k: v for k, v in p.items()} for p in state.curve],
         "wall_s": float(wall_total),
+        "vae": vae_source,
+        "vae_s": float(vae_s),
     }
     write_json_atomic(out / "metrics.json", metrics)
     plot_learning_curve(state.curve, out / "learning_curve.png", metrics)

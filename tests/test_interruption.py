@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--iterations", "4", "--updates-per-iteration", "4", "--batch-size", "32",
         "--episodes-per-iteration", "8", "--vae-epochs", "1", "--vae-windows", "300",
         "--latent-dim", "4", "--lstm-hidden", "8", "--curve-episodes", "20", "--threads", "1",
-        "--no-progress", "--reward", "fixed"]
+        "--no-progress", "--reward", "fixed", "--no-vae-cache"]
 
 
 def _cmd(data: Path, out: Path, *extra: str) -> list[str]:
@@ -66,7 +66,8 @@ def _kill_when(cmd: list[str], env: dict[str, str], ready, delay_s: float) -> No
 
 def _without_wall(path: Path) -> str:
     doc = json.loads(path.read_text())
-    doc.pop("wall_s")
+    for key in ("wall_s", "vae", "vae_s"):  # timing, and where the VAE came from
+        doc.pop(key)
     return json.dumps(doc, indent=1)
 
 
@@ -108,7 +109,8 @@ def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_p
         return TrainConfig(out=out, data=data, reward="fixed", iterations=2,
                            updates_per_iteration=4, batch_size=32, episodes_per_iteration=8,
                            vae_epochs=1, vae_windows=300, latent_dim=4, lstm_hidden=8,
-                           curve_episodes=20, threads=1, progress=False, **over)
+                           curve_episodes=20, threads=1, progress=False, vae_cache=False,
+                           **over)
 
     full = train(cfg(tmp_path / "full"))
     real = agents.save_checkpoint
@@ -125,5 +127,7 @@ def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_p
     assert (tmp_path / "cut" / "vae.pt").is_file()
     assert not (tmp_path / "cut" / "checkpoint.pt").exists()
     resumed = train(cfg(tmp_path / "cut", resume=True))
-    assert {k: v for k, v in resumed.items() if k != "wall_s"} == \
-        {k: v for k, v in full.items() if k != "wall_s"}
+    assert resumed["vae"] == "resumed" and full["vae"] == "pretrained"
+    skip = ("wall_s", "vae", "vae_s")
+    assert {k: v for k, v in resumed.items() if k not in skip} == \
+        {k: v for k, v in full.items() if k not in skip}

@@ -142,6 +142,9 @@ CASES: list[Case] = [
     Case("train-zero-iterations", "hrc_sim.train",
          ("--data", "{d}/sess", "--iterations", "0", "--out", "{d}/t4"),
          ("--iterations must be >= 1",), out="t4"),
+    Case("train-explore-act-order", "hrc_sim.train",
+         ("--data", "{d}/sess", "--explore-act", "0.5", "0.1", "--out", "{d}/t4b"),
+         ("--explore-act LO HI", "0.5 0.1"), out="t4b"),
     Case("train-missing-data", "hrc_sim.train", ("--data", "{d}/nodata", "--out", "{d}/t5"),
          ("nodata", "not a folder of sessions"), out="t5"),
     Case("train-annotation-contradicts", "hrc_sim.train",
@@ -236,7 +239,7 @@ def _mutated_bvh(d: Path, good: bytes) -> None:
 
 
 def _run_folders(d: Path) -> None:
-    from hrc_sim.train import TrainConfig, _config_json
+    from hrc_sim.train import TrainConfig, config_json
 
     cfg = TrainConfig(out=d / "run_garbage", data=d / "sess", reward="fixed", iterations=1,
                       updates_per_iteration=2, batch_size=16, episodes_per_iteration=4,
@@ -247,7 +250,7 @@ def _run_folders(d: Path) -> None:
         run.mkdir()
         (run / "vae.pt").write_bytes(b"\x80garbage, not a torch file")
         (run / "checkpoint.pt").write_bytes(b"garbage too")
-        doc = _config_json(dataclasses.replace(cfg, out=run))
+        doc = config_json(dataclasses.replace(cfg, out=run))
         if name == "run_badkey":
             doc["latnt_dim"] = doc.pop("latent_dim")
         (run / "config.json").write_text(json.dumps(doc) if name != "run_badjson"

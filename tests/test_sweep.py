@@ -71,6 +71,11 @@ def test_two_jobs_in_local_processes_then_rerun_skips_and_resumes(tiny_data, tmp
     (folders[1] / "config.json").write_text(json.dumps(cfg))
     with pytest.raises(SweepConfigError, match="other settings"):
         run_sweep(sweep, log=lambda m: None)
+    # ... and so is a run made before a setting existed (its default may have changed since)
+    del cfg["lr"]
+    (folders[1] / "config.json").write_text(json.dumps(cfg))
+    with pytest.raises(SweepConfigError, match=r"other settings \(lr\)"):
+        run_sweep(sweep, log=lambda m: None)
 
 
 def test_two_jobs_on_a_local_ray_instance(tiny_data, tmp_path):

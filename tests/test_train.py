@@ -36,7 +36,7 @@ def _cfg(sessions: Path, out: Path, **over) -> TrainConfig:
 
 
 def _strip(m: dict) -> dict:
-    return {k: v for k, v in m.items() if k != "wall_s"}
+    return {k: v for k, v in m.items() if k not in ("wall_s", "vae", "vae_s")}
 
 
 def test_tiny_run_writes_every_output_and_is_deterministic(sessions, tmp_path):
@@ -69,7 +69,7 @@ def test_the_vae_cache_is_reused_only_for_the_same_windows_settings_and_seed(
     first = entries()[0]
     assert _strip(a) == _strip(plain)  # the cached VAE is the one pretraining gives
     b = train(_cfg(sessions, tmp_path / "b", vae_cache=True, lstm_hidden=16))
-    assert len(entries()) == 1  # another LSTM size reuses it
+    assert len(entries()) == 1 and b["vae"] == "cache"  # another LSTM size reuses it
     va = agents.load_vae(str(tmp_path / "a" / "vae.pt")).state_dict()
     vb = agents.load_vae(str(tmp_path / "b" / "vae.pt")).state_dict()
     assert all(torch.equal(va[k], vb[k]) for k in va)
