@@ -40,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
     bcfg = BaselineConfig(updates=args.baseline_updates, n_samples=args.n_samples)
+    import torch
+
+    # small recurrent classifiers: one thread is fastest, and two oversubscribe a 2-core machine
+    # that also runs the sweep's workers (the same 30x slow-down as the Q-learning's)
+    torch.set_num_threads(1)
     envs = None
     studies = []
     for job, _metrics in results:
