@@ -133,9 +133,12 @@ def cost_line(metrics: list[dict]) -> str:
     """Measured wall time per training run (as recorded in each run's metrics.json)."""
     walls = np.array([m["wall_s"] for m in metrics])
     per = walls.mean()
+    source = [m.get("vae", "not recorded") for m in metrics]
+    vae = ", ".join(f"{source.count(k)} {k}" for k in ("pretrained", "cache", "resumed",
+                                                         "not recorded") if k in source)
     return (f"measured wall time per training run: {per:.0f} s (min {walls.min():.0f}, max "
             f"{walls.max():.0f}, {len(walls)} runs) on {platform.node() or 'this machine'} "
-            f"({os.cpu_count()} CPUs, shared with other work)")
+            f"({os.cpu_count()} CPUs, shared with other work); VAE of the runs: {vae}")
 
 
 def save_fig(fig, name: str) -> Path:

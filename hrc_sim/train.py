@@ -147,7 +147,8 @@ def config_json(cfg: TrainConfig) -> dict[str, Any]:
 
 RESUME_IGNORED = ("out", "resume", "progress", "threads", "vae_cache")
 """Settings that may differ between a run's config.json and the command that resumes it (a run
-folder may be moved; threads and progress bars do not change the results)."""
+folder may be moved; progress bars and the cache do not change the results; the VAE's thread
+count does, in the last bits, but a resumed run reuses its saved vae.pt)."""
 
 
 def load_run_config(run: Path) -> dict[str, Any]:
@@ -213,19 +214,22 @@ VAE_CACHE_VERSION = 1
 
 
 def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: Any,
-                   train_cfg: Any, seed: int) -> Path:
-    """Where the VAE pretrained on exactly these windows (and labels) with these settings and
-    seed is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
+                   train_cfg: Any, seed: int, threads: int) -> Path:
+    """Where the VAE pretrained on exactly these windows (and labels) with these settings,
+    seed and torch thread count is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
 
     The key hashes the training windows' bytes themselves, so a changed data set, generator or
-    window extraction cannot hit an entry made from other data.
+    window extraction cannot hit an entry made from other data. The thread count is part of
+    the key because it changes the order of float sums, hence the VAE's bits: without it the
+    same command would give different results depending on which run filled the cache.
     """
     import hashlib
 
     from hrc_sim.mocap.dataset import cache_root
 
     h = hashlib.blake2b(digest_size=16)
-    h.update(json.dumps({"version": VAE_CACHE_VERSION, "seed": seed, "model": asdict(model_cfg),
+    h.update(json.dumps({"version": VAE_CACHE_VERSION, "seed": seed, "threads": threads,
+                         "model": asdict(model_cfg),
                          "train": asdict(train_cfg), "shape": list(windows.shape)},
                         sort_keys=True).encode())
     h.update(np.ascontiguousarray(windows).data)
@@ -311,7 +315,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
             labels = np.concatenate([
                 np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
                 for e, w in zip(train_eps, train_win, strict=True)])
-        cached = (vae_cache_path(x_vae, labels, vae_cfg, vae_train, cfg.seed)
+        cached = (vae_cache_path(x_vae, labels, vae_cfg, vae_train, cfg.seed, cfg.threads)
                   if cfg.vae_cache else None)
         if cached is not None and cached.is_file():
             try:

@@ -76,10 +76,12 @@ def test_the_vae_cache_is_reused_only_for_the_same_windows_settings_and_seed(
     assert b["curve"] != a["curve"]
     train(_cfg(sessions, tmp_path / "c", vae_cache=True, seed=1))
     train(_cfg(sessions, tmp_path / "d", vae_cache=True, vae_windows=200))
-    assert len(entries()) == 3  # another seed, another window sample: new entries
+    train(_cfg(sessions, tmp_path / "t", vae_cache=True, threads=2))
+    # another seed, window sample or thread count (float sums in another order): new entries
+    assert len(entries()) == 4
     first.write_bytes(b"damaged")
     again = train(_cfg(sessions, tmp_path / "e", vae_cache=True))  # damaged entries are redone
-    assert _strip(again) == _strip(a) and len(entries()) == 3
+    assert _strip(again) == _strip(a) and len(entries()) == 4
 
 
 def test_resume_after_a_stop_continues_from_the_last_iteration(sessions, tmp_path, monkeypatch):
