@@ -91,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         x = np.array([r[where][key] for r in rows], dtype=float)
         return float(x.mean()), float(x.std())
 
-    keys = ("mean_reward_s", "mean_t_b_when_acting_s", "acting_rate", "wrong_action_rate")
+    keys = ("mean_reward_s", "mean_t_b_when_acting_s", "acting_rate", "wrong_action_rate",
+            "wrong_position_rate")
     summary = {src: {f"{where}.{k}": agg(rows, where, k) for where in ("under_timing",
                                                                         "under_fixed")
                      for k in keys} for src, rows in evals.items()}
@@ -105,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     plt = P.pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
     labels = ["trained: fixed table", "trained: timing"]
-    for ax, key, title in zip(axes, keys[:2] + keys[3:], ("time saved under timing [s]",
+    for ax, key, title in zip(axes, keys[:2] + keys[3:4], ("time saved under timing [s]",
                                                           "mean t_b when acting [s]",
                                                           "wrong-action rate"), strict=True):
         means = [summary[s][f"under_timing.{key}"][0] for s in ("fixed", "timing")]
@@ -133,7 +134,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{cell(src, 'under_fixed', 'mean_reward_s')} | "
         f"{cell(src, 'under_timing', 'mean_t_b_when_acting_s', '.2f')} | "
         f"{cell(src, 'under_timing', 'acting_rate', '.2f')} | "
-        f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} |" for src in ("fixed", "timing"))
+        f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} | "
+        f"{cell(src, 'under_timing', 'wrong_position_rate', '.2f')} |"
+        for src in ("fixed", "timing"))
     n_phys = min(20, len(timing_env.episodes))
     phys = ("\n".join([
         f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene) played the first "
@@ -154,9 +157,13 @@ Run: {note}. Both policies are greedy over their Q-values and scored on the same
 episodes; mean ± std over seeds. Oracle under the timing rewards: {oracle:.2f} s.
 
 | trained with | saved under timing [s] | saved under fixed [s] | t_b when acting [s] | \
-acting rate | wrong-action rate |
-| --- | --- | --- | --- | --- | --- |
+acting rate | wrong-action rate | right item, wrong position |
+| --- | --- | --- | --- | --- | --- | --- |
 {table}
+
+Rates are per episode. A wrong action is one the robot must undo (the wrong item; a lift in the
+bubble phase; an item in the wrap phase); the right item at the wrong position still saves
+time, less the reroute, and is counted apart.
 
 Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
 Physics mode: {phys}

@@ -43,7 +43,7 @@ from agents import (
 from envs.episodes import Episode
 from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.evaluate import summarize
-from hrc_sim.task import N_ACTIONS, WAIT, correct_action
+from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, correct_action, outcome
 from hrc_sim.timing import write_json_atomic
 
 METHODS = ("bootstrap", "dropout", "both")
@@ -147,15 +147,30 @@ def threshold_choice(probs: np.ndarray, uncertainty: np.ndarray,
     return len(probs) - 1, WAIT
 
 
+COSTLY_ROWS = {("box", "wrong item"), ("bubble", "wrong item"), ("bubble", "lift the box"),
+               ("wrap", "pick up an item")}
+"""Reward-table rows of a wrong action: the robot must undo it (put the item back, put the box
+down). The right item at the wrong position is counted apart (``wrong_position_rate``): it
+still saves time, less the reroute; a lift in the box phase cannot start (no box yet) and is a
+no-op, not a wrong action. Outside the box phase an item action goes to the box's known
+position, so item k at L and at R are the same action there."""
+
+
 def score_choices(episodes: Sequence[Episode],
                   choices: Sequence[tuple[int, int]]) -> dict[str, Any]:
-    """Mean reward (with CI and per phase), wrong-action rate and mean t_b when acting."""
+    """Mean reward (with CI and per phase), acting, wrong-action and wrong-position rates (per
+    episode) and mean t_b when acting."""
     rewards = [float(ep.rewards[i, a]) for ep, (i, a) in zip(episodes, choices, strict=True)]
     out = summarize(rewards, [ep.kind for ep in episodes])
     acted = [(ep, i, a) for ep, (i, a) in zip(episodes, choices, strict=True) if a != WAIT]
     out["acting_rate"] = len(acted) / max(len(episodes), 1)
-    out["wrong_action_rate"] = (sum(a != correct_action(ep.kind, ep.truth) for ep, _, a in acted)
+    rows = [outcome(ep.kind, ep.truth, a) for ep, _, a in acted]
+    lifts_in_box = [ep.kind == "box" and ACTION_NAMES[a] == "lift" for ep, _, a in acted]
+    out["wrong_action_rate"] = (sum((r.phase, r.robot) in COSTLY_ROWS and not no_op
+                                    for r, no_op in zip(rows, lifts_in_box, strict=True))
                                 / max(len(episodes), 1))
+    out["wrong_position_rate"] = (sum(r.robot == "right item, wrong position" for r in rows)
+                                  / max(len(episodes), 1))
     out["mean_t_b_when_acting_s"] = float(np.mean([ep.t_b[i] for ep, i, _ in acted])
                                           if acted else 0.0)
     out["rewards"] = rewards

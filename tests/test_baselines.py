@@ -19,13 +19,14 @@ from hrc_sim.baselines import (
     main,
     predict_episodes,
     run_baselines,
+    score_choices,
     sweep_thresholds,
     threshold_choice,
     train_baseline,
 )
 from hrc_sim.behavior import BT_DIM
 from hrc_sim.evaluate import evaluate_episodes
-from hrc_sim.task import N_ACTIONS, WAIT, Truth, correct_action
+from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, Truth, correct_action
 from hrc_sim.timing import FixedTableReward
 
 torch.set_num_threads(1)
@@ -47,6 +48,36 @@ def _cue_episodes(n: int, seed: int, cue_at: int = 4, length: int = 10):
         lat[cue_at:, correct_action("box", truth)] += 2.0
         lats.append(lat)
     return eps, lats
+
+
+def _phase_episode(kind: str, truth: Truth, length: int = 4) -> Episode:
+    reward = FixedTableReward()
+    t_b = 0.25 * np.arange(length, 0, -1)
+    rewards = np.array([[reward.reward(kind, truth, a, tb) for a in range(N_ACTIONS)]
+                        for tb in t_b], dtype=np.float32)
+    return Episode(0, 0, kind, truth, 0.0, float(t_b[0]), np.arange(length) + 25, t_b, rewards,
+                   np.zeros((length, BT_DIM), dtype=np.float32))
+
+
+def test_wrong_actions_are_the_costly_rows_and_wrong_positions_are_counted_apart():
+    truth = Truth(1, "L", "wrap")
+    a = {name: ACTION_NAMES.index(name) for name in ACTION_NAMES}
+    cases = [  # (phase, action, wrong, wrong position)
+        ("box", a["item1_L"], 0, 0), ("box", a["item1_R"], 0, 1), ("box", a["item2_L"], 1, 0),
+        ("box", a["lift"], 0, 0),  # cannot start without a box: a no-op
+        ("bubble", a["item1_R"], 0, 0),  # item 1 goes to the box's known position anyway
+        ("bubble", a["item2_L"], 1, 0), ("bubble", a["lift"], 1, 0),
+        ("wrap", a["lift"], 0, 0), ("wrap", a["item1_L"], 1, 0), ("wrap", WAIT, 0, 0)]
+    for phase, action, wrong, wrong_pos in cases:
+        ep = _phase_episode(phase, truth)
+        out = score_choices([ep], [(1, action)])
+        assert (out["wrong_action_rate"], out["wrong_position_rate"]) == (wrong, wrong_pos), \
+            (phase, ACTION_NAMES[action])
+        assert out["acting_rate"] == (action != WAIT)
+    eps = [_phase_episode(p, truth) for p, *_ in cases]
+    out = score_choices(eps, [(1, c[1]) for c in cases])
+    assert out["wrong_action_rate"] == pytest.approx(4 / 10)
+    assert out["wrong_position_rate"] == pytest.approx(1 / 10)
 
 
 class _Env:
