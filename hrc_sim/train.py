@@ -238,6 +238,30 @@ def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: An
     return cache_root() / "vae" / f"{h.hexdigest()}.pt"
 
 
+def _cached_or_pretrained_vae(windows: np.ndarray, labels: np.ndarray | None, model_cfg: Any,
+                              train_cfg: Any, cfg: TrainConfig) -> tuple[Any, str]:
+    """The VAE from the cache (``--vae-cache``) or freshly pretrained (and then cached), with
+    where it came from: "cache" or "pretrained"."""
+    from agents import load_vae, pretrain_vae
+
+    cached = (vae_cache_path(windows, labels, model_cfg, train_cfg, cfg.seed, cfg.threads)
+              if cfg.vae_cache else None)
+    if cached is not None and cached.is_file():
+        try:
+            return load_vae(str(cached)), "cache"
+        except ValueError:  # a damaged cache entry: pretrain again
+            cached.unlink(missing_ok=True)
+    vae = pretrain_vae(windows, model_cfg, train_cfg, seed=cfg.seed, labels=labels,
+                       progress=cfg.progress)
+    if cached is not None:
+        try:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            vae.save(str(cached))
+        except OSError:
+            pass  # a cache that cannot be written only costs the pretraining next time
+    return vae, "pretrained"
+
+
 def _bar(total: int, desc: str, enabled: bool):
     from tqdm.auto import tqdm
 
@@ -273,7 +297,6 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         fit_iteration,
         load_checkpoint,
         load_vae,
-        pretrain_vae,
         save_checkpoint,
     )
     from agents.checkpoint import rng_state_from_plain, rng_state_to_plain
@@ -300,7 +323,6 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     vae_path = out / "vae.pt"
     t_vae = time.perf_counter()
-    vae_source = "pretrained"
     if cfg.resume and vae_path.is_file():  # written atomically, after config.json: complete
         vae = load_vae(str(vae_path))
         vae_source = "resumed"
@@ -315,23 +337,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
             labels = np.concatenate([
                 np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
                 for e, w in zip(train_eps, train_win, strict=True)])
-        cached = (vae_cache_path(x_vae, labels, vae_cfg, vae_train, cfg.seed, cfg.threads)
-                  if cfg.vae_cache else None)
-        if cached is not None and cached.is_file():
-            try:
-                vae = load_vae(str(cached))
-                vae_source = "cache"
-            except ValueError:  # a damaged cache entry: pretrain again
-                cached.unlink(missing_ok=True)
-        if cached is None or not cached.is_file():
-            vae = pretrain_vae(x_vae, vae_cfg, vae_train, seed=cfg.seed, labels=labels,
-                               progress=cfg.progress)
-            if cached is not None:
-                try:
-                    cached.parent.mkdir(parents=True, exist_ok=True)
-                    vae.save(str(cached))
-                except OSError:
-                    pass  # a cache that cannot be written only costs the pretraining next time
+        vae, vae_source = _cached_or_pretrained_vae(x_vae, labels, vae_cfg, vae_train, cfg)
         del x_vae
         vae.save(str(vae_path))
     vae_s = time.perf_counter() - t_vae
