@@ -54,14 +54,14 @@ class PhysicsReferee:
     """Plays episodes closed loop and measures the time saved (see the module docstring).
 
     Args:
-        cache_dir: retarget cache folder (default :func:`hrc_sim.playback.cache_root`).
+        cache_dir: retarget cache folder (default :func:`hrc_sim.mocap.dataset.cache_root`).
 
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
     """
 
     def __init__(self, cache_dir: str | None = None) -> None:
-        self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.playback.cache_root())
+        self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.mocap.dataset.cache_root())
         self.skills = shared_skills()
         self._worlds: OrderedDict[str, ClosedLoopWorld] = OrderedDict()
         self._reactive: dict[tuple[str, int], PhaseRun] = {}

@@ -75,6 +75,7 @@ import numpy as np
 from hrc_sim.cli import USER_ERRORS, report
 from hrc_sim.humanoid import BodyShape, humanoid_spec, keypoint_sites
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.mocap.dataset import cache_root
 from hrc_sim.retarget import (
     IKConfig,
     RetargetError,
@@ -97,12 +98,6 @@ class PlaybackError(ValueError):
 
 
 # --- Retargeted motion, cached by the BVH's content -----------------------------------------
-
-
-def cache_root() -> Path:
-    """``$HRC_SIM_CACHE`` or ``~/.cache/hrc_sim``."""
-    env = os.environ.get("HRC_SIM_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "hrc_sim"
 
 
 def cached_retarget(bvh_path: str | os.PathLike, clip, start: int = 0, stop: int | None = None,
