@@ -8,15 +8,14 @@ rewards (durations measured in physics), evaluate both policies under the timing
 Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | timing x seeds; the timing runs
 are the default runs shared with Figs. 4-6 in ``runs/paper``). Each trained policy (greedy
 over its Q-values) is scored on the test partners' episodes under both reward models: time saved
-per phase, action timing (mean ``t_b`` when acting), acting rate and wrong-action rate.
-Physics mode (robot and humanoid in closed loop, the referee) is evaluated only where
-``envs.physics`` exists; otherwise the gap is stated in the results. Writes
+per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and wrong-position
+rates; the physics referee (robot and humanoid in closed loop) plays the first
+:data:`PHYSICS_EPISODES` test episodes of each policy. Writes
 ``results/reward_sources.{png,json}`` and the ``reward_sources`` section of RESULTS.md.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -26,6 +25,8 @@ import numpy as np
 from hrc_sim.baselines import score_choices
 
 NAME = "reward_sources"
+PHYSICS_EPISODES = 20
+"""Test episodes per policy that the closed-loop physics referee plays."""
 
 
 def _greedy_choices(run: Path, env) -> list[tuple[int, int]]:
@@ -65,14 +66,13 @@ def main(argv: list[str] | None = None) -> int:
                               sessions=rc["sessions"], seed=rc["data_seed"],
                               durations=rc.get("durations"))
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
-    physics = importlib.util.find_spec("envs.physics") is not None
-    if physics:
-        from envs.physics import evaluate_physics
-        from hrc_sim.pipeline import LearnerPolicy
+    from envs.physics import evaluate_physics
+    from hrc_sim.pipeline import LearnerPolicy
 
-        penv = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
-                            sessions=rc["sessions"], seed=rc["data_seed"],
-                            durations=rc.get("durations"), mode="physics")
+    penv = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
+                        sessions=rc["sessions"], seed=rc["data_seed"],
+                        durations=rc.get("durations"), mode="physics")
+    n_phys = min(PHYSICS_EPISODES, len(penv.episodes))
     evals: dict[str, list[dict]] = {"fixed": [], "timing": []}
     for job, _metrics in results:
         run = sweep.out / job.name
@@ -80,10 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         row = {"job": job.name, "seed": job.overrides["seed"],
                "under_timing": _strip(score_choices(timing_env.episodes, choices)),
                "under_fixed": _strip(score_choices(fixed_env.episodes, choices)),
-               "physics": None}
-        if physics:
-            row["physics"] = evaluate_physics(penv, LearnerPolicy(run, penv),
-                                              np.arange(min(20, len(penv.episodes))))
+               "physics": evaluate_physics(penv, LearnerPolicy(run, penv), np.arange(n_phys))}
         evals[job.overrides["reward"]].append(row)
     oracle = float(np.mean([e.rewards[0].max() for e in timing_env.episodes]))
 
@@ -96,11 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = {src: {f"{where}.{k}": agg(rows, where, k) for where in ("under_timing",
                                                                         "under_fixed")
                      for k in keys} for src, rows in evals.items()}
-    if physics:
-        for src, rows in evals.items():
-            for key in ("mean_reward_s", "fast_mean_reward_s"):
-                x = np.array([r["physics"][key] for r in rows], dtype=float)
-                summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
+    for src, rows in evals.items():
+        for key in ("mean_reward_s", "fast_mean_reward_s"):
+            x = np.array([r["physics"][key] for r in rows], dtype=float)
+            summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
     gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
         summary["fixed"]["under_timing.mean_reward_s"][0]
     plt = P.pyplot()
@@ -120,8 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     fig.tight_layout()
     P.save_fig(fig, NAME)
     out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
-           "timing_minus_fixed_s": gap, "physics_mode": "evaluated" if physics else
-           "not available: envs.physics does not exist yet",
+           "timing_minus_fixed_s": gap, "physics_mode": "evaluated",
            "cost": P.cost_line([m for _, m in results])}
     P.save_json(NAME, out)
 
@@ -137,18 +132,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} | "
         f"{cell(src, 'under_timing', 'wrong_position_rate', '.2f')} |"
         for src in ("fixed", "timing"))
-    n_phys = min(20, len(timing_env.episodes))
-    phys = ("\n".join([
+    phys = "\n".join([
         f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene) played the first "
         f"{n_phys} test episodes of each policy; time saved per phase, mean ± std over seeds:",
         "", "| trained with | measured in physics [s] | predicted by the timing model, same "
         "episodes [s] |", "| --- | --- | --- |",
         *(f"| {src} | {cell(src, 'physics', 'mean_reward_s')} | "
           f"{cell(src, 'physics', 'fast_mean_reward_s')} |" for src in ("fixed", "timing")),
-        ""]) if physics else
-            "**not evaluated: the physics mode (`envs.physics`) does not exist yet**; this is a "
-            "gap, the timing-reward numbers are the reward model's prediction, not the referee's "
-            "measurement")
+        ""])
     if not args.no_results_md:
         P.write_section(NAME, f"""
 ## Reward sources: fixed table vs timing rewards (`benchmarks/reward_sources.py`)
