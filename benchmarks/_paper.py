@@ -151,6 +151,18 @@ def save_fig(fig, name: str) -> Path:
     return path
 
 
+def finish_plot(fig, ax, name: str, xlabel: str, ylabel: str, title: str,
+                legend_loc: str = "lower right", legend_size: int = 8) -> Path:
+    """Label, grid, legend and title one-axes figures alike, then write ``results/<name>.png``."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size, loc=legend_loc)
+    ax.set_title(wrap(title), fontsize=7)
+    fig.tight_layout()
+    return save_fig(fig, name)
+
+
 def save_json(name: str, obj: dict) -> Path:
     RESULTS_DIR.mkdir(exist_ok=True)
     path = RESULTS_DIR / f"{name}.json"

@@ -37,13 +37,8 @@ def main(argv: list[str] | None = None) -> int:
     P.band(ax, x, P.curves(ms, "mean_reward_s"), "training partners")
     ax.axhline(oracle.mean(), ls="--", c="k", lw=1, label="oracle")
     ax.axhline(0, ls=":", c="grey", lw=1, label="reactive")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("time saved per phase [s]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    ax.set_title(P.wrap(f"Learning curve (greedy policy), {note}"), fontsize=7)
-    fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.finish_plot(fig, ax, NAME, "iteration", "time saved per phase [s]",
+                  f"Learning curve (greedy policy), {note}")
     out = {"protocol": note, "seeds": len(ms), "heldout_mean_s": float(final.mean()),
            "heldout_std_s": float(final.std()), "fraction_of_oracle_mean": float(frac.mean()),
            "oracle_mean_s": float(oracle.mean()), "random_mean_s": float(rand.mean()),

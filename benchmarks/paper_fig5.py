@@ -41,13 +41,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"{final.std():.2f} |")
     ax.axhline(P.PAPER_RL_S, ls="--", c="k", lw=1, label="paper: 3.4 s")
     ax.axhline(0, ls=":", c="grey", lw=1)
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("held-out time saved per phase [s]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
-    ax.set_title(P.wrap(f"Fig. 5: {note}"), fontsize=7)
-    fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.finish_plot(fig, ax, NAME, "iteration", "held-out time saved per phase [s]",
+                  f"Fig. 5: {note}")
     out["cost"] = P.cost_line([m for _, m in results])
     P.save_json(NAME, out)
     a, b = out["variants"]

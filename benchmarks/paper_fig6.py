@@ -103,13 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     ax.plot([P.PAPER_BASELINE_THRESHOLD], [P.PAPER_BASELINE_S], "k*", ms=10,
             label="paper best baseline (both, 0.3)")
     ax.axhline(0, ls=":", c="grey", lw=1)
-    ax.set_xlabel("uncertainty threshold")
-    ax.set_ylabel("held-out mean reward per phase [s]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_title(P.wrap(f"Fig. 6: {note}"), fontsize=7)
-    fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.finish_plot(fig, ax, NAME, "uncertainty threshold", "held-out mean reward per phase [s]",
+                  f"Fig. 6: {note}", legend_loc="lower left", legend_size=7)
     best = max(out["methods"], key=lambda m: out["methods"][m]["best_mean_s"])
     out["best_method"] = best
     out["cost"] = P.cost_line([m for _, m in results])
