@@ -16,6 +16,16 @@ episodes uniformly without replacement until they hold at least 128 steps, so ev
 is equally likely to be in a batch (inclusion probability = that of its episode); the batch is
 padded to its longest episode and the loss is the mean squared TD error over its valid steps. The
 LSTM always starts from a zero state at the episode's first step, so no burn-in is needed.
+
+All-action targets (``DRQNConfig.all_actions``, our departure from the paper, measured in
+``benchmarks/learner_diagnosis.py``): the person's motion does not depend on the robot, so the
+simulator knows what *every* action would have earned at every stored decision (the episode's
+reward table). Each stored step then holds one eq. 2 experience per action: ``wait`` bootstraps
+from ``max_a' Q_target(sigma_{t+1}, a')`` (terminal 0 at the phase's event), every proactive
+action is terminal with its tabled reward. The loss is the mean squared TD error over all those
+experiences. With only the taken action trained, the replay holds a few hundred box-phase item
+choices at the informative decisions over a whole run and the Q-network never learns to read the
+box type; with every action it does (see RESULTS.md).
 """
 
 from __future__ import annotations
@@ -104,6 +114,27 @@ def dqn_targets(target_q: Tensor, rewards: Tensor, dones: Tensor, gamma: float,
     return rewards + gamma * (1.0 - dones) * next_v
 
 
+def all_action_targets(target_q: Tensor, table: Tensor, wait_terminal: Tensor, gamma: float,
+                       online_q: Tensor | None = None) -> Tensor:
+    """Eq. 2 targets for every action at every step: (B, T, A).
+
+    Args:
+        target_q: (B, T, A) target-network values along each episode.
+        table: (B, T, A) what each action earns at each decision (the wait column is ignored).
+        wait_terminal: (B, T) 1.0 where waiting ends the episode (the phase's event).
+        gamma: discount factor.
+        online_q: (B, T, A) online values for Double DQN targets of ``wait`` (None = eq. 2).
+
+    Returns:
+        ``y[..., 0] = gamma * (1 - wait_terminal) * max_a' target_q[:, t + 1, a']`` (the last
+        column bootstraps from nothing: mask it or mark it terminal) and ``y[..., a] = table``
+        for the proactive actions (they end the episode).
+    """
+    zero_r = torch.zeros_like(table[..., 0])
+    wait_y = dqn_targets(target_q, zero_r, wait_terminal, gamma, online_q)
+    return torch.cat([wait_y.unsqueeze(-1), table[..., 1:]], dim=-1)
+
+
 def sequence_td_loss(q: Tensor, actions: Tensor, targets: Tensor, mask: Tensor,
                      kind: Literal["mse", "huber"] = "mse") -> Tensor:
     """Mean over valid steps of the squared (or Huber) TD error ``Q(sigma_t, a_t) - y_t``."""
@@ -123,6 +154,10 @@ class EpisodeBatch:
 
     ``mask`` is 1 on steps that enter the loss (real steps; the last step of a truncated,
     non-terminal episode is excluded since it has no next observation to bootstrap from).
+    For all-action targets: ``table`` (B,T,A) every action's reward, ``action_mask`` (B,T,A)
+    which (step, action) experiences exist (``wait`` at the last stored step of an episode that
+    stopped before its event has no next observation), ``wait_terminal`` (B,T) 1 where waiting
+    meets the phase's event. None when the replay holds no tables.
     """
 
     obs: Tensor
@@ -130,14 +165,20 @@ class EpisodeBatch:
     rewards: Tensor
     dones: Tensor
     mask: Tensor
+    table: Tensor | None = None
+    action_mask: Tensor | None = None
+    wait_terminal: Tensor | None = None
+
+    FIELDS = ("obs", "actions", "rewards", "dones", "mask", "table", "action_mask",
+              "wait_terminal")
 
     @property
     def n_steps(self) -> int:
         return int(self.mask.sum().item())
 
     def to(self, device: torch.device | str) -> EpisodeBatch:
-        return EpisodeBatch(*(getattr(self, f).to(device) for f in
-                              ("obs", "actions", "rewards", "dones", "mask")))
+        return EpisodeBatch(*(None if getattr(self, f) is None else getattr(self, f).to(device)
+                              for f in self.FIELDS))
 
 
 class EpisodeReplay:
@@ -149,6 +190,8 @@ class EpisodeReplay:
         self._actions: list[np.ndarray] = []
         self._rewards: list[np.ndarray] = []
         self._terminal: list[bool] = []
+        self._tables: list[np.ndarray | None] = []
+        self._at_event: list[bool] = []
         self._n_steps = 0
 
     def __len__(self) -> int:
@@ -160,10 +203,15 @@ class EpisodeReplay:
         return self._n_steps
 
     def add_episode(self, latents: np.ndarray, bt: np.ndarray, actions: np.ndarray,
-                    rewards: np.ndarray, terminal: bool = True) -> None:
+                    rewards: np.ndarray, terminal: bool = True,
+                    table: np.ndarray | None = None, at_event: bool = False) -> None:
         """Store one episode: latents (T, L), bt (T, B) or (B,), actions (T,), rewards (T,).
 
         ``terminal=False`` marks an episode cut short (its last step is not trained on).
+        ``table`` (T, A): what every action would have earned at each stored decision, for
+        all-action targets; ``at_event``: the episode waited through its last decision, so the
+        last step's ``wait`` is terminal (else that experience has no next observation).
+        Either every episode of a replay has a table or none has.
         """
         obs = make_observations(latents, bt)
         actions = np.asarray(actions, dtype=np.int64).reshape(-1)
@@ -175,16 +223,31 @@ class EpisodeReplay:
         if obs.shape[1] != self.latent_dim + self.bt_dim:
             raise ShapeError(f"observation size {obs.shape[1]} != latent_dim + bt_dim = "
                              f"{self.latent_dim + self.bt_dim}")
+        if table is not None:
+            table = np.asarray(table, dtype=np.float32)
+            if table.ndim != 2 or len(table) != t:
+                raise ShapeError(f"table must be (T={t}, n_actions), got {table.shape}")
+        if self._obs and (table is None) != (self._tables[0] is None):
+            raise ShapeError("every episode of a replay needs a reward table, or none does")
         self._obs.append(obs)
         self._actions.append(actions)
         self._rewards.append(rewards)
         self._terminal.append(bool(terminal))
+        self._tables.append(table)
+        self._at_event.append(bool(at_event))
         self._n_steps += t
         while self._n_steps > self.capacity_steps and len(self._obs) > 1:
             self._n_steps -= len(self._obs.pop(0))
             self._actions.pop(0)
             self._rewards.pop(0)
             self._terminal.pop(0)
+            self._tables.pop(0)
+            self._at_event.pop(0)
+
+    @property
+    def has_tables(self) -> bool:
+        """True when the episodes carry reward tables (all-action targets are possible)."""
+        return bool(self._tables) and self._tables[0] is not None
 
     def sample(self, rng: np.random.Generator, batch_steps: int = 128) -> EpisodeBatch:
         """Episodes drawn uniformly without replacement until they hold >= ``batch_steps``
@@ -208,9 +271,22 @@ class EpisodeReplay:
                 dones[b, last] = 1.0
             else:
                 mask[b, last] = 0.0
+        extra: list[Tensor | None] = [None, None, None]
+        if self.has_tables:
+            table, valid = pad_sequences([self._tables[i] for i in idx])
+            amask = np.repeat(valid[..., None], table.shape[-1], axis=-1)
+            wait_term = np.zeros_like(valid)
+            for b, i in enumerate(idx):
+                last = len(self._obs[i]) - 1
+                if self._at_event[i]:
+                    wait_term[b, last] = 1.0
+                else:
+                    amask[b, last, 0] = 0.0
+            extra = [torch.from_numpy(table), torch.from_numpy(amask),
+                     torch.from_numpy(wait_term)]
         return EpisodeBatch(torch.from_numpy(obs), torch.from_numpy(actions),
                             torch.from_numpy(rewards), torch.from_numpy(dones),
-                            torch.from_numpy(mask))
+                            torch.from_numpy(mask), *extra)
 
     def state_dict(self) -> dict[str, Any]:
         """Contents as plain tensors (for resuming a run; ``weights_only`` loadable)."""
@@ -227,6 +303,9 @@ class EpisodeReplay:
             "actions": cat(self._actions, np.zeros(0, np.int64)),
             "rewards": cat(self._rewards, np.zeros(0, np.float32)),
             "terminal": torch.tensor(self._terminal, dtype=torch.bool),
+            "tables": (cat([t for t in self._tables if t is not None], np.zeros((0, 0), np.float32))
+                       if self.has_tables else None),
+            "at_event": torch.tensor(self._at_event, dtype=torch.bool),
         }
 
     @classmethod
@@ -234,12 +313,18 @@ class EpisodeReplay:
         rep = cls(int(d["latent_dim"]), int(d["bt_dim"]), int(d["capacity_steps"]))
         bounds = np.cumsum([0, *d["lengths"].tolist()])
         obs, act, rew = d["obs"].numpy(), d["actions"].numpy(), d["rewards"].numpy()
+        tables = d.get("tables")
+        tables = None if tables is None else tables.numpy()
+        at_event = d.get("at_event")
+        at_event = ([False] * len(d["terminal"]) if at_event is None else at_event.tolist())
         for e, term in enumerate(d["terminal"].tolist()):
             a, b = bounds[e], bounds[e + 1]
             rep._obs.append(obs[a:b].copy())
             rep._actions.append(act[a:b].copy())
             rep._rewards.append(rew[a:b].copy())
             rep._terminal.append(bool(term))
+            rep._tables.append(None if tables is None else tables[a:b].copy())
+            rep._at_event.append(bool(at_event[e]))
             rep._n_steps += int(b - a)
         return rep
 
@@ -297,6 +382,9 @@ class DRQNConfig:
     """'mse' (eq. 2 as written) or 'huber'."""
     double: bool = False
     """Double DQN targets (online net picks the next action, target net values it)."""
+    all_actions: bool = False
+    """Train every action at every stored decision on its tabled outcome (see the module
+    docstring); needs a replay whose episodes carry reward tables."""
 
 
 class DRQNAgent:
@@ -376,6 +464,19 @@ class DRQNAgent:
         """Eq. 2 over a padded batch of episodes (mean over valid steps)."""
         batch = batch.to(self.device)
         q, _ = self.online(batch.obs)
+        if self.cfg.all_actions:
+            if batch.table is None or batch.action_mask is None or batch.wait_terminal is None:
+                raise ShapeError("all_actions needs a replay whose episodes carry reward tables")
+            with torch.no_grad():
+                target_q, _ = self.target(batch.obs)
+                y = all_action_targets(target_q, batch.table, batch.wait_terminal,
+                                       self.cfg.gamma, q.detach() if self.cfg.double else None)
+            if self.cfg.loss == "huber":
+                err = F.smooth_l1_loss(q, y, reduction="none")
+            else:
+                err = (q - y).pow(2)
+            m = batch.action_mask
+            return (err * m).sum() / m.sum().clamp_min(1.0)
         with torch.no_grad():
             target_q, _ = self.target(batch.obs)
             y = dqn_targets(target_q, batch.rewards, batch.dones, self.cfg.gamma,

@@ -33,6 +33,7 @@ from agents import (
     spatial_adjacency,
     window_from_frames,
 )
+from agents.drqn import all_action_targets
 from agents.graph import normalized_graph
 
 torch.set_num_threads(1)
@@ -467,3 +468,40 @@ def test_classifier_methods_and_bootstrap_weights():
     assert w.shape == (40, 50) and abs(w.mean() - 1.0) < 0.1 and (w == 0).mean() > 0.25
     with pytest.raises(ShapeError, match="wait"):
         data.add_episode(np.zeros((3, 2)), np.zeros(1), 0)
+
+
+def test_all_action_targets_train_every_action_on_its_tabled_outcome():
+    gamma = 0.9
+    agent = DRQNAgent(DRQNConfig(latent_dim=2, bt_dim=1, n_actions=3, hidden=4, dense=4,
+                                 gamma=gamma, all_actions=True))
+    _constant_net(agent.target, [1.0, 5.0, 2.0])   # max_a' Q_target = 5 everywhere
+    _constant_net(agent.online, [0.5, 1.0, 1.5])
+    rep = EpisodeReplay(2, 1)
+    # episode 0 acted at its last stored step (no next observation: wait there is not trained);
+    # episode 1 waited through its last decision (the event: wait is terminal, 0)
+    rep.add_episode(np.zeros((2, 2)), np.zeros((2, 1)), [0, 2], [0.0, 2.0],
+                    table=[[0.0, -3.0, 1.0], [0.0, -3.0, 2.0]])
+    rep.add_episode(np.ones((2, 2)), np.ones((2, 1)), [0, 0], [0.0, 0.0],
+                    table=[[0.0, 4.0, -1.0], [0.0, 4.0, -2.0]], at_event=True)
+    batch = rep._batch(np.array([0, 1]))
+    g5 = gamma * 5
+    want_y = torch.tensor([[[g5, -3.0, 1.0], [0.0, -3.0, 2.0]],
+                           [[g5, 4.0, -1.0], [0.0, 4.0, -2.0]]])
+    want_m = torch.tensor([[[1.0, 1, 1], [0, 1, 1]], [[1, 1, 1], [1, 1, 1]]])
+    torch.testing.assert_close(batch.action_mask, want_m)
+    target_q, _ = agent.target(batch.obs)
+    y = all_action_targets(target_q, batch.table, batch.wait_terminal, gamma)
+    torch.testing.assert_close(y * want_m, want_y * want_m)
+    q = torch.tensor([0.5, 1.0, 1.5])
+    errs = ((q - want_y).pow(2) * want_m).sum() / want_m.sum()
+    assert agent.loss(batch).item() == pytest.approx(errs.item(), rel=1e-6)
+    # the replay keeps the tables through a checkpoint, and refuses a mix
+    back = EpisodeReplay.from_state_dict(rep.state_dict())
+    torch.testing.assert_close(back._batch(np.array([0, 1])).table, batch.table)
+    assert back._at_event == [False, True]
+    with pytest.raises(ShapeError, match="reward table"):
+        rep.add_episode(np.zeros((1, 2)), np.zeros((1, 1)), [1], [1.0])
+    plain = EpisodeReplay(2, 1)
+    plain.add_episode(np.zeros((1, 2)), np.zeros((1, 1)), [1], [1.0])
+    with pytest.raises(ShapeError, match="reward tables"):
+        agent.loss(plain._batch(np.array([0])))
