@@ -1,33 +1,7 @@
 """``hrc_sim/Packaging-v0``: decide when the robot should act while a person packages a box.
 
-Description
-    One episode is one phase of a packaging session (box, bubble or wrap; see
-    :mod:`hrc_sim.task`). Every ``N = 25`` suit frames the agent sees the last N frames of the
-    person's full-body motion and the behaviour tree's state, and either waits or commits the
-    robot to a proactive skill.
-Action space
-    ``Discrete(6)``: 0 wait, 1..4 item k to position p (item1_L, item1_R, item2_L, item2_R),
-    5 lift the box.
-Observation space
-    ``Dict(frames=Box(N, J, 3) float32`` world joint positions in metres, z up;
-    ``bt=Box(10,)`` float32 one-hot tree state, see :func:`hrc_sim.behavior.bt_state`).
-Rewards
-    Seconds saved (positive) or lost (negative) against the reactive plan, from a
-    :class:`hrc_sim.timing.RewardModel`: ``reward="timing"`` (durations measured in physics,
-    the default) or ``"fixed"`` (the paper's Table 1). Waiting until the event earns 0.
-    ``info`` holds ``t_b``, the truth, and ``rewards_now`` (what each action would earn now).
-Starting state
-    A random phase of a random session of the split (``split="train"|"test"``: test partners
-    are never trained on); ``reset(options={"episode": i})`` picks one.
-Episode end
-    Terminates when the robot acts, or at the last decision before the phase's event (the
-    behaviour tree would have triggered the robot anyway). Never truncated.
-Arguments
-    ``reward``, ``split``, ``data`` (None: the default synthetic data set; or a directory of
-    ``session_*.bvh`` + ``.json``), ``sessions`` and ``seed`` (of the default data set),
-    ``durations`` (a durations.json for the timing model), ``mode="fast"``.
-Version history
-    v0: first release.
+The env's documentation (spaces, rewards, episode end, ``info`` keys, arguments, version
+history) is :class:`PackagingEnv`'s docstring, in Gymnasium's form.
 """
 
 from __future__ import annotations
@@ -48,7 +22,111 @@ FRAME_BOUND_M = 20.0  # joint positions lie inside the room (metres from the rob
 
 
 class PackagingEnv(gym.Env):
-    """The packaging task as a gymnasium env (see the module docstring)."""
+    """Decide when the robot should act, and how, while a person packages a box.
+
+    ## Description
+    A person packages a box at a table with a YuMi robot, phase by phase (see
+    :mod:`hrc_sim.task`): in the box phase the person picks a box of type k and places it at
+    position p (the robot should bring item k to p), in a bubble phase puts an air-bubble sheet
+    into the box (the robot should bring another item k), in the wrap phase picks up the tape
+    (the robot should lift the box). The reactive behaviour tree starts the robot at each
+    phase's event (the barcode read, the sheet placed, the tape picked up); an agent that reads
+    the person's motion can commit the robot earlier and save time, or commit it wrongly and
+    lose time. One episode is one phase of one session. Every ``N = 25`` suit frames
+    (0.25 s at the default data set's 100 fps) the agent sees the last N frames of the person's
+    full-body motion and the behaviour tree's state, and either waits or commits the robot to a
+    proactive skill.
+
+    ## Action Space
+    ``Discrete(6)``:
+
+    - 0: wait (the next decision comes N frames later)
+    - 1: ``item1_L``, item 1 into the box at the left position
+    - 2: ``item1_R``, item 1 into the box at the right position
+    - 3: ``item2_L``, item 2 into the box at the left position
+    - 4: ``item2_R``, item 2 into the box at the right position
+    - 5: ``lift``, lift the box
+
+    Outside the box phase the box's position is known, so an item action's position part is
+    ignored there.
+
+    ## Observation Space
+    ``Dict`` with two ``float32`` entries:
+
+    - ``"frames"``: ``Box(-20, 20, (N, J, 3))``, the last N suit frames, world joint positions
+      in metres, z up (J = 21 joints in the default data set). A window before the clip's first
+      N frames repeats frame 0.
+    - ``"bt"``: ``Box(0, 1, (10,))``, the behaviour tree's state
+      (:func:`hrc_sim.behavior.bt_state`): stage one-hot (waiting for a box, a box on the
+      table), the barcode's box type one-hot and position one-hot (zeros until read), the value
+      node's status one-hot.
+
+    Use ``gymnasium.wrappers.FlattenObservation`` for a flat ``Box(N * J * 3 + 10,)``.
+
+    ## Rewards
+    Seconds saved (positive) or lost (negative) against the reactive plan, paid once, at the
+    step that ends the episode; every earlier (wait) step earns 0, and waiting until the event
+    earns 0. The reward model is ``reward="timing"`` (the default: durations of YuMi's skills
+    measured in physics) or ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of
+    3.5 to 4.5 s); see :mod:`hrc_sim.timing`. In ``mode="physics"`` the reward is what the
+    closed-loop MuJoCo referee measures instead.
+
+    ## Starting State
+    A phase of a session of the split drawn uniformly with ``self.np_random``
+    (``split="train"`` or ``"test"``; test partners are never trained on), at its first
+    decision. ``reset(options={"episode": i})`` picks episode ``i`` of ``self.episodes``.
+
+    ## Episode End
+    - Termination: the robot acts (any action but wait), or the agent waits at the last
+      decision before the phase's event (the behaviour tree triggers the robot anyway).
+    - Truncation: never by the env. Episodes last about 20 to 100 decisions (5 to 25 s) in the
+      default data set; ``gymnasium.make(..., max_episode_steps=k)`` adds a ``TimeLimit``.
+
+    ## Information
+    ``reset()`` and ``step()`` return an ``info`` dict with these keys; none is a key that
+    Gymnasium's wrappers, vector envs or RL libraries' monitors reserve (``episode``,
+    ``_episode``, ``final_obs``, ``final_info``, ``TimeLimit.truncated``,
+    ``terminal_observation``, ``is_success``, or any key starting with ``_``):
+
+    - ``"t_b"`` (float): seconds from this decision to the phase's event (how early acting now is).
+    - ``"phase"`` (str): ``"box"``, ``"bubble"`` or ``"wrap"``.
+    - ``"episode_index"`` (int): this episode's index in ``self.episodes``; pass it to
+      ``reset(options={"episode": i})`` to replay the episode.
+    - ``"truth"`` (dict): the session's ``box_type`` (1 or 2), ``position`` (``"L"``/``"R"``)
+      and the ``next`` phase.
+    - ``"rewards_now"`` (``(6,)`` float32): what each action would earn at this decision.
+    - ``"decision"`` (int): this decision's index in the episode.
+    - ``"action"`` (str, last step only): the name of the action that ended the episode.
+    - ``"physics"`` (dict, last step in ``mode="physics"`` only): the referee's report
+      (:meth:`envs.physics.PhysicsReferee.play`), its ``saved_s`` the reward.
+
+    ``truth`` and ``rewards_now`` are privileged: for analysis and oracles, not for the agent.
+
+    ## Arguments
+    ```python
+    import gymnasium as gym
+    import envs  # registers hrc_sim/Packaging-v0
+
+    env = gym.make("hrc_sim/Packaging-v0", reward="timing", split="train")
+    ```
+
+    - ``reward``: ``"timing"``, ``"fixed"`` or a :class:`hrc_sim.timing.RewardModel`.
+    - ``split``: ``"train"``, ``"test"`` or ``"all"`` (partners split apart).
+    - ``data``: None for the default synthetic data set, generated and cached on first use, or
+      a folder of ``session_*.bvh`` files with a ``.json`` annotation beside each.
+    - ``sessions``, ``seed``: size and seed of the default data set (200, 0).
+    - ``durations``: a ``durations.json`` for the timing model (None: the shipped one).
+    - ``mode``: ``"fast"`` (precomputed rewards, thousands of steps per second) or
+      ``"physics"`` (every final action played in MuJoCo).
+    - ``session_list``: ready :class:`envs.episodes.Session` objects instead of ``data``.
+
+    ## Version History
+    - v0: first release (hrc_sim 0.1.0).
+        - ``info["episode"]`` renamed ``info["episode_index"]``: ``RecordEpisodeStatistics`` and
+          the RL libraries' monitors reserve ``info["episode"]`` and failed on the env.
+          Observations, actions, rewards and episode ends are unchanged, so results measured
+          under v0 stay comparable and the id stays ``v0``.
+    """
 
     metadata = {"render_modes": [], "render_fps": 4}
 
@@ -98,7 +176,8 @@ class PackagingEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         ep = self._ep
-        return {"t_b": float(ep.t_b[self._i]), "phase": ep.kind, "episode": self._episode_index,
+        return {"t_b": float(ep.t_b[self._i]), "phase": ep.kind,
+                "episode_index": self._episode_index,
                 "truth": {"box_type": ep.truth.box_type, "position": ep.truth.position,
                           "next": ep.truth.next},
                 "rewards_now": ep.rewards[self._i].copy(), "decision": self._i}
