@@ -20,6 +20,7 @@ __all__ = [
     "GRIPPER_MAX_SPEED",
     "GRIPPER_TRAVEL",
     "HOME_KEYFRAME",
+    "MESH_DIR",
     "MIRROR_SIGNS",
     "PAYLOAD_KG",
     "ROOT_BODY",
@@ -44,7 +45,10 @@ YUMI_XML: Path = _HERE / "yumi.xml"
 SCENE_XML: Path = _HERE / "scene.xml"
 """A standalone viewer scene: the robot on a table, with floor and lights."""
 
-for _path in (YUMI_XML, SCENE_XML):
+MESH_DIR: Path = _HERE / "assets"
+"""The visual meshes (the Orebro description's coarse STLs) and their licence."""
+
+for _path in (YUMI_XML, SCENE_XML, MESH_DIR / "link_1.stl", MESH_DIR / "LICENSE"):
     if not _path.is_file():
         raise YumiAssetError(f"{_path}: YuMi model file is missing (broken install?)")
 

@@ -1,5 +1,6 @@
 <!--
-  ABB YuMi (IRB 14000) for MuJoCo, built from primitives by the hrc_sim project.
+  ABB YuMi (IRB 14000) for MuJoCo, written by the hrc_sim project: primitive collision geoms,
+  the Orebro description's coarse STL meshes (assets/, BSD, assets/LICENSE) as visual geoms.
 
   Kinematics: joint origins, axes and limits of the Orebro University URDF
   (orebro_yumi_description/yumi.urdf, BSD); elbow offset kept at the URDF's 41.88 mm.
@@ -10,7 +11,7 @@
   Units: m, kg, s, rad.
 -->
 <mujoco model="yumi">
-  <compiler angle="radian" autolimits="true"/>
+  <compiler angle="radian" autolimits="true" meshdir="assets"/>
 
   <option timestep="0.002" integrator="implicitfast" cone="elliptic" impratio="10"/>
 
@@ -60,20 +61,15 @@
       <default class="tcp">
         <site type="sphere" size="0.005"/>
       </default>
-      <!-- Visual geoms: group 2, no contacts, no mass (every body has an explicit inertial). -->
+      <!-- Visual geoms: the Orebro coarse STL meshes (assets/, BSD, see assets/LICENSE) in the
+           URDF link frames; group 2, no contacts, no mass (every body has an explicit inertial). -->
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0" material="yumi_white"/>
-        <default class="visual_joint">
-          <geom material="yumi_grey"/>
-        </default>
+        <geom type="mesh" contype="0" conaffinity="0" group="2" density="0" material="yumi_white"/>
         <default class="visual_dark">
           <geom material="yumi_dark"/>
         </default>
         <default class="visual_finger">
           <geom material="yumi_finger"/>
-        </default>
-        <default class="visual_pad">
-          <geom material="yumi_pad"/>
         </default>
       </default>
       <!-- Collision geoms: group 3, massless, hidden by default in the viewer. -->
@@ -90,11 +86,22 @@
   </default>
 
   <asset>
-    <material name="yumi_white" rgba="0.90 0.90 0.88 1" specular="0.3" shininess="0.3"/>
-    <material name="yumi_grey" rgba="0.62 0.64 0.66 1" specular="0.3" shininess="0.3"/>
-    <material name="yumi_dark" rgba="0.22 0.23 0.25 1" specular="0.2" shininess="0.2"/>
-    <material name="yumi_finger" rgba="0.35 0.36 0.38 1" specular="0.2" shininess="0.2"/>
-    <material name="yumi_pad" rgba="0.08 0.08 0.08 1" specular="0.05" shininess="0.05"/>
+    <!-- The real robot: light grey covers, a dark flange and dark grey smart grippers. -->
+    <material name="yumi_white" rgba="0.86 0.87 0.87 1" specular="0.3" shininess="0.4"/>
+    <material name="yumi_dark" rgba="0.22 0.23 0.25 1" specular="0.2" shininess="0.3"/>
+    <material name="yumi_finger" rgba="0.12 0.12 0.13 1" specular="0.1" shininess="0.2"/>
+    <!-- Coarse STL meshes of the Orebro YuMi description (metres, the URDF's link frames; the
+         URDF uses them as collision meshes, we use them for looks only). -->
+    <mesh name="yumi_mesh_body" file="body.stl"/>
+    <mesh name="yumi_mesh_link_1" file="link_1.stl"/>
+    <mesh name="yumi_mesh_link_2" file="link_2.stl"/>
+    <mesh name="yumi_mesh_link_3" file="link_3.stl"/>
+    <mesh name="yumi_mesh_link_4" file="link_4.stl"/>
+    <mesh name="yumi_mesh_link_5" file="link_5.stl"/>
+    <mesh name="yumi_mesh_link_6" file="link_6.stl"/>
+    <mesh name="yumi_mesh_link_7" file="link_7.stl"/>
+    <mesh name="yumi_mesh_gripper_base" file="gripper_base.stl"/>
+    <mesh name="yumi_mesh_gripper_finger" file="gripper_finger.stl"/>
   </asset>
 
   <worldbody>
@@ -102,12 +109,9 @@
          38 kg (ABB) minus both arms and grippers; see README. -->
     <body name="yumi_body" childclass="yumi">
       <inertial pos="-0.1129 0 0.1855" mass="20.922" diaginertia="0.846 0.997 0.707"/>
-      <!-- Feet plate: the 399 x 496 mm footprint, bottom 0.1 m below the origin. -->
-      <geom class="visual_joint" type="box" pos="-0.1129 0 -0.0805" size="0.2478 0.1997 0.0195"/>
-      <!-- Rear base (controller), torso, and the shoulder block between the arm mounts. -->
-      <geom class="visual" type="box" pos="-0.23 0 0.045" size="0.13 0.19 0.105"/>
-      <geom class="visual" type="box" pos="-0.105 0 0.17" size="0.135 0.095 0.23"/>
-      <geom class="visual_joint" type="box" pos="-0.04 0 0.43" size="0.09 0.06 0.0409"/>
+      <geom class="visual" mesh="yumi_mesh_body"/>
+      <!-- Collision: the feet plate (the 399 x 496 mm footprint, bottom 0.1 m below the origin),
+           the rear base (controller), the torso, and the shoulder block between the arm mounts. -->
       <geom class="collision" type="box" pos="-0.1129 0 -0.0805" size="0.2478 0.1997 0.0195"/>
       <geom class="collision" type="box" pos="-0.23 0 0.045" size="0.13 0.19 0.105"/>
       <geom class="collision" type="box" pos="-0.105 0 0.17" size="0.135 0.095 0.23"/>
@@ -118,69 +122,61 @@
     <body name="yumi_link_1_r" pos="0.05355 -0.0725 0.41492" quat="0.219254576 -0.40779636 0.314289828 -0.828765023" gravcomp="1">
       <inertial pos="0.01312 -0.01793 0.05098" mass="1.68708" fullinertia="5.4982e-03 5.4638e-03 3.4167e-03 3.2150e-04 -8.3914e-04 1.1132e-03"/>
       <joint name="yumi_joint_1_r" class="axis_1" range="-2.94087978961 2.94087978961"/>
-      <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.088" size="0.052"/>
-      <geom class="visual_joint" type="cylinder" fromto="0.03 -0.075 0.1 0.03 0.06 0.1" size="0.047"/>
+      <geom class="visual" mesh="yumi_mesh_link_1"/>
       <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.088" size="0.052"/>
       <geom class="collision" type="cylinder" fromto="0.03 -0.075 0.1 0.03 0.06 0.1" size="0.047"/>
       <!-- URDF yumi_joint_2_r: xyz 0.03 0 0.1, rpy pi/2 0 0 -->
       <body name="yumi_link_2_r" pos="0.03 0 0.1" quat="0.707106781 0.707106781 0 0" gravcomp="1">
         <inertial pos="-0.01493 0.06651 -0.01483" mass="2.25414" fullinertia="1.0969e-02 4.4080e-03 1.0781e-02 1.4697e-03 2.6360e-04 -1.3496e-03"/>
         <joint name="yumi_joint_2_r" class="axis_2" range="-2.50454747661 0.759218224618"/>
-        <geom class="visual" type="cylinder" fromto="0 0 -0.075 0 0 0.05" size="0.047"/>
-        <geom class="visual" type="capsule" fromto="-0.03 0.04 0 -0.03 0.125 0" size="0.046"/>
+        <geom class="visual" mesh="yumi_mesh_link_2"/>
         <geom class="collision" type="cylinder" fromto="0 0 -0.075 0 0 0.05" size="0.047"/>
         <geom class="collision" type="capsule" fromto="-0.03 0.04 0 -0.03 0.125 0" size="0.046"/>
         <!-- URDF yumi_joint_7_r: xyz -0.03 0.17283 0, rpy -pi/2 0 0 -->
         <body name="yumi_link_3_r" pos="-0.03 0.17283 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
           <inertial pos="-0.01976 -0.01958 0.04352" mass="1.17909" fullinertia="3.0265e-03 3.1912e-03 2.0561e-03 -3.5028e-04 6.8452e-04 6.6069e-04"/>
           <joint name="yumi_joint_7_r" class="axis_7" range="-2.94087978961 2.94087978961"/>
-          <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.07" size="0.046"/>
-          <geom class="visual_joint" type="cylinder" fromto="-0.04188 -0.078 0.07873 -0.04188 0.045 0.07873" size="0.047"/>
+          <geom class="visual" mesh="yumi_mesh_link_3"/>
           <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.07" size="0.046"/>
           <geom class="collision" type="cylinder" fromto="-0.04188 -0.078 0.07873 -0.04188 0.045 0.07873" size="0.047"/>
           <!-- URDF yumi_joint_3_r: xyz -0.04188 0 0.07873, rpy pi/2 -pi/2 0 -->
           <body name="yumi_link_4_r" pos="-0.04188 0 0.07873" quat="0.5 0.5 -0.5 0.5" gravcomp="1">
             <inertial pos="0.01968 0.05714 -0.01391" mass="1.83037" fullinertia="7.7475e-03 3.3041e-03 7.7226e-03 -1.4408e-03 -3.1478e-04 -9.6606e-04"/>
             <joint name="yumi_joint_3_r" class="axis_3" range="-2.15548162621 1.3962634016"/>
-            <geom class="visual" type="cylinder" fromto="0 0 -0.078 0 0 0.046" size="0.047"/>
-            <geom class="visual" type="capsule" fromto="0.0405 0.045 0 0.0405 0.125 0" size="0.043"/>
+            <geom class="visual" mesh="yumi_mesh_link_4"/>
             <geom class="collision" type="cylinder" fromto="0 0 -0.078 0 0 0.046" size="0.047"/>
             <geom class="collision" type="capsule" fromto="0.0405 0.045 0 0.0405 0.125 0" size="0.043"/>
             <!-- URDF yumi_joint_4_r: xyz 0.0405 0.16461 0, rpy -pi/2 0 0 -->
             <body name="yumi_link_5_r" pos="0.0405 0.16461 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
               <inertial pos="-0.00920 -0.02047 0.04449" mass="0.68372" fullinertia="1.5626e-03 1.4541e-03 7.8515e-04 -9.5385e-05 2.4845e-04 4.3934e-04"/>
               <joint name="yumi_joint_4_r" class="axis_4" range="-5.06145483078 5.06145483078"/>
-              <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.085" size="0.041"/>
-              <geom class="visual_joint" type="cylinder" fromto="-0.027 -0.069 0.10039 -0.027 0.031 0.10039" size="0.031"/>
+              <geom class="visual" mesh="yumi_mesh_link_5"/>
               <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.085" size="0.041"/>
               <geom class="collision" type="cylinder" fromto="-0.027 -0.069 0.10039 -0.027 0.031 0.10039" size="0.031"/>
               <!-- URDF yumi_joint_5_r: xyz -0.027 0 0.10039, rpy pi/2 0 0 -->
               <body name="yumi_link_6_r" pos="-0.027 0 0.10039" quat="0.707106781 0.707106781 0 0" gravcomp="1">
                 <inertial pos="0.01233 -0.01222 -0.00743" mass="0.627544" fullinertia="7.8545e-04 7.8671e-04 7.3731e-04 -5.8668e-06 -2.4088e-05 2.1728e-05"/>
                 <joint name="yumi_joint_5_r" class="axis_5" range="-1.53588974176 2.40855436775"/>
-                <geom class="visual" type="cylinder" fromto="0 0 -0.066 0 0 0.026" size="0.032"/>
-                <geom class="visual" type="cylinder" fromto="0.027 -0.012 0 0.027 0.018 0" size="0.033"/>
+                <geom class="visual" mesh="yumi_mesh_link_6"/>
                 <geom class="collision" type="cylinder" fromto="0 0 -0.066 0 0 0.026" size="0.032"/>
                 <geom class="collision" type="cylinder" fromto="0.027 -0.012 0 0.027 0.018 0" size="0.033"/>
                 <!-- URDF yumi_joint_6_r: xyz 0.027 0.029 0, rpy -pi/2 0 0 -->
                 <body name="yumi_link_7_r" pos="0.027 0.029 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
                   <inertial pos="0.00013 -0.00030 -0.00701" mass="0.0748575" fullinertia="2.1267e-05 2.0904e-05 2.5923e-05 4.5979e-08 -1.2011e-08 5.7494e-07"/>
                   <joint name="yumi_joint_6_r" class="axis_6" range="-3.99680398707 3.99680398707"/>
-                  <geom class="visual_dark" type="cylinder" fromto="0 0 -0.011 0 0 0.007" size="0.0315"/>
+                  <geom class="visual_dark" mesh="yumi_mesh_link_7"/>
                   <geom class="collision" type="cylinder" fromto="0 0 -0.005 0 0 0.007" size="0.0315"/>
                   <!-- URDF yumi_link_7_r_joint (fixed): xyz 0 0 0.007, rpy 0 0 pi -->
                   <body name="gripper_r_base" pos="0 0 0.007" quat="0 0 0 1" gravcomp="1">
                     <inertial pos="0.0099 0.0142 0.0398" mass="0.19" diaginertia="0.00021 0.00024 0.00009"/>
-                    <geom class="visual_dark" type="box" pos="0 0 0.04" size="0.0416 0.0345 0.04"/>
-                    <geom class="visual" type="box" pos="0 0 0.0815" size="0.036 0.03 0.0025"/>
+                    <geom class="visual_dark" mesh="yumi_mesh_gripper_base"/>
                     <geom class="collision" type="box" pos="0 0 0.042" size="0.0416 0.0345 0.042"/>
                     <site name="tcp_r" pos="0 0 0.136" class="tcp"/>
                     <!-- URDF gripper_r_joint: xyz 0 -0.0065 0.0837, axis -1 0 0 -->
                     <body name="gripper_r_finger_r" pos="0 -0.0065 0.0837" gravcomp="1">
                       <inertial pos="-0.0055 0.0061 0.0261" mass="0.02" diaginertia="5.3e-06 4.7e-06 9.5e-07"/>
                       <joint name="gripper_r_joint" class="finger"/>
-                      <geom class="visual_finger" type="box" pos="-0.00545 0.0061 0.0261" size="0.00545 0.0106 0.0261"/>
-                      <geom class="visual_pad" type="box" pos="-0.0008 0.0061 0.0386" size="0.0008 0.0095 0.0134"/>
+                      <geom class="visual_finger" mesh="yumi_mesh_gripper_finger"/>
                       <geom class="collision" type="box" pos="-0.0064 0.0061 0.0261" size="0.0045 0.0106 0.0261"/>
                       <geom class="pad" type="box" pos="-0.001 0.0061 0.0386" size="0.001 0.0095 0.0134"/>
                     </body>
@@ -188,8 +184,7 @@
                     <body name="gripper_r_finger_l" pos="0 0.0065 0.0837" quat="0 0 0 1" gravcomp="1">
                       <inertial pos="-0.0055 0.0061 0.0261" mass="0.02" diaginertia="5.3e-06 4.7e-06 9.5e-07"/>
                       <joint name="gripper_r_joint_m" class="finger"/>
-                      <geom class="visual_finger" type="box" pos="-0.00545 0.0061 0.0261" size="0.00545 0.0106 0.0261"/>
-                      <geom class="visual_pad" type="box" pos="-0.0008 0.0061 0.0386" size="0.0008 0.0095 0.0134"/>
+                      <geom class="visual_finger" mesh="yumi_mesh_gripper_finger"/>
                       <geom class="collision" type="box" pos="-0.0064 0.0061 0.0261" size="0.0045 0.0106 0.0261"/>
                       <geom class="pad" type="box" pos="-0.001 0.0061 0.0386" size="0.001 0.0095 0.0134"/>
                     </body>
@@ -207,69 +202,61 @@
     <body name="yumi_link_1_l" pos="0.05355 0.0725 0.41492" quat="0.21763236 0.40848028 0.313436734 0.829178769" gravcomp="1">
       <inertial pos="0.01312 -0.01793 0.05098" mass="1.68707" fullinertia="5.4981e-03 5.4638e-03 3.4167e-03 3.2150e-04 -8.3914e-04 1.1132e-03"/>
       <joint name="yumi_joint_1_l" class="axis_1" range="-2.94087978961 2.94087978961"/>
-      <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.088" size="0.052"/>
-      <geom class="visual_joint" type="cylinder" fromto="0.03 -0.075 0.1 0.03 0.06 0.1" size="0.047"/>
+      <geom class="visual" mesh="yumi_mesh_link_1"/>
       <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.088" size="0.052"/>
       <geom class="collision" type="cylinder" fromto="0.03 -0.075 0.1 0.03 0.06 0.1" size="0.047"/>
       <!-- URDF yumi_joint_2_l: xyz 0.03 0 0.1, rpy pi/2 0 0 -->
       <body name="yumi_link_2_l" pos="0.03 0 0.1" quat="0.707106781 0.707106781 0 0" gravcomp="1">
         <inertial pos="-0.01493 0.06651 -0.01483" mass="2.25401" fullinertia="1.0968e-02 4.4078e-03 1.0780e-02 1.4696e-03 2.6359e-04 -1.3496e-03"/>
         <joint name="yumi_joint_2_l" class="axis_2" range="-2.50454747661 0.759218224618"/>
-        <geom class="visual" type="cylinder" fromto="0 0 -0.075 0 0 0.05" size="0.047"/>
-        <geom class="visual" type="capsule" fromto="-0.03 0.04 0 -0.03 0.125 0" size="0.046"/>
+        <geom class="visual" mesh="yumi_mesh_link_2"/>
         <geom class="collision" type="cylinder" fromto="0 0 -0.075 0 0 0.05" size="0.047"/>
         <geom class="collision" type="capsule" fromto="-0.03 0.04 0 -0.03 0.125 0" size="0.046"/>
         <!-- URDF yumi_joint_7_l: xyz -0.03 0.17283 0, rpy -pi/2 0 0 -->
         <body name="yumi_link_3_l" pos="-0.03 0.17283 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
           <inertial pos="-0.01976 -0.01958 0.04352" mass="1.14796" fullinertia="2.9466e-03 3.1070e-03 2.0019e-03 -3.4103e-04 6.6644e-04 6.4325e-04"/>
           <joint name="yumi_joint_7_l" class="axis_7" range="-2.94087978961 2.94087978961"/>
-          <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.07" size="0.046"/>
-          <geom class="visual_joint" type="cylinder" fromto="-0.04188 -0.078 0.07873 -0.04188 0.045 0.07873" size="0.047"/>
+          <geom class="visual" mesh="yumi_mesh_link_3"/>
           <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.07" size="0.046"/>
           <geom class="collision" type="cylinder" fromto="-0.04188 -0.078 0.07873 -0.04188 0.045 0.07873" size="0.047"/>
           <!-- URDF yumi_joint_3_l: xyz -0.04188 0 0.07873, rpy pi/2 -pi/2 0 -->
           <body name="yumi_link_4_l" pos="-0.04188 0 0.07873" quat="0.5 0.5 -0.5 0.5" gravcomp="1">
             <inertial pos="0.01968 0.05714 -0.01391" mass="1.83034" fullinertia="7.7474e-03 3.3041e-03 7.7224e-03 -1.4408e-03 -3.1478e-04 -9.6604e-04"/>
             <joint name="yumi_joint_3_l" class="axis_3" range="-2.15548162621 1.3962634016"/>
-            <geom class="visual" type="cylinder" fromto="0 0 -0.078 0 0 0.046" size="0.047"/>
-            <geom class="visual" type="capsule" fromto="0.0405 0.045 0 0.0405 0.125 0" size="0.043"/>
+            <geom class="visual" mesh="yumi_mesh_link_4"/>
             <geom class="collision" type="cylinder" fromto="0 0 -0.078 0 0 0.046" size="0.047"/>
             <geom class="collision" type="capsule" fromto="0.0405 0.045 0 0.0405 0.125 0" size="0.043"/>
             <!-- URDF yumi_joint_4_l: xyz 0.0405 0.16461 0, rpy -pi/2 0 0 -->
             <body name="yumi_link_5_l" pos="0.0405 0.16461 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
               <inertial pos="-0.00920 -0.02047 0.04449" mass="0.683703" fullinertia="1.5626e-03 1.4541e-03 7.8513e-04 -9.5382e-05 2.4844e-04 4.3933e-04"/>
               <joint name="yumi_joint_4_l" class="axis_4" range="-5.06145483078 5.06145483078"/>
-              <geom class="visual" type="cylinder" fromto="0 0 0 0 0 0.085" size="0.041"/>
-              <geom class="visual_joint" type="cylinder" fromto="-0.027 -0.069 0.10039 -0.027 0.031 0.10039" size="0.031"/>
+              <geom class="visual" mesh="yumi_mesh_link_5"/>
               <geom class="collision" type="cylinder" fromto="0 0 0.01 0 0 0.085" size="0.041"/>
               <geom class="collision" type="cylinder" fromto="-0.027 -0.069 0.10039 -0.027 0.031 0.10039" size="0.031"/>
               <!-- URDF yumi_joint_5_l: xyz -0.027 0 0.10039, rpy pi/2 0 0 -->
               <body name="yumi_link_6_l" pos="-0.027 0 0.10039" quat="0.707106781 0.707106781 0 0" gravcomp="1">
                 <inertial pos="0.01233 -0.01222 -0.00743" mass="0.606118" fullinertia="7.5863e-04 7.5985e-04 7.1213e-04 -5.6665e-06 -2.3265e-05 2.0986e-05"/>
                 <joint name="yumi_joint_5_l" class="axis_5" range="-1.53588974176 2.40855436775"/>
-                <geom class="visual" type="cylinder" fromto="0 0 -0.066 0 0 0.026" size="0.032"/>
-                <geom class="visual" type="cylinder" fromto="0.027 -0.012 0 0.027 0.018 0" size="0.033"/>
+                <geom class="visual" mesh="yumi_mesh_link_6"/>
                 <geom class="collision" type="cylinder" fromto="0 0 -0.066 0 0 0.026" size="0.032"/>
                 <geom class="collision" type="cylinder" fromto="0.027 -0.012 0 0.027 0.018 0" size="0.033"/>
                 <!-- URDF yumi_joint_6_l: xyz 0.027 0.029 0, rpy -pi/2 0 0 -->
                 <body name="yumi_link_7_l" pos="0.027 0.029 0" quat="0.707106781 -0.707106781 0 0" gravcomp="1">
                   <inertial pos="0.00013 -0.00030 -0.00701" mass="0.0721865" fullinertia="2.0508e-05 2.0158e-05 2.4998e-05 4.4339e-08 -1.1582e-08 5.5442e-07"/>
                   <joint name="yumi_joint_6_l" class="axis_6" range="-3.99680398707 3.99680398707"/>
-                  <geom class="visual_dark" type="cylinder" fromto="0 0 -0.011 0 0 0.007" size="0.0315"/>
+                  <geom class="visual_dark" mesh="yumi_mesh_link_7"/>
                   <geom class="collision" type="cylinder" fromto="0 0 -0.005 0 0 0.007" size="0.0315"/>
                   <!-- URDF yumi_link_7_l_joint (fixed): xyz 0 0 0.007, rpy 0 0 pi -->
                   <body name="gripper_l_base" pos="0 0 0.007" quat="0 0 0 1" gravcomp="1">
                     <inertial pos="0.0099 0.0142 0.0398" mass="0.19" diaginertia="0.00021 0.00024 0.00009"/>
-                    <geom class="visual_dark" type="box" pos="0 0 0.04" size="0.0416 0.0345 0.04"/>
-                    <geom class="visual" type="box" pos="0 0 0.0815" size="0.036 0.03 0.0025"/>
+                    <geom class="visual_dark" mesh="yumi_mesh_gripper_base"/>
                     <geom class="collision" type="box" pos="0 0 0.042" size="0.0416 0.0345 0.042"/>
                     <site name="tcp_l" pos="0 0 0.136" class="tcp"/>
                     <!-- URDF gripper_l_joint: xyz 0 -0.0065 0.0837, axis -1 0 0 -->
                     <body name="gripper_l_finger_r" pos="0 -0.0065 0.0837" gravcomp="1">
                       <inertial pos="-0.0055 0.0061 0.0261" mass="0.02" diaginertia="5.3e-06 4.7e-06 9.5e-07"/>
                       <joint name="gripper_l_joint" class="finger"/>
-                      <geom class="visual_finger" type="box" pos="-0.00545 0.0061 0.0261" size="0.00545 0.0106 0.0261"/>
-                      <geom class="visual_pad" type="box" pos="-0.0008 0.0061 0.0386" size="0.0008 0.0095 0.0134"/>
+                      <geom class="visual_finger" mesh="yumi_mesh_gripper_finger"/>
                       <geom class="collision" type="box" pos="-0.0064 0.0061 0.0261" size="0.0045 0.0106 0.0261"/>
                       <geom class="pad" type="box" pos="-0.001 0.0061 0.0386" size="0.001 0.0095 0.0134"/>
                     </body>
@@ -277,8 +264,7 @@
                     <body name="gripper_l_finger_l" pos="0 0.0065 0.0837" quat="0 0 0 1" gravcomp="1">
                       <inertial pos="-0.0055 0.0061 0.0261" mass="0.02" diaginertia="5.3e-06 4.7e-06 9.5e-07"/>
                       <joint name="gripper_l_joint_m" class="finger"/>
-                      <geom class="visual_finger" type="box" pos="-0.00545 0.0061 0.0261" size="0.00545 0.0106 0.0261"/>
-                      <geom class="visual_pad" type="box" pos="-0.0008 0.0061 0.0386" size="0.0008 0.0095 0.0134"/>
+                      <geom class="visual_finger" mesh="yumi_mesh_gripper_finger"/>
                       <geom class="collision" type="box" pos="-0.0064 0.0061 0.0261" size="0.0045 0.0106 0.0261"/>
                       <geom class="pad" type="box" pos="-0.001 0.0061 0.0386" size="0.001 0.0095 0.0134"/>
                     </body>
