@@ -1,0 +1,632 @@
+"""Motion realism: the synthetic sessions measured against real mocap, the same way on both.
+
+    python benchmarks/realism.py [--sessions 40] [--real DIR ...] [--run RUN_DIR]
+                                 [--no-results-md]
+
+Real clips: ``../shared/mocap/cmu`` (when present) plus every ``--real DIR`` (its ``*.bvh``; a
+folder without one is an error). Synthetic: the first ``--sessions`` sessions of the default
+data set (``hrc_sim.mocap.default_dataset``: 200 sessions, seed 0, the generator's defaults;
+generated once and cached), which take the eight partners in turn. Both are mapped onto the 17
+keypoints of ``hrc_sim.mocap.KEYPOINTS`` with the rig table (``mapping_for``) and measured by
+:mod:`hrc_sim.mocap.realism` (definitions and thresholds there and in the section). A leading
+T-pose frame (both wrists at shoulder height, far apart) is dropped.
+
+The Fréchet distance is taken in the latent space of the ST-GCN VAE of ``--run DIR``
+(``DIR/vae.pt``) between 25-frame windows of walking (mean pelvis speed above 0.5 m/s, a window
+every 5 frames at 100 Hz), on the 21 suit joints. Real clips are brought into the VAE's input
+frame: resampled to 100 Hz, the floor (1st percentile of the lowest foot point) moved to the
+synthetic floor, and each window turned and moved so that its first-frame pelvis and heading
+are those of a randomly drawn synthetic walking window (the VAE reads world coordinates, and
+the real clips walk anywhere). One real clip is one person on one rig, so it is compared with one
+synthetic partner: the real range is, for each real clip, its distance to the other real clips'
+windows; the synthetic value is, for each real clip, the median over partners of the distance
+of as many windows of one partner (mean of 5 draws) to the same other real clips' windows, so
+both use the same reference and the same sample sizes. Beside it: all synthetic against all
+real windows, and the synthetic train partners against the test partners (the scale of a
+difference between people the learner has to bridge anyway).
+
+Writes ``benchmarks/results/realism.json`` (every per-clip and per-session figure),
+``benchmarks/results/realism.png`` and the ``realism`` section of ``benchmarks/RESULTS.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hrc_sim.atomic import write_json_atomic, write_text_atomic
+from hrc_sim.mocap import (
+    KEYPOINTS,
+    ROKOKO21,
+    MocapError,
+    default_dataset,
+    keypoints,
+    load_session,
+    mapping_for,
+    read_bvh,
+    session_files,
+)
+from hrc_sim.mocap import realism as R
+
+HERE = Path(__file__).resolve().parent
+
+CMU = HERE.parents[1] / "shared" / "mocap" / "cmu"
+RESULTS_DIR = HERE / "results"
+WINDOW, WINDOW_STRIDE, FD_DRAWS = 25, 5, 5
+
+PLAIN_WALKS = ("006_01", "007_04", "02_01", "131_01")
+"""The CMU clips that are plain walks (``006_02`` walks while dribbling a ball: its arms are
+busy, so it is left out of the arm ranges)."""
+
+LITERATURE = {
+    "reach_peak_over_mean": (1.7, 2.0),
+    "reach_time_to_peak": (0.4, 0.6),
+    "reach_bell_r2": (0.9, 1.0),
+}
+"""Bands for point-to-point reaches, from the motor-control literature: bell-shaped hand speed
+(Morasso 1981; Flash and Hogan 1985), peak about 1.8x the mean (the minimum-jerk model's 1.875),
+the peak near the middle of the movement. The band edges are our reading, not a measurement:
+there is no real reaching clip here."""
+
+SUIT_EXTRA = (
+    {"chest": "Spine1", "neck": "Neck1", "l_shoulder": "Neck1", "r_shoulder": "Neck1"},
+    {"chest": "Chest2", "neck": "Neck", "l_shoulder": "Neck", "r_shoulder": "Neck"},
+    {"chest": "CC_Base_Spine02", "neck": "CC_Base_NeckTwist01",
+     "l_shoulder": "CC_Base_L_Clavicle", "r_shoulder": "CC_Base_R_Clavicle"},
+)
+"""For the VAE only: the four suit joints (chest, neck, clavicle roots) that the 17 keypoints
+lack, per real rig. CMU rigs have no clavicle joint with an offset, so the clavicle roots take
+the base of the neck (ours sit 4 cm below it and 3 cm to the side)."""
+
+
+# --- loading ------------------------------------------------------------------------------------
+
+def drop_tpose(kp: np.ndarray) -> int:
+    """Number of leading T-pose frames: both wrists within 12 cm of their shoulder's height and
+    over 1.2 m apart horizontally."""
+    k = {n: i for i, n in enumerate(KEYPOINTS)}
+    n = 0
+    while n < len(kp) - 2:
+        f = kp[n]
+        level = all(abs(f[k[f"{s}_hand"], 2] - f[k[f"{s}_upper_arm"], 2]) < 0.12 for s in "lr")
+        apart = np.linalg.norm(f[k["l_hand"], :2] - f[k["r_hand"], :2]) > 1.2
+        if not (level and apart):
+            break
+        n += 1
+    return n
+
+
+def suit_frames(clip) -> np.ndarray:
+    """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any known rig."""
+    names = clip.skeleton.names
+    if names == ROKOKO21.names:
+        return clip.positions()
+    mapping = mapping_for(clip.skeleton)
+    for extra in SUIT_EXTRA:
+        if set(extra.values()) <= set(names):
+            full = {**mapping, **extra}
+            break
+    else:
+        raise MocapError(f"{clip.source}: no suit-joint table for this rig (chest, neck and "
+                         f"clavicles are needed for the VAE)")
+    pos = clip.positions()
+    return pos[:, [names.index(full[j]) for j in ROKOKO21.names]]
+
+
+def load_real(folders: list[Path]) -> list[dict]:
+    """Every real clip of the folders: name, fps, keypoints, suit frames, T-pose frames dropped."""
+    out = []
+    for folder in folders:
+        files = sorted(folder.glob("*.bvh")) if folder.is_dir() else []
+        if not files:
+            raise ValueError(f"{folder}: no .bvh file in this folder"
+                             if folder.is_dir() else f"{folder}: not a folder")
+        for f in files:
+            clip = read_bvh(f)
+            kp = keypoints(clip, mapping_for(clip.skeleton))
+            skip = drop_tpose(kp)
+            out.append({"name": f.stem, "path": str(f), "fps": float(clip.fps),
+                        "kp": kp[skip:], "suit": suit_frames(clip)[skip:], "tpose": skip})
+    names = [c["name"] for c in out]
+    if len(set(names)) != len(names):
+        raise ValueError(f"real clips with the same name in two folders: {sorted(names)}")
+    return out
+
+
+def load_synthetic(n: int) -> tuple[Path, list[dict]]:
+    folder = default_dataset()
+    files = session_files(folder)[:n]
+    out = []
+    for f in files:
+        clip, ann = load_session(f)
+        out.append({"name": f.stem, "partner": ann["partner"], "fps": float(clip.fps),
+                    "kp": keypoints(clip, mapping_for(clip.skeleton)),
+                    "suit": clip.positions()})
+    return folder, out
+
+
+# --- the table ----------------------------------------------------------------------------------
+
+def _nanmedian(values) -> float:
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=np.float64)
+    return float(np.median(v)) if v.size else float("nan")
+
+
+def per_clip_values(m: dict) -> dict[str, float]:
+    """The scalar figures of one measured clip (:func:`hrc_sim.mocap.realism.measure`)."""
+    st = m["steps"]
+    out = {
+        "walk_speed_median": m["walking_speed"]["median"],
+        "walk_speed_p95": m["walking_speed"]["p95"],
+        "cadence": _nanmedian(s["cadence"] for s in st),
+        "step_length": _nanmedian(s["step_length"] for s in st),
+        "walk_ratio_mm": 1000 * _nanmedian(s["walk_ratio"] for s in st),
+        "foot_sliding_cm_s": 100 * m["foot_sliding_walking"]["median"],
+        "foot_contact_share": m["foot_sliding_walking"]["contact_share"],
+        "trunk_pitch_deg": m["trunk_pitch_walking"],
+        "trunk_pitch_swing_deg": m["trunk_pitch_swing_walking"],
+    }
+    for part, row in m["derivatives_walking"].items():
+        out[f"{part}_speed_p99"] = row["speed_p99"]
+        out[f"{part}_acc_p95"] = row["acc_p95"]
+        out[f"{part}_jerk_p95"] = row["jerk_p95"]
+    return out
+
+
+ROWS = [  # key, label, unit, real clips ("walks" = all, "plain" = PLAIN_WALKS, "lit")
+    ("walk_speed_median", "walking speed, median (>0.2 m/s)", "m/s", "walks"),
+    ("walk_speed_p95", "walking speed, p95 (>0.2 m/s)", "m/s", "walks"),
+    ("cadence", "cadence, median step", "steps/min", "walks"),
+    ("step_length", "step length, median step", "m", "walks"),
+    ("walk_ratio_mm", "walk ratio (step length / cadence)", "mm/(step/min)", "walks"),
+    ("foot_sliding_cm_s", "foot sliding (lowest point, within 2 cm)", "cm/s", "walks"),
+    ("foot_contact_share", "share of foot-frames in contact", "", "walks"),
+    ("trunk_speed_p99", "trunk joint speed p99", "m/s", "walks"),
+    ("trunk_acc_p95", "trunk joint acceleration p95", "m/s^2", "walks"),
+    ("trunk_jerk_p95", "trunk joint jerk p95", "m/s^3", "walks"),
+    ("arms_speed_p99", "elbow/wrist speed p99", "m/s", "plain"),
+    ("arms_acc_p95", "elbow/wrist acceleration p95", "m/s^2", "plain"),
+    ("arms_jerk_p95", "elbow/wrist jerk p95", "m/s^3", "plain"),
+    ("legs_speed_p99", "knee/ankle/toe speed p99", "m/s", "walks"),
+    ("legs_acc_p95", "knee/ankle/toe acceleration p95", "m/s^2", "walks"),
+    ("legs_jerk_p95", "knee/ankle/toe jerk p95", "m/s^3", "walks"),
+    ("trunk_pitch_deg", "trunk pitch, median (forward +)", "deg", "walks"),
+    ("trunk_pitch_swing_deg", "trunk pitch swing (p95 - p5)", "deg", "walks"),
+    ("reach_peak_over_mean", "reach hand speed, peak / mean", "", "lit"),
+    ("reach_time_to_peak", "reach time to peak / duration", "", "lit"),
+    ("reach_bell_r2", "reach bell shape, R^2 vs minimum jerk", "", "lit"),
+]
+
+
+def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:
+    """One row per measure: real range and its clips, synthetic median and p10-p90, inside."""
+    rv = {c["name"]: per_clip_values(c["measures"]) for c in real}
+    sv = [per_clip_values(s["measures"]) for s in syn]
+    reaches = [r for s in syn for r in s["measures"]["reaches"]]
+    rows = []
+    for key, label, unit, source in ROWS:
+        if source == "lit":
+            lo, hi = LITERATURE[key]
+            vals = np.array([r[key.removeprefix("reach_")] for r in reaches])
+            clips = "literature (no real reach clip)"
+            per_session = [_nanmedian(r[key.removeprefix("reach_")] for r in s["measures"]
+                                      ["reaches"]) for s in syn]
+            value = float(np.median(vals)) if vals.size else float("nan")
+        else:
+            names = [n for n in rv if source == "walks" or n in PLAIN_WALKS or
+                     n not in {c["name"] for c in real if c["path"].startswith(str(CMU))}]
+            reals = [rv[n][key] for n in names if np.isfinite(rv[n][key])]
+            lo, hi = (min(reals), max(reals)) if reals else (float("nan"), float("nan"))
+            clips = ", ".join(n for n in names if np.isfinite(rv[n][key]))
+            per_session = [s[key] for s in sv]
+            value = _nanmedian(per_session)
+        fin = [x for x in per_session if np.isfinite(x)]
+        spread = (float(np.percentile(fin, 10)), float(np.percentile(fin, 90))) if fin else \
+            (float("nan"), float("nan"))
+        rows.append({"key": key, "label": label, "unit": unit, "real": (lo, hi), "clips": clips,
+                     "synthetic": value, "synthetic_p10_p90": spread,
+                     "inside": bool(lo <= value <= hi) if np.isfinite(value) else None})
+    if fd is not None and "skipped" not in fd:
+        rows.append({"key": "frechet_latent", "label": "Fréchet distance, VAE latents of "
+                     "25-frame walking windows", "unit": "", "real": tuple(fd["real_range"]),
+                     "clips": ", ".join(fd["per_clip"]), "synthetic": fd["synthetic_median"],
+                     "synthetic_p10_p90": tuple(fd["synthetic_range"]),
+                     "inside": bool(fd["synthetic_median"] <= fd["real_range"][1])})
+    return rows
+
+
+# --- the VAE ------------------------------------------------------------------------------------
+
+_J = {n: i for i, n in enumerate(ROKOKO21.names)}
+_FOOT = [_J[n] for n in ("l_foot", "l_toe", "r_foot", "r_toe")]
+
+
+def _pelvis(frames: np.ndarray) -> np.ndarray:
+    return 0.5 * (frames[:, _J["l_thigh"]] + frames[:, _J["r_thigh"]])
+
+
+def _heading(frame: np.ndarray) -> float:
+    left = frame[_J["l_thigh"]] - frame[_J["r_thigh"]]
+    return float(np.arctan2(-left[0], left[1]))  # facing = left x up
+
+
+def _floor(frames: np.ndarray) -> float:
+    return float(np.percentile(frames[:, _FOOT, 2].min(axis=1), 1))
+
+
+def walking_windows(frames: np.ndarray, fps: float) -> np.ndarray:
+    """(M, 25, 21, 3) walking windows at 100 Hz, one every 5 frames."""
+    x = R.resample(frames, fps) if abs(fps - R.RATE) > 1e-3 else frames
+    p = _pelvis(x)[:, :2]
+    h = int(round(0.5 * R.SPEED_STEP_S * R.RATE))
+    v = np.zeros(len(x))
+    v[h:-h] = np.linalg.norm(p[2 * h:] - p[:-2 * h], axis=1) / R.SPEED_STEP_S
+    starts = [s for s in range(0, len(x) - WINDOW + 1, WINDOW_STRIDE)
+              if v[s:s + WINDOW].mean() > R.WALK_V]
+    if not starts:
+        return np.zeros((0, WINDOW, x.shape[1], 3))
+    return np.stack([x[s:s + WINDOW] for s in starts])
+
+
+def place_like(win: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """``win`` turned about z and moved so its first-frame pelvis and heading are ``ref``'s."""
+    d = _heading(ref[0]) - _heading(win[0])
+    c, s = np.cos(d), np.sin(d)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    p0, q0 = _pelvis(win[:1])[0], _pelvis(ref[:1])[0]
+    out = (win - [p0[0], p0[1], 0.0]) @ rot.T
+    out[..., :2] += q0[:2]
+    return out
+
+
+def frechet_rows(run: Path | None, real: list[dict], syn: list[dict], seed: int = 0) -> dict:
+    """Fréchet distances in the VAE's latent space (see the module docstring)."""
+    if run is None:
+        return {"skipped": "no --run given (a training run folder with vae.pt)"}
+    vae_path = run / "vae.pt"
+    if not vae_path.is_file():
+        raise ValueError(f"{run}: no vae.pt in this run folder")
+    import torch
+
+    from agents import encode_windows, load_vae
+
+    torch.set_num_threads(1)
+    vae = load_vae(str(vae_path))
+    rng = np.random.default_rng(seed)
+    syn_floor = float(np.median([_floor(s["suit"]) for s in syn]))
+    sw = np.concatenate([walking_windows(s["suit"], s["fps"]) for s in syn])
+    if len(sw) < 2:
+        return {"skipped": "the synthetic sessions have no walking windows"}
+
+    def encode(w: np.ndarray) -> np.ndarray:
+        return encode_windows(vae, np.ascontiguousarray(w.transpose(0, 3, 1, 2), np.float32))
+
+    z_syn = encode(sw)
+    partner_of = np.concatenate([[s["partner"]] * len(walking_windows(s["suit"], s["fps"]))
+                                 for s in syn])
+    by_partner = {p: z_syn[partner_of == p] for p in sorted(set(partner_of))}
+    z_real = {}
+    for c in real:
+        frames = c["suit"].copy()
+        frames[..., 2] += syn_floor - _floor(frames)
+        w = walking_windows(frames, c["fps"])
+        if len(w) >= 2:
+            refs = sw[rng.integers(0, len(sw), len(w))]
+            z_real[c["name"]] = encode(np.stack([place_like(a, b) for a, b in zip(w, refs,
+                                                                                   strict=True)]))
+    if len(z_real) < 2:
+        return {"skipped": "fewer than two real clips with walking windows"}
+    per_clip = {}
+    for name, z in z_real.items():
+        others = np.concatenate([v for k, v in z_real.items() if k != name])
+        fd_syn = []
+        for zp in by_partner.values():
+            if len(zp) >= len(z):
+                fd_syn.append(np.mean([R.frechet_distance(
+                    zp[rng.choice(len(zp), len(z), replace=False)], others)
+                    for _ in range(FD_DRAWS)]))
+        per_clip[name] = {"windows": len(z), "real": R.frechet_distance(z, others),
+                          "synthetic_partners": [float(x) for x in fd_syn],
+                          "synthetic": float(np.median(fd_syn)) if fd_syn else float("nan")}
+    real_fd = [v["real"] for v in per_clip.values()]
+    syn_fd = [v["synthetic"] for v in per_clip.values() if np.isfinite(v["synthetic"])]
+    if not syn_fd:
+        return {"skipped": "no synthetic partner has as many walking windows as a real clip"}
+    train = np.isin(partner_of, [p for p in by_partner if p not in ("p6", "p7")])
+    return {"vae": str(vae_path), "latent_dim": int(z_syn.shape[1]),
+            "synthetic_windows": len(z_syn),
+            "real_windows": int(sum(len(z) for z in z_real.values())), "per_clip": per_clip,
+            "real_range": [min(real_fd), max(real_fd)],
+            "synthetic_range": [min(syn_fd), max(syn_fd)],
+            "synthetic_median": float(np.median(syn_fd)),
+            "all_synthetic_vs_all_real": R.frechet_distance(
+                z_syn, np.concatenate(list(z_real.values()))),
+            "train_vs_test_partners": R.frechet_distance(z_syn[train], z_syn[~train])
+            if train.any() and (~train).any() else float("nan")}
+
+
+# --- output -------------------------------------------------------------------------------------
+
+def write_section(name: str, text: str, path: Path = HERE / "RESULTS.md") -> None:
+    """Replace (or append) the ``<!-- BEGIN name -->`` section of RESULTS.md, atomically; the
+    rest of the file is left as it is (the same markers as the other scripts' sections)."""
+    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+    block = f"{begin}\n{text.strip()}\n{end}\n"
+    old = path.read_text() if path.is_file() else "# Benchmark results\n"
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
+    new = pattern.sub(lambda _: block, old) if pattern.search(old) else (
+        old.rstrip("\n") + "\n\n" + block)
+    write_text_atomic(path, new)
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _fmt(x: float) -> str:
+    if not np.isfinite(x):
+        return "n/a"
+    return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}" if abs(x) < 10 else f"{x:.1f}"
+
+
+def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
+             real: list[dict], seconds: float) -> str:
+    inside = sum(1 for r in rows if r["inside"])
+    lines = [
+        "## Motion realism: synthetic sessions against real mocap (`benchmarks/realism.py`)",
+        "",
+        f"`python benchmarks/realism.py --sessions {n_syn}"
+        + (f" --run {args.run}" if args.run else "") + "`"
+        + f" ({seconds:.0f} s on one core). Synthetic: the first {n_syn} sessions of the "
+        "default data set (seed 0, generator defaults, all eight partners). Real: "
+        + ", ".join(f"`{c['name']}`" for c in real)
+        + " (CMU; gait measures from all of them, arm measures from the plain walks only, "
+        "since `006_02` dribbles a ball). Both mapped onto the 17 keypoints, resampled to "
+        "100 Hz and low-passed alike (gaussian, 20 ms); gait, sliding, derivative and trunk "
+        "measures over walking frames only (pelvis faster than 0.5 m/s for 1 s or more). "
+        "Definitions: `hrc_sim/mocap/realism.py`.",
+        "",
+        "- **Foot sliding**: per foot, the lowest of its ankle and toe joints in each frame; "
+        "contact = within 2 cm of that foot's lowest height (its 1st percentile over the clip); "
+        "the figure is the median horizontal speed of the lowest point over contact frames. "
+        "Real feet roll (heel to toe) and carry suit jitter, so real sliding is not zero.",
+        "- **Steps**: a landing ends a stretch of 0.1 s or more with the ankle faster than "
+        "0.3 m/s; a step is two landings of opposite feet 0.25-1.2 s apart; step length = the "
+        "pelvis path over it. Walk ratio = step length / cadence, nearly constant over speed.",
+        "- **Reaches**: hand-speed stretches peaking above 0.4 m/s with the pelvis below "
+        "0.25 m/s, extended to rest, 0.3-2.5 s long and nearly straight; held to the "
+        "motor-control literature (no real packaging clip): bell-shaped, peak about 1.8x the "
+        "mean (minimum jerk: 1.875). The band edges are our reading.",
+        "",
+        "| measure | unit | real range | from | synthetic (p10-p90 over sessions) | inside |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        lo, hi = r["real"]
+        s_lo, s_hi = r["synthetic_p10_p90"]
+        mark = {True: "yes", False: "**no**", None: "n/a"}[r["inside"]]
+        lines.append(f"| {r['label']} | {r['unit']} | {_fmt(lo)}-{_fmt(hi)} | {r['clips']} | "
+                     f"{_fmt(r['synthetic'])} ({_fmt(s_lo)}-{_fmt(s_hi)}) | {mark} |")
+    lines.append("")
+    if "skipped" in fd:
+        lines.append(f"Fréchet distance in the VAE's latent space: skipped, {fd['skipped']}.")
+    else:
+        lines.append(
+            f"Fréchet distance (VAE `{fd['vae']}`, latent {fd['latent_dim']}, "
+            f"{fd['synthetic_windows']} synthetic and {fd['real_windows']} real walking "
+            "windows): the real range is each "
+            "real clip's distance to the other real clips' windows; the synthetic value, per real "
+            "clip, the median over the eight partners of as many of one partner's windows' "
+            "distance to the same clips (mean of 5 draws); the table gives its median and its "
+            "range over the clips. "
+            f"All synthetic against all real: {fd['all_synthetic_vs_all_real']:.1f}; train "
+            f"against test partners (synthetic only): {fd['train_vs_test_partners']:.1f}. Real "
+            "windows are placed where synthetic walks are (pelvis and heading of a drawn "
+            "synthetic window) and their floor moved to the synthetic floor; differences of "
+            "rig (where a rig puts its spine and clavicle joints) count into the real range.")
+    lines += ["", f"{inside} of {len(rows)} measures inside the real (or literature) range.",
+              "", "![realism](results/realism.png)"]
+    return "\n".join(lines)
+
+
+def plot(real: list[dict], syn: list[dict], rows: list[dict], path: Path) -> None:
+    plt = pyplot()
+    fig = plt.figure(figsize=(18, 8))
+    grid = fig.add_gridspec(2, 4, width_ratios=[1, 1, 1, 1.2])
+    ax = np.array([[fig.add_subplot(grid[r, c]) for c in range(3)] for r in range(2)])
+    rs = [s for c in real for s in c["measures"]["steps"]]
+    ss = [s for c in syn for s in c["measures"]["steps"]]
+    for a, key, ylabel in ((ax[0, 0], "cadence", "cadence [steps/min]"),
+                           (ax[0, 1], "step_length", "step length [m]")):
+        a.scatter([s["speed"] for s in ss], [s[key] for s in ss], s=4, alpha=0.25,
+                  color="tab:orange", label=f"synthetic ({len(ss)} steps)")
+        a.scatter([s["speed"] for s in rs], [s[key] for s in rs], s=18, color="tab:blue",
+                  label=f"real CMU walks ({len(rs)} steps)")
+        v = np.linspace(0.5, 2.0, 50)
+        wr = float(np.median([r["walk_ratio"] for r in rs])) if rs else 0.0065
+        curve = np.sqrt(60 * v / wr) if key == "cadence" else np.sqrt(60 * v * wr)
+        a.plot(v, curve, "k--", lw=0.8, label=f"real median walk ratio {wr * 1e3:.1f} mm")
+        a.set_xlabel("walking speed over the step [m/s]")
+        a.set_ylabel(ylabel)
+        a.legend(fontsize=7, loc="upper right" if key == "cadence" else "lower right")
+    a = ax[0, 2]
+    for group, color, label in ((real, "tab:blue", "real"), (syn, "tab:orange", "synthetic")):
+        v = np.concatenate([R.pelvis_speed(c["motion"]) for c in group])
+        a.hist(v[v > R.MOVING_V], bins=np.linspace(0.2, 2.2, 41), density=True, alpha=0.5,
+               color=color, label=label)
+    a.set_xlabel("pelvis speed on 0.1 s steps, above 0.2 m/s [m/s]")
+    a.set_ylabel("density")
+    a.legend(fontsize=7)
+    a = ax[1, 0]
+    bins = np.linspace(0, 40, 41)
+    for group, color, label in ((real, "tab:blue", "real"), (syn, "tab:orange", "synthetic")):
+        v = np.concatenate([contact_speeds(c["motion"]) for c in group]) * 100
+        a.hist(np.clip(v, 0, 40), bins=bins, density=True, alpha=0.5, color=color,
+               label=f"{label} (median {np.median(v):.1f} cm/s)")
+    a.set_xlabel("lowest foot point in contact, horizontal speed [cm/s] (clipped at 40)")
+    a.set_ylabel("density")
+    a.legend(fontsize=7)
+    a = ax[1, 1]
+    for group, color, label in ((real, "tab:blue", "real"), (syn, "tab:orange", "synthetic")):
+        c, (f0, f1) = longest_bout(group)
+        h = lowest_height(c["motion"], "l")
+        t = np.arange(f1 - f0) / c["motion"].fps
+        a.plot(t, 100 * (h[f0:f1] - np.percentile(h, R.FLOOR_PERCENTILE)), color=color,
+               label=f"{label} {c['name']}")
+    a.axhline(100 * R.CONTACT_M, color="k", ls="--", lw=0.8, label="contact threshold 2 cm")
+    a.set_xlim(0, 3)
+    a.set_ylim(-1, 15)
+    a.set_xlabel("time in the longest walk [s]")
+    a.set_ylabel("left foot lowest point above its floor [cm]")
+    a.legend(fontsize=7)
+    a = ax[1, 2]
+    tau = np.linspace(0, 1, 101)
+    profiles = []
+    for c in syn:
+        for r in c["measures"]["reaches"]:
+            profiles.append(r["profile"])
+    if profiles:
+        p = np.array(profiles)
+        a.fill_between(tau, *np.percentile(p, [10, 90], axis=0), color="tab:orange", alpha=0.3,
+                       label=f"synthetic reaches p10-p90 ({len(p)})")
+        a.plot(tau, np.median(p, axis=0), color="tab:orange", label="synthetic median")
+    a.plot(tau, R.min_jerk_speed(tau) / R.MIN_JERK_PEAK_OVER_MEAN, "k--",
+           label="minimum jerk (peak/mean 1.875)")
+    a.set_xlabel("time / reach duration")
+    a.set_ylabel("hand speed / peak")
+    a.legend(fontsize=7)
+    a = fig.add_subplot(grid[:, 3])
+    for i, r in enumerate(rows):
+        lo, hi = r["real"]
+        span = hi - lo if np.isfinite(hi - lo) and hi > lo else 1.0
+        x = (r["synthetic"] - lo) / span
+        a.plot([0, 1], [i, i], color="tab:blue", lw=4, alpha=0.5)
+        a.plot([np.clip(x, -2, 3)], [i], "o", color="tab:green" if r["inside"] else "tab:red",
+               ms=5)
+    a.set_yticks(range(len(rows)))
+    a.set_yticklabels([r["label"] for r in rows], fontsize=7)
+    a.invert_yaxis()
+    a.set_xlim(-2.1, 3.1)
+    a.axvline(0, color="k", lw=0.5)
+    a.axvline(1, color="k", lw=0.5)
+    a.set_xlabel("synthetic in units of the real range (0 = min, 1 = max)")
+    fig.suptitle("Motion realism: synthetic sessions (orange) against real CMU walks (blue)",
+                 fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def lowest_height(m: R.Motion, side: str) -> np.ndarray:
+    """(T,) height of one foot's lowest point (ankle or toe)."""
+    return np.min(np.stack([m.joint(n)[:, 2] for n in R.FEET[side]], axis=1), axis=1)
+
+
+def longest_bout(group: list[dict]) -> tuple[dict, tuple[int, int]]:
+    """The clip of ``group`` with the longest walking bout, and that bout's frames."""
+    best = max(((c, b) for c in group for b in R.walking_bouts(c["motion"])),
+               key=lambda cb: cb[1][1] - cb[1][0])
+    return best
+
+
+def contact_speeds(m: R.Motion) -> np.ndarray:
+    """Horizontal speeds of the lowest foot point over contact frames while walking (plot)."""
+    walk = R.walking_mask(m)
+    out = []
+    for names in R.FEET.values():
+        pts = np.stack([m.joint(n) for n in names], axis=1)
+        low = np.argmin(pts[:, :, 2], axis=1)
+        rows = np.arange(len(pts))
+        h = pts[rows, low, 2]
+        v = np.linalg.norm(R.derivative(pts[:, :, :2], m.fps), axis=2)[rows, low]
+        out.append(v[(h < np.percentile(h, R.FLOOR_PERCENTILE) + R.CONTACT_M) & walk])
+    return np.concatenate(out)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(prog="python benchmarks/realism.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sessions", type=int, default=40,
+                    help="synthetic sessions from the default data set (default 40)")
+    ap.add_argument("--real", type=Path, action="append", default=[],
+                    help="another folder of real BVH clips (repeatable)")
+    ap.add_argument("--run", type=Path, default=None,
+                    help="training run folder whose vae.pt gives the latent space")
+    ap.add_argument("--no-cmu", action="store_true", help="leave ../shared/mocap/cmu out")
+    ap.add_argument("--out", type=Path, default=RESULTS_DIR / "realism.json")
+    ap.add_argument("--plot", type=Path, default=RESULTS_DIR / "realism.png")
+    ap.add_argument("--no-results-md", action="store_true",
+                    help="do not touch benchmarks/RESULTS.md")
+    args = ap.parse_args()
+    if args.sessions < 1:
+        ap.error("--sessions must be at least 1")
+    t0 = time.perf_counter()
+    folders = ([CMU] if CMU.is_dir() and not args.no_cmu else []) + list(args.real)
+    if not folders:
+        raise ValueError(f"no real clips: {CMU} is absent and no --real DIR was given")
+    real = load_real(folders)
+    data, syn = load_synthetic(args.sessions)
+    for c in real + syn:
+        c["motion"] = R.prepare(c["kp"], c["fps"], c["name"])
+        c["measures"] = R.measure(c["motion"])
+        for r in c["measures"]["reaches"]:
+            r["profile"] = resampled_profile(c["motion"], r)
+    fd = frechet_rows(args.run, real, syn)
+    rows = table(real, syn, fd)
+    seconds = time.perf_counter() - t0
+    plot(real, syn, rows, args.plot)
+    for c in real + syn:
+        for r in c["measures"]["reaches"]:
+            r.pop("profile", None)
+    doc = {"command": " ".join(sys.argv), "seconds": seconds, "synthetic_data": str(data),
+           "synthetic_sessions": [s["name"] for s in syn],
+           "real_clips": {c["name"]: {"path": c["path"], "fps": c["fps"],
+                                      "tpose_frames_dropped": c["tpose"]} for c in real},
+           "thresholds": {k: getattr(R, k) for k in (
+               "RATE", "SMOOTH_S", "SPEED_STEP_S", "MOVING_V", "WALK_V", "BOUT_MIN_S",
+               "SWING_V", "SWING_MIN_S", "STEP_S", "CONTACT_M", "FLOOR_PERCENTILE",
+               "REACH_START_V", "REACH_PEAK_V", "REACH_S", "REACH_PELVIS_V",
+               "REACH_STRAIGHT")},
+           "literature": LITERATURE, "rows": rows, "frechet": fd,
+           "per_clip": {c["name"]: per_clip_values(c["measures"]) for c in real},
+           "per_session": {s["name"]: per_clip_values(s["measures"]) for s in syn},
+           "measures": {c["name"]: {k: v for k, v in c["measures"].items()}
+                        for c in real + syn}}
+    write_json_atomic(args.out, doc)
+    md = markdown(rows, fd, args, len(syn), real, seconds)
+    print(md)
+    if not args.no_results_md:
+        write_section("realism", md)
+    print(f"\nwrote {args.out}, {args.plot}"
+          + ("" if args.no_results_md else ", the realism section of benchmarks/RESULTS.md"))
+    return 0
+
+
+def resampled_profile(m: R.Motion, r: dict, n: int = 101) -> np.ndarray:
+    """A reach's hand speed over normalised time, divided by its peak (for the plot)."""
+    s, e = r["frames"]
+    kp = m.kp if m.raw is None else m.raw
+    v = np.linalg.norm(R.derivative(kp[:, KEYPOINTS.index(f"{r['side']}_hand")], m.fps),
+                       axis=1)[s + 1:e]
+    return np.interp(np.linspace(0, 1, n), np.linspace(0, 1, len(v)), v) / v.max()
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except (ValueError, OSError) as exc:  # MocapError is a ValueError: one line, the file named
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
