@@ -20,3 +20,4 @@ test: $(PY)
 
 lint: $(PY)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports

@@ -2,7 +2,7 @@
 
 Every script reads its grid from ``benchmarks/sweeps/<name>.json`` (the paper's protocol: 5
 seeds, 100 iterations, 200 sessions), lets the flags shrink it, runs it with
-:func:`hrc_sim.sweep.run_sweep` (jobs shared between figures through ``runs/paper/``), and
+:func:`hrc_sim.app.sweep.run_sweep` (jobs shared between figures through ``runs/paper/``), and
 writes ``benchmarks/results/<name>.png``, ``<name>.json`` and its own section of
 ``benchmarks/RESULTS.md`` between ``<!-- BEGIN name -->`` and ``<!-- END name -->``.
 """
@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from hrc_sim.sweep import Sweep, load_results, parse_sweep, run_sweep
+from hrc_sim.app.sweep import Sweep, load_results, parse_sweep, run_sweep
 from hrc_sim.timing import write_json_atomic
 
 HERE = Path(__file__).resolve().parent

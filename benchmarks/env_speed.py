@@ -33,6 +33,27 @@ def fast_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def real_time_factor(n_episodes: int, seed: int = 0) -> float:
+    """Simulated / wall seconds of the referee over ``n_episodes`` test episodes, each with a
+    random action at a random decision (reactive runs included; world builds included)."""
+    from envs.packaging import PackagingEnv
+    from envs.physics import PhysicsReferee
+    from hrc_sim.task import ACTION_NAMES
+
+    env = PackagingEnv(split="test")
+    referee = PhysicsReferee()
+    rng = np.random.default_rng(seed)
+    t0 = time.perf_counter()
+    for idx in rng.choice(len(env.episodes), size=n_episodes, replace=False):
+        ep = env.episodes[int(idx)]
+        i = int(rng.integers(ep.n_decisions))
+        a = int(rng.integers(1, len(ACTION_NAMES)))
+        referee.play(ep, env.sessions[ep.session], i, a)
+    wall = time.perf_counter() - t0
+    referee.close()
+    return referee.sim_s / max(wall, 1e-9)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=200_000)
@@ -45,8 +66,6 @@ def main() -> None:
     print(f"fast mode: median {statistics.median(rates):,.0f} steps/s over {args.runs} runs "
           f"(min {min(rates):,.0f}, max {max(rates):,.0f}); {len(env.episodes)} episodes")
     if args.physics_episodes:
-        from envs.physics import real_time_factor
-
         rtf = real_time_factor(args.physics_episodes)
         print(f"physics mode: real-time factor {rtf:.1f}x over {args.physics_episodes} episodes")
 

@@ -5,7 +5,7 @@
         --set vae_windows=1000 --baseline-updates 300    # a reduced check
 
 For each seed: the default RL run of ``benchmarks/sweeps/fig6.json`` (shared with Fig. 4/5 in
-``runs/paper``), then :func:`hrc_sim.baselines.run_baselines` on that run's frozen VAE latents
+``runs/paper``), then :func:`hrc_sim.app.baselines.run_baselines` on that run's frozen VAE latents
 (bootstrapping, MC dropout, both; thresholds 0.05 to 0.95), written to the run's
 ``baselines.json`` (reused on a rerun with the same baseline settings). The figure: held-out mean
 reward per phase against the threshold, mean +- std over seeds, with RL's held-out mean. Writes
@@ -21,7 +21,8 @@ from dataclasses import asdict
 import _paper as P
 import numpy as np
 
-from hrc_sim.baselines import METHODS, BaselineConfig, run_baselines
+from hrc_sim.app.baselines import METHODS, BaselineConfig, run_baselines
+from hrc_sim.app.run import BASELINES, CONFIG, run_envs
 
 NAME = "paper_fig6"
 
@@ -48,18 +49,13 @@ def main(argv: list[str] | None = None) -> int:
     envs = None
     studies = []
     for job, _metrics in results:
-        path = sweep.out / job.name / "baselines.json"
+        path = sweep.out / job.name / BASELINES
         if path.is_file() and json.loads(path.read_text())["config"] == json.loads(
                 json.dumps(asdict(bcfg))):
             studies.append(json.loads(path.read_text()))
             continue
         if envs is None:  # every run of the sweep shares data and reward: load them once
-            from envs.packaging import PackagingEnv
-
-            rc = json.loads((sweep.out / job.name / "config.json").read_text())
-            kw = dict(reward=rc["reward"], data=rc.get("data"), sessions=rc["sessions"],
-                      seed=rc["data_seed"], durations=rc.get("durations"))
-            envs = (PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw))
+            envs = run_envs(json.loads((sweep.out / job.name / CONFIG).read_text()))
         studies.append(run_baselines(sweep.out / job.name, bcfg, envs))
         print(f"  baselines {job.name}: {studies[-1]['wall_s']:.0f} s", file=sys.stderr)
     th = np.array(bcfg.thresholds)

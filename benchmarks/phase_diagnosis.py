@@ -55,7 +55,7 @@ def full_information_fit(agent_cfg, lat_tr, eps_tr, lat_te, eps_te, updates: int
 
     from agents.drqn import RecurrentQNet
     from agents.sequences import pad_sequences
-    from hrc_sim.pipeline import episode_q_values, greedy_choice
+    from hrc_sim.app.pipeline import episode_q_values, greedy_choice
 
     torch.manual_seed(seed)
     net = RecurrentQNet(agent_cfg.latent_dim, agent_cfg.bt_dim, agent_cfg.n_actions,
@@ -95,28 +95,32 @@ def main(argv: list[str] | None = None) -> int:
         raise ValueError("--fit-updates must be >= 0")
     import torch
 
-    from agents import DRQNAgent, load_checkpoint, load_vae
-    from envs.packaging import PackagingEnv
-    from hrc_sim.pipeline import encode_episodes, episode_windows
-    from hrc_sim.train import load_run_config
+    from agents import DRQNAgent
+    from hrc_sim.app.pipeline import encode_episodes, episode_windows
+    from hrc_sim.app.run import (
+        CHECKPOINT,
+        METRICS,
+        load_run_checkpoint,
+        load_run_config,
+        load_run_vae,
+        run_envs,
+    )
 
     torch.set_num_threads(1)
     rows, envs = [], {}
     for run in args.runs:
-        metrics_path = run / "metrics.json"
+        metrics_path = run / METRICS
         if not metrics_path.is_file():
             raise ValueError(f"{metrics_path}: missing (not a finished training run)")
         metrics = json.loads(metrics_path.read_text())
         rc = load_run_config(run)
         key = (rc["reward"], rc.get("data"), rc["sessions"], rc["data_seed"], rc.get("durations"))
         if key not in envs:
-            kw = dict(reward=rc["reward"], data=rc.get("data"), sessions=rc["sessions"],
-                      seed=rc["data_seed"], durations=rc.get("durations"))
-            envs[key] = (PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw))
+            envs[key] = run_envs(rc)
         train_env, test_env = envs[key]
         box_tr = [e for e in train_env.episodes if e.kind == "box"]
         box_te = [e for e in test_env.episodes if e.kind == "box"]
-        vae = load_vae(str(run / "vae.pt"))
+        vae = load_run_vae(run)
         lat_tr = encode_episodes(vae, episode_windows(train_env, box_tr))
         lat_te = encode_episodes(vae, episode_windows(test_env, box_te))
         row = {"run": str(run),
@@ -126,8 +130,7 @@ def main(argv: list[str] | None = None) -> int:
                                                                      box_te, t)
                                            for t in PROBE_T_B}}
         if args.fit_updates:
-            cfg = DRQNAgent.from_state_dict(
-                load_checkpoint(run / "checkpoint.pt", "TrainRun")["agent"]).cfg
+            cfg = DRQNAgent.from_state_dict(load_run_checkpoint(run / CHECKPOINT)["agent"]).cfg
             row["full_information_fit"] = full_information_fit(cfg, lat_tr, box_tr, lat_te,
                                                                box_te, args.fit_updates)
         rows.append(row)

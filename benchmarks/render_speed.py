@@ -4,7 +4,7 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
 
 1. renders ``--frames`` frames at ``--width x --height`` (640x480) of the cell in motion (the
    oracle's first phase; physics stepped between frames, not timed) with one
-   ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.render` (1024 shadow map, no MSAA),
+   ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.app.render` (1024 shadow map, no MSAA),
    the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
    pipeline (render + overlay + H.264 encode);
 2. plays the first phase (one episode) under the oracle unrendered, then the same span filmed at
@@ -28,7 +28,7 @@ import hrc_sim  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
 from envs.data import load_sessions
 from envs.packaging import PackagingEnv
 from envs.policies import oracle
-from hrc_sim import render as R
+from hrc_sim.app import render as R
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
 from hrc_sim.gl import check_rendering
 from hrc_sim.mocap import generate_session, write_session

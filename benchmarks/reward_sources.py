@@ -22,7 +22,8 @@ from pathlib import Path
 import _paper as P
 import numpy as np
 
-from hrc_sim.baselines import score_choices
+from envs.evaluation import score_choices
+from hrc_sim.app.run import CONFIG, env_kwargs, load_run_agent, load_run_vae
 
 NAME = "reward_sources"
 PHYSICS_EPISODES = 20
@@ -31,12 +32,14 @@ PHYSICS_EPISODES = 20
 
 def _greedy_choices(run: Path, env) -> list[tuple[int, int]]:
     """The trained run's greedy (decision, action) on every episode of ``env``."""
-    from agents import DRQNAgent, load_checkpoint, load_vae
-    from hrc_sim.pipeline import encode_episodes, episode_q_values, episode_windows, greedy_choice
+    from hrc_sim.app.pipeline import (
+        encode_episodes,
+        episode_q_values,
+        episode_windows,
+        greedy_choice,
+    )
 
-    vae = load_vae(str(run / "vae.pt"))
-    agent = DRQNAgent.from_state_dict(load_checkpoint(run / "checkpoint.pt", "TrainRun")["agent"],
-                                      str(run / "checkpoint.pt"))
+    vae, agent = load_run_vae(run), load_run_agent(run)
     lat = encode_episodes(vae, episode_windows(env))
     return [greedy_choice(q) for q in
             episode_q_values(agent.online, lat, [e.bt for e in env.episodes])]
@@ -61,17 +64,14 @@ def main(argv: list[str] | None = None) -> int:
 
     from envs.packaging import PackagingEnv
 
-    rc = json.loads((sweep.out / results[0][0].name / "config.json").read_text())
-    timing_env = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
-                              sessions=rc["sessions"], seed=rc["data_seed"],
-                              durations=rc.get("durations"))
+    rc = json.loads((sweep.out / results[0][0].name / CONFIG).read_text())
+    kw = {**env_kwargs(rc), "reward": "timing"}
+    timing_env = PackagingEnv(split="test", **kw)
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
-    from envs.physics import evaluate_physics
-    from hrc_sim.pipeline import LearnerPolicy
+    from envs.evaluation import evaluate_physics
+    from hrc_sim.app.pipeline import LearnerPolicy
 
-    penv = PackagingEnv(reward="timing", split="test", data=rc.get("data"),
-                        sessions=rc["sessions"], seed=rc["data_seed"],
-                        durations=rc.get("durations"), mode="physics")
+    penv = PackagingEnv(split="test", mode="physics", **kw)
     n_phys = min(PHYSICS_EPISODES, len(penv.episodes))
     evals: dict[str, list[dict]] = {"fixed": [], "timing": []}
     for job, _metrics in results:

@@ -16,10 +16,10 @@ import numpy as np
 from py_trees.common import Status
 
 from hrc_sim.behavior import BT_DIM, bt_state
-from hrc_sim.task import N_ACTIONS, PhaseKind, Truth
+from hrc_sim.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.timing import RewardModel
 
-DECISION_FRAMES = 25
+__all__ = ["DECISION_FRAMES", "Episode", "Session", "build_episodes", "windows"]
 
 
 @dataclass

@@ -12,29 +12,19 @@ is the reactive plan itself: saved 0 by construction (the reactive run still giv
 metrics). Worlds (one MuJoCo scene per session) are kept for the last few sessions; every world
 shares one skill planner and its plan cache.
 
-:func:`evaluate_physics` is ``python -m hrc_sim.evaluate --mode physics``; :func:`real_time_factor`
-is timed by ``benchmarks/env_speed.py``.
+Scoring what the referee measured (:func:`envs.evaluation.evaluate_physics`, ``python -m
+hrc_sim.evaluate --mode physics``) lives in :mod:`envs.evaluation` with every other score.
 """
 
 from __future__ import annotations
 
 import time
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from envs.episodes import Episode, Session
-from hrc_sim.closed_loop import (
-    REACTIVE,
-    Activity,
-    ClosedLoopWorld,
-    PhaseRun,
-    fluency,
-    shared_skills,
-)
+from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, PhaseRun, shared_skills
 from hrc_sim.task import ACTION_NAMES, WAIT
 
 REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
@@ -140,84 +130,4 @@ class PhysicsReferee:
             w.close()
 
 
-def _human(run: PhaseRun, start_s: float) -> list[Activity]:
-    end = run.event_s if run.event_s is not None else start_s
-    return [Activity("human", run.phase_kind, start_s, end)]
-
-
-def session_fluency(plays: Sequence[tuple[Episode, dict[str, Any]]]) -> dict[str, Any]:
-    """Fluency metrics of one session's played episodes, with the policy and the reactive plan.
-
-    See :func:`hrc_sim.closed_loop.fluency` for the task model and the definitions.
-    """
-    ordered = sorted(plays, key=lambda p: p[0].phase_index)
-    policy = [(ep.start_s, play["runs"][0]) for ep, play in ordered]
-    reactive = [(ep.start_s, play["runs"][1]) for ep, play in ordered]
-    return {"phases": [ep.phase_index for ep, _ in ordered],
-            "saved_s": float(sum(play["saved_s"] for _, play in ordered)),
-            "policy": fluency(policy), "reactive": fluency(reactive)}
-
-
-def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
-                     seed: int = 0) -> dict[str, Any]:
-    """Play ``policy(episode, decision, rng) -> action`` on ``env``'s episodes, judged in physics.
-
-    Returns the keys of :func:`hrc_sim.evaluate.evaluate_episodes` (from the physics rewards)
-    plus ``fast_mean_reward_s``, ``fast_vs_physics_abs_err_mean_s`` (and its median, p90, max),
-    ``fluency`` per session (policy and reactive plan side by side), ``real_time_factor``.
-    """
-    from envs.policies import run_episode
-    from hrc_sim.evaluate import summarize
-
-    referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee()
-    rng = np.random.default_rng(seed)
-    physics, fast, kinds, acted_at = [], [], [], []
-    by_session: dict[int, list[tuple[Episode, dict[str, Any]]]] = {}
-    t0 = time.perf_counter()
-    for idx in indices:
-        ep = env.episodes[int(idx)]
-        _, i, a = run_episode(ep, policy, rng)
-        play = referee.play(ep, env.sessions[ep.session], i, a)
-        physics.append(play["saved_s"])
-        fast.append(play["fast_s"])
-        kinds.append(ep.kind)
-        acted_at.append(float(ep.t_b[i]) if a != WAIT else 0.0)
-        by_session.setdefault(ep.session, [])
-        if all(e.phase_index != ep.phase_index for e, _ in by_session[ep.session]):
-            by_session[ep.session].append((ep, play))
-    wall = time.perf_counter() - t0
-    out = summarize(physics, kinds)
-    out["mean_t_b_when_acting_s"] = float(np.mean([t for t in acted_at if t > 0] or [0.0]))
-    err = np.abs(np.asarray(fast) - np.asarray(physics))
-    out["fast_mean_reward_s"] = float(np.mean(fast))
-    out["fast_vs_physics_abs_err_mean_s"] = float(err.mean())
-    out["fast_vs_physics_abs_err_median_s"] = float(np.median(err))
-    out["fast_vs_physics_abs_err_p90_s"] = float(np.percentile(err, 90))
-    out["fast_vs_physics_abs_err_max_s"] = float(err.max())
-    out["fluency"] = {env.sessions[s].name: session_fluency(plays)
-                      for s, plays in sorted(by_session.items())}
-    out["real_time_factor"] = referee.sim_s / max(wall, 1e-9)
-    return out
-
-
-def real_time_factor(n_episodes: int, seed: int = 0) -> float:
-    """Simulated / wall seconds of the referee over ``n_episodes`` test episodes, each with a
-    random action at a random decision (reactive runs included; world builds included)."""
-    from envs.packaging import PackagingEnv
-
-    env = PackagingEnv(split="test")
-    referee = PhysicsReferee()
-    rng = np.random.default_rng(seed)
-    t0 = time.perf_counter()
-    for idx in rng.choice(len(env.episodes), size=n_episodes, replace=False):
-        ep = env.episodes[int(idx)]
-        i = int(rng.integers(ep.n_decisions))
-        a = int(rng.integers(1, len(ACTION_NAMES)))
-        referee.play(ep, env.sessions[ep.session], i, a)
-    wall = time.perf_counter() - t0
-    referee.close()
-    return referee.sim_s / max(wall, 1e-9)
-
-
-__all__ = ["PhysicsError", "PhysicsReferee", "evaluate_physics", "real_time_factor",
-           "session_fluency"]
+__all__ = ["PhysicsError", "PhysicsReferee"]

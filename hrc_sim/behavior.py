@@ -14,6 +14,7 @@ The driver (an env, a renderer) writes the world's events into the blackboard (`
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -209,3 +210,16 @@ def describe_trees() -> str:
     return ("Minimal plan (paper Fig. 2A):\n" + py_trees.display.ascii_tree(minimal)
             + "\nWith the value-function node (paper Fig. 2B):\n"
             + py_trees.display.ascii_tree(proactive))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hrc_sim.task --show``: print the behaviour trees and the action set."""
+    parser = argparse.ArgumentParser(prog="python -m hrc_sim.task", description=main.__doc__)
+    parser.add_argument("--show", action="store_true", help="print both behaviour trees")
+    args = parser.parse_args(argv)
+    if not args.show:
+        parser.print_help()
+        return 0
+    print(describe_trees())
+    print("actions:", ", ".join(f"{i}={n}" for i, n in enumerate(ACTION_NAMES)))
+    return 0

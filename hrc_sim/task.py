@@ -1,7 +1,7 @@
 """The packaging task: phases, the robot's action set, ground truth, and which reward row applies.
 
-Our reading of the paper (§1.1, §4.1, Table 1) and of DESIGN.md §2. A session is a sequence of
-phases; each phase is one RL episode:
+Our reading of the paper (§1.1, §4.1, Table 1); see docs/design.md, "The task model". A session
+is a sequence of phases; each phase is one RL episode:
 
 | phase  | the person ...                        | the reactive plan waits for | right action   |
 |--------|---------------------------------------|-----------------------------|----------------|
@@ -21,7 +21,6 @@ takes the box phase's wrong-item row (our extension: the paper's table has no su
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import dataclass
 from typing import Literal
 
@@ -55,6 +54,11 @@ ACTIONS: tuple[Action, ...] = (
 ACTION_NAMES: tuple[str, ...] = tuple(a.name for a in ACTIONS)
 WAIT = 0
 N_ACTIONS = len(ACTIONS)
+
+DECISION_FRAMES = 25
+"""The decision grid: the robot decides every this many suit frames (0.25 s at 100 fps) from a
+phase's start, and each decision sees the last this many frames (paper §4.1). The env's episodes,
+the closed-loop tree and the VAE's window all use this one value."""
 
 
 @dataclass(frozen=True)
@@ -126,20 +130,7 @@ def outcome(phase: PhaseKind, truth: Truth, action: int) -> RowKey | None:
     return RowKey("wrap", "pick up an item")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m hrc_sim.task --show``: print the behaviour trees and the action set."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.task", description=main.__doc__)
-    parser.add_argument("--show", action="store_true", help="print both behaviour trees")
-    args = parser.parse_args(argv)
-    if not args.show:
-        parser.print_help()
-        return 0
-    from hrc_sim.behavior import describe_trees
+if __name__ == "__main__":  # the door of ``python -m hrc_sim.task --show``
+    from hrc_sim.behavior import main
 
-    print(describe_trees())
-    print("actions:", ", ".join(f"{i}={n}" for i, n in enumerate(ACTION_NAMES)))
-    return 0
-
-
-if __name__ == "__main__":
     raise SystemExit(main())

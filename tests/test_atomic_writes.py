@@ -16,13 +16,13 @@ import torch
 
 import agents
 from hrc_sim import atomic
+from hrc_sim.app.train import plot_learning_curve
 from hrc_sim.humanoid import BodyShape
 from hrc_sim.mocap import write_bvh
 from hrc_sim.mocap.generator import generate_session, session_paths, write_session
 from hrc_sim.retarget import RetargetResult
 from hrc_sim.scene import save_png
 from hrc_sim.timing import DEFAULT_DURATIONS, DurationTable, write_json_atomic
-from hrc_sim.train import plot_learning_curve
 
 torch.set_num_threads(1)
 OLD = b"the previous output, which must survive"

@@ -12,20 +12,19 @@ import pytest
 import torch
 
 from envs.episodes import Episode
-from hrc_sim.baselines import (
+from envs.evaluation import evaluate_episodes, score_choices
+from hrc_sim.app.baselines import (
     THRESHOLDS,
     BaselineConfig,
     BaselinePolicy,
     main,
     predict_episodes,
     run_baselines,
-    score_choices,
     sweep_thresholds,
     threshold_choice,
     train_baseline,
 )
 from hrc_sim.behavior import BT_DIM
-from hrc_sim.evaluate import evaluate_episodes
 from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, Truth, correct_action
 from hrc_sim.timing import FixedTableReward
 
@@ -128,9 +127,9 @@ def test_threshold_choice():
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> Path:
+    from hrc_sim.app.train import TrainConfig, train
     from hrc_sim.mocap import default_dataset
     from hrc_sim.mocap.generator import GeneratorConfig
-    from hrc_sim.train import TrainConfig, train
 
     data = default_dataset(sessions=8, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,

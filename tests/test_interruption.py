@@ -98,7 +98,7 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path: Path) -> Non
 def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_path, monkeypatch):
     """vae.pt finished but no checkpoint yet: ``--resume`` reuses the VAE, same result."""
     import agents
-    from hrc_sim.train import TrainConfig, train
+    from hrc_sim.app.train import TrainConfig, train
 
     torch.set_num_threads(1)
     data = tmp_path / "sessions"

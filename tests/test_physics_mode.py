@@ -14,7 +14,8 @@ import pytest
 
 from envs.data import load_sessions
 from envs.episodes import build_episodes
-from envs.physics import PhysicsReferee, session_fluency
+from envs.evaluation import session_fluency
+from envs.physics import PhysicsReferee
 from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, TreeController
 from hrc_sim.mocap import generate_session, write_session
 from hrc_sim.task import ACTION_NAMES, WAIT, correct_action

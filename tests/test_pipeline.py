@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hrc_sim.pipeline import epsilon_greedy_walk, greedy_choice
+from hrc_sim.app.pipeline import epsilon_greedy_walk, greedy_choice
 
 
 def _q(best: list[int], n_actions: int = 6) -> np.ndarray:

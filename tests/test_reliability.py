@@ -239,7 +239,7 @@ def _mutated_bvh(d: Path, good: bytes) -> None:
 
 
 def _run_folders(d: Path) -> None:
-    from hrc_sim.train import TrainConfig, config_json
+    from hrc_sim.app.train import TrainConfig, config_json
 
     cfg = TrainConfig(out=d / "run_garbage", data=d / "sess", reward="fixed", iterations=1,
                       updates_per_iteration=2, batch_size=16, episodes_per_iteration=4,

@@ -11,7 +11,8 @@ import imageio
 import numpy as np
 import pytest
 
-from hrc_sim import render as R
+from hrc_sim.app import overlay as O
+from hrc_sim.app import render as R
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.task import ACTION_NAMES, correct_action
 
@@ -80,7 +81,7 @@ def test_frames_are_not_blank_and_change(videos):
 def test_overlay_text_is_drawn(videos):
     a, b = videos
     fa, fb = _read(a.out)[1].astype(float), _read(b.out)[1].astype(float)
-    size = R.font_size(H)
+    size = O.font_size(H)
     panel = (slice(2, 2 + size), slice(2, W // 2))  # the first line of text
     rest = (slice(H // 2, H), slice(0, W))  # below the panel
     k = len(fa) // 2
@@ -105,10 +106,10 @@ def test_oracle_decides_at_first_decision_and_overlay_says_so(rollout):
 
 def test_readouts_are_listed_with_the_best_action_marked():
     q = R.Readout("Q", np.array([0.1, 2.5, -1.0, 0.0, 0.3, -2.0]))
-    text = [t for t, _ in R._readout_lines(q)]
+    text = [t for t, _ in O.readout_lines(q)]
     assert text[0].startswith("Q: ") and ">item1_L +2.50" in text[0] and len(text) == 2
     p = R.Readout("p", np.array([0.0, 0.1, 0.6, 0.1, 0.1, 0.1]), uncertainty=0.42)
-    text = [t for t, _ in R._readout_lines(p)]
+    text = [t for t, _ in O.readout_lines(p)]
     assert ">item1_R 0.60" in text[0] and text[-1] == "uncertainty: 0.42"
 
 
@@ -116,7 +117,7 @@ def test_draw_overlay_changes_only_its_panel():
     frame = np.full((H, W, 3), 128, np.uint8)
     out = R.draw_overlay(frame, [("phase 1/4: box", (255, 255, 255))])
     assert out.shape == frame.shape and out.dtype == np.uint8
-    assert np.abs(out[: R.font_size(H) + 4].astype(int) - 128).max() > 60
+    assert np.abs(out[: O.font_size(H) + 4].astype(int) - 128).max() > 60
     assert (out[H // 2:] == 128).all()
 
 

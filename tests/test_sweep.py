@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 import torch
 
+from hrc_sim.app.sweep import SweepConfigError, job_name, load_sweep, main, parse_sweep, run_sweep
 from hrc_sim.mocap import default_dataset
 from hrc_sim.mocap.generator import GeneratorConfig
-from hrc_sim.sweep import SweepConfigError, job_name, load_sweep, main, parse_sweep, run_sweep
 
 torch.set_num_threads(1)
 

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 import agents
-from hrc_sim.train import TrainConfig, main, train
+from hrc_sim.app.train import TrainConfig, main, train
 
 torch.set_num_threads(1)
 

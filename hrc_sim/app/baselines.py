@@ -16,8 +16,8 @@ right action of the phase (:func:`hrc_sim.task.correct_action`) at every decisio
 
 Policy: wait while the uncertainty is above the threshold, otherwise take the most probable
 proactive action (:class:`BaselinePolicy`, an episode policy ``(episode, i, rng) -> action`` for
-:func:`hrc_sim.evaluate.evaluate_episodes`, the same interface the Q-node's
-:class:`hrc_sim.pipeline.LearnerPolicy` has; for step-by-step use inside the behaviour tree,
+:func:`envs.evaluation.evaluate_episodes`, the same interface the Q-node's
+:class:`hrc_sim.app.pipeline.LearnerPolicy` has; for step-by-step use inside the behaviour tree,
 :class:`agents.UncertaintyPolicy` has the DRQN agent's ``reset``/``act`` interface).
 """
 
@@ -41,10 +41,18 @@ from agents import (
     predict_with_uncertainty,
 )
 from envs.episodes import Episode
-from hrc_sim.cli import USER_ERRORS, report
-from hrc_sim.evaluate import summarize
-from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, correct_action, outcome
-from hrc_sim.timing import write_json_atomic
+from envs.evaluation import paired_margin, score_choices
+from hrc_sim.app.run import (
+    BASELINES,
+    load_run_agent,
+    load_run_config,
+    load_run_vae,
+    require_finished,
+    run_envs,
+)
+from hrc_sim.atomic import write_json_atomic
+from hrc_sim.cli import run_cli
+from hrc_sim.task import N_ACTIONS, WAIT, correct_action
 
 METHODS = ("bootstrap", "dropout", "both")
 THRESHOLDS = tuple(round(0.05 * k, 2) for k in range(1, 20))
@@ -147,36 +155,6 @@ def threshold_choice(probs: np.ndarray, uncertainty: np.ndarray,
     return len(probs) - 1, WAIT
 
 
-COSTLY_ROWS = {("box", "wrong item"), ("bubble", "wrong item"), ("bubble", "lift the box"),
-               ("wrap", "pick up an item")}
-"""Reward-table rows of a wrong action: the robot must undo it (put the item back, put the box
-down). The right item at the wrong position is counted apart (``wrong_position_rate``): it
-still saves time, less the reroute; a lift in the box phase cannot start (no box yet) and is a
-no-op, not a wrong action. Outside the box phase an item action goes to the box's known
-position, so item k at L and at R are the same action there."""
-
-
-def score_choices(episodes: Sequence[Episode],
-                  choices: Sequence[tuple[int, int]]) -> dict[str, Any]:
-    """Mean reward (with CI and per phase), acting, wrong-action and wrong-position rates (per
-    episode) and mean t_b when acting."""
-    rewards = [float(ep.rewards[i, a]) for ep, (i, a) in zip(episodes, choices, strict=True)]
-    out = summarize(rewards, [ep.kind for ep in episodes])
-    acted = [(ep, i, a) for ep, (i, a) in zip(episodes, choices, strict=True) if a != WAIT]
-    out["acting_rate"] = len(acted) / max(len(episodes), 1)
-    rows = [outcome(ep.kind, ep.truth, a) for ep, _, a in acted]
-    lifts_in_box = [ep.kind == "box" and ACTION_NAMES[a] == "lift" for ep, _, a in acted]
-    out["wrong_action_rate"] = (sum((r.phase, r.robot) in COSTLY_ROWS and not no_op
-                                    for r, no_op in zip(rows, lifts_in_box, strict=True))
-                                / max(len(episodes), 1))
-    out["wrong_position_rate"] = (sum(r.robot == "right item, wrong position" for r in rows)
-                                  / max(len(episodes), 1))
-    out["mean_t_b_when_acting_s"] = float(np.mean([ep.t_b[i] for ep, i, _ in acted])
-                                          if acted else 0.0)
-    out["rewards"] = rewards
-    return out
-
-
 def sweep_thresholds(pred: Predictions, episodes: Sequence[Episode],
                      thresholds: Sequence[float]) -> list[dict[str, Any]]:
     """:func:`score_choices` at every threshold (per-episode rewards kept for pairing)."""
@@ -193,7 +171,7 @@ class BaselinePolicy:
 
     Predictions for all of the env's episodes are made once, on first use, by the same padded
     pass as :func:`predict_episodes` (same seed -> the same MC-dropout samples), so
-    :func:`hrc_sim.evaluate.evaluate_episodes` reproduces :func:`sweep_thresholds`.
+    :func:`envs.evaluation.evaluate_episodes` reproduces :func:`sweep_thresholds`.
     """
 
     def __init__(self, net: SupervisedPolicyNet, threshold: float, env: Any,
@@ -222,13 +200,6 @@ class BaselinePolicy:
         return a if i >= at else WAIT
 
 
-def paired_margin(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
-    """Mean of a - b over the same episodes, with its 95% half-width (normal approximation)."""
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    ci = 1.96 * d.std(ddof=1) / np.sqrt(d.size) if d.size > 1 else 0.0
-    return {"mean_s": float(d.mean()), "ci95_s": float(ci), "episodes": int(d.size)}
-
-
 def _strip(row: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in row.items() if k != "rewards"}
 
@@ -238,71 +209,41 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
     """Train and evaluate the baselines on a training run's latents; see the module docstring.
 
     Args:
-        run: a run folder of :mod:`hrc_sim.train` (config.json, vae.pt, checkpoint.pt).
+        run: a run folder of :mod:`hrc_sim.app.train` (:mod:`hrc_sim.app.run`).
         cfg: baseline settings (defaults when None).
         envs: (train env, test env) already built for this run's data and reward (saves the
             loading); None builds them from the run's config.json.
         seed: seed of the classifiers and MC samples (default: the run's seed).
         write: write ``run/baselines.json`` (atomically).
     """
-    from agents import DRQNAgent, load_checkpoint, load_vae
-    from hrc_sim.pipeline import encode_episodes, episode_q_values, episode_windows, greedy_choice
+    from hrc_sim.app.pipeline import (
+        encode_episodes,
+        episode_q_values,
+        episode_windows,
+        greedy_choice,
+    )
 
     cfg = cfg or BaselineConfig()
     cfg.validate()
-    run = Path(run)
-    for name in ("config.json", "vae.pt", "checkpoint.pt"):
-        if not (run / name).is_file():
-            raise ValueError(f"{run}: not a finished training run (no {name})")
-    from hrc_sim.train import load_run_config
-
+    run = require_finished(Path(run))
     rc = load_run_config(run)
     seed = int(rc["seed"]) if seed is None else seed
     t0 = time.perf_counter()
-    if envs is None:
-        from envs.packaging import PackagingEnv
-
-        kw = dict(reward=rc["reward"], data=rc.get("data"), sessions=rc["sessions"],
-                  seed=rc["data_seed"], durations=rc.get("durations"))
-        envs = (PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw))
-    train_env, test_env = envs
-    vae = load_vae(str(run / "vae.pt"))
+    train_env, test_env = run_envs(rc) if envs is None else envs
+    vae = load_run_vae(run)
     train_lat = encode_episodes(vae, episode_windows(train_env))
     test_lat = encode_episodes(vae, episode_windows(test_env))
     train_eps, test_eps = train_env.episodes, test_env.episodes
     t_encode = time.perf_counter() - t0
 
-    ckpt = run / "checkpoint.pt"
-    agent = DRQNAgent.from_state_dict(load_checkpoint(ckpt, "TrainRun")["agent"], str(ckpt))
+    agent = load_run_agent(run)
     rl_choices = [greedy_choice(q) for q in
                   episode_q_values(agent.online, test_lat, [e.bt for e in test_eps])]
     rl = score_choices(test_eps, rl_choices)
 
-    methods: dict[str, Any] = {}
-    for m_idx, method in enumerate(cfg.methods):
-        t1 = time.perf_counter()
-        net, losses = train_baseline(method, train_lat, [e.bt for e in train_eps], train_eps,
-                                     cfg, hidden=int(rc["lstm_hidden"]), seed=seed + 10 * m_idx)
-        t_fit = time.perf_counter() - t1
-        test_rows = sweep_thresholds(
-            predict_episodes(net, test_lat, [e.bt for e in test_eps], cfg.n_samples,
-                             cfg.measure, seed), test_eps, cfg.thresholds)
-        train_rows = sweep_thresholds(
-            predict_episodes(net, train_lat, [e.bt for e in train_eps], cfg.n_samples,
-                             cfg.measure, seed), train_eps, cfg.thresholds)
-        best = max(range(len(test_rows)), key=lambda k: test_rows[k]["mean_reward_s"])
-        honest = max(range(len(train_rows)), key=lambda k: train_rows[k]["mean_reward_s"])
-        methods[method] = {
-            "thresholds": [_strip(r) for r in test_rows],
-            "train_thresholds": [{"threshold": r["threshold"],
-                                  "mean_reward_s": r["mean_reward_s"]} for r in train_rows],
-            "best": _strip(test_rows[best]),
-            "best_on_train": {"threshold": train_rows[honest]["threshold"],
-                              **_strip(test_rows[honest])},
-            "margin_rl_minus_best": paired_margin(rl["rewards"], test_rows[best]["rewards"]),
-            "final_loss": float(np.mean(losses[-50:])),
-            "fit_s": t_fit,
-        }
+    methods = {method: study_method(method, m_idx, cfg, (train_lat, train_eps),
+                                    (test_lat, test_eps), rl, int(rc["lstm_hidden"]), seed)
+               for m_idx, method in enumerate(cfg.methods)}
     best_method = max(methods, key=lambda m: methods[m]["best"]["mean_reward_s"])
     result = {
         "run": str(run), "reward_model": test_env.reward_model.name, "config": asdict(cfg),
@@ -313,8 +254,39 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
         "encode_s": t_encode, "wall_s": time.perf_counter() - t0,
     }
     if write:
-        write_json_atomic(run / "baselines.json", result)
+        write_json_atomic(run / BASELINES, result)
     return result
+
+
+def study_method(method: str, m_idx: int, cfg: BaselineConfig, train: tuple[list, list],
+                 test: tuple[list, list], rl: dict[str, Any], hidden: int,
+                 seed: int) -> dict[str, Any]:
+    """Train one method's classifier and sweep its threshold on both splits (latents,
+    episodes); the test partners choose the best threshold, as in the paper."""
+    (train_lat, train_eps), (test_lat, test_eps) = train, test
+    t1 = time.perf_counter()
+    net, losses = train_baseline(method, train_lat, [e.bt for e in train_eps], train_eps,
+                                 cfg, hidden=hidden, seed=seed + 10 * m_idx)
+    t_fit = time.perf_counter() - t1
+    test_rows = sweep_thresholds(
+        predict_episodes(net, test_lat, [e.bt for e in test_eps], cfg.n_samples,
+                         cfg.measure, seed), test_eps, cfg.thresholds)
+    train_rows = sweep_thresholds(
+        predict_episodes(net, train_lat, [e.bt for e in train_eps], cfg.n_samples,
+                         cfg.measure, seed), train_eps, cfg.thresholds)
+    best = max(range(len(test_rows)), key=lambda k: test_rows[k]["mean_reward_s"])
+    honest = max(range(len(train_rows)), key=lambda k: train_rows[k]["mean_reward_s"])
+    return {
+        "thresholds": [_strip(r) for r in test_rows],
+        "train_thresholds": [{"threshold": r["threshold"],
+                              "mean_reward_s": r["mean_reward_s"]} for r in train_rows],
+        "best": _strip(test_rows[best]),
+        "best_on_train": {"threshold": train_rows[honest]["threshold"],
+                          **_strip(test_rows[honest])},
+        "margin_rl_minus_best": paired_margin(rl["rewards"], test_rows[best]["rewards"]),
+        "final_loss": float(np.mean(losses[-50:])),
+        "fit_s": t_fit,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -328,13 +300,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     args = parser.parse_args(argv)
     torch.set_num_threads(max(1, args.threads))
-    try:
-        res = run_baselines(args.run, BaselineConfig(methods=tuple(args.methods),
-                                                     updates=args.updates,
-                                                     n_samples=args.n_samples), seed=args.seed)
-    except USER_ERRORS as exc:
-        report(exc)
-        return 1
+    cfg = BaselineConfig(methods=tuple(args.methods), updates=args.updates,
+                         n_samples=args.n_samples)
+    return run_cli(lambda: _report(args, run_baselines(args.run, cfg, seed=args.seed)))
+
+
+def _report(args: argparse.Namespace, res: dict[str, Any]) -> int:
     for method, m in res["methods"].items():
         b = m["best"]
         print(f"{method:9s} best threshold {b['threshold']:.2f}: {b['mean_reward_s']:+.3f} s "

@@ -1,11 +1,12 @@
 """Glue between the env's precomputed episodes and the learners: windows, latents, Q-values.
 
-Like ``hrc_sim/train.py`` this module sits on top of ``envs`` and ``agents`` (the core modules
-never import it). It exists so that training, evaluation, rendering and the benchmarks run a
-trained model over episodes the same way: suit windows -> frozen VAE latents (computed once per
-window) -> the recurrent Q-function over a whole episode in one batched LSTM pass. Because the
-tree's state does not change while the robot waits, the Q-values along an episode do not depend
-on the actions taken, and a greedy or epsilon-greedy walk over them is exactly a rollout.
+Like :mod:`hrc_sim.app.train` this module sits on top of ``envs`` and ``agents`` (the core
+modules and the env never import it). It exists so that training, evaluation, rendering and
+the benchmarks run a trained model over episodes the same way: suit windows -> frozen VAE
+latents (computed once per window) -> the recurrent Q-function over a whole episode in one
+batched LSTM pass. Because the tree's state does not change while the robot waits, the Q-values
+along an episode do not depend on the actions taken, and a greedy or epsilon-greedy walk over
+them is exactly a rollout.
 """
 
 from __future__ import annotations
@@ -16,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents import DRQNAgent, encode_windows, load_vae
+from agents import encode_windows
 from agents.sequences import pad_sequences
 from envs.episodes import Episode, windows
+from hrc_sim.app.run import load_run_agent, load_run_vae
 from hrc_sim.task import WAIT
 
 
@@ -98,9 +100,8 @@ class LearnerPolicy:
     """
 
     def __init__(self, run: Path, env) -> None:
-        self.vae = load_vae(str(run / "vae.pt"))
-        self.agent = DRQNAgent.from_state_dict(
-            _load_agent_state(run / "checkpoint.pt"), str(run / "checkpoint.pt"))
+        self.vae = load_run_vae(run)
+        self.agent = load_run_agent(run)
         self.env = env
         self._cache: dict[int, np.ndarray] = {}
 
@@ -116,8 +117,3 @@ class LearnerPolicy:
         q = self.q_values(ep)[i]
         return int(q.argmax())
 
-
-def _load_agent_state(path: Path) -> dict:
-    from agents import load_checkpoint
-
-    return load_checkpoint(path, "TrainRun")["agent"]

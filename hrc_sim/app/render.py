@@ -8,15 +8,14 @@
 One job: play session ``I`` of the split closed loop (:class:`hrc_sim.closed_loop.ClosedLoopWorld`,
 the behaviour tree's value node asking the policy at every decision) and film it. The phases are
 played one after another: a phase starts at its annotated start or, when the robot is still
-finishing the previous phase, when that program ends (the robot cannot work on two phases at
-once, so the decisions it is busy for are skipped); if that is later than ``EVENT_LEAD_S`` before
-the phase's event (the event would be missed), the clip's clock goes back to then and the
-overlay says so. The video's clock is the filmed simulated time, so ``--seconds S`` gives
-``round(S * fps)`` frames. Each phase starts from a fresh cell (:mod:`hrc_sim.closed_loop`'s
-simplification: items back in their bins). When the robot
-acted proactively in a phase, the same phase is played once more, unfilmed, with the reactive
-plan from the same start; the difference of the two completions is that phase's time saved,
-measured in physics, and the overlay's "saved so far" is their sum.
+finishing the previous phase, when that program ends (the robot cannot work on two phases at once,
+so the decisions it is busy for are skipped); if that is later than ``EVENT_LEAD_S`` before the
+phase's event (the event would be missed), the clip's clock goes back to then and the overlay says
+so. The video's clock is the filmed simulated time, so ``--seconds S`` gives ``round(S * fps)``
+frames. Each phase starts from a fresh cell (:mod:`hrc_sim.closed_loop`'s simplification: items
+back in their bins). When the robot acted proactively in a phase, the same phase is played once
+more, unfilmed, with the reactive plan from the same start; the difference of the two completions
+is that phase's time saved, measured in physics, and the overlay's "saved so far" is their sum.
 
 Each frame carries an overlay: the session, clock and phase, the tree's value-node status and
 the running skill, the last decision and the action chosen, the policy's values at it (Q-values
@@ -36,20 +35,28 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import math
 import os
-import sys
 import time
 from collections.abc import Callable, Iterator
-from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hrc_sim.app.overlay import (
+    Decision,
+    Hud,
+    PhaseOutcome,
+    Readout,
+    ReadoutFn,
+    draw_overlay,
+    half_size,
+)
+from hrc_sim.app.run import env_kwargs, load_run_config, require_trained, run_folder
+from hrc_sim.cli import USER_ERRORS, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
-from hrc_sim.task import ACTION_NAMES, WAIT
+from hrc_sim.task import WAIT
 
 # mujoco (and every module that imports it) is imported lazily: with MUJOCO_GL naming a backend
 # whose library is missing, ``import mujoco`` itself fails, and the command must say so in one
@@ -57,7 +64,7 @@ from hrc_sim.task import ACTION_NAMES, WAIT
 if TYPE_CHECKING:
     import mujoco
 
-    from hrc_sim.closed_loop import ClosedLoopWorld, Tick
+    from hrc_sim.closed_loop import ClosedLoopWorld
 
 REFERENCE_POLICIES = ("oracle", "reactive", "random")
 MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
@@ -72,156 +79,6 @@ class RenderError(ValueError):
 
 
 # ---------------------------------------------------------------------------- what is shown
-@dataclasses.dataclass(frozen=True)
-class Readout:
-    """What a policy "thought" at one decision.
-
-    Attributes:
-        label: ``"Q"`` (Q-values, seconds) or ``"p"`` (class probabilities).
-        values: one value per action, in :data:`hrc_sim.task.ACTION_NAMES` order.
-        uncertainty: the baseline's uncertainty in [0, 1] (None for Q-values).
-    """
-
-    label: str
-    values: np.ndarray
-    uncertainty: float | None = None
-
-
-ReadoutFn = Callable[[Any, int], "Readout | None"]
-"""``readout(episode, decision index) -> Readout | None``."""
-
-
-@dataclasses.dataclass(frozen=True)
-class Decision:
-    """One call of the value node: clip time, episode decision index (None: outside the
-    episode, answered ``wait``), the action chosen and the policy's readout."""
-
-    time_s: float
-    index: int | None
-    action: int
-    readout: Readout | None
-
-
-@dataclasses.dataclass
-class PhaseOutcome:
-    """One played phase: the action committed (``reactive`` if none before the event), its
-    start, completion, the reactive reference's completion and the time saved (physics)."""
-
-    phase_index: int
-    kind: str
-    action: str
-    start_s: float
-    completion_s: float
-    reactive_completion_s: float
-    saved_s: float
-
-
-@dataclasses.dataclass
-class Hud:
-    """Everything the overlay shows, updated every control step by :func:`play_session`."""
-
-    session: str
-    policy: str
-    n_phases: int
-    tick: Tick | None = None  # the world's last control step
-    decisions: list[Decision] = dataclasses.field(default_factory=list)
-    outcomes: list[PhaseOutcome] = dataclasses.field(default_factory=list)
-    phase_start_s: float = 0.0
-    elapsed_s: float = 0.0
-    note: str | None = None
-
-    @property
-    def saved_s(self) -> float:
-        """Time saved against the reactive plan over the finished phases (s)."""
-        return float(sum(o.saved_s for o in self.outcomes))
-
-    def lines(self) -> list[tuple[str, tuple[int, int, int]]]:
-        """The overlay's text lines with their colours."""
-        white, grey, yellow = (255, 255, 255), (190, 190, 190), (255, 220, 90)
-        t = self.tick
-        if t is None:
-            return [(f"{self.session}  {self.policy}", white)]
-        title = f"{self.session}  {self.policy}"
-        out = [(title if len(title) <= 42 else title[:41] + "~", white),
-               (f"t={t.time_s:6.2f} s  phase {t.phase_index + 1}/{self.n_phases}: "
-                f"{t.phase_kind}{'  event: ' + t.event if t.event else ''}", white),
-               (f"tree node: {t.node_status or '-'}  skill: {t.skill or '-'}", grey)]
-        mine = [d for d in self.decisions if d.time_s >= self.phase_start_s]
-        if mine:
-            d = mine[-1]
-            at = f"decision {d.index}" if d.index is not None else "decision"
-            out.append((f"{at} @ {d.time_s:.2f} s: {ACTION_NAMES[d.action]}", yellow))
-            if d.readout is not None:
-                out += _readout_lines(d.readout)
-        else:
-            out.append(("decision: none yet", grey))
-        if t.action != ACTION_NAMES[WAIT]:
-            out.append((f"robot: {t.action}", yellow))
-        if self.note:
-            out.append((self.note, grey))
-        s = self.saved_s
-        colour = (120, 230, 120) if s > 1e-6 else (255, 120, 120) if s < -1e-6 else white
-        out.append((f"saved so far: {s:+.2f} s ({len(self.outcomes)} phase"
-                    f"{'' if len(self.outcomes) == 1 else 's'} done)", colour))
-        return out
-
-
-def _readout_lines(r: Readout) -> list[tuple[str, tuple[int, int, int]]]:
-    best = int(np.argmax(r.values))
-    cells = [f"{'>' if a == best else ' '}{name} {v:+.2f}" if r.label == "Q"
-             else f"{'>' if a == best else ' '}{name} {v:.2f}"
-             for a, (name, v) in enumerate(zip(ACTION_NAMES, r.values, strict=True))]
-    rows = [("  ".join(cells[k:k + 3]), (200, 220, 255)) for k in range(0, len(cells), 3)]
-    rows[0] = (f"{r.label}: " + rows[0][0], rows[0][1])
-    rows[1:] = [("   " + text, c) for text, c in rows[1:]]
-    if r.uncertainty is not None:
-        rows.append((f"uncertainty: {r.uncertainty:.2f}", (200, 220, 255)))
-    return rows
-
-
-# ---------------------------------------------------------------------------- the overlay
-@lru_cache(maxsize=8)
-def _font(size: int):
-    from matplotlib import get_data_path
-    from PIL import ImageFont
-
-    return ImageFont.truetype(str(Path(get_data_path()) / "fonts/ttf/DejaVuSansMono.ttf"), size)
-
-
-def font_size(height: int) -> int:
-    """Overlay font size (px) for a frame ``height`` px high."""
-    return max(8, round(height / 30))
-
-
-def draw_overlay(frame: np.ndarray, lines: list[tuple[str, tuple[int, int, int]]]) -> np.ndarray:
-    """``frame`` (H, W, 3) uint8 with ``lines`` on a darkened panel at its top left (only the
-    panel's pixels are touched: cheap next to the render)."""
-    from PIL import Image, ImageDraw
-
-    h, w = frame.shape[:2]
-    size = font_size(h)
-    font = _font(size)
-    pad, step = max(2, size // 3), size + max(1, size // 5)
-    widths = [font.getlength(text) for text, _ in lines]
-    bw, bh = min(w, int(max(widths, default=0)) + 2 * pad), min(h, len(lines) * step + 2 * pad)
-    out = frame.copy()
-    panel = Image.fromarray((frame[:bh, :bw].astype(np.uint16) * 105 // 255).astype(np.uint8))
-    draw = ImageDraw.Draw(panel)
-    for k, (text, colour) in enumerate(lines):
-        draw.text((pad, pad + k * step), text, font=font, fill=colour)
-    out[:bh, :bw] = np.asarray(panel)
-    return out
-
-
-def half_size(frame: np.ndarray) -> np.ndarray:
-    """A frame at half its width and height (2x2 box filter; odd edges dropped)."""
-    h, w = frame.shape[0] // 2 * 2, frame.shape[1] // 2 * 2
-    f = frame[:h, :w].astype(np.uint16)
-    return ((f[0::2, 0::2] + f[1::2, 0::2] + f[0::2, 1::2] + f[1::2, 1::2] + 2) // 4).astype(
-        np.uint8)
-
-
-# ---------------------------------------------------------------------------- policies
 class _Decider:
     """The value node's ``policy(observation) -> action`` for one phase, from an episode
     policy ``(episode, i, rng) -> action``: the decision index is the episode's latest
@@ -252,10 +109,10 @@ def q_readout(policy: Any) -> ReadoutFn:
 
 
 def baseline_readout(policy: Any) -> ReadoutFn:
-    """Readouts of a :class:`hrc_sim.baselines.BaselinePolicy`: the class probabilities and
+    """Readouts of a :class:`hrc_sim.app.baselines.BaselinePolicy`: the class probabilities and
     the uncertainty it thresholds, from the same padded pass over its env's episodes that
     makes its choices (so the display agrees with what it does)."""
-    from hrc_sim.baselines import predict_episodes
+    from hrc_sim.app.baselines import predict_episodes
 
     cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -486,15 +343,6 @@ def _session_folder(data: str | None, sessions: int, seed: int) -> Path:
     return default_dataset(sessions=sessions, seed=seed)
 
 
-def _run_config(run: Path) -> dict[str, Any]:
-    if not (run / "checkpoint.pt").is_file() or not (run / "vae.pt").is_file():
-        raise RenderError(f"{run}: not a training run (needs checkpoint.pt and vae.pt)")
-    try:
-        return json.loads((run / "config.json").read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise RenderError(f"{run / 'config.json'}: cannot read the run's config ({exc})") from None
-
-
 def setup(policy: str | None, checkpoint: Path | None, session: int, split: str = "test",
           data: str | None = None) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
     """(world, one-session env, episode policy, its name, readout) for the command.
@@ -505,12 +353,12 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     from envs.data import load_sessions
     from envs.packaging import PackagingEnv
 
-    reward, sessions, data_seed, run = "timing", 200, 0, None
+    reward, sessions, data_seed, durations, run = "timing", 200, 0, None, None
     if checkpoint is not None:
-        run = checkpoint if checkpoint.is_dir() else checkpoint.parent
-        cfg = _run_config(run)
-        reward, sessions = cfg.get("reward", reward), int(cfg.get("sessions", sessions))
-        data_seed, data = int(cfg.get("data_seed", data_seed)), data or cfg.get("data")
+        run = require_trained(run_folder(checkpoint), RenderError)
+        kw = env_kwargs(load_run_config(run))
+        reward, sessions, data_seed = kw["reward"], int(kw["sessions"]), int(kw["seed"])
+        data, durations = data or kw["data"], kw["durations"]
     folder = _session_folder(data, sessions, data_seed)
     split_sessions = load_sessions(data=str(folder), split=split)
     if not 0 <= session < len(split_sessions):
@@ -518,12 +366,12 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
                           f"{len(split_sessions)} sessions (0..{len(split_sessions) - 1})")
     chosen = split_sessions[session]
     bvh = folder / f"{chosen.name}.bvh"
-    env = PackagingEnv(reward=reward, session_list=[chosen])
+    env = PackagingEnv(reward=reward, session_list=[chosen], durations=durations)
     from hrc_sim.closed_loop import ClosedLoopWorld
 
     world = ClosedLoopWorld(bvh)
     if run is not None:
-        from hrc_sim.pipeline import LearnerPolicy
+        from hrc_sim.app.pipeline import LearnerPolicy
 
         learner = LearnerPolicy(run, env)
         return world, env, learner, f"learner {run.name}", q_readout(learner)
@@ -569,20 +417,20 @@ def load_gl() -> str:
 def main(argv: list[str] | None = None) -> int:
     """Film a policy playing a session closed loop in physics (MP4, optional GIF)."""
     args = build_parser().parse_args(argv)
+    return run_cli(lambda: _film(args), errors=(GLUnavailable, *USER_ERRORS))
+
+
+def _film(args: argparse.Namespace) -> int:
     spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif)
-    try:
-        backend = load_gl()
-        spec.check()
-        if args.out.suffix.lower() != ".mp4":
-            raise RenderError(f"{args.out}: --out must be an .mp4 file")
-        if args.session < 0:
-            raise RenderError(f"--session must be >= 0, got {args.session}")
-        world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
-                                                  args.split, args.data)
-        video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
-    except (GLUnavailable, ValueError, OSError) as exc:
-        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
-        return 1
+    backend = load_gl()
+    spec.check()
+    if args.out.suffix.lower() != ".mp4":
+        raise RenderError(f"{args.out}: --out must be an .mp4 file")
+    if args.session < 0:
+        raise RenderError(f"--session must be >= 0, got {args.session}")
+    world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
+                                              args.split, args.data)
+    video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
     gif = f" and {video.gif} ({video.gif.stat().st_size / 1e6:.2f} MB)" if video.gif else ""
     print(f"wrote {video.out}{gif}: {video.frames} frames {spec.width}x{spec.height} @ "
           f"{spec.fps:g} fps ({backend}), {video.sim_s:.1f} s simulated in {video.wall_s:.1f} s; "

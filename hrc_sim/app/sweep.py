@@ -11,8 +11,8 @@
       "seeds": [0, 1, 2, 3, 4]
     }
 
-Each job is one :func:`hrc_sim.train.train` run in ``<out>/<job>/``; the job's name lists the
-settings that differ from :class:`~hrc_sim.train.TrainConfig`'s defaults (``seed`` always), so
+Each job is one :func:`hrc_sim.app.train.train` run in ``<out>/<job>/``; the job's name lists the
+settings that differ from :class:`~hrc_sim.app.config.TrainConfig`'s defaults (``seed`` always), so
 two sweeps that share ``out`` share their common jobs (Fig. 4's latent 16 x hidden 64 run is
 Fig. 5's run without the auxiliary loss). A job folder with ``metrics.json`` is finished and is
 skipped on a rerun (after checking that its ``config.json`` matches); one with only a checkpoint
@@ -48,9 +48,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hrc_sim.app.config import TrainConfig, config_json
+from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS
 from hrc_sim.atomic import write_bytes_atomic, write_json_atomic
-from hrc_sim.cli import USER_ERRORS, report
-from hrc_sim.train import TrainConfig, config_json
+from hrc_sim.cli import run_cli
 
 TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
 SWEEP_MANAGED = {"out", "seed", "resume", "progress"}
@@ -260,7 +261,7 @@ def job_state(folder: Path, job: Job) -> str:
 
     Raises SweepConfigError when the folder holds a run of different settings.
     """
-    cfg_path = folder / "config.json"
+    cfg_path = folder / CONFIG
     if cfg_path.is_file():
         try:
             saved = json.loads(cfg_path.read_text())
@@ -274,14 +275,14 @@ def job_state(folder: Path, job: Job) -> str:
         if differ:
             raise SweepConfigError(f"{cfg_path}: job {job.name} already holds a run with "
                                    f"other settings ({', '.join(differ)})")
-    if (folder / "metrics.json").is_file():
+    if (folder / METRICS).is_file():
         return "done"
-    return "partial" if (folder / "checkpoint.pt").is_file() else "new"
+    return "partial" if (folder / CHECKPOINT).is_file() else "new"
 
 
 def _run_local(job: Job, folder: str, threads: int, resume: bool) -> dict[str, Any]:
     """Worker: one training run into ``folder`` (runs in a spawned process)."""
-    from hrc_sim.train import train
+    from hrc_sim.app.train import train
 
     cfg = job.train_config(Path(folder), threads)
     cfg.resume = resume
@@ -311,7 +312,7 @@ def _run_shipped(job: Job, threads: int, files: dict[str, bytes]) -> dict[str, A
 
 def _write_files(folder: Path, files: dict[str, bytes]) -> None:
     """Write a shipped run folder; metrics.json last, each file atomically."""
-    order = sorted(files, key=lambda r: (r == "metrics.json", r))
+    order = sorted(files, key=lambda r: (r == METRICS, r))
     for rel in order:
         target = folder / rel
         if ".." in Path(rel).parts or Path(rel).is_absolute():
@@ -344,7 +345,7 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
     for job in sweep.jobs:
         state = job_state(sweep.out / job.name, job)
         if state == "done":
-            metrics = json.loads((sweep.out / job.name / "metrics.json").read_text())
+            metrics = json.loads((sweep.out / job.name / METRICS).read_text())
             records[job.name] = {"status": "done", "skipped": True, **_result(metrics)}
         else:
             todo.append((job, state))
@@ -413,7 +414,7 @@ def load_results(sweep: Sweep) -> list[tuple[Job, dict[str, Any]]]:
     """(job, metrics.json) of every finished job of the sweep, in the sweep's order."""
     out = []
     for job in sweep.jobs:
-        path = sweep.out / job.name / "metrics.json"
+        path = sweep.out / job.name / METRICS
         if path.is_file():
             out.append((job, json.loads(path.read_text())))
     return out
@@ -442,15 +443,15 @@ def main(argv: Iterable[str] | None = None) -> int:
         parser.error("--jobs must be >= 1")
     if args.address is not None and args.executor != "ray":
         parser.error("--address needs --executor ray")
-    try:
-        sweep = load_sweep(args.config, args.out)
-        if args.dry_run:
-            _print_plan(sweep)
-            return 0
-        summary = run_sweep(sweep, args.executor, args.jobs, args.address)
-    except USER_ERRORS as exc:
-        report(exc)
-        return 1
+    return run_cli(lambda: _sweep(args))
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    sweep = load_sweep(args.config, args.out)
+    if args.dry_run:
+        _print_plan(sweep)
+        return 0
+    summary = run_sweep(sweep, args.executor, args.jobs, args.address)
     failed = [j["name"] for j in summary["jobs"] if j.get("status") == "failed"]
     print(f"{len(summary['jobs']) - len(failed)}/{len(summary['jobs'])} jobs finished -> "
           f"{sweep.summary_path}")

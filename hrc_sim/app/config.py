@@ -1,0 +1,115 @@
+"""The settings of one training run: :class:`TrainConfig` (every field a flag of ``python -m
+hrc_sim.train``) and its JSON form, as a run folder's ``config.json`` holds it."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+
+@dataclass
+class TrainConfig:
+    """Configuration of one training run (every field is a command-line flag)."""
+
+    out: Path = Path("runs/default")
+    """Run folder for config.json, metrics.json, checkpoints, the curve and TensorBoard events."""
+    seed: int = 0
+    """Seed of the networks, exploration and replay sampling."""
+    reward: Literal["timing", "fixed"] = "timing"
+    """Reward model: durations measured in physics (timing) or the paper's Table 1 (fixed)."""
+    latent_dim: int = 16
+    """Size of the VAE latent (the paper swept it)."""
+    lstm_hidden: int = 64
+    """LSTM hidden size of the Q-function (the paper swept it)."""
+    iterations: int = 100
+    """Training iterations (paper: 100)."""
+    updates_per_iteration: int = 50
+    """Minibatch updates per iteration (paper: 50)."""
+    batch_size: int = 128
+    """Experiences (steps) per minibatch (paper: 128)."""
+    episodes_per_iteration: int = 256
+    """Epsilon-greedy episodes collected into the replay before each iteration's updates."""
+    sessions: int = 200
+    """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
+    data: Path | None = None
+    """A folder of session_*.bvh + .json to train on instead of the synthetic set."""
+    data_seed: int = 0
+    """Seed of the default synthetic data set."""
+    durations: Path | None = None
+    """A durations.json for the timing rewards (default: the one shipped with the package)."""
+    resume: bool = False
+    """Continue an interrupted run in --out from its last checkpoint."""
+    vae_epochs: int = 4
+    """VAE pretraining epochs."""
+    vae_windows: int = 6000
+    """Windows drawn from the training sessions for VAE pretraining (0 = all)."""
+    beta: float = 1.0
+    """Weight of the KL term of the beta-VAE (paper eq. 1)."""
+    aux_weight: float = 0.0
+    """Weight of the VAE's supervised auxiliary activity-classification loss (paper Fig. 5);
+    0 = the plain unsupervised beta-VAE. Labels: see :func:`activity_label`."""
+    gamma: float = 0.99
+    """Discount factor of the Q-target (paper eq. 2)."""
+    lr: float = 1e-3
+    """Adam learning rate of the Q-function."""
+    epsilon_start: float = 1.0
+    """Exploration rate at the first iteration."""
+    epsilon_end: float = 0.05
+    """Exploration rate after the decay."""
+    epsilon_decay: float = 0.3
+    """Fraction of the iterations over which epsilon decays linearly."""
+    explore_act: tuple[float, float] = (0.05, 0.05)
+    """Probability that an exploratory decision acts (a random non-wait action) rather than
+    waits, drawn per episode log-uniformly between the two values (equal values: fixed).
+    5/6 is textbook epsilon-greedy (a uniformly random action over the 6), under which an
+    episode almost never gets past its first few decisions; 0.05 spreads the exploratory
+    stopping time over the phase (mean 20 decisions = 5 s)."""
+    double_dqn: bool = False
+    """Double DQN targets (the online net picks the next action, the target net values it)."""
+    q_loss: Literal["mse", "huber"] = "mse"
+    """TD loss: squared error (paper eq. 2) or Huber."""
+    target_sync: int = 50
+    """Minibatch updates between target-network syncs (50 = once per paper iteration)."""
+    curve_episodes: int = 400
+    """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
+    threads: int = 2
+    """torch CPU threads for the VAE (the Q-learning always runs on one)."""
+    vae_cache: bool = True
+    """Reuse a VAE pretrained before on the same windows with the same settings and seed
+    ($HRC_SIM_CACHE/vae; a sweep over LSTM sizes or reward models pretrains it once)."""
+    progress: bool = True
+    """Show progress bars."""
+
+    def validate(self) -> None:
+        """Refuse values that cannot make a run, with a one-line message."""
+        positive = ("latent_dim", "lstm_hidden", "iterations", "updates_per_iteration",
+                    "batch_size", "episodes_per_iteration", "sessions", "vae_epochs", "threads")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got "
+                                 f"{getattr(self, name)}")
+        if not 0 <= self.epsilon_end <= self.epsilon_start <= 1:
+            raise ValueError("epsilon must satisfy 0 <= --epsilon-end <= --epsilon-start <= 1")
+        if not 0 < self.gamma <= 1:
+            raise ValueError(f"--gamma must lie in (0, 1], got {self.gamma}")
+        lo, hi = self.explore_act
+        if not 0 < lo <= hi <= 1:
+            raise ValueError(f"--explore-act LO HI must satisfy 0 < LO <= HI <= 1, got {lo} {hi}")
+        if self.target_sync < 1:
+            raise ValueError(f"--target-sync must be >= 1, got {self.target_sync}")
+        if self.aux_weight < 0:
+            raise ValueError(f"--aux-weight must be >= 0, got {self.aux_weight}")
+
+
+def config_json(cfg: TrainConfig) -> dict[str, Any]:
+    """The settings as config.json holds them (paths as strings, tuples as lists), so that a
+    saved config and a live one compare equal."""
+    return json.loads(json.dumps(asdict(cfg), default=str))
+
+
+RESUME_IGNORED = ("out", "resume", "progress", "threads", "vae_cache")
+"""Settings that may differ between a run's config.json and the command that resumes it (a run
+folder may be moved; progress bars and the cache do not change the results; the VAE's thread
+count does, in the last bits, but a resumed run reuses its saved vae.pt)."""

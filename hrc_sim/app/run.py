@@ -1,0 +1,158 @@
+"""The run folder of ``python -m hrc_sim.train``, owned here: its file names, its checkpoint kind,
+reading its config, and rebuilding its envs, VAE and agent.
+
+A run folder ``runs/<name>/`` holds ``config.json`` (the :class:`~hrc_sim.app.config.TrainConfig`
+as JSON, written first), ``vae.pt`` (the pretrained VAE), ``checkpoint.pt`` (the agent, replay
+and progress, kind ``"TrainRun"``, written atomically every iteration), ``metrics.json`` (written
+last: a run with it is finished), ``learning_curve.png`` and ``tensorboard/``. Every command that
+reads a run (evaluate, render, baselines, sweep, the benchmarks) goes through this module, so a
+run is read one way.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from hrc_sim.app.config import RESUME_IGNORED, TrainConfig, config_json
+
+RUN_KIND = "TrainRun"
+"""The ``kind`` of a training run's checkpoint (agents.checkpoint refuses another kind)."""
+CONFIG = "config.json"
+METRICS = "metrics.json"
+VAE = "vae.pt"
+CHECKPOINT = "checkpoint.pt"
+CURVE = "learning_curve.png"
+TENSORBOARD = "tensorboard"
+BASELINES = "baselines.json"
+
+
+def run_folder(path: Path) -> Path:
+    """The run folder named by ``path``: the folder itself, or the folder of a file in it."""
+    path = Path(path)
+    return path if path.is_dir() else path.parent
+
+
+def is_trained(run: Path) -> bool:
+    """The folder holds a trained learner (its checkpoint and its VAE)."""
+    return (Path(run) / CHECKPOINT).is_file() and (Path(run) / VAE).is_file()
+
+
+def require_trained(run: Path, error: type[ValueError] = ValueError) -> Path:
+    """``run`` if it holds a trained learner, else ``error`` with one line naming the folder."""
+    if not is_trained(run):
+        raise error(f"{run}: not a training run (needs {CHECKPOINT} and {VAE})")
+    return Path(run)
+
+
+def require_finished(run: Path) -> Path:
+    """``run`` if it holds the config, VAE and checkpoint of a run, else a one-line ValueError."""
+    for name in (CONFIG, VAE, CHECKPOINT):
+        if not (Path(run) / name).is_file():
+            raise ValueError(f"{run}: not a finished training run (no {name})")
+    return Path(run)
+
+
+def load_run_config(run: Path) -> dict[str, Any]:
+    """A run folder's ``config.json``, checked to hold exactly the :class:`TrainConfig` fields.
+
+    Raises:
+        ValueError: one line naming the file: unreadable, not JSON, or a missing or unknown key.
+    """
+    path = Path(run) / CONFIG
+    try:
+        saved = json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON (line {exc.lineno}: {exc.msg}); "
+                         "a damaged run folder") from None
+    if not isinstance(saved, dict):
+        raise ValueError(f"{path}: must hold a JSON object of training settings")
+    fields = set(config_json(TrainConfig()))
+    unknown, missing = sorted(set(saved) - fields), sorted(fields - set(saved))
+    if unknown or missing:
+        what = "; ".join(p for p in (f"unknown key(s) {', '.join(unknown)}" if unknown else "",
+                                     f"missing key(s) {', '.join(missing)}" if missing else "")
+                         if p)
+        raise ValueError(f"{path}: not a config of this version of hrc_sim.train ({what})")
+    return saved
+
+
+def resume_state(cfg: TrainConfig) -> bool:
+    """Check ``--out``/``--resume`` against the run folder; True when a checkpoint is resumed.
+
+    ``--resume`` of a folder that holds a run's config.json but no checkpoint yet (the run was
+    stopped during VAE pretraining or its first iteration) starts that run from the beginning,
+    reusing a finished vae.pt; ``--resume`` of a folder that does not exist is refused.
+
+    Raises:
+        ValueError: nothing to resume, a run already there without ``--resume``, or ``--resume``
+            with settings that differ from the saved ones.
+    """
+    out = cfg.out
+    ckpt = out / CHECKPOINT
+    if not cfg.resume:
+        if ckpt.exists():
+            raise ValueError(f"{out}: already holds a run; pass --resume or choose another --out")
+        return False
+    if not (out / CONFIG).is_file():
+        if ckpt.exists():
+            raise ValueError(f"{out / CONFIG}: missing beside the checkpoint")
+        if not out.is_dir():
+            raise ValueError(f"{ckpt}: nothing to resume (no checkpoint)")
+        return False  # stopped before config.json was written: nothing was done yet
+    saved = load_run_config(out)
+    mine = config_json(cfg)
+    differ = [k for k in saved if k not in RESUME_IGNORED and saved[k] != mine.get(k)]
+    if differ:
+        raise ValueError(f"{out / CONFIG}: --resume with different settings: "
+                         f"{', '.join(differ)}")
+    return ckpt.is_file()
+
+
+def env_kwargs(rc: dict[str, Any]) -> dict[str, Any]:
+    """The :class:`envs.packaging.PackagingEnv` arguments that rebuild a run's data and reward
+    from its config (``rc``: a :func:`load_run_config` or :func:`~hrc_sim.app.config.config_json`
+    dict)."""
+    return dict(reward=rc["reward"], data=str(rc["data"]) if rc.get("data") else None,
+                sessions=rc["sessions"], seed=rc["data_seed"],
+                durations=str(rc["durations"]) if rc.get("durations") else None)
+
+
+def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:
+    """(train env, test env) of a run's config."""
+    from envs.packaging import PackagingEnv
+
+    kw = env_kwargs(rc)
+    return PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw)
+
+
+def load_run_vae(run: Path) -> Any:
+    """The run's pretrained VAE."""
+    from agents import load_vae
+
+    return load_vae(str(Path(run) / VAE))
+
+
+def load_run_checkpoint(path: Path) -> dict[str, Any]:
+    """A training checkpoint (``run/checkpoint.pt`` or another file of kind ``TrainRun``)."""
+    from agents import load_checkpoint
+
+    return load_checkpoint(path, RUN_KIND)
+
+
+def load_run_agent(run: Path) -> Any:
+    """The run's trained DRQN agent, from its checkpoint."""
+    from agents import DRQNAgent
+
+    ckpt = Path(run) / CHECKPOINT
+    return DRQNAgent.from_state_dict(load_run_checkpoint(ckpt)["agent"], str(ckpt))
+
+
+def save_run_checkpoint(state: dict[str, Any], run: Path) -> None:
+    """Write the run's checkpoint atomically, tagged with :data:`RUN_KIND`."""
+    import agents
+
+    agents.save_checkpoint({"kind": RUN_KIND, **state}, Path(run) / CHECKPOINT)
