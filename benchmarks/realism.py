@@ -178,7 +178,8 @@ def per_clip_values(m: dict) -> dict[str, float]:
     return out
 
 
-ROWS = [  # key, label, unit, real clips ("walks" = all, "plain" = PLAIN_WALKS, "lit")
+ROWS = [  # key, label, unit, real clips: "walks" all, "plain" the plain walks and every --real
+    # clip, "lit" the literature bands
     ("walk_speed_median", "walking speed, median (>0.2 m/s)", "m/s", "walks"),
     ("walk_speed_p95", "walking speed, p95 (>0.2 m/s)", "m/s", "walks"),
     ("cadence", "cadence, median step", "steps/min", "walks"),
@@ -203,6 +204,11 @@ ROWS = [  # key, label, unit, real clips ("walks" = all, "plain" = PLAIN_WALKS, 
 ]
 
 
+def is_cmu(clip: dict) -> bool:
+    """A clip of ``../shared/mocap/cmu`` (whose content the ranges' clip choice knows)."""
+    return Path(clip["path"]).parent == CMU
+
+
 def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:
     """One row per measure: real range and its clips, synthetic median and p10-p90, inside."""
     rv = {c["name"]: per_clip_values(c["measures"]) for c in real}
@@ -218,8 +224,8 @@ def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:
                                       ["reaches"]) for s in syn]
             value = float(np.median(vals)) if vals.size else float("nan")
         else:
-            names = [n for n in rv if source == "walks" or n in PLAIN_WALKS or
-                     n not in {c["name"] for c in real if c["path"].startswith(str(CMU))}]
+            names = [c["name"] for c in real if source == "walks" or not is_cmu(c)
+                     or c["name"] in PLAIN_WALKS]
             reals = [rv[n][key] for n in names if np.isfinite(rv[n][key])]
             lo, hi = (min(reals), max(reals)) if reals else (float("nan"), float("nan"))
             clips = ", ".join(n for n in names if np.isfinite(rv[n][key]))
@@ -379,6 +385,13 @@ def _fmt(x: float) -> str:
     return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}" if abs(x) < 10 else f"{x:.1f}"
 
 
+def clip_floor_range(real: list[dict]) -> str:
+    """Real foot sliding with a floor fixed over each clip, min-max (cm/s), for the section."""
+    v = [100 * c["measures"]["foot_sliding_walking_clip_floor"]["median"] for c in real]
+    v = [x for x in v if np.isfinite(x)]
+    return f"{min(v):.1f}-{max(v):.1f}" if v else "n/a"
+
+
 def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
              real: list[dict], seconds: float) -> str:
     inside = sum(1 for r in rows if r["inside"])
@@ -397,9 +410,11 @@ def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
         "Definitions: `hrc_sim/mocap/realism.py`.",
         "",
         "- **Foot sliding**: per foot, the lowest of its ankle and toe joints in each frame; "
-        "contact = within 2 cm of that foot's lowest height (its 1st percentile over the clip); "
-        "the figure is the median horizontal speed of the lowest point over contact frames. "
-        "Real feet roll (heel to toe) and carry suit jitter, so real sliding is not zero.",
+        "contact = within 2 cm of that foot's lowest height within 2 s around the frame (the "
+        "CMU floors are not level: the lowest foot point rises 3-8 cm over a walk); the figure "
+        "is the median horizontal speed of the lowest point over contact frames. Real feet "
+        "roll (heel to toe) and carry suit jitter, so real sliding is not zero. With one floor "
+        "per clip (1st percentile) instead: real " + clip_floor_range(real) + " cm/s.",
         "- **Steps**: a landing ends a stretch of 0.1 s or more with the ankle faster than "
         "0.3 m/s; a step is two landings of opposite feet 0.25-1.2 s apart; step length = the "
         "pelvis path over it. Walk ratio = step length / cadence, nearly constant over speed.",
@@ -434,15 +449,38 @@ def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
             "windows are placed where synthetic walks are (pelvis and heading of a drawn "
             "synthetic window) and their floor moved to the synthetic floor; differences of "
             "rig (where a rig puts its spine and clavicle joints) count into the real range.")
-    lines += ["", f"{inside} of {len(rows)} measures inside the real (or literature) range.",
-              "", "![realism](results/realism.png)"]
-    return "\n".join(lines)
+    lines += [
+        "",
+        f"{inside} of {len(rows)} measures inside the real (or literature) range. Reading the "
+        "ranges: each real clip gives 3-7 steps and 3-4 s of walking, five clips of four "
+        "people on three rigs, so a range is narrow where people are few. Where a rig puts its "
+        "shoulder and hip joints moves the trunk pitch median by degrees (its swing does not); "
+        "the contact share depends on how level a clip's floor is (hence the 2 s floor). The "
+        "VAE was trained on synthetic windows only, and the real-to-real Fréchet distances "
+        "include the differences between rigs.",
+        "", "![realism](results/realism.png)"]
+    return "\n".join(wrap_paragraphs(lines))
+
+
+def wrap_paragraphs(lines: list[str], width: int = 100) -> list[str]:
+    """Lines of prose wrapped at ``width`` (list items indented); tables and headings kept."""
+    import textwrap
+
+    out = []
+    for line in lines:
+        if not line or line.startswith(("|", "#", "!")):
+            out.append(line)
+        elif line.startswith("- "):
+            out += textwrap.wrap(line, width, subsequent_indent="  ", break_on_hyphens=False)
+        else:
+            out += textwrap.wrap(line, width, break_on_hyphens=False)
+    return out
 
 
 def plot(real: list[dict], syn: list[dict], rows: list[dict], path: Path) -> None:
     plt = pyplot()
-    fig = plt.figure(figsize=(18, 8))
-    grid = fig.add_gridspec(2, 4, width_ratios=[1, 1, 1, 1.2])
+    fig = plt.figure(figsize=(18, 8.5), layout="constrained")
+    grid = fig.add_gridspec(2, 4, width_ratios=[1, 1, 1, 1.1])
     ax = np.array([[fig.add_subplot(grid[r, c]) for c in range(3)] for r in range(2)])
     rs = [s for c in real for s in c["measures"]["steps"]]
     ss = [s for c in syn for s in c["measures"]["steps"]]
@@ -458,7 +496,9 @@ def plot(real: list[dict], syn: list[dict], rows: list[dict], path: Path) -> Non
         a.plot(v, curve, "k--", lw=0.8, label=f"real median walk ratio {wr * 1e3:.1f} mm")
         a.set_xlabel("walking speed over the step [m/s]")
         a.set_ylabel(ylabel)
-        a.legend(fontsize=7, loc="upper right" if key == "cadence" else "lower right")
+        if key == "cadence":
+            a.set_ylim(60, 210)
+        a.legend(fontsize=7, loc="upper right" if key == "cadence" else "upper left")
     a = ax[0, 2]
     for group, color, label in ((real, "tab:blue", "real"), (syn, "tab:orange", "synthetic")):
         v = np.concatenate([R.pelvis_speed(c["motion"]) for c in group])
@@ -473,16 +513,15 @@ def plot(real: list[dict], syn: list[dict], rows: list[dict], path: Path) -> Non
         v = np.concatenate([contact_speeds(c["motion"]) for c in group]) * 100
         a.hist(np.clip(v, 0, 40), bins=bins, density=True, alpha=0.5, color=color,
                label=f"{label} (median {np.median(v):.1f} cm/s)")
-    a.set_xlabel("lowest foot point in contact, horizontal speed [cm/s] (clipped at 40)")
+    a.set_xlabel("lowest foot point in contact: speed [cm/s], clipped at 40")
     a.set_ylabel("density")
     a.legend(fontsize=7)
     a = ax[1, 1]
     for group, color, label in ((real, "tab:blue", "real"), (syn, "tab:orange", "synthetic")):
         c, (f0, f1) = longest_bout(group)
-        h = lowest_height(c["motion"], "l")
+        h, _ = R.lowest_foot_point(c["motion"], "l")
         t = np.arange(f1 - f0) / c["motion"].fps
-        a.plot(t, 100 * (h[f0:f1] - np.percentile(h, R.FLOOR_PERCENTILE)), color=color,
-               label=f"{label} {c['name']}")
+        a.plot(t, 100 * h[f0:f1], color=color, label=f"{label} {c['name']}")
     a.axhline(100 * R.CONTACT_M, color="k", ls="--", lw=0.8, label="contact threshold 2 cm")
     a.set_xlim(0, 3)
     a.set_ylim(-1, 15)
@@ -519,20 +558,14 @@ def plot(real: list[dict], syn: list[dict], rows: list[dict], path: Path) -> Non
     a.set_xlim(-2.1, 3.1)
     a.axvline(0, color="k", lw=0.5)
     a.axvline(1, color="k", lw=0.5)
-    a.set_xlabel("synthetic in units of the real range (0 = min, 1 = max)")
+    a.set_xlabel("synthetic, in real ranges (0 = real min, 1 = max)")
     fig.suptitle("Motion realism: synthetic sessions (orange) against real CMU walks (blue)",
                  fontsize=10)
-    fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
     tmp.replace(path)
-
-
-def lowest_height(m: R.Motion, side: str) -> np.ndarray:
-    """(T,) height of one foot's lowest point (ankle or toe)."""
-    return np.min(np.stack([m.joint(n)[:, 2] for n in R.FEET[side]], axis=1), axis=1)
 
 
 def longest_bout(group: list[dict]) -> tuple[dict, tuple[int, int]]:
@@ -546,13 +579,9 @@ def contact_speeds(m: R.Motion) -> np.ndarray:
     """Horizontal speeds of the lowest foot point over contact frames while walking (plot)."""
     walk = R.walking_mask(m)
     out = []
-    for names in R.FEET.values():
-        pts = np.stack([m.joint(n) for n in names], axis=1)
-        low = np.argmin(pts[:, :, 2], axis=1)
-        rows = np.arange(len(pts))
-        h = pts[rows, low, 2]
-        v = np.linalg.norm(R.derivative(pts[:, :, :2], m.fps), axis=2)[rows, low]
-        out.append(v[(h < np.percentile(h, R.FLOOR_PERCENTILE) + R.CONTACT_M) & walk])
+    for side in R.FEET:
+        height, speed = R.lowest_foot_point(m, side)
+        out.append(speed[(height < R.CONTACT_M) & walk])
     return np.concatenate(out)
 
 
@@ -598,13 +627,16 @@ def main() -> int:
            "thresholds": {k: getattr(R, k) for k in (
                "RATE", "SMOOTH_S", "SPEED_STEP_S", "MOVING_V", "WALK_V", "BOUT_MIN_S",
                "SWING_V", "SWING_MIN_S", "STEP_S", "CONTACT_M", "FLOOR_PERCENTILE",
-               "REACH_START_V", "REACH_PEAK_V", "REACH_S", "REACH_PELVIS_V",
+               "FLOOR_WINDOW_S", "REACH_START_V", "REACH_PEAK_V", "REACH_S", "REACH_PELVIS_V",
                "REACH_STRAIGHT")},
            "literature": LITERATURE, "rows": rows, "frechet": fd,
            "per_clip": {c["name"]: per_clip_values(c["measures"]) for c in real},
            "per_session": {s["name"]: per_clip_values(s["measures"]) for s in syn},
-           "measures": {c["name"]: {k: v for k, v in c["measures"].items()}
-                        for c in real + syn}}
+           "real_measures": {c["name"]: c["measures"] for c in real},
+           "synthetic_counts": {s["name"]: {"steps": len(s["measures"]["steps"]),
+                                            "reaches": len(s["measures"]["reaches"]),
+                                            "walking_s": s["measures"]["walking_s"]}
+                                for s in syn}}
     write_json_atomic(args.out, doc)
     md = markdown(rows, fd, args, len(syn), real, seconds)
     print(md)

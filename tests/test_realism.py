@@ -96,6 +96,14 @@ def test_planted_feet_do_not_slide_and_dragged_feet_do() -> None:
     planted = R.foot_sliding(m, R.walking_mask(m))
     assert planted["median"] < 0.002  # m/s
     assert 0.3 < planted["contact_share"] < 0.7
+    # a floor that rises 6 cm over the walk (as in real exports) keeps the contact frames
+    sloped = walk()
+    sloped[:, :, 2] += 0.01 * np.arange(len(sloped))[:, None] / FPS
+    ms = R.prepare(sloped, FPS)
+    on_slope = R.foot_sliding(ms, R.walking_mask(ms))
+    assert on_slope["contact_share"] == pytest.approx(planted["contact_share"], abs=0.05)
+    assert R.foot_sliding(ms, R.walking_mask(ms), floor_window_s=None)["contact_share"] < \
+        0.5 * planted["contact_share"]
     kp = walk()
     kp[:, [K["l_foot"], K["l_toe"], K["r_foot"], K["r_toe"]], 1] += 0.08 * np.arange(
         len(kp))[:, None] / FPS  # every foot drifts sideways at 8 cm/s, also in stance
@@ -147,16 +155,18 @@ def test_frechet_distance_of_known_gaussians() -> None:
         R.frechet_distance(x, x[:, :3])
 
 
-def real_walk(shared_dir: Path) -> R.Motion:
-    path = ROOT / "tests" / "data" / "02_01.bvh"
-    if not path.is_file():
-        path = shared_dir / "mocap" / "cmu" / "02_01.bvh"
-    clip = read_bvh(path)
-    return R.prepare(keypoints(clip, mapping_for(clip.skeleton))[1:], clip.fps, "02_01")
+def real_walk() -> R.Motion:
+    """CMU 02_01 (a whole walk): the copy in tests/data/cmu when shipped, else ../shared."""
+    for path in (ROOT / "tests" / "data" / "cmu" / "02_01.bvh",
+                 ROOT.parent / "shared" / "mocap" / "cmu" / "02_01.bvh"):
+        if path.is_file():
+            clip = read_bvh(path)
+            return R.prepare(keypoints(clip, mapping_for(clip.skeleton))[1:], clip.fps, "02_01")
+    pytest.skip("no copy of CMU 02_01.bvh (tests/data/cmu or ../shared/mocap/cmu)")
 
 
-def test_real_cmu_walk_figures(shared_dir: Path) -> None:
-    m = real_walk(shared_dir)
+def test_real_cmu_walk_figures() -> None:
+    m = real_walk()
     out = R.measure(m)
     assert out["walking_speed"]["p95"] == pytest.approx(1.39, abs=0.05)
     assert out["walking_speed"]["median"] == pytest.approx(1.14, abs=0.05)

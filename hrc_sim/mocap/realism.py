@@ -29,9 +29,12 @@ Definitions (thresholds are module constants, named in the benchmark's section):
   speed-free check of how cadence and step length share the speed). Per step, not per bout, so
   the short walks of a packaging cell give as many samples as a long walk.
 - **Foot sliding**: per foot, the lowest of its points (ankle, toe) in each frame; frames where
-  that height is within :data:`CONTACT_M` (2 cm) of the foot's lowest height (its 1st percentile
-  over the clip, so one noisy frame does not set the floor) are contact; the sliding is the median
-  horizontal speed of the lowest point over the contact frames of both feet.
+  that height is within :data:`CONTACT_M` (2 cm) of the foot's lowest height are contact; the
+  sliding is the median horizontal speed of the lowest point over the contact frames of both
+  feet. The lowest height is taken within :data:`FLOOR_WINDOW_S` (2 s, at least one stride)
+  around each frame: the floors of real exports are not level (in the CMU clips the lowest foot
+  point rises by 3-8 cm over a 4-6 s walk), and a floor fixed over the whole clip (its 1st
+  percentile, ``floor_window_s=None``) leaves most of such a walk without contact.
 - **Joint speed, acceleration, jerk**: magnitudes of the first three derivatives of each
   keypoint, percentiles over walking frames and the joints of one body part
   (:data:`BODY_PARTS`).
@@ -58,6 +61,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import linalg
+from scipy.ndimage import minimum_filter1d
 
 from hrc_sim.mocap.gait import gaussian_smooth
 from hrc_sim.mocap.skeleton import KEYPOINTS
@@ -73,6 +77,7 @@ SWING_MIN_S = 0.1
 STEP_S = (0.25, 1.2)
 CONTACT_M = 0.02
 FLOOR_PERCENTILE = 1.0
+FLOOR_WINDOW_S = 2.0
 REACH_START_V = 0.15
 REACH_PEAK_V = 0.4
 REACH_S = (0.3, 2.5)
@@ -229,24 +234,39 @@ def steps(m: Motion) -> list[dict[str, float]]:
 
 # --- feet ---------------------------------------------------------------------------------------
 
-def foot_sliding(m: Motion, frames: np.ndarray | None = None, contact_m: float = CONTACT_M
-                 ) -> dict[str, float]:
-    """Median horizontal speed (m/s) of each foot's lowest point while within ``contact_m`` of
-    its lowest height (see the module docstring); ``frames`` (bool mask) restricts the frames."""
+def lowest_foot_point(m: Motion, side: str, floor_window_s: float | None = FLOOR_WINDOW_S
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """(T,) height above the floor and (T,) horizontal speed of one foot's lowest point.
+
+    The point is whichever of the foot's ankle and toe is lower in that frame; the floor is the
+    lowest height of that point within ``floor_window_s`` around the frame (a rolling minimum),
+    or its 1st percentile over the whole clip when ``floor_window_s`` is None."""
+    pts = np.stack([m.joint(n) for n in FEET[side]], axis=1)  # (T, P, 3)
+    low = np.argmin(pts[:, :, 2], axis=1)
+    rows = np.arange(len(pts))
+    height = pts[rows, low, 2]
+    speed = np.linalg.norm(derivative(pts[:, :, :2], m.fps), axis=2)[rows, low]
+    if floor_window_s is None:
+        floor = np.percentile(height, FLOOR_PERCENTILE)
+    else:
+        floor = minimum_filter1d(height, max(1, int(round(floor_window_s * m.fps))),
+                                 mode="nearest")
+    return height - floor, speed
+
+
+def foot_sliding(m: Motion, frames: np.ndarray | None = None, contact_m: float = CONTACT_M,
+                 floor_window_s: float | None = FLOOR_WINDOW_S) -> dict[str, float]:
+    """Median (and p90) horizontal speed, m/s, of each foot's lowest point while it is within
+    ``contact_m`` of the floor (:func:`lowest_foot_point`), and the share of foot-frames in
+    contact; ``frames`` (bool mask) restricts the frames."""
     speeds, n_contact, n_total = [], 0, 0
-    for names in FEET.values():
-        pts = np.stack([m.joint(n) for n in names], axis=1)  # (T, P, 3)
-        low = np.argmin(pts[:, :, 2], axis=1)
-        rows = np.arange(len(pts))
-        height = pts[rows, low, 2]
-        vel = np.linalg.norm(derivative(pts[:, :, :2], m.fps), axis=2)[rows, low]
-        contact = height < np.percentile(height, FLOOR_PERCENTILE) + contact_m
+    for side in FEET:
+        height, speed = lowest_foot_point(m, side, floor_window_s)
+        contact = height < contact_m
         if frames is not None:
             contact &= frames
-            n_total += int(frames.sum())
-        else:
-            n_total += len(pts)
-        speeds.append(vel[contact])
+        n_total += int(frames.sum()) if frames is not None else len(height)
+        speeds.append(speed[contact])
         n_contact += int(contact.sum())
     v = np.concatenate(speeds)
     if v.size == 0:
@@ -382,6 +402,8 @@ def measure(m: Motion) -> dict:
         "foot_sliding_walking": foot_sliding(m, walk) if walk.any() else
         {"median": nan, "p90": nan, "contact_share": 0.0},
         "foot_sliding_all": foot_sliding(m),
+        "foot_sliding_walking_clip_floor": foot_sliding(m, walk, floor_window_s=None)
+        if walk.any() else {"median": nan, "p90": nan, "contact_share": 0.0},
         "derivatives_walking": derivative_percentiles(m, walk) if walk.any() else {},
         "trunk_pitch_walking": float(np.median(pitch[walk])) if walk.any() else nan,
         "trunk_pitch_swing_walking": float(np.percentile(pitch[walk], 95)
