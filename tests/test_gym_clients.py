@@ -213,6 +213,11 @@ def test_stable_baselines3_dqn_trains_on_the_env(data, tmp_path: Path):
 
 
 def _train_and_play(sb3: Any, env: gym.Env, play_env: gym.Env, tmp_path: Path) -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    # SB3's own checker; warn=False: it would call the float32 frames an image, which its
+    # MultiInputPolicy does not (it flattens them)
+    check_env(env.unwrapped, warn=False)
     model = sb3.DQN("MultiInputPolicy", env, buffer_size=2000, learning_starts=100,
                     train_freq=4, batch_size=32, target_update_interval=100,
                     policy_kwargs={"net_arch": [32]}, seed=0, device="cpu", verbose=0)
