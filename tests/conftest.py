@@ -1,4 +1,9 @@
-"""Shared test fixtures: the path to ../shared (skipped cleanly when absent)."""
+"""Shared test fixtures: the test data shipped in tests/data, and ../shared (skipped when absent).
+
+The real mocap clips and the YuMi URDF that tests compare against live in ``tests/data`` (see its
+README), so a clone without ``../shared`` runs the same tests as CI. ``HRC_SHARED_DIR`` overrides
+where ``../shared`` is looked for (point it at a missing folder to see what a clone sees).
+"""
 
 from __future__ import annotations
 
@@ -10,7 +15,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared"
+SHARED = Path(os.environ.get("HRC_SHARED_DIR", ROOT.parent / "shared"))
+DATA = ROOT / "tests" / "data"
 
 
 @pytest.fixture(scope="session")
@@ -19,3 +25,15 @@ def shared_dir() -> Path:
     if not SHARED.is_dir():
         pytest.skip("../shared is absent (a user's clone has none)")
     return SHARED
+
+
+@pytest.fixture(scope="session")
+def cmu_dir() -> Path:
+    """Five real CMU clips in BVH, four of them trimmed to 1.25-1.67 s (tests/data/README.md)."""
+    return DATA / "cmu"
+
+
+@pytest.fixture(scope="session")
+def yumi_urdf() -> Path:
+    """The Orebro YuMi URDF (BSD) that our MJCF's kinematics are checked against."""
+    return DATA / "yumi" / "yumi.urdf"

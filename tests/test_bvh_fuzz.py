@@ -51,10 +51,9 @@ def synthetic() -> bytes:
 
 
 @pytest.fixture(scope="module")
-def cmu(shared_dir: Path) -> list[bytes]:
-    files = sorted((shared_dir / "mocap" / "cmu").glob("*.bvh"))
-    if not files:
-        pytest.skip("no CMU clips in ../shared/mocap/cmu")
+def cmu(cmu_dir: Path) -> list[bytes]:
+    files = sorted(cmu_dir.glob("*.bvh"))
+    assert len(files) == 5, f"expected the 5 CMU clips in {cmu_dir}"
     return [_cut(f.read_bytes().decode("latin-1")) for f in files]
 
 

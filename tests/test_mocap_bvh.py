@@ -119,8 +119,8 @@ def test_bvh_axes_are_z_up(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("name", CMU_FILES)
-def test_cmu_clip_reads_in_metres(shared_dir: Path, name: str) -> None:
-    clip = read_bvh(shared_dir / "mocap" / "cmu" / name)
+def test_cmu_clip_reads_in_metres(cmu_dir: Path, name: str) -> None:
+    clip = read_bvh(cmu_dir / name)
     mapping = mapping_for(clip.skeleton)
     kp = keypoints(clip, mapping)
     assert kp.shape == (clip.n_frames, len(KEYPOINTS), 3)
@@ -136,8 +136,9 @@ def test_cmu_clip_reads_in_metres(shared_dir: Path, name: str) -> None:
     # z is up: the head is above the hips, the ankles near the floor
     assert np.median(kp[:, k["head"], 2] - kp[:, k["hips"], 2]) > 0.3
     assert -0.05 < np.percentile(kp[:, k["l_foot"], 2], 5) < 0.2
-    # all five clips are walks: the root travels horizontally, not vertically
-    travel = clip.root_pos[-1] - clip.root_pos[0]
+    # all five clips are walks: the root travels horizontally, not vertically (from frame 1:
+    # frame 0 of 007_04 is a T-pose at the origin, 2 m from where the walk starts)
+    travel = clip.root_pos[-1] - clip.root_pos[1]
     assert np.hypot(travel[0], travel[1]) > 1.0 and abs(travel[2]) < 0.15
     expected_fps = 60.0 if name.startswith("00") else 120.0
     assert clip.fps == pytest.approx(expected_fps, rel=1e-3)

@@ -184,19 +184,20 @@ def test_a_subset_of_keypoints_is_enough() -> None:
 
 # --- real and hand-made clips ---
 
-CMU_CLIPS = [  # (file, first frame, frames): frame 0 of 02_01 and 007_04 is a T-pose, kept in
+CMU_CLIPS = [  # (file in tests/data/cmu, first frame, frames): frame 0 of 02_01 and 007_04 is a
+    # T-pose, kept in; the spans are those of the full clips (131_01 from 640, 006_02 from 200)
     ("02_01.bvh", 0, 100),  # CMU MotionBuilder names, ASF units
-    ("131_01.bvh", 640, 100),  # 3dsMax names; start-walk-stop, arms moving most here
+    ("131_01.bvh", 40, 100),  # 3dsMax names; start-walk-stop, arms moving most here
     ("007_04.bvh", 0, 100),  # Character Creator rig, centimetres
-    ("006_02.bvh", 200, 100),  # Character Creator rig, dribbling a ball
+    ("006_02.bvh", 0, 100),  # Character Creator rig, dribbling a ball
 ]
 
 
 @pytest.mark.parametrize(("name", "start", "frames"), CMU_CLIPS)
-def test_real_cmu_clip_meets_the_error_bounds(shared_dir: Path, name: str, start: int,
+def test_real_cmu_clip_meets_the_error_bounds(cmu_dir: Path, name: str, start: int,
                                               frames: int) -> None:
     mocap = pytest.importorskip("hrc_sim.mocap", reason="hrc_sim.mocap (BVH reader) is absent")
-    clip = mocap.read_bvh(shared_dir / "mocap" / "cmu" / name).slice(start, start + frames)
+    clip = mocap.read_bvh(cmu_dir / name).slice(start, start + frames)
     result = retarget_clip(clip)
     assert result.qpos.shape[0] == frames and result.fps == pytest.approx(clip.fps)
     assert result.mean_err <= 0.03 and result.max_err <= 0.08, f"{name}: {result.summary()}"

@@ -1,8 +1,8 @@
 """Tests of our YuMi MJCF: it compiles, matches the Orebro URDF, tracks, grasps and stays stable.
 
-The URDF checks read ``../shared/reference/yumi/orebro_yumi_description/yumi.urdf`` through the
-``shared_dir`` fixture (skipped when ../shared is absent) and compute its forward kinematics with
-numpy, independently of MuJoCo.
+The URDF checks read the Orebro URDF shipped in ``tests/data/yumi/yumi.urdf`` (the
+``yumi_urdf`` fixture; a copy of ``../shared/reference/yumi/orebro_yumi_description/yumi.urdf``)
+and compute its forward kinematics with numpy, independently of MuJoCo.
 """
 
 from __future__ import annotations
@@ -31,9 +31,6 @@ from assets.yumi import (
     VELOCITY_LIMITS,
     YUMI_XML,
 )
-
-URDF_REL = Path("reference/yumi/orebro_yumi_description/yumi.urdf")
-
 
 # --------------------------------------------------------------------------------------------
 # URDF parsing and numpy forward kinematics
@@ -124,11 +121,8 @@ def model() -> mujoco.MjModel:
 
 
 @pytest.fixture(scope="module")
-def urdf(shared_dir: Path) -> dict[str, UrdfJoint]:
-    path = shared_dir / URDF_REL
-    if not path.is_file():
-        pytest.skip(f"{path} is absent")
-    return parse_urdf(path)
+def urdf(yumi_urdf: Path) -> dict[str, UrdfJoint]:
+    return parse_urdf(yumi_urdf)
 
 
 def _moving_urdf_joints(urdf: dict[str, UrdfJoint]) -> list[UrdfJoint]:
