@@ -415,8 +415,8 @@ def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
         "is the median horizontal speed of the lowest point over contact frames. Real feet "
         "roll (heel to toe) and carry suit jitter, so real sliding is not zero. With one floor "
         "per clip (1st percentile) instead: real " + clip_floor_range(real) + " cm/s.",
-        "- **Steps**: a landing ends a stretch of 0.1 s or more with the ankle faster than "
-        "0.3 m/s; a step is two landings of opposite feet 0.25-1.2 s apart; step length = the "
+        "- **Steps**: a landing ends a stretch of 0.15 s or more with the toe joint faster "
+        "than 0.3 m/s; a step is two landings of opposite feet 0.25-1.2 s apart; step length = the "
         "pelvis path over it. Walk ratio = step length / cadence, nearly constant over speed.",
         "- **Reaches**: hand-speed stretches peaking above 0.4 m/s with the pelvis below "
         "0.25 m/s, extended to rest, 0.3-2.5 s long and nearly straight; held to the "

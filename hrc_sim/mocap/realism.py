@@ -19,8 +19,8 @@ Definitions (thresholds are module constants, named in the benchmark's section):
   at least :data:`BOUT_MIN_S` (1 s). Gait, sliding, joint-derivative and trunk measures use the
   frames of walking bouts only, so the standing time of a packaging session does not dilute
   them and the real walks are compared with synthetic walking.
-- **Steps**: a foot lands at the end of a stretch of at least :data:`SWING_MIN_S` (0.1 s) where
-  its ankle moves horizontally faster than :data:`SWING_V` (0.3 m/s); a step is two consecutive
+- **Steps**: a foot lands at the end of a stretch of at least :data:`SWING_MIN_S` (0.15 s) where
+  its toe joint moves horizontally faster than :data:`SWING_V` (0.3 m/s); a step is two consecutive
   landings of opposite feet :data:`STEP_S` (0.25-1.2 s) apart with the pelvis walking faster than
   0.5 m/s between them. Per step: cadence = 60 / step time (steps/min), step length = the pelvis
   path length over the step (on a straight steady walk the fore-aft ankle distance at landing;
@@ -73,7 +73,7 @@ MOVING_V = 0.2
 WALK_V = 0.5
 BOUT_MIN_S = 1.0
 SWING_V = 0.3
-SWING_MIN_S = 0.1
+SWING_MIN_S = 0.15
 STEP_S = (0.25, 1.2)
 CONTACT_M = 0.02
 FLOOR_PERCENTILE = 1.0
@@ -197,10 +197,11 @@ def walking_mask(m: Motion) -> np.ndarray:
 def landings(m: Motion, v_swing: float = SWING_V, min_s: float = SWING_MIN_S
              ) -> list[tuple[int, int]]:
     """(frame, foot) of every foot landing, in time order: the end of a stretch of at least
-    ``min_s`` where the ankle moves horizontally faster than ``v_swing`` (foot 0 left, 1 right).
-    """
+    ``min_s`` where the toe joint moves horizontally faster than ``v_swing`` (foot 0 left, 1
+    right). The toe joint, not the ankle: a rolling foot's ankle moves on the ground (heel
+    strike, heel-off), its toe joint hardly does."""
     out = []
-    for foot, name in enumerate(("l_foot", "r_foot")):
+    for foot, name in enumerate(("l_toe", "r_toe")):
         v = np.linalg.norm(derivative(m.joint(name)[:, :2], m.fps), axis=1)
         moving = np.concatenate([[False], v > v_swing, [False]])
         edges = np.flatnonzero(np.diff(moving.astype(np.int8)))
