@@ -385,6 +385,12 @@ def _fmt(x: float) -> str:
     return f"{x:.0f}" if abs(x) >= 100 else f"{x:.2f}" if abs(x) < 10 else f"{x:.1f}"
 
 
+def reach_count(syn: list[dict]) -> str:
+    """How many reaches the synthetic sessions gave, for the section."""
+    n = sum(len(s["measures"]["reaches"]) for s in syn)
+    return f"{n} reaches in {len(syn)} sessions"
+
+
 def clip_floor_range(real: list[dict]) -> str:
     """Real foot sliding with a floor fixed over each clip, min-max (cm/s), for the section."""
     v = [100 * c["measures"]["foot_sliding_walking_clip_floor"]["median"] for c in real]
@@ -392,15 +398,15 @@ def clip_floor_range(real: list[dict]) -> str:
     return f"{min(v):.1f}-{max(v):.1f}" if v else "n/a"
 
 
-def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
+def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, syn: list[dict],
              real: list[dict], seconds: float) -> str:
     inside = sum(1 for r in rows if r["inside"])
     lines = [
         "## Motion realism: synthetic sessions against real mocap (`benchmarks/realism.py`)",
         "",
-        f"`python benchmarks/realism.py --sessions {n_syn}"
+        f"`python benchmarks/realism.py --sessions {len(syn)}"
         + (f" --run {args.run}" if args.run else "") + "`"
-        + f" ({seconds:.0f} s on one core). Synthetic: the first {n_syn} sessions of the "
+        + f" ({seconds:.0f} s on one core). Synthetic: the first {len(syn)} sessions of the "
         "default data set (seed 0, generator defaults, all eight partners). Real: "
         + ", ".join(f"`{c['name']}`" for c in real)
         + " (CMU; gait measures from all of them, arm measures from the plain walks only, "
@@ -418,10 +424,12 @@ def markdown(rows: list[dict], fd: dict, args: argparse.Namespace, n_syn: int,
         "- **Steps**: a landing ends a stretch of 0.15 s or more with the toe joint faster "
         "than 0.3 m/s; a step is two landings of opposite feet 0.25-1.2 s apart; step length = the "
         "pelvis path over it. Walk ratio = step length / cadence, nearly constant over speed.",
-        "- **Reaches**: hand-speed stretches peaking above 0.4 m/s with the pelvis below "
-        "0.25 m/s, extended to rest, 0.3-2.5 s long and nearly straight; held to the "
-        "motor-control literature (no real packaging clip): bell-shaped, peak about 1.8x the "
-        "mean (minimum jerk: 1.875). The band edges are our reading.",
+        "- **Reaches**: hand-speed stretches above 0.15 m/s, split where the speed dips below "
+        "half the smaller neighbouring peak, peaking above 0.4 m/s with the pelvis below "
+        "0.25 m/s, extended to rest (both ends below a fifth of the peak), 0.3-2.5 s long and "
+        "nearly straight; held to the motor-control literature (no real packaging clip): "
+        "bell-shaped, peak about 1.8x the mean (minimum jerk: 1.875). The band edges are our "
+        "reading. Synthetic: " + reach_count(syn) + ".",
         "",
         "| measure | unit | real range | from | synthetic (p10-p90 over sessions) | inside |",
         "| --- | --- | --- | --- | --- | --- |",
@@ -638,7 +646,7 @@ def main() -> int:
                                             "walking_s": s["measures"]["walking_s"]}
                                 for s in syn}}
     write_json_atomic(args.out, doc)
-    md = markdown(rows, fd, args, len(syn), real, seconds)
+    md = markdown(rows, fd, args, syn, real, seconds)
     print(md)
     if not args.no_results_md:
         write_section("realism", md)

@@ -124,6 +124,17 @@ def test_minimum_jerk_reach_has_peak_over_mean_1875() -> None:
     assert r["time_to_peak"] == pytest.approx(0.5, abs=0.02)
     assert r["bell_r2"] > 0.99
     assert r["duration_s"] == pytest.approx(0.8, abs=0.03)
+    # two reaches in a row: apart, each is a reach; overlapping (the second starts 0.2 s before
+    # the first ends, sideways), the pieces cut at the dip do not start or end at rest
+    for start, expected in ((2.0, 2), (1.6, 0)):
+        both = still(3.2)
+        u1 = (np.arange(len(both)) / FPS - 1.0) / 0.8
+        u2 = (np.arange(len(both)) / FPS - start) / 0.8
+        both[:, K["r_hand"], 0] += 0.5 * min_jerk(u1)
+        both[:, K["r_hand"], 1] += 0.4 * min_jerk(u2)
+        found = R.reaches(R.prepare(both, FPS))
+        assert len(found) == expected
+        assert all(r["peak_over_mean"] == pytest.approx(1.875, rel=0.015) for r in found)
     # a constant-speed (boxcar) reach is no bell: peak/mean 1, poor fit to minimum jerk
     box = still(3.0)
     box[:, K["l_hand"], 0] += 0.5 * np.clip(u, 0.0, 1.0)

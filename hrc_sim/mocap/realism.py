@@ -38,9 +38,12 @@ Definitions (thresholds are module constants, named in the benchmark's section):
 - **Joint speed, acceleration, jerk**: magnitudes of the first three derivatives of each
   keypoint, percentiles over walking frames and the joints of one body part
   (:data:`BODY_PARTS`).
-- **Reaches**: a hand-speed stretch above :data:`REACH_START_V` (0.15 m/s) that peaks above
-  :data:`REACH_PEAK_V` (0.4 m/s), extended on both sides to where the speed stops falling (the
-  movement's rest-to-rest extent), lasting :data:`REACH_S` (0.3-2.5 s), with the pelvis nearly
+- **Reaches**: a hand-speed stretch above :data:`REACH_START_V` (0.15 m/s), split where the
+  speed dips below :data:`REACH_SPLIT` (half) of the smaller peak on either side (two movements
+  in a row), that peaks above :data:`REACH_PEAK_V` (0.4 m/s), extended on both sides to where the
+  speed stops falling (the movement's rest-to-rest extent; where that is above
+  :data:`REACH_REST`, a fifth, of the peak at either end, the piece is part of a longer
+  movement and no reach), lasting :data:`REACH_S` (0.3-2.5 s), with the pelvis nearly
   still (median speed below :data:`REACH_PELVIS_V`, 0.25 m/s) and a nearly straight path
   (net displacement / path length above :data:`REACH_STRAIGHT`, 0.7). Measures: peak over mean
   speed (1.875 for a minimum-jerk movement), time to peak as a fraction of the duration, and the
@@ -83,6 +86,8 @@ REACH_PEAK_V = 0.4
 REACH_S = (0.3, 2.5)
 REACH_PELVIS_V = 0.25
 REACH_STRAIGHT = 0.7
+REACH_SPLIT = 0.5
+REACH_REST = 0.2
 MIN_JERK_PEAK_OVER_MEAN = 1.875
 
 BODY_PARTS: dict[str, tuple[str, ...]] = {
@@ -328,6 +333,23 @@ def _extend_to_rest(v: np.ndarray, i: int, step: int) -> int:
     return i
 
 
+def _split_at_dips(v: np.ndarray, a: int, b: int) -> list[tuple[int, int]]:
+    """[a, b) split at its deepest interior local minimum while that dips below
+    :data:`REACH_SPLIT` of the smaller of the peaks on its two sides (two movements in a row)."""
+    if b - a < 5:
+        return [(a, b)]
+    x = v[a:b]
+    inner = np.flatnonzero((x[1:-1] <= x[:-2]) & (x[1:-1] <= x[2:])) + 1
+    best, depth = None, 1.0
+    for i in inner:
+        ratio = x[i] / min(x[:i].max(), x[i + 1:].max())
+        if ratio < REACH_SPLIT and ratio < depth:
+            best, depth = int(i), ratio
+    if best is None:
+        return [(a, b)]
+    return _split_at_dips(v, a, a + best + 1) + _split_at_dips(v, a + best, b)
+
+
 def reaches(m: Motion) -> list[dict[str, float]]:
     """Point-to-point hand movements with the body nearly still (see the module docstring)."""
     out = []
@@ -338,7 +360,9 @@ def reaches(m: Motion) -> list[dict[str, float]]:
         v = np.linalg.norm(derivative(hand, m.fps), axis=1)
         above = np.concatenate([[False], v > REACH_START_V, [False]])
         edges = np.flatnonzero(np.diff(above.astype(np.int8)))
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
+        pieces = [p for a, b in zip(edges[::2], edges[1::2], strict=True)
+                  for p in _split_at_dips(v, int(a), int(b))]
+        for a, b in pieces:
             if v[a:b].max() < REACH_PEAK_V:
                 continue
             s = _extend_to_rest(v, a, -1)
@@ -346,6 +370,8 @@ def reaches(m: Motion) -> list[dict[str, float]]:
             dur = (e - s - 2) / m.fps
             if not REACH_S[0] <= dur <= REACH_S[1]:
                 continue
+            if max(v[s], v[e]) > REACH_REST * v[s:e + 1].max():
+                continue  # cut out of a longer movement, not from rest to rest
             if np.median(pv[s:e + 1]) > REACH_PELVIS_V:
                 continue
             seg = hand[s:e + 1]
