@@ -17,6 +17,7 @@ from py_trees.common import Status
 
 from hrc_sim.behavior import BT_DIM, bt_state
 from hrc_sim.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
+from hrc_sim.task import decision_frames as decision_grid
 from hrc_sim.timing import RewardModel
 
 __all__ = ["DECISION_FRAMES", "Episode", "Session", "build_episodes", "windows"]
@@ -69,10 +70,7 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
             kind: PhaseKind = phase["kind"]
             truth = _truth(phase["truth"])
             start, event = float(phase["start_s"]), float(phase["event_s"])
-            first = max(int(round(start * session.fps)), 0) + decision_frames
-            last = min(int(np.ceil(event * session.fps)), n_frames + 1)
-            frames = np.arange(first, last, decision_frames)
-            frames = frames[frames / session.fps < event]
+            frames = decision_grid(start, event, session.fps, n_frames, decision_frames)
             if kind == "box":
                 known = None
             if frames.size:

@@ -21,11 +21,9 @@ them. The method:
    to convergence; every later frame warm-starts from the previous solution and runs a few
    iterations (more while the error is still falling).
 
-Why our own mappings and not ``hrc_sim.mocap``'s (``CMU_MAPPING`` etc., made for the ST-GCN's 17
-keypoints): the retargeter also tracks ``chest`` and ``neck`` and needs the hip-joint midpoint as
-``pelvis`` (a BVH root joint sits 2 to 10 cm away from it depending on the rig); the
-MotionBuilder rig's ``Neck`` coincides with ``Spine1`` (zero offset), so its base of the neck is
-``Neck1``.
+Our keypoint mappings and ``hrc_sim.mocap``'s (the ST-GCN's 17) come from one rig table,
+:data:`hrc_sim.mocap.rigs.RIGS`; ours also track ``chest`` and ``neck`` and take the hip-joint
+midpoint as ``pelvis`` (a BVH root joint sits 2 to 10 cm from it, depending on the rig).
 
 Known limits: keypoints carry no orientation, so the hands' roll and the wrists, fingers and toes
 follow the posture target; the rigid pelvis and torso of the humanoid cannot bend where a source
@@ -51,86 +49,29 @@ import mujoco
 import numpy as np
 
 from hrc_sim.atomic import atomic_path
-from hrc_sim.cli import USER_ERRORS, report
+from hrc_sim.cli import run_cli
 from hrc_sim.humanoid import (
     KEYPOINTS,
     BodyShape,
     humanoid_model,
     keypoint_sites,
 )
+from hrc_sim.mocap.rigs import RIGS, retarget_keypoints
 
 
 class RetargetError(ValueError):
     """Bad input to the retargeter (shapes, NaN, unknown names, missing files)."""
 
 
-# --- Source skeleton -> canonical keypoint mappings (data) ---------------------------------------
-# Keys are canonical keypoints; values a source joint name, or a tuple whose mean is used. Joints
-# are joint centres (BVH joint origins). Keypoints a mapping leaves out are simply not tracked.
-
-ROKOKO21_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("l_thigh", "r_thigh"),
-    "spine": "spine",
-    "chest": "chest",
-    "neck": "neck",
-    "head": "head",
-    "l_shoulder": "l_upper_arm", "l_elbow": "l_forearm", "l_wrist": "l_hand",
-    "r_shoulder": "r_upper_arm", "r_elbow": "r_forearm", "r_wrist": "r_hand",
-    "l_hip": "l_thigh", "l_knee": "l_shin", "l_ankle": "l_foot", "l_toe": "l_toe",
-    "r_hip": "r_thigh", "r_knee": "r_shin", "r_ankle": "r_foot", "r_toe": "r_toe",
-}
-"""``hrc_sim.mocap.ROKOKO21`` (our synthetic suit)."""
-
-CMU_MOTIONBUILDER_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("LeftUpLeg", "RightUpLeg"),
-    "spine": "Spine",
-    "chest": "Spine1",
-    "neck": "Neck1",  # "Neck" sits at Spine1 (zero offset); Neck1 is the base of the neck
-    "head": "Head",
-    "l_shoulder": "LeftArm", "l_elbow": "LeftForeArm", "l_wrist": "LeftHand",
-    "r_shoulder": "RightArm", "r_elbow": "RightForeArm", "r_wrist": "RightHand",
-    "l_hip": "LeftUpLeg", "l_knee": "LeftLeg", "l_ankle": "LeftFoot", "l_toe": "LeftToeBase",
-    "r_hip": "RightUpLeg", "r_knee": "RightLeg", "r_ankle": "RightFoot", "r_toe": "RightToeBase",
-}
-"""CMU 31-joint skeleton, cgspeed's MotionBuilder-friendly names (``02_01.bvh``)."""
-
-CMU_3DSMAX_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("LeftHip", "RightHip"),
-    "spine": "Chest",
-    "chest": "Chest2",
-    "neck": "Neck",  # as Neck1 above; "lowerneck" sits at Chest2
-    "head": "Head",
-    "l_shoulder": "LeftShoulder", "l_elbow": "LeftElbow", "l_wrist": "LeftWrist",
-    "r_shoulder": "RightShoulder", "r_elbow": "RightElbow", "r_wrist": "RightWrist",
-    "l_hip": "LeftHip", "l_knee": "LeftKnee", "l_ankle": "LeftAnkle", "l_toe": "LeftToe",
-    "r_hip": "RightHip", "r_knee": "RightKnee", "r_ankle": "RightAnkle", "r_toe": "RightToe",
-}
-"""The same CMU skeleton with cgspeed's 3dsMax-friendly names (``131_01.bvh``)."""
-
-CC_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("CC_Base_L_Thigh", "CC_Base_R_Thigh"),
-    "spine": "CC_Base_Spine01",
-    "chest": "CC_Base_Spine02",
-    "neck": "CC_Base_NeckTwist01",
-    "head": "CC_Base_Head",
-    "l_shoulder": "CC_Base_L_Upperarm", "l_elbow": "CC_Base_L_Forearm",
-    "l_wrist": "CC_Base_L_Hand",
-    "r_shoulder": "CC_Base_R_Upperarm", "r_elbow": "CC_Base_R_Forearm",
-    "r_wrist": "CC_Base_R_Hand",
-    "l_hip": "CC_Base_L_Thigh", "l_knee": "CC_Base_L_Calf", "l_ankle": "CC_Base_L_Foot",
-    "l_toe": "CC_Base_L_ToeBase",
-    "r_hip": "CC_Base_R_Thigh", "r_knee": "CC_Base_R_Calf", "r_ankle": "CC_Base_R_Foot",
-    "r_toe": "CC_Base_R_ToeBase",
-}
-"""iClone Character Creator rig (``CC_Base_*``, the 006/007 CMU re-exports)."""
-
+# Keys are canonical keypoints; values a source joint (centre), or a tuple whose mean is used.
 SOURCE_MAPPINGS: dict[str, dict[str, str | tuple[str, ...]]] = {
-    "rokoko21": ROKOKO21_KEYPOINTS,
-    "cmu_motionbuilder": CMU_MOTIONBUILDER_KEYPOINTS,
-    "cmu_3dsmax": CMU_3DSMAX_KEYPOINTS,
-    "character_creator": CC_KEYPOINTS,
-}
-"""Every known skeleton; :func:`detect_mapping` picks the one whose joints a clip has."""
+    rig.key: retarget_keypoints(rig) for rig in RIGS}
+"""Every known skeleton (:data:`hrc_sim.mocap.rigs.RIGS`); :func:`detect_mapping` picks the one
+whose joints a clip has."""
+ROKOKO21_KEYPOINTS, CMU_MOTIONBUILDER_KEYPOINTS, CMU_3DSMAX_KEYPOINTS, CC_KEYPOINTS = (
+    SOURCE_MAPPINGS.values())
+"""Our suit (``hrc_sim.mocap.ROKOKO21``), the CMU skeleton under cgspeed's MotionBuilder- and
+3dsMax-friendly names, and the iClone Character Creator rig."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -398,75 +339,99 @@ def retarget(
     else:
         raise RetargetError(f"scale must be positive, got {scale}")
     model = humanoid_model(shape)
-    sites = keypoint_sites()
-    site_ids = np.array([model.site(sites[n]).id for n in names])
+    solver = _ClipSolver(model, names, kp[0], fps, config)
+    n_frames = kp.shape[0]
+    qpos = np.empty((n_frames, model.nq))
+    errors = np.empty((n_frames, len(names)))
+    for t in range(n_frames):
+        qpos[t], errors[t] = solver.frame(t, kp[t])
+    return RetargetResult(qpos=qpos, errors=errors, fps=float(fps), names=names,
+                          targets=kp, shape=shape)
 
-    tasks = [mink.FrameTask(sites[n], "site", position_cost=1.0, orientation_cost=0.0)
-             for n in names]
-    posture = mink.PostureTask(model, cost=config.posture_cost)
-    relaxed = _posture(model)
-    posture.set_target(relaxed)
-    limits = [mink.ConfigurationLimit(model)]
-    all_tasks = [*tasks, posture]
-    start = _initial_root(model, relaxed, dict(zip(names, kp[0], strict=True)))
-    configuration = mink.Configuration(model, start)
-    dt = 1.0 / fps
 
-    def solve(target: np.ndarray, min_it: int, max_it: int) -> float:
+class _ClipSolver:
+    """The IK of one clip, frame after frame: mink tasks on the keypoint sites, the posture
+    task, the joint limits, and the limb rescues of :data:`TWIST_SEEDS`."""
+
+    def __init__(self, model: mujoco.MjModel, names: tuple[str, ...], kp0: np.ndarray,
+                 fps: float, config: IKConfig) -> None:
+        sites = keypoint_sites()
+        self.config = config
+        self.site_ids = np.array([model.site(sites[n]).id for n in names])
+        self.tasks = [mink.FrameTask(sites[n], "site", position_cost=1.0, orientation_cost=0.0)
+                      for n in names]
+        posture = mink.PostureTask(model, cost=config.posture_cost)
+        relaxed = _posture(model)
+        posture.set_target(relaxed)
+        self.limits = [mink.ConfigurationLimit(model)]
+        self.all_tasks = [*self.tasks, posture]
+        start = _initial_root(model, relaxed, dict(zip(names, kp0, strict=True)))
+        self.configuration = mink.Configuration(model, start)
+        self.dt = 1.0 / fps
+        index = {n: i for i, n in enumerate(names)}
+        self.rescues = [(model.joint(joint).qposadr[0], [index[k] for k in kps if k in index],
+                         seeds) for joint, kps, seeds in TWIST_SEEDS.values()]
+        self.stuck = [0.0] * len(self.rescues)  # per limb: its error after a failed rescue
+
+    def solve(self, target: np.ndarray, min_it: int, max_it: int) -> float:
         """Iterate the IK on one frame; returns the summed squared keypoint error."""
+        configuration, config = self.configuration, self.config
         prev = np.inf
         for it in range(max_it):
-            vel = mink.solve_ik(configuration, all_tasks, dt, solver="daqp",
-                                damping=config.damping, limits=limits)
-            configuration.integrate_inplace(vel, dt)
-            sq = float(np.sum((configuration.data.site_xpos[site_ids] - target) ** 2))
+            vel = mink.solve_ik(configuration, self.all_tasks, self.dt, solver="daqp",
+                                damping=config.damping, limits=self.limits)
+            configuration.integrate_inplace(vel, self.dt)
+            sq = float(np.sum((configuration.data.site_xpos[self.site_ids] - target) ** 2))
             if it + 1 >= min_it and prev - sq < config.tol:
                 break
             prev = sq
         return sq
 
-    index = {n: i for i, n in enumerate(names)}
-    rescues = [(model.joint(joint).qposadr[0], [index[k] for k in kps if k in index], seeds)
-               for joint, kps, seeds in TWIST_SEEDS.values()]
-    stuck = [0.0] * len(rescues)  # per limb: its error after a rescue that did not fix it
-    n_frames = kp.shape[0]
-    qpos = np.empty((n_frames, model.nq))
-    errors = np.empty((n_frames, len(names)))
-    for t in range(n_frames):
-        for task, p in zip(tasks, kp[t], strict=True):
+    def error(self, target: np.ndarray) -> np.ndarray:
+        """Per-keypoint distance (m) of the current solution from ``target``."""
+        return np.linalg.norm(self.configuration.data.site_xpos[self.site_ids] - target, axis=1)
+
+    def frame(self, t: int, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Solve frame ``t`` from the previous solution: (qpos, per-keypoint error)."""
+        config = self.config
+        for task, p in zip(self.tasks, target, strict=True):
             task.set_target(mink.SE3.from_translation(p))
         if t == 0:
-            sq = solve(kp[t], config.first_iterations, config.first_iterations)
+            sq = self.solve(target, config.first_iterations, config.first_iterations)
         else:
-            sq = solve(kp[t], config.iterations, config.max_iterations)
-        err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
-        for i, (adr, kp_ids, seeds) in enumerate(rescues):
-            limb_err = err[kp_ids].max() if kp_ids else 0.0
-            if limb_err <= config.rescue_err:
-                stuck[i] = 0.0
-                continue
-            if limb_err <= stuck[i] + config.rescue_margin:
-                continue  # the last rescue of this limb found nothing better; the pose is hard
-            best_q, best_sq = configuration.q.copy(), sq
-            for seed in seeds:
-                q_try = best_q.copy()
-                q_try[adr] = seed
-                configuration.update(q_try)
-                n_it = config.first_iterations if t == 0 else config.rescue_iterations
-                sq_try = solve(kp[t], n_it, n_it)
-                if sq_try < best_sq:
-                    best_q, best_sq = configuration.q.copy(), sq_try
-            configuration.update(best_q)
-            sq = best_sq
-            err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
-            limb_err = err[kp_ids].max()
-            stuck[i] = limb_err if limb_err > config.rescue_err else 0.0
-        q = configuration.q
+            sq = self.solve(target, config.iterations, config.max_iterations)
+        err = self.error(target)
+        for i in range(len(self.rescues)):
+            sq, err = self._rescue(i, t, target, sq, err)
+        q = self.configuration.q
         q[3:7] /= np.linalg.norm(q[3:7])
-        qpos[t] = q
-        errors[t] = err
-    return RetargetResult(qpos=qpos, errors=errors, fps=float(fps), names=names,
-                          targets=kp, shape=shape)
+        return q, err
+
+    def _rescue(self, i: int, t: int, target: np.ndarray, sq: float,
+                err: np.ndarray) -> tuple[float, np.ndarray]:
+        """Retry limb ``i`` from its twist seeds when its error is large; keep the best."""
+        config, configuration = self.config, self.configuration
+        adr, kp_ids, seeds = self.rescues[i]
+        limb_err = err[kp_ids].max() if kp_ids else 0.0
+        if limb_err <= config.rescue_err:
+            self.stuck[i] = 0.0
+            return sq, err
+        if limb_err <= self.stuck[i] + config.rescue_margin:
+            return sq, err  # the last rescue of this limb found nothing better; the pose is hard
+        best_q, best_sq = configuration.q.copy(), sq
+        for seed in seeds:
+            q_try = best_q.copy()
+            q_try[adr] = seed
+            configuration.update(q_try)
+            n_it = config.first_iterations if t == 0 else config.rescue_iterations
+            sq_try = self.solve(target, n_it, n_it)
+            if sq_try < best_sq:
+                best_q, best_sq = configuration.q.copy(), sq_try
+        configuration.update(best_q)
+        err = self.error(target)
+        limb_err = err[kp_ids].max()
+        self.stuck[i] = limb_err if limb_err > config.rescue_err else 0.0
+        return best_sq, err
 
 
 def retarget_clip(
@@ -504,26 +469,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stop", type=int, default=None, help="frame to stop before")
     args = parser.parse_args(argv)
 
+    # RetargetError and the BVH reader's errors are ValueErrors: one line, exit 2
+    return run_cli(lambda: _retarget_file(args), code=2)
+
+
+def _retarget_file(args: argparse.Namespace) -> int:
     from hrc_sim.mocap import read_bvh  # the project's BVH reader (hrc_sim.mocap)
 
-    try:
-        if not args.clip.is_file():
-            raise RetargetError(f"{args.clip}: no such file")
-        if not args.out.parent.is_dir():
-            raise RetargetError(f"{args.out}: folder {args.out.parent} does not exist")
-        clip = read_bvh(args.clip, scale=args.unit_scale)
-        joint_names = list(clip.skeleton.names)
-        kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
-                                          detect_mapping(joint_names))
-        kp = kp[args.start:args.stop]
-        if len(kp) == 0:
-            raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
-                                f"frame of its {clip.n_frames}")
-        result = retarget(kp, names, clip.fps, scale=args.scale)
-        result.save(args.out)
-    except USER_ERRORS as e:  # RetargetError and the BVH reader's errors are ValueErrors
-        report(e)
-        return 2
+    if not args.clip.is_file():
+        raise RetargetError(f"{args.clip}: no such file")
+    if not args.out.parent.is_dir():
+        raise RetargetError(f"{args.out}: folder {args.out.parent} does not exist")
+    clip = read_bvh(args.clip, scale=args.unit_scale)
+    joint_names = list(clip.skeleton.names)
+    kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
+                                      detect_mapping(joint_names))
+    kp = kp[args.start:args.stop]
+    if len(kp) == 0:
+        raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
+                            f"frame of its {clip.n_frames}")
+    result = retarget(kp, names, clip.fps, scale=args.scale)
+    result.save(args.out)
     print(result.summary())
     return 0
 

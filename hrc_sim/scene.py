@@ -87,8 +87,25 @@ class SceneOptions:
 
 
 def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
-    """The packaging cell as an (uncompiled) MjSpec."""
+    """The packaging cell as an (uncompiled) MjSpec (bodies added in a fixed order: their ids
+    follow it)."""
     lay = options.layout
+    spec = _base_spec(options)
+    world = spec.worldbody
+    top = lay.table_top
+    _table(world, "work_table", lay.table_center, lay.table_half_size, top, lay.table_thickness)
+    if options.with_robot:
+        spec.body("yumi_body").pos = [0.0, 0.0, top + lay.yumi_body_height]
+    _add_bins(world, lay)
+    _add_positions_and_scanner(world, lay, top)
+    _add_storage(world, lay)
+    _add_side_table(world, lay)
+    _add_cameras_and_human(spec, options, top)
+    return spec
+
+
+def _base_spec(options: SceneOptions) -> mujoco.MjSpec:
+    """The robot's spec (or an empty one) with the cell's options, visuals, lights and floor."""
     # The robot's own spec is the base: its defaults, options, actuators and ``home`` keyframe
     # stay as written (attaching it instead would rename or drop them); props are added after it.
     spec = mujoco.MjSpec.from_file(str(YUMI_XML)) if options.with_robot else mujoco.MjSpec()
@@ -117,11 +134,11 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[6, 6, 0.05],
                    material="floor", **_PROP)
 
-    top = lay.table_top
-    _table(world, "work_table", lay.table_center, lay.table_half_size, top, lay.table_thickness)
-    if options.with_robot:
-        spec.body("yumi_body").pos = [0.0, 0.0, top + lay.yumi_body_height]
+    return spec
 
+
+def _add_bins(world: mujoco.MjsBody, lay: Layout) -> None:
+    """Both item bins with their items (free bodies on a grid)."""
     for k in (1, 2):
         cx, cy, cz = lay.bin_center(k)
         hb = lay.bin_half_size
@@ -136,6 +153,9 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
             _box(body, f"item{k}_{i}_geom", item.half_size, (0, 0, 0), item.rgba, mass=item.mass,
                  friction=[1.0, 0.02, 0.002], condim=4, **_PROP)
 
+
+def _add_positions_and_scanner(world: mujoco.MjsBody, lay: Layout, top: float) -> None:
+    """The box positions L and R (sites) and the barcode scanner."""
     for p in ("L", "R"):
         x, y, z = lay.box_position(p)
         world.add_site(name=f"pos_{p}", pos=[x, y, z + 0.0005], size=[0.06, 0.06, 0.0005],
@@ -147,6 +167,9 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     scanner.add_site(name="scanner", pos=[0, 0, sz + 0.01], size=[0.01, 0.01, 0.01],
                      rgba=[1, 0, 0, 1])
 
+
+def _add_storage(world: mujoco.MjsBody, lay: Layout) -> None:
+    """The storage table with one box of each type (free bodies, barcode sites)."""
     _table(world, "storage_table", _mid(lay.box_storage), (0.25, 0.5), lay.storage_height)
     for k in (1, 2):
         bt = lay.box_types[k - 1]
@@ -158,6 +181,9 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
                       size=[0.001, 0.03, 0.015], type=mujoco.mjtGeom.mjGEOM_BOX,
                       rgba=[0.05, 0.05, 0.05, 1])
 
+
+def _add_side_table(world: mujoco.MjsBody, lay: Layout) -> None:
+    """The side table with the bubble-sheet stack, its top sheet and the tape roll."""
     side = _mid((lay.bubble_stack, lay.tape_roll))
     half_y = abs(lay.bubble_stack[1] - lay.tape_roll[1]) / 2 + 0.3
     _table(world, "side_table", side, (0.3, half_y), lay.side_table_height)
@@ -173,6 +199,10 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     tape.add_geom(name="tape_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.05, 0.025],
                   rgba=[0.85, 0.7, 0.35, 1.0], mass=0.15, **_PROP)
 
+
+def _add_cameras_and_human(spec: mujoco.MjSpec, options: SceneOptions, top: float) -> None:
+    """The cameras and the frame the humanoid is attached to (``options.attach_humanoid``)."""
+    lay, world = options.layout, spec.worldbody
     world.add_camera(name="overview", pos=[2.7, -2.2, 2.2],
                      xyaxes=_look_at((2.7, -2.2, 2.2), (1.0, 0.0, 0.7)), fovy=55)
     world.add_camera(name="robot", pos=[-0.55, 0.0, top + 1.05],
@@ -181,7 +211,6 @@ def build_spec(options: SceneOptions = SceneOptions()) -> mujoco.MjSpec:
     human = world.add_frame(name="human_attach", pos=[hx, hy, 0.0])
     if options.attach_humanoid is not None:
         options.attach_humanoid(spec, human)
-    return spec
 
 
 def _look_at(pos: tuple[float, float, float], target: tuple[float, float, float]) -> list[float]:

@@ -24,6 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 PhaseKind = Literal["box", "bubble", "wrap"]
 PHASES: tuple[PhaseKind, ...] = ("box", "bubble", "wrap")
 POSITIONS: tuple[str, str] = ("L", "R")
@@ -59,6 +61,18 @@ DECISION_FRAMES = 25
 """The decision grid: the robot decides every this many suit frames (0.25 s at 100 fps) from a
 phase's start, and each decision sees the last this many frames (paper §4.1). The env's episodes,
 the closed-loop tree and the VAE's window all use this one value."""
+
+
+def decision_frames(start_s: float, event_s: float, fps: float, n_frames: int | None = None,
+                    every: int = DECISION_FRAMES) -> np.ndarray:
+    """Suit frames of a phase's decisions: every ``every`` frames from its start (the first one
+    a full window in), each strictly before the event (and within a clip of ``n_frames``)."""
+    first = max(int(round(start_s * fps)), 0) + every
+    last = int(np.ceil(event_s * fps))
+    if n_frames is not None:
+        last = min(last, n_frames + 1)
+    frames = np.arange(first, last, every)
+    return frames[frames / fps < event_s]
 
 
 @dataclass(frozen=True)

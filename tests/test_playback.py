@@ -185,7 +185,7 @@ def test_tape_is_picked_up_with_the_hand(session, monkeypatch, capsys):
 
     # the CLI replays the same slice from the cache and prints the event beside the annotation
     monkeypatch.setenv("HRC_SIM_CACHE", str(cache))
-    monkeypatch.setattr(pb, "retarget", _no_retarget)
+    monkeypatch.setattr("hrc_sim.playback.motion.retarget", _no_retarget)
     assert pb.main([str(bvh), "--start", str(start), "--seconds", f"{stop - start}"]) == 0
     out = capsys.readouterr().out
     assert "tape_picked" in out and f"annotated {wrap['event_s']:.3f} s" in out
@@ -200,7 +200,7 @@ def test_retarget_cache_is_keyed_by_content(session, tmp_path, monkeypatch):
     player = ScenePlayer(bvh, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
     files = list((tmp_path / "retarget").glob("*.npz"))
     assert len(files) == 1 and not list((tmp_path / "retarget").glob("*.tmp*"))
-    monkeypatch.setattr(pb, "retarget", _no_retarget)
+    monkeypatch.setattr("hrc_sim.playback.motion.retarget", _no_retarget)
     again = ScenePlayer(bvh, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
     np.testing.assert_array_equal(again.human.result.qpos, player.human.result.qpos)
     # the same content under another name hits the same cache entry

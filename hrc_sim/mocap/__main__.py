@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from hrc_sim.cli import USER_ERRORS, report
+from hrc_sim.cli import run_cli
 from hrc_sim.mocap.bvh import read_bvh
 from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
 
@@ -46,35 +46,36 @@ def main(argv: list[str] | None = None) -> int:
     info = sub.add_parser("info", help="describe a BVH file")
     info.add_argument("bvh", type=Path)
     args = parser.parse_args(argv)
-    try:
-        if args.cmd == "generate":
-            if args.sessions < 1:
-                parser.error("--sessions must be at least 1")
-            t0 = time.perf_counter()
-            paths = generate_sessions(args.sessions, args.seed, args.out, _config(args),
-                                      args.workers)
-            print(f"wrote {len(paths)} sessions to {args.out} in "
-                  f"{time.perf_counter() - t0:.1f} s")
-        elif args.cmd == "default":
-            from hrc_sim.mocap.dataset import default_dataset
-            print(default_dataset(args.sessions, args.seed))
-        else:
-            clip = read_bvh(args.bvh)
-            print(f"{args.bvh}: {clip.n_frames} frames at {clip.fps:g} fps "
-                  f"({clip.duration_s:.2f} s), {clip.skeleton.n_joints} joints, "
-                  f"{clip.meta['unit_scale']:g} m per unit")
-            js = args.bvh.with_suffix(".json")
-            if js.is_file():
-                from hrc_sim.mocap.dataset import load_session
-                _, ann = load_session(args.bvh)
-                print(f"partner {ann['partner']}, {len(ann['phases'])} phases:")
-                for ph in ann["phases"]:
-                    t = ph["truth"]
-                    print(f"  {ph['kind']:6s} {ph['start_s']:7.2f} -> {ph['event_s']:7.2f} s  "
-                          f"box {t['box_type']} at {t['position']}, next {t['next']}")
-    except USER_ERRORS as e:  # MocapError (a ValueError) names the file and line; OSError too
-        report(e)
-        return 2
+    if args.cmd == "generate" and args.sessions < 1:
+        parser.error("--sessions must be at least 1")
+    # MocapError (a ValueError) names the file and line; OSError too: one line, exit 2
+    return run_cli(lambda: _command(args), code=2)
+
+
+def _command(args: argparse.Namespace) -> int:
+    if args.cmd == "generate":
+        t0 = time.perf_counter()
+        paths = generate_sessions(args.sessions, args.seed, args.out, _config(args),
+                                  args.workers)
+        print(f"wrote {len(paths)} sessions to {args.out} in "
+              f"{time.perf_counter() - t0:.1f} s")
+    elif args.cmd == "default":
+        from hrc_sim.mocap.dataset import default_dataset
+        print(default_dataset(args.sessions, args.seed))
+    else:
+        clip = read_bvh(args.bvh)
+        print(f"{args.bvh}: {clip.n_frames} frames at {clip.fps:g} fps "
+              f"({clip.duration_s:.2f} s), {clip.skeleton.n_joints} joints, "
+              f"{clip.meta['unit_scale']:g} m per unit")
+        js = args.bvh.with_suffix(".json")
+        if js.is_file():
+            from hrc_sim.mocap.dataset import load_session
+            _, ann = load_session(args.bvh)
+            print(f"partner {ann['partner']}, {len(ann['phases'])} phases:")
+            for ph in ann["phases"]:
+                t = ph["truth"]
+                print(f"  {ph['kind']:6s} {ph['start_s']:7.2f} -> {ph['event_s']:7.2f} s  "
+                      f"box {t['box_type']} at {t['position']}, next {t['next']}")
     return 0
 
 

@@ -189,101 +189,138 @@ def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[
     Returns (clip, object poses {name: (pos (T, 3), yaw (T,))}, diagnostics) where diagnostics
     holds the wrist and ankle IK targets and how far each was out of reach.
     """
-    sk = model.skeleton
-    n_ = sk.index
-    t_n, fps = tl.n, tl.fps
-    xy, yaw, bend, squat, twist = tl["xy"], tl["yaw"], tl["bend"], tl["squat"], tl["twist"]
-    phi, amp = tl["phi"], tl["amp"]
-    c1, s1 = np.cos(np.pi * phi), np.sin(np.pi * phi)
-    h = model.leg[0] / 0.44
-    yaw_osc = 0.07 * amp * c1
-    sway = -0.02 * h * amp * s1
-    roll = -0.05 * amp * s1
-    bob = -0.008 * h * amp * np.cos(2 * np.pi * phi)
-    lean = style.lean * amp + 0.02
-    rad = np.radians(noise_deg)
-
-    def rnoise(scale: float = 1.0) -> np.ndarray:
-        return rotvec_to_matrix(smooth_noise(rng, t_n, 3, fps, rad * scale, 0.8))
-
-    fwd = np.stack([np.cos(yaw), np.sin(yaw)], -1)
-    lat = np.stack([-np.sin(yaw), np.cos(yaw)], -1)
-    ppos, _, spine_loc, chest_loc = _trunk_from_bend(model, xy + lat * sway[:, None], yaw, bend,
-                                                     squat, twist, lean)
-    ppos[:, 2] += bob
-    ppos += smooth_noise(rng, t_n, 3, fps, noise_pos, 1.0)
-    prot = (rot_z(yaw + yaw_osc) @ rot_y(BEND_SHARES[0] * bend + 0.4 * lean) @ rot_x(roll)
-            @ rnoise())
-    spine_loc = rot_y(BEND_SHARES[1] * bend + 0.35 * lean) @ rot_z(0.5 * twist - 0.5 * yaw_osc)
-    spine_loc = spine_loc @ rnoise()
-    chest_loc = rot_y(BEND_SHARES[2] * bend + 0.25 * lean) @ rot_z(0.5 * twist - 0.4 * yaw_osc)
-    chest_loc = chest_loc @ rnoise()
-    del fwd
-
-    # legs: lower the pelvis wherever a foothold is out of reach
-    feet = tl["feet"] + smooth_noise(rng, t_n, 6, fps, 0.15 * noise_pos, 1.5).reshape(t_n, 2, 3)
-    a_l, b_l = model.leg
-    reach = 0.99 * (a_l + b_l)
-    hip_off = np.stack([sk.offsets[n_("l_thigh")], sk.offsets[n_("r_thigh")]])
-    hips = ppos[:, None] + np.einsum("tij,kj->tki", prot, hip_off)
-    dxy = np.linalg.norm(hips[..., :2] - feet[..., :2], axis=-1)
-    allowed = feet[..., 2] + np.sqrt(np.maximum(reach**2 - dxy**2, 0.0))
-    need = np.maximum(hips[..., 2] - allowed, 0.0).max(axis=1)
-    w = max(1, int(0.08 * fps))
-    padded = np.pad(need, w, mode="edge")
-    win = np.lib.stride_tricks.sliding_window_view(padded, 2 * w + 1).max(axis=1)
-    drop = np.maximum(gaussian_smooth(win, 0.04 * fps), need)
-    ppos[:, 2] -= drop
-    hips[..., 2] -= drop[:, None]
-
-    clav = {n_("l_shoulder"): rnoise(0.7), n_("r_shoulder"): rnoise(0.7)}
-    glob, pos = trunk(model, ppos, prot, spine_loc, chest_loc, clav)
-
-    # neck and head look at the gaze point
-    chest_g = glob[n_("chest")]
-    neck_pos = pos[n_("chest")] + chest_g @ sk.offsets[n_("neck")]
-    v = np.einsum("tji,tj->ti", chest_g, tl["gaze"] - neck_pos)
-    g_yaw = np.clip(np.arctan2(v[:, 1], v[:, 0]), -1.1, 1.1)
-    g_pitch = np.clip(np.arctan2(-v[:, 2], np.hypot(v[:, 0], v[:, 1])), -0.4, 0.9)
-    g_yaw, g_pitch = gaussian_smooth(g_yaw, 0.08 * fps), gaussian_smooth(g_pitch, 0.08 * fps)
-    local = {
-        n_("spine"): spine_loc, n_("chest"): chest_loc, **clav,
-        n_("neck"): rot_z(0.4 * g_yaw) @ rot_y(0.4 * g_pitch) @ rnoise(),
-        n_("head"): rot_z(0.6 * g_yaw) @ rot_y(0.6 * g_pitch) @ rnoise(),
-    }
-    _fk_chain(sk, ppos, glob, pos, local, [n_("neck"), n_("head")])
-
-    # objects: blend of world pose and carried pose
-    rz_yaw = rot_z(yaw)
-    obj_pos, obj_yaw = [], []
-    for o in objects:
-        c = tl[f"{o}.c"]
-        carried = ppos + np.einsum("tij,tj->ti", rz_yaw, tl[f"{o}.lpos"])
-        wy = tl[f"{o}.wyaw"]
-        obj_pos.append(tl[f"{o}.wpos"] + c[:, None] * (carried - tl[f"{o}.wpos"]))
-        obj_yaw.append(wy + c * wrap_angle(yaw + tl[f"{o}.lyaw"] - wy))
-    obj_pos_a = np.array(obj_pos) if objects else np.zeros((0, t_n, 3))
-    obj_yaw_a = np.array(obj_yaw) if objects else np.zeros((0, t_n))
-
-    # arms
-    a_a, b_a = model.arm
-    diag: dict[str, np.ndarray] = {}
-    frames = np.arange(t_n)
-    shift = np.zeros_like(obj_pos_a)
-    count = np.zeros(obj_pos_a.shape[:2])
+    a = _Assembly(tl, model, style, rng, noise_deg, noise_pos)
+    a.trunk_and_legs()
+    a.head()
+    obj_pos, obj_yaw = a.object_poses(objects)
+    shift = np.zeros_like(obj_pos)
+    count = np.zeros(obj_pos.shape[:2])
     for hand, side in zip(HANDS, (1.0, -1.0), strict=True):
-        ua = pos[n_(f"{hand}_upper_arm")]
+        a.arm(hand, side, objects, obj_pos, obj_yaw, shift, count)
+    # a held object follows its hands where a wrist had to be pulled back into reach
+    obj_pos = obj_pos + shift / np.maximum(count, 1)[..., None]
+    for k, hand in enumerate(HANDS):
+        a.leg(k, hand)
+    poses = {o: (obj_pos[i], obj_yaw[i]) for i, o in enumerate(objects)}
+    return a.clip(), poses, a.diag
+
+
+class _Assembly:
+    """The state :func:`assemble` builds up, one body part per method (called in a fixed
+    order: the noise is drawn from one generator)."""
+
+    def __init__(self, tl: Timeline, model: BodyModel, style: PartnerStyle,
+                 rng: np.random.Generator, noise_deg: float, noise_pos: float) -> None:
+        self.tl, self.model, self.style, self.rng = tl, model, style, rng
+        self.sk = model.skeleton
+        self.t_n, self.fps = tl.n, tl.fps
+        self.noise_pos = noise_pos
+        self.rad = np.radians(noise_deg)
+        self.diag: dict[str, np.ndarray] = {}
+        phi, amp = tl["phi"], tl["amp"]
+        self.amp, self.c1, self.s1 = amp, np.cos(np.pi * phi), np.sin(np.pi * phi)
+        self.yaw = tl["yaw"]
+        self.yaw_osc = 0.07 * amp * self.c1
+        self.rz_yaw = rot_z(self.yaw)
+
+    def rnoise(self, scale: float = 1.0) -> np.ndarray:
+        return rotvec_to_matrix(smooth_noise(self.rng, self.t_n, 3, self.fps, self.rad * scale,
+                                             0.8))
+
+    def trunk_and_legs(self) -> None:
+        """Pelvis, spine and chest (gait sway, bob, lean, noise), lowered wherever a foothold
+        is out of reach; the trunk's forward kinematics."""
+        tl, model, sk, n_ = self.tl, self.model, self.sk, self.sk.index
+        t_n, fps, rng, amp, s1 = self.t_n, self.fps, self.rng, self.amp, self.s1
+        xy, yaw, bend, squat, twist = tl["xy"], self.yaw, tl["bend"], tl["squat"], tl["twist"]
+        h = model.leg[0] / 0.44
+        yaw_osc = self.yaw_osc
+        sway = -0.02 * h * amp * s1
+        roll = -0.05 * amp * s1
+        bob = -0.008 * h * amp * np.cos(2 * np.pi * tl["phi"])
+        lean = self.style.lean * amp + 0.02
+        lat = np.stack([-np.sin(yaw), np.cos(yaw)], -1)
+        ppos, _, spine_loc, chest_loc = _trunk_from_bend(model, xy + lat * sway[:, None], yaw,
+                                                         bend, squat, twist, lean)
+        ppos[:, 2] += bob
+        ppos += smooth_noise(rng, t_n, 3, fps, self.noise_pos, 1.0)
+        prot = (rot_z(yaw + yaw_osc) @ rot_y(BEND_SHARES[0] * bend + 0.4 * lean) @ rot_x(roll)
+                @ self.rnoise())
+        spine_loc = rot_y(BEND_SHARES[1] * bend + 0.35 * lean) @ rot_z(0.5 * twist
+                                                                       - 0.5 * yaw_osc)
+        self.spine_loc = spine_loc @ self.rnoise()
+        chest_loc = rot_y(BEND_SHARES[2] * bend + 0.25 * lean) @ rot_z(0.5 * twist
+                                                                       - 0.4 * yaw_osc)
+        self.chest_loc = chest_loc @ self.rnoise()
+        # legs: lower the pelvis wherever a foothold is out of reach
+        feet = tl["feet"] + smooth_noise(rng, t_n, 6, fps, 0.15 * self.noise_pos,
+                                         1.5).reshape(t_n, 2, 3)
+        a_l, b_l = model.leg
+        reach = 0.99 * (a_l + b_l)
+        hip_off = np.stack([sk.offsets[n_("l_thigh")], sk.offsets[n_("r_thigh")]])
+        hips = ppos[:, None] + np.einsum("tij,kj->tki", prot, hip_off)
+        dxy = np.linalg.norm(hips[..., :2] - feet[..., :2], axis=-1)
+        allowed = feet[..., 2] + np.sqrt(np.maximum(reach**2 - dxy**2, 0.0))
+        need = np.maximum(hips[..., 2] - allowed, 0.0).max(axis=1)
+        w = max(1, int(0.08 * fps))
+        padded = np.pad(need, w, mode="edge")
+        win = np.lib.stride_tricks.sliding_window_view(padded, 2 * w + 1).max(axis=1)
+        drop = np.maximum(gaussian_smooth(win, 0.04 * fps), need)
+        ppos[:, 2] -= drop
+        hips[..., 2] -= drop[:, None]
+        self.ppos, self.feet, self.hips = ppos, feet, hips
+        self.clav = {n_("l_shoulder"): self.rnoise(0.7), n_("r_shoulder"): self.rnoise(0.7)}
+        self.glob, self.pos = trunk(model, ppos, prot, self.spine_loc, self.chest_loc,
+                                    self.clav)
+
+    def head(self) -> None:
+        """Neck and head look at the gaze point."""
+        sk, n_, glob, pos, fps = self.sk, self.sk.index, self.glob, self.pos, self.fps
+        chest_g = glob[n_("chest")]
+        neck_pos = pos[n_("chest")] + chest_g @ sk.offsets[n_("neck")]
+        v = np.einsum("tji,tj->ti", chest_g, self.tl["gaze"] - neck_pos)
+        g_yaw = np.clip(np.arctan2(v[:, 1], v[:, 0]), -1.1, 1.1)
+        g_pitch = np.clip(np.arctan2(-v[:, 2], np.hypot(v[:, 0], v[:, 1])), -0.4, 0.9)
+        g_yaw, g_pitch = gaussian_smooth(g_yaw, 0.08 * fps), gaussian_smooth(g_pitch, 0.08 * fps)
+        local = {
+            n_("spine"): self.spine_loc, n_("chest"): self.chest_loc, **self.clav,
+            n_("neck"): rot_z(0.4 * g_yaw) @ rot_y(0.4 * g_pitch) @ self.rnoise(),
+            n_("head"): rot_z(0.6 * g_yaw) @ rot_y(0.6 * g_pitch) @ self.rnoise(),
+        }
+        _fk_chain(sk, self.ppos, glob, pos, local, [n_("neck"), n_("head")])
+
+    def object_poses(self, objects: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """Each object's pose: a blend of its world pose and its pose carried by the pelvis."""
+        tl, yaw = self.tl, self.yaw
+        obj_pos, obj_yaw = [], []
+        for o in objects:
+            c = tl[f"{o}.c"]
+            carried = self.ppos + np.einsum("tij,tj->ti", self.rz_yaw, tl[f"{o}.lpos"])
+            wy = tl[f"{o}.wyaw"]
+            obj_pos.append(tl[f"{o}.wpos"] + c[:, None] * (carried - tl[f"{o}.wpos"]))
+            obj_yaw.append(wy + c * wrap_angle(yaw + tl[f"{o}.lyaw"] - wy))
+        return (np.array(obj_pos) if objects else np.zeros((0, self.t_n, 3)),
+                np.array(obj_yaw) if objects else np.zeros((0, self.t_n)))
+
+    def arm(self, hand: str, side: float, objects: list[str], obj_pos: np.ndarray,
+            obj_yaw: np.ndarray, shift: np.ndarray, count: np.ndarray) -> None:
+        """One arm: the wrist's target (free swing, or the grip on its object), pulled back
+        into reach (the pull is added to ``shift`` of the held object), then two-bone IK."""
+        tl, sk, n_, t_n, fps = self.tl, self.sk, self.sk.index, self.t_n, self.fps
+        a_a, b_a = self.model.arm
+        frames = np.arange(t_n)
+        ua = self.pos[n_(f"{hand}_upper_arm")]
         r = 0.95 * (a_a + b_a)
-        swing_x = 0.03 + style.arm_swing * amp * c1 * side
+        swing_x = 0.03 + self.style.arm_swing * self.amp * self.c1 * side
         free_local = np.stack([swing_x, np.full(t_n, side * 0.04),
                                -np.sqrt(np.maximum(r**2 - swing_x**2 - 0.04**2, 0.01))], -1)
-        free = ua + np.einsum("tij,tj->ti", rz_yaw, free_local)
+        free = ua + np.einsum("tij,tj->ti", self.rz_yaw, free_local)
         obj = tl[f"{hand}.obj"].astype(int)
         grip = tl[f"{hand}.grip"]
         has = obj >= 0
         oi = np.where(has, obj, 0)
         if len(objects):
-            op, oy = obj_pos_a[oi, frames], obj_yaw_a[oi, frames]
+            op, oy = obj_pos[oi, frames], obj_yaw[oi, frames]
             on_obj = op + np.einsum("tij,tj->ti", rot_z(oy), grip)
             goal = np.where(has[:, None], on_obj, grip)
         else:
@@ -292,7 +329,7 @@ def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[
         goal = decoy + commit[:, None] * (goal - decoy)
         # blend the offsets from the shoulder (stays within reach when both ends are)
         target = free + wgt[:, None] * (goal - free)
-        target = target + smooth_noise(rng, t_n, 3, fps, noise_pos, 0.8)
+        target = target + smooth_noise(self.rng, t_n, 3, fps, self.noise_pos, 0.8)
         off = target - ua
         dist = np.linalg.norm(off, axis=1)
         limit = 0.985 * (a_a + b_a)
@@ -304,27 +341,27 @@ def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[
             held = has & (wgt > 0.5) & (carried_c > 1e-3)
             shift[oi[held], frames[held]] += correction[held]
             count[oi[held], frames[held]] += 1
-        pole = np.einsum("tij,j->ti", rz_yaw,
+        pole = np.einsum("tij,j->ti", self.rz_yaw,
                          normalize(np.array([ELBOW_POLE[0], side * ELBOW_POLE[1], ELBOW_POLE[2]])))
         u, f, nrm, miss = two_bone_ik(ua, target, a_a, b_a, pole)
         u0 = normalize(sk.offsets[n_(f"{hand}_forearm")])
         f0 = normalize(sk.offsets[n_(f"{hand}_hand")])
         n0 = np.array([0.0, 0.0, -side])
+        glob = self.glob
         glob[n_(f"{hand}_upper_arm")] = aligning_rotation(u0, n0, u, nrm)
         glob[n_(f"{hand}_forearm")] = aligning_rotation(f0, n0, f, nrm)
         glob[n_(f"{hand}_hand")] = glob[n_(f"{hand}_forearm")]
-        diag[f"{hand}_wrist_target"] = target
-        diag[f"{hand}_wrist_miss"] = miss
-        diag[f"{hand}_wrist_pull"] = np.linalg.norm(correction, axis=1)
+        self.diag[f"{hand}_wrist_target"] = target
+        self.diag[f"{hand}_wrist_miss"] = miss
+        self.diag[f"{hand}_wrist_pull"] = np.linalg.norm(correction, axis=1)
 
-    # a held object follows its hands where a wrist had to be pulled back into reach
-    obj_pos_a = obj_pos_a + shift / np.maximum(count, 1)[..., None]
-
-    # legs
-    for k, hand in enumerate(HANDS):
+    def leg(self, k: int, hand: str) -> None:
+        """Leg ``k`` (side ``hand``): two-bone IK from the hip to its foothold."""
+        tl, sk, n_, glob = self.tl, self.sk, self.sk.index, self.glob
+        a_l, b_l = self.model.leg
         fy, fp = tl["feet_yaw"][:, k], tl["feet_pitch"][:, k]
-        pole = np.stack([np.cos(fy), np.sin(fy), np.zeros(t_n)], -1)
-        u, f, nrm, miss = two_bone_ik(hips[:, k], feet[:, k], a_l, b_l, pole)
+        pole = np.stack([np.cos(fy), np.sin(fy), np.zeros(self.t_n)], -1)
+        u, f, nrm, miss = two_bone_ik(self.hips[:, k], self.feet[:, k], a_l, b_l, pole)
         u0 = normalize(sk.offsets[n_(f"{hand}_shin")])
         f0 = normalize(sk.offsets[n_(f"{hand}_foot")])
         n0 = np.array([0.0, 1.0, 0.0])
@@ -332,13 +369,14 @@ def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[
         glob[n_(f"{hand}_shin")] = aligning_rotation(f0, n0, f, nrm)
         glob[n_(f"{hand}_foot")] = rot_z(fy) @ rot_y(fp)
         glob[n_(f"{hand}_toe")] = glob[n_(f"{hand}_foot")]
-        diag[f"{hand}_ankle_target"] = feet[:, k]
-        diag[f"{hand}_ankle_miss"] = miss
+        self.diag[f"{hand}_ankle_target"] = self.feet[:, k]
+        self.diag[f"{hand}_ankle_miss"] = miss
 
-    rotations = np.empty((t_n, sk.n_joints, 3, 3))
-    rotations[:, 0] = glob[0]
-    for j in range(1, sk.n_joints):
-        rotations[:, j] = np.swapaxes(glob[sk.parents[j]], -1, -2) @ glob[j]
-    clip = Clip(sk, fps, ppos, rotations)
-    poses = {o: (obj_pos_a[i], obj_yaw_a[i]) for i, o in enumerate(objects)}
-    return clip, poses, diag
+    def clip(self) -> Clip:
+        """The clip: every joint's rotation relative to its parent."""
+        sk, glob = self.sk, self.glob
+        rotations = np.empty((self.t_n, sk.n_joints, 3, 3))
+        rotations[:, 0] = glob[0]
+        for j in range(1, sk.n_joints):
+            rotations[:, j] = np.swapaxes(glob[sk.parents[j]], -1, -2) @ glob[j]
+        return Clip(sk, self.fps, self.ppos, rotations)

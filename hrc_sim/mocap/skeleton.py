@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hrc_sim.mocap.rigs import RIGS, Rig
+
 
 class MocapError(ValueError):
     """A motion file or clip that cannot be used; the message is ``"<file>:<line>: <problem>"``."""
@@ -132,52 +134,18 @@ KEYPOINTS: tuple[str, ...] = (
 hips, knees, ankles, toes), named by their ROKOKO21 joint."""
 
 
-def _sided(pairs: dict[str, str], left: str, right: str) -> dict[str, str]:
-    """Expand ``{"upper_arm": "{S}Arm"}`` style templates to both sides."""
-    out = {}
-    for ours, theirs in pairs.items():
-        out[f"l_{ours}"] = theirs.format(S=left)
-        out[f"r_{ours}"] = theirs.format(S=right)
-    return out
+def rig_keypoints(rig: Rig) -> dict[str, str]:
+    """The 17 :data:`KEYPOINTS` of ``rig`` (its root joint as ``hips``), in KEYPOINTS order, so
+    every rig gives the same K order."""
+    trunk = {"hips": rig.root, "spine": rig.spine, "head": rig.head}
+    return {k: trunk[k] if k in trunk else rig.joint(k[0], k[2:]) for k in KEYPOINTS}
 
 
-def _ordered(mapping: dict[str, str]) -> dict[str, str]:
-    """The mapping with its keys in KEYPOINTS order (so every rig gives the same K order)."""
-    return {k: mapping[k] for k in KEYPOINTS}
-
-
-CMU_MAPPING: dict[str, str] = _ordered({
-    "hips": "Hips", "spine": "Spine", "head": "Head",
-    **_sided({"upper_arm": "{S}Arm", "forearm": "{S}ForeArm", "hand": "{S}Hand",
-              "thigh": "{S}UpLeg", "shin": "{S}Leg", "foot": "{S}Foot", "toe": "{S}ToeBase"},
-             "Left", "Right"),
-})
-"""Keypoints of the cgspeed Motionbuilder-friendly CMU rig (``02_01.bvh``)."""
-
-CMU_MAX_MAPPING: dict[str, str] = _ordered({
-    "hips": "Hips", "spine": "Chest", "head": "Head",
-    **_sided({"upper_arm": "{S}Shoulder", "forearm": "{S}Elbow", "hand": "{S}Wrist",
-              "thigh": "{S}Hip", "shin": "{S}Knee", "foot": "{S}Ankle", "toe": "{S}Toe"},
-             "Left", "Right"),
-})
-"""Keypoints of the cgspeed 3dsMax-friendly CMU rig (``131_01.bvh``)."""
-
-CC_MAPPING: dict[str, str] = _ordered({
-    "hips": "CC_Base_Hip", "spine": "CC_Base_Spine01", "head": "CC_Base_Head",
-    **_sided({"upper_arm": "CC_Base_{S}_Upperarm", "forearm": "CC_Base_{S}_Forearm",
-              "hand": "CC_Base_{S}_Hand", "thigh": "CC_Base_{S}_Thigh",
-              "shin": "CC_Base_{S}_Calf", "foot": "CC_Base_{S}_Foot",
-              "toe": "CC_Base_{S}_ToeBase"}, "L", "R"),
-})
-"""Keypoints of the iClone Character Creator rig (``006_*.bvh``, ``007_*.bvh``)."""
-
-ROKOKO21_MAPPING: dict[str, str] = {k: k for k in KEYPOINTS}
-"""Keypoints of our own skeleton (identity)."""
-
-_MAPPINGS = (
-    ("ROKOKO21", ROKOKO21_MAPPING), ("CMU", CMU_MAPPING), ("CMU 3dsMax", CMU_MAX_MAPPING),
-    ("Character Creator", CC_MAPPING),
-)
+_MAPPINGS = tuple((rig.label, rig_keypoints(rig)) for rig in RIGS)
+"""Every rig's keypoint mapping (:data:`hrc_sim.mocap.rigs.RIGS`), in matching order."""
+ROKOKO21_MAPPING, CMU_MAPPING, CMU_MAX_MAPPING, CC_MAPPING = (m for _, m in _MAPPINGS)
+"""Keypoints of our own skeleton (the identity), of the cgspeed MotionBuilder- and
+3dsMax-friendly CMU rigs, and of the iClone Character Creator rig."""
 
 
 def mapping_for(skeleton: Skeleton) -> dict[str, str]:

@@ -14,6 +14,7 @@ onto them (the offset blends in along the path). Each skill returns a :class:`Sk
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -24,6 +25,7 @@ import numpy as np
 from assets.yumi import GRIPPER_MAX_SPEED, GRIPPER_TRAVEL, HOME_KEYFRAME, SIDES
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.robot import checks
+from hrc_sim.robot.contexts import ARM_FOR_ITEM, BoxPose, Context, ItemPose, SkillResult
 from hrc_sim.robot.errors import IKUnreachable
 from hrc_sim.robot.executor import Executor
 from hrc_sim.robot.planner import HOME, Goal, Planner, Segment, TcpTarget, step_times
@@ -41,9 +43,6 @@ from hrc_sim.robot.waypoints import (
 )
 from hrc_sim.scene import SceneOptions, load_model
 
-ARM_FOR_ITEM: dict[int, str] = {1: "r", 2: "l"}
-"""The arm that serves each bin (and carries its items to either position)."""
-
 TIP_CLEARANCE = 0.006  # m: fingertips this far above the floor under a grasped item
 DROP_CLEARANCE = 0.005  # m: an item is let go this far above the floor it is put on
 PRESHAPE_MARGIN = 0.008  # m per finger: the jaw opens this much wider than what it grasps
@@ -53,85 +52,7 @@ HOVER_CLEARANCE = 0.05  # m: a held item's bottom this far above the tallest box
 RELEASE_OFFSET = (0.01, 0.02)  # m: release point this far from the box centre toward the robot
 # (x) and toward the arm's side (y): shorter reach, and the gripper stays clear of the walls
 GRASP_YAWS = (0.0, math.pi)  # candidate jaw yaws for item grasps (the nominal plan picks one)
-RIM_YAWS = (math.pi / 2, -math.pi / 2)
 SETTLE_BEFORE_TRIAL_S = 0.05
-
-
-@dataclass(frozen=True)
-class ItemPose:
-    """An upright item: centre x, y (m), bottom height (m), yaw (rad)."""
-
-    x: float
-    y: float
-    bottom: float
-    yaw: float
-
-
-@dataclass(frozen=True)
-class BoxPose:
-    """A box standing on the table: floor centre x, y (m), yaw (rad)."""
-
-    x: float
-    y: float
-    yaw: float = 0.0
-
-
-@dataclass(frozen=True)
-class Context:
-    """What a skill acts on.
-
-    Attributes:
-        k: item type (and bin) of the item the arm picks or holds; for the box lift, the box
-            type.
-        item: item body name (``item{k}_{i}``); ``None`` for the box lift.
-        slot: the item's pose in its bin when the episode began (where it is put back).
-        p: box position the skill starts from or goes to.
-        p_to: the position a reroute goes to.
-        box_k: type of the box on the table (``None``: no box on the table).
-        box_pose: its pose.
-        yaw0: nominal jaw yaw for this arm and item (chosen by the nominal plan).
-        rim_yaw: jaw yaw of each arm on the box rim.
-    """
-
-    k: int
-    item: str | None
-    slot: ItemPose | None
-    p: str
-    p_to: str | None = None
-    box_k: int | None = None
-    box_pose: BoxPose | None = None
-    yaw0: float = 0.0
-    rim_yaw: tuple[float, float] = RIM_YAWS
-
-    @property
-    def side(self) -> str:
-        return ARM_FOR_ITEM[self.k]
-
-
-@dataclass
-class SkillResult:
-    """One executed skill.
-
-    Attributes:
-        skill: the script's name (``ready``, ``place``, ...).
-        success: the state check passed.
-        duration_s: simulated time from the skill's start until its end condition held.
-        lower_bound_s: time-optimal traversal of the executed joint paths under the axis speed
-            limits plus the gripper's travel at its top speed where it moves alone.
-        max_speed_ratio: largest ``|qvel| / VMAX`` of any arm joint during the skill.
-        reason: why it failed ("" on success).
-        ik_pos_err_m: largest TCP residual of the waypoints' IK solutions (m).
-        ik_ori_err_deg: largest orientation residual (degrees).
-    """
-
-    skill: str
-    success: bool
-    duration_s: float
-    lower_bound_s: float
-    max_speed_ratio: float
-    reason: str = ""
-    ik_pos_err_m: float = 0.0
-    ik_ori_err_deg: float = 0.0
 
 
 @dataclass
@@ -164,6 +85,15 @@ class SkillWorld:
         self.reset()
 
     # -- the world --------------------------------------------------------------------------
+
+    def acting_on(self, model: mujoco.MjModel, data: mujoco.MjData,
+                  executor: Executor) -> SkillWorld:
+        """A view of this world acting on another scene (a closed-loop cell with the same
+        props): the planner, the plan cache, the grasp yaws and the nominal slots are shared;
+        the model, data and executor are the scene's."""
+        view = copy.copy(self)
+        view.model, view.data, view.executor = model, data, executor
+        return view
 
     def item_names(self, k: int | None = None) -> list[str]:
         """Item bodies (all, or those of type ``k``)."""
