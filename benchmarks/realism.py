@@ -128,10 +128,15 @@ def load_real(folders: list[Path]) -> list[dict]:
                              if folder.is_dir() else f"{folder}: not a folder")
         for f in files:
             clip = read_bvh(f)
-            kp = keypoints(clip, mapping_for(clip.skeleton))
+            try:
+                kp = keypoints(clip, mapping_for(clip.skeleton))
+                suit = suit_frames(clip)
+            except MocapError as exc:  # the rig table's message does not name the file
+                msg = str(exc)
+                raise MocapError(msg if msg.startswith(str(f)) else f"{f}: {msg}") from None
             skip = drop_tpose(kp)
             out.append({"name": f.stem, "path": str(f), "fps": float(clip.fps),
-                        "kp": kp[skip:], "suit": suit_frames(clip)[skip:], "tpose": skip})
+                        "kp": kp[skip:], "suit": suit[skip:], "tpose": skip})
     names = [c["name"] for c in out]
     if len(set(names)) != len(names):
         raise ValueError(f"real clips with the same name in two folders: {sorted(names)}")
@@ -205,8 +210,9 @@ ROWS = [  # key, label, unit, real clips: "walks" all, "plain" the plain walks a
 
 
 def is_cmu(clip: dict) -> bool:
-    """A clip of ``../shared/mocap/cmu`` (whose content the ranges' clip choice knows)."""
-    return Path(clip["path"]).parent == CMU
+    """One of the five CMU clips (from ``../shared/mocap/cmu`` or a copy under its name, such as
+    ``tests/data/cmu``), whose content the ranges' clip choice knows."""
+    return Path(clip["path"]).parent == CMU or clip["name"] in (*PLAIN_WALKS, "006_02")
 
 
 def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:

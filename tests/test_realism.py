@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import ROKOKO21, Clip, keypoints, mapping_for, read_bvh
+from hrc_sim.mocap import ROKOKO21, Clip, Skeleton, keypoints, mapping_for, read_bvh, write_bvh
 from hrc_sim.mocap import realism as R
 from hrc_sim.mocap.gait import min_jerk
 from hrc_sim.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
@@ -189,14 +189,28 @@ def test_real_cmu_walk_figures() -> None:
     assert 3.0 < out["derivatives_walking"]["legs"]["speed_p99"] < 5.0
 
 
+def run_benchmark(real: Path, tmp_path: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "realism.py"), "--no-cmu", "--real",
+         str(real), "--out", str(tmp_path / "realism.json"), "--plot", str(tmp_path / "r.png"),
+         "--no-results-md"], capture_output=True, text=True, timeout=120)
+
+
 def test_benchmark_refuses_a_folder_without_bvh(tmp_path: Path) -> None:
     (tmp_path / "notes.txt").write_text("no clips here\n")
-    out = tmp_path / "realism.json"
-    proc = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "realism.py"), "--no-cmu", "--real",
-         str(tmp_path), "--out", str(out), "--plot", str(tmp_path / "r.png"),
-         "--no-results-md"], capture_output=True, text=True, timeout=120)
+    proc = run_benchmark(tmp_path, tmp_path)
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0
     assert f"{tmp_path}: no .bvh file" in proc.stderr
-    assert not out.exists()
+    assert not (tmp_path / "realism.json").exists()
+
+
+def test_benchmark_names_the_file_of_an_unknown_rig(tmp_path: Path) -> None:
+    sk = Skeleton(tuple(f"J{i}" for i in range(21)), ROKOKO21.parents, ROKOKO21.offsets)
+    rest = np.broadcast_to(np.eye(3), (10, 21, 3, 3)).copy()
+    write_bvh(Clip(sk, FPS, np.full((10, 3), 0.95), rest), tmp_path / "odd.bvh")
+    proc = run_benchmark(tmp_path, tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0
+    assert f"{tmp_path / 'odd.bvh'}: skeleton: no known keypoint mapping" in proc.stderr
+    assert not (tmp_path / "realism.json").exists()
