@@ -52,6 +52,8 @@ from hrc_sim.mocap import (
     session_files,
 )
 from hrc_sim.mocap import realism as R
+from hrc_sim.mocap.rigs import RIGS
+from hrc_sim.mocap.skeleton import rig_keypoints
 
 HERE = Path(__file__).resolve().parent
 
@@ -73,15 +75,11 @@ LITERATURE = {
 the peak near the middle of the movement. The band edges are our reading, not a measurement:
 there is no real reaching clip here."""
 
-SUIT_EXTRA = (
-    {"chest": "Spine1", "neck": "Neck1", "l_shoulder": "Neck1", "r_shoulder": "Neck1"},
-    {"chest": "Chest2", "neck": "Neck", "l_shoulder": "Neck", "r_shoulder": "Neck"},
-    {"chest": "CC_Base_Spine02", "neck": "CC_Base_NeckTwist01",
-     "l_shoulder": "CC_Base_L_Clavicle", "r_shoulder": "CC_Base_R_Clavicle"},
-)
-"""For the VAE only: the four suit joints (chest, neck, clavicle roots) that the 17 keypoints
-lack, per real rig. CMU rigs have no clavicle joint with an offset, so the clavicle roots take
-the base of the neck (ours sit 4 cm below it and 3 cm to the side)."""
+SUIT_FROM_RIG = {"chest": "chest", "neck": "neck", "l_shoulder": "neck", "r_shoulder": "neck"}
+"""For the VAE only: the four suit joints the 17 keypoints lack, from the rig table's trunk
+joints (:data:`hrc_sim.mocap.rigs.RIGS`). The CMU rigs have no clavicle joint with an offset, so
+the clavicle roots take the base of the neck on every rig (ours sit 4 cm below it and 3 cm to
+the side)."""
 
 
 # --- loading ------------------------------------------------------------------------------------
@@ -102,20 +100,17 @@ def drop_tpose(kp: np.ndarray) -> int:
 
 
 def suit_frames(clip) -> np.ndarray:
-    """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any known rig."""
+    """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any rig of the table."""
     names = clip.skeleton.names
     if names == ROKOKO21.names:
         return clip.positions()
-    mapping = mapping_for(clip.skeleton)
-    for extra in SUIT_EXTRA:
-        if set(extra.values()) <= set(names):
-            full = {**mapping, **extra}
-            break
-    else:
-        raise MocapError(f"{clip.source}: no suit-joint table for this rig (chest, neck and "
-                         f"clavicles are needed for the VAE)")
-    pos = clip.positions()
-    return pos[:, [names.index(full[j]) for j in ROKOKO21.names]]
+    for rig in RIGS:
+        full = {**rig_keypoints(rig), **{j: getattr(rig, part) for j, part in
+                                         SUIT_FROM_RIG.items()}}
+        if set(full.values()) <= set(names):
+            pos = clip.positions()
+            return pos[:, [names.index(full[j]) for j in ROKOKO21.names]]
+    raise MocapError(f"{clip.source}: no rig of hrc_sim.mocap.rigs fits this skeleton")
 
 
 def load_real(folders: list[Path]) -> list[dict]:
