@@ -31,6 +31,51 @@ def _ci(x: np.ndarray) -> float:
     return float(1.96 * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
 
 
+def _studies(sweep, results, bcfg: BaselineConfig) -> list[dict]:
+    """Every run's baselines study (``baselines.json``, made once per setting)."""
+    envs = None
+    studies = []
+    for job, _metrics in results:
+        path = sweep.out / job.name / BASELINES
+        if path.is_file() and json.loads(path.read_text())["config"] == json.loads(
+                json.dumps(asdict(bcfg))):
+            studies.append(json.loads(path.read_text()))
+            continue
+        if envs is None:  # every run of the sweep shares data and reward: load them once
+            envs = run_envs(json.loads((sweep.out / job.name / CONFIG).read_text()))
+        studies.append(run_baselines(sweep.out / job.name, bcfg, envs))
+        print(f"  baselines {job.name}: {studies[-1]['wall_s']:.0f} s", file=sys.stderr)
+    return studies
+
+
+def _section(note: str, bcfg: BaselineConfig, rows: list[str], rl: np.ndarray, best: str,
+             b: dict, n_seeds: int, out: dict) -> None:
+    """The RESULTS.md section."""
+    P.write_section(NAME, f"""
+## Fig. 6: supervised baselines against the threshold (`benchmarks/paper_fig6.py`)
+
+Run: {note}; baselines: {bcfg.updates} Adam updates per classifier, {bcfg.n_heads} bootstrap
+heads, dropout {bcfg.dropout}, {bcfg.n_samples} MC samples, entropy uncertainty. Held-out mean
+reward per phase (test partners). "best" = the threshold with the highest seed-mean reward on
+the test partners (the paper's protocol, optimistic for the baselines); "best on train" = the
+threshold chosen on the training partners, scored on the test partners.
+
+| method | best threshold | reward at best [s] | wrong-action rate | best on train [s] \
+| RL - best [s] (95% CI over seeds) |
+| --- | --- | --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+RL (same runs, same episodes): {rl.mean():+.2f} ± {rl.std():.2f} s. Best baseline: {best} at
+{b['best_threshold']:.2f}, margin RL - baseline {b['margin_rl_minus_best_s']:+.2f} s
+(95% CI ± {b['margin_ci95_over_seeds_s']:.2f}, normal approximation over {n_seeds} seeds;
+per-seed paired CIs over episodes in the JSON).
+Paper: RL 3.4 s; best baseline bootstrapping + dropout at threshold 0.3, about 2.9 s.
+Difference in setup: the paper trains the classifier end to end; ours reads the RL run's frozen
+VAE latents (only LSTM and dense layers trained, CPU budget). {out['cost']}; baselines per seed:
+{np.mean(out['baseline_wall_s']):.0f} s. ![fig6](results/{NAME}.png)
+""")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = P.parser(NAME, __doc__)
     ap.add_argument("--baseline-updates", type=int, default=BaselineConfig.updates,
@@ -46,18 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     # small recurrent classifiers: one thread is fastest, and two oversubscribe a 2-core machine
     # that also runs the sweep's workers (the same 30x slow-down as the Q-learning's)
     torch.set_num_threads(1)
-    envs = None
-    studies = []
-    for job, _metrics in results:
-        path = sweep.out / job.name / BASELINES
-        if path.is_file() and json.loads(path.read_text())["config"] == json.loads(
-                json.dumps(asdict(bcfg))):
-            studies.append(json.loads(path.read_text()))
-            continue
-        if envs is None:  # every run of the sweep shares data and reward: load them once
-            envs = run_envs(json.loads((sweep.out / job.name / CONFIG).read_text()))
-        studies.append(run_baselines(sweep.out / job.name, bcfg, envs))
-        print(f"  baselines {job.name}: {studies[-1]['wall_s']:.0f} s", file=sys.stderr)
+    studies = _studies(sweep, results, bcfg)
     th = np.array(bcfg.thresholds)
     rl = np.array([s["rl"]["mean_reward_s"] for s in studies])
     plt = P.pyplot()
@@ -108,29 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     P.save_json(NAME, out)
     b = out["methods"][best]
     if not args.no_results_md:
-        P.write_section(NAME, f"""
-## Fig. 6: supervised baselines against the threshold (`benchmarks/paper_fig6.py`)
-
-Run: {note}; baselines: {bcfg.updates} Adam updates per classifier, {bcfg.n_heads} bootstrap
-heads, dropout {bcfg.dropout}, {bcfg.n_samples} MC samples, entropy uncertainty. Held-out mean
-reward per phase (test partners). "best" = the threshold with the highest seed-mean reward on
-the test partners (the paper's protocol, optimistic for the baselines); "best on train" = the
-threshold chosen on the training partners, scored on the test partners.
-
-| method | best threshold | reward at best [s] | wrong-action rate | best on train [s] \
-| RL - best [s] (95% CI over seeds) |
-| --- | --- | --- | --- | --- | --- |
-{chr(10).join(rows)}
-
-RL (same runs, same episodes): {rl.mean():+.2f} ± {rl.std():.2f} s. Best baseline: {best} at
-{b['best_threshold']:.2f}, margin RL - baseline {b['margin_rl_minus_best_s']:+.2f} s
-(95% CI ± {b['margin_ci95_over_seeds_s']:.2f}, normal approximation over {len(studies)} seeds;
-per-seed paired CIs over episodes in the JSON).
-Paper: RL 3.4 s; best baseline bootstrapping + dropout at threshold 0.3, about 2.9 s.
-Difference in setup: the paper trains the classifier end to end; ours reads the RL run's frozen
-VAE latents (only LSTM and dense layers trained, CPU budget). {out['cost']}; baselines per seed:
-{np.mean(out['baseline_wall_s']):.0f} s. ![fig6](results/{NAME}.png)
-""")
+        _section(note, bcfg, rows, rl, best, b, len(studies), out)
     print(f"{NAME}: {len(studies)} seeds -> {P.RESULTS_DIR / NAME}.png")
     return 0
 

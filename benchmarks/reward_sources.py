@@ -49,6 +49,10 @@ def _strip(d: dict) -> dict:
     return {k: v for k, v in d.items() if k != "rewards"}
 
 
+KEYS = ("mean_reward_s", "mean_t_b_when_acting_s", "acting_rate", "wrong_action_rate",
+        "wrong_position_rate")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = P.parser(NAME, __doc__)
     ap.add_argument("--durations", type=Path, default=None,
@@ -61,16 +65,31 @@ def main(argv: list[str] | None = None) -> int:
     sweep = P.build_sweep(NAME, args)
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
+    evals, n_phys, oracle = _evaluate(sweep, results)
+    summary = _summary(evals)
+    gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
+        summary["fixed"]["under_timing.mean_reward_s"][0]
+    _plot(summary, note)
+    out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
+           "timing_minus_fixed_s": gap, "physics_mode": "evaluated",
+           "cost": P.cost_line([m for _, m in results])}
+    P.save_json(NAME, out)
+    if not args.no_results_md:
+        _section(summary, note, oracle, gap, n_phys, out["cost"])
+    print(f"{NAME}: timing - fixed = {gap:+.3f} s -> {P.RESULTS_DIR / NAME}.png")
+    return 0
 
+
+def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
+    """Every run's greedy choices scored under both reward models and in physics."""
+    from envs.evaluation import evaluate_physics
     from envs.packaging import PackagingEnv
+    from hrc_sim.app.pipeline import LearnerPolicy
 
     rc = json.loads((sweep.out / results[0][0].name / CONFIG).read_text())
     kw = {**env_kwargs(rc), "reward": "timing"}
     timing_env = PackagingEnv(split="test", **kw)
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
-    from envs.evaluation import evaluate_physics
-    from hrc_sim.app.pipeline import LearnerPolicy
-
     penv = PackagingEnv(split="test", mode="physics", **kw)
     n_phys = min(PHYSICS_EPISODES, len(penv.episodes))
     evals: dict[str, list[dict]] = {"fixed": [], "timing": []}
@@ -83,26 +102,31 @@ def main(argv: list[str] | None = None) -> int:
                "physics": evaluate_physics(penv, LearnerPolicy(run, penv), np.arange(n_phys))}
         evals[job.overrides["reward"]].append(row)
     oracle = float(np.mean([e.rewards[0].max() for e in timing_env.episodes]))
+    return evals, n_phys, oracle
+
+
+def _summary(evals: dict[str, list[dict]]) -> dict[str, dict[str, tuple[float, float]]]:
+    """(mean, std) over seeds of every score, per reward source."""
 
     def agg(rows: list[dict], where: str, key: str) -> tuple[float, float]:
         x = np.array([r[where][key] for r in rows], dtype=float)
         return float(x.mean()), float(x.std())
 
-    keys = ("mean_reward_s", "mean_t_b_when_acting_s", "acting_rate", "wrong_action_rate",
-            "wrong_position_rate")
     summary = {src: {f"{where}.{k}": agg(rows, where, k) for where in ("under_timing",
                                                                         "under_fixed")
-                     for k in keys} for src, rows in evals.items()}
+                     for k in KEYS} for src, rows in evals.items()}
     for src, rows in evals.items():
         for key in ("mean_reward_s", "fast_mean_reward_s"):
             x = np.array([r["physics"][key] for r in rows], dtype=float)
             summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
-    gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
-        summary["fixed"]["under_timing.mean_reward_s"][0]
+    return summary
+
+
+def _plot(summary: dict, note: str) -> None:
     plt = P.pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
     labels = ["trained: fixed table", "trained: timing"]
-    for ax, key, title in zip(axes, keys[:2] + keys[3:4], ("time saved under timing [s]",
+    for ax, key, title in zip(axes, KEYS[:2] + KEYS[3:4], ("time saved under timing [s]",
                                                           "mean t_b when acting [s]",
                                                           "wrong-action rate"), strict=True):
         means = [summary[s][f"under_timing.{key}"][0] for s in ("fixed", "timing")]
@@ -115,10 +139,11 @@ def main(argv: list[str] | None = None) -> int:
                  fontsize=7)
     fig.tight_layout()
     P.save_fig(fig, NAME)
-    out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
-           "timing_minus_fixed_s": gap, "physics_mode": "evaluated",
-           "cost": P.cost_line([m for _, m in results])}
-    P.save_json(NAME, out)
+
+
+def _section(summary: dict, note: str, oracle: float, gap: float, n_phys: int,
+             cost: str) -> None:
+    """The RESULTS.md section."""
 
     def cell(src: str, where: str, k: str, fmt: str = "+.2f") -> str:
         m, s = summary[src][f"{where}.{k}"]
@@ -140,8 +165,7 @@ def main(argv: list[str] | None = None) -> int:
         *(f"| {src} | {cell(src, 'physics', 'mean_reward_s')} | "
           f"{cell(src, 'physics', 'fast_mean_reward_s')} |" for src in ("fixed", "timing")),
         ""])
-    if not args.no_results_md:
-        P.write_section(NAME, f"""
+    P.write_section(NAME, f"""
 ## Reward sources: fixed table vs timing rewards (`benchmarks/reward_sources.py`)
 
 Run: {note}. Both policies are greedy over their Q-values and scored on the same test-partner
@@ -159,10 +183,8 @@ time, less the reroute, and is counted apart.
 Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
 Physics mode: {phys}
 
-{out['cost']}. ![reward sources](results/{NAME}.png)
+{cost}. ![reward sources](results/{NAME}.png)
 """)
-    print(f"{NAME}: timing - fixed = {gap:+.3f} s -> {P.RESULTS_DIR / NAME}.png")
-    return 0
 
 
 if __name__ == "__main__":

@@ -153,7 +153,7 @@ def test_yumi_xml_compiles_with_names_and_mass(model: mujoco.MjModel) -> None:
             assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) >= 0, a
         assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TCP_SITES[s]) >= 0
         arm_mass = sum(model.body(f"yumi_link_{i}_{s}").mass[0] for i in range(1, 8))
-        assert 8.2 < arm_mass < 8.4, f"arm {s}: {arm_mass:.3f} kg, FACTS §8 says about 8.3"
+        assert 8.2 < arm_mass < 8.4, f"arm {s}: {arm_mass:.3f} kg, docs/facts.md §8 says about 8.3"
     assert model.nu == 16
     assert model.body_subtreemass[model.body(ROOT_BODY).id] == pytest.approx(38.0, abs=0.1)
     assert set(VELOCITY_LIMITS) == {j for s in SIDES for j in ARM_JOINTS[s]}

@@ -3,8 +3,8 @@
 The MJCF (`yumi.xml`) holds the geometry, dynamics and actuators; this module holds what the code
 around it needs to know by name: the joints of each arm in chain order, the joint velocity limits
 that the IK enforces (the one place they live), the gripper's travel and speed, the TCP sites and
-the payload. Numbers are ABB's specification as collected in ``shared/reference/yumi/FACTS.md``
-(see README.md in this folder for each number's source).
+the payload. Numbers are ABB's specification as collected in ``docs/facts.md`` ("FACTS" in
+comments; see README.md in this folder for each number's source).
 """
 
 from __future__ import annotations
