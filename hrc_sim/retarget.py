@@ -56,7 +56,7 @@ from hrc_sim.humanoid import (
     humanoid_model,
     keypoint_sites,
 )
-from hrc_sim.mocap.rigs import RIGS, retarget_keypoints
+from hrc_sim.mocap.rigs import RIGS, RigError, match_rig, retarget_keypoints
 
 
 class RetargetError(ValueError):
@@ -69,7 +69,7 @@ SOURCE_MAPPINGS: dict[str, dict[str, str | tuple[str, ...]]] = {
 """Every known skeleton (:data:`hrc_sim.mocap.rigs.RIGS`); :func:`detect_mapping` picks the one
 whose joints a clip has."""
 ROKOKO21_KEYPOINTS, CMU_MOTIONBUILDER_KEYPOINTS, CMU_3DSMAX_KEYPOINTS, CC_KEYPOINTS = (
-    SOURCE_MAPPINGS.values())
+    list(SOURCE_MAPPINGS.values())[:4])
 """Our suit (``hrc_sim.mocap.ROKOKO21``), the CMU skeleton under cgspeed's MotionBuilder- and
 3dsMax-friendly names, and the iClone Character Creator rig."""
 
@@ -185,15 +185,14 @@ def load_result(path: str | os.PathLike[str]) -> RetargetResult:
 
 
 def detect_mapping(joint_names: Sequence[str]) -> dict[str, str | tuple[str, ...]]:
-    """The mapping of :data:`SOURCE_MAPPINGS` whose joints are all in ``joint_names``."""
-    have = set(joint_names)
-    for mapping in SOURCE_MAPPINGS.values():
-        needed = {j for v in mapping.values() for j in ((v,) if isinstance(v, str) else v)}
-        if needed <= have:
-            return mapping
-    raise RetargetError(
-        f"no known keypoint mapping fits this skeleton (joints {list(joint_names)[:6]}...); "
-        f"known: {', '.join(SOURCE_MAPPINGS)}")
+    """The mapping of :data:`SOURCE_MAPPINGS` of the rig that fits ``joint_names``
+    (:func:`hrc_sim.mocap.rigs.match_rig`), in the skeleton's own joint names."""
+    try:
+        rig, names = match_rig(tuple(joint_names))
+    except RigError as exc:
+        raise RetargetError(f"no known keypoint mapping fits this skeleton: {exc}") from None
+    return {k: names[v] if isinstance(v, str) else tuple(names[j] for j in v)
+            for k, v in SOURCE_MAPPINGS[rig.key].items()}
 
 
 def keypoints_from_joints(

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hrc_sim.mocap.rigs import RIGS, Rig
+from hrc_sim.mocap.rigs import RIGS, Rig, RigError, match_rig
 
 
 class MocapError(ValueError):
@@ -143,21 +143,20 @@ def rig_keypoints(rig: Rig) -> dict[str, str]:
 
 _MAPPINGS = tuple((rig.label, rig_keypoints(rig)) for rig in RIGS)
 """Every rig's keypoint mapping (:data:`hrc_sim.mocap.rigs.RIGS`), in matching order."""
-ROKOKO21_MAPPING, CMU_MAPPING, CMU_MAX_MAPPING, CC_MAPPING = (m for _, m in _MAPPINGS)
+ROKOKO21_MAPPING, CMU_MAPPING, CMU_MAX_MAPPING, CC_MAPPING = (m for _, m in _MAPPINGS[:4])
 """Keypoints of our own skeleton (the identity), of the cgspeed MotionBuilder- and
 3dsMax-friendly CMU rigs, and of the iClone Character Creator rig."""
 
 
 def mapping_for(skeleton: Skeleton) -> dict[str, str]:
-    """The known keypoint mapping whose joints all exist in ``skeleton``.
+    """The keypoint mapping of the rig (:func:`hrc_sim.mocap.rigs.match_rig`) that fits
+    ``skeleton``, in the skeleton's own joint names (a ``mixamorig:`` prefix kept).
 
     Raises:
-        MocapError: no known rig matches (name the rig's first joints so a mapping can be written).
+        MocapError: no known rig matches (names the joints the closest rig could not map).
     """
-    names = set(skeleton.names)
-    for _, mapping in _MAPPINGS:
-        if set(mapping.values()) <= names:
-            return dict(mapping)
-    raise MocapError(
-        f"skeleton: no known keypoint mapping fits joints {list(skeleton.names[:6])}...; known "
-        f"rigs: {[n for n, _ in _MAPPINGS]}; pass an explicit mapping")
+    try:
+        rig, names = match_rig(skeleton.names)
+    except RigError as exc:
+        raise MocapError(f"skeleton: no known keypoint mapping fits: {exc}") from None
+    return {k: names[v] for k, v in rig_keypoints(rig).items()}
