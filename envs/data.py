@@ -45,12 +45,14 @@ def split_partners(partners: list[str], split: str) -> set[str]:
 
 
 def session_files(folder: Path) -> list[Path]:
-    """The ``session_*.bvh`` files of a folder that have their ``.json`` annotation beside them."""
+    """The ``.bvh`` files of a folder that have their ``.json`` annotation beside them (the
+    generator's ``session_*.bvh``, or a lab's recordings annotated by ``python -m hrc_sim.mocap
+    annotate``)."""
     if not folder.is_dir():
         raise DataError(f"{folder}: not a folder of sessions")
-    files = [p for p in sorted(folder.glob("session_*.bvh")) if p.with_suffix(".json").is_file()]
+    files = [p for p in sorted(folder.glob("*.bvh")) if p.with_suffix(".json").is_file()]
     if not files:
-        raise DataError(f"{folder}: no session_*.bvh with a .json annotation beside it")
+        raise DataError(f"{folder}: no .bvh with a .json annotation beside it")
     return files
 
 
@@ -84,13 +86,16 @@ def frames_cache_dir() -> Path:
 
 
 def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dict]]:
-    """World joint positions (T, J, 3) float32, fps and phases of a session.
+    """Suit frames (T, 21, 3) float32 in the cell at 100 fps, their fps, and the phases.
 
-    Parsing a BVH and its forward kinematics cost about a second per session, so the result is
-    cached under a hash of the BVH's and the annotation's bytes (a changed file is re-read).
-    The annotation is validated against the clip on the first read.
+    A recording of another rig, rate or room frame is brought to the suit's joints, the cell
+    and 100 fps (:mod:`hrc_sim.mocap.suit`); a generated session passes unchanged. Parsing a BVH
+    and its forward kinematics cost about a second per session, so the result is cached under a
+    hash of the BVH's and the annotation's bytes (a changed file is re-read). The annotation is
+    validated against the clip on the first read.
     """
     from hrc_sim.mocap.dataset import validate_annotation
+    from hrc_sim.mocap.suit import SUIT_FPS, resample, suit_frames
 
     ann_path = bvh.with_suffix(".json")
     ann_text = ann_path.read_text()
@@ -101,16 +106,19 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
         try:
             with np.load(cached) as z:
                 frames, fps = z["frames"], float(z["fps"])
-            ann = validate_annotation(json.loads(ann_text), str(ann_path), ann_text,
-                                      frames.shape[0] / fps, fps)
+            ann = validate_annotation(json.loads(ann_text), str(ann_path), ann_text)
             return frames, fps, list(ann["phases"])
         except (OSError, KeyError, ValueError):
             cached.unlink(missing_ok=True)  # a damaged cache entry: read the BVH again
     clip, ann = load_session(bvh)
-    frames = clip.positions().astype(np.float32)
+    frames = suit_frames(clip)
+    fps = float(clip.fps)
+    if abs(fps - SUIT_FPS) > 1e-6 * SUIT_FPS:
+        frames, fps = resample(frames, fps, SUIT_FPS), SUIT_FPS
+    frames = frames.astype(np.float32)
     try:
         with atomic_path(cached, suffix=".npz") as tmp:
-            np.savez(tmp, frames=frames, fps=np.float64(clip.fps))
+            np.savez(tmp, frames=frames, fps=np.float64(fps))
     except OSError:
         pass  # a cache that cannot be written only costs the parse next time
-    return frames, float(clip.fps), list(ann["phases"])
+    return frames, fps, list(ann["phases"])

@@ -1,10 +1,16 @@
-"""Command line: ``python -m hrc_sim.mocap {generate,default,info} ...``.
+"""Command line: ``python -m hrc_sim.mocap {generate,default,info,prepare} ...``.
 
 - ``generate --sessions N --seed S --out DIR [--fps F] [--workers W] [--<config knob> V]``
   writes DIR/session_XXXX.bvh and .json (see :mod:`hrc_sim.mocap.generator`).
 - ``default [--sessions N] [--seed S]`` prints the cached default data set's folder
   (generating it the first time).
 - ``info FILE.bvh`` prints frames, rate, joints, unit scale and, for a session, its phases.
+- ``prepare [--data DIR] [--jobs N]`` retargets every session of DIR (default: the default
+  data set) once, in parallel, into the retarget cache (:mod:`hrc_sim.playback.prepare`, a
+  layer above this package: this module's ``__main__`` block hands over to it).
+- ``annotate REC.bvh [--events EVENTS.csv] [--layout LAYOUT.json] [--offset X Y --heading DEG]
+  [--partner ID] --out REC.json`` writes a recording's session annotation
+  (:mod:`hrc_sim.mocap.annotate`).
 """
 
 from __future__ import annotations
@@ -45,7 +51,20 @@ def main(argv: list[str] | None = None) -> int:
     dflt.add_argument("--seed", type=int, default=0)
     info = sub.add_parser("info", help="describe a BVH file")
     info.add_argument("bvh", type=Path)
+    ann = sub.add_parser("annotate", help="write a recording's session annotation")
+    ann.add_argument("bvh", type=Path)
+    ann.add_argument("--events", type=Path, default=None, help="CSV: kind,event_s[,box_type,"
+                     "position] (default: the events detected from the motion)")
+    ann.add_argument("--layout", type=Path, default=None,
+                     help="JSON of hrc_sim.layout.Layout fields (default: the default cell)")
+    ann.add_argument("--offset", type=float, nargs=2, default=None, metavar=("X", "Y"),
+                     help="the recording's room frame in the cell: shift (m), after --heading")
+    ann.add_argument("--heading", type=float, default=None, help="turn about z (degrees)")
+    ann.add_argument("--partner", default=None, help="partner id (default: the file's stem)")
+    ann.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    if args.cmd == "annotate" and (args.offset is None) != (args.heading is None):
+        parser.error("--offset and --heading go together (or neither: estimated)")
     if args.cmd == "generate" and args.sessions < 1:
         parser.error("--sessions must be at least 1")
     # MocapError (a ValueError) names the file and line; OSError too: one line, exit 2
@@ -59,6 +78,8 @@ def _command(args: argparse.Namespace) -> int:
                                   args.workers)
         print(f"wrote {len(paths)} sessions to {args.out} in "
               f"{time.perf_counter() - t0:.1f} s")
+    elif args.cmd == "annotate":
+        _annotate(args)
     elif args.cmd == "default":
         from hrc_sim.mocap.dataset import default_dataset
         print(default_dataset(args.sessions, args.seed))
@@ -79,5 +100,25 @@ def _command(args: argparse.Namespace) -> int:
     return 0
 
 
+def _annotate(args: argparse.Namespace) -> None:
+    import json
+
+    from hrc_sim.atomic import write_text_atomic
+    from hrc_sim.mocap.annotate import annotate, load_layout
+    from hrc_sim.mocap.suit import Placement
+
+    place = None if args.offset is None else Placement(tuple(args.offset), args.heading)
+    ann = annotate(args.bvh, args.events, load_layout(args.layout), place, args.partner)
+    write_text_atomic(args.out, json.dumps(ann, indent=1) + "\n")
+    kinds = [p["kind"] for p in ann["phases"]]
+    pl = ann["placement"]
+    print(f"wrote {args.out}: {len(kinds)} phases ({', '.join(kinds)}); placement offset "
+          f"{pl['offset']} m, heading {pl['heading_deg']} deg")
+
+
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["prepare"]:  # the door to the retarget cache (needs the retargeter)
+        from hrc_sim.playback.prepare import main as prepare
+
+        sys.exit(prepare(sys.argv[2:]))
     sys.exit(main())

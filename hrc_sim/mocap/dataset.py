@@ -25,11 +25,16 @@ from hrc_sim.mocap.clip import Clip
 from hrc_sim.mocap.generator import GENERATOR_VERSION, SCHEMA, GeneratorConfig, generate_sessions
 from hrc_sim.mocap.partners import partners_for_split
 from hrc_sim.mocap.skeleton import MocapError
+from hrc_sim.mocap.suit import Placement, place_clip
 
 KINDS = ("box", "bubble", "wrap")
 PHASE_KEYS = {"kind", "start_s", "end_s", "event_s", "truth"}
 TRUTH_KEYS = {"box_type", "position", "next"}
 TOP_KEYS = {"schema", "fps", "partner", "seed", "phases"}
+OPTIONAL_KEYS = {"placement"}
+"""A recording's annotation (``python -m hrc_sim.mocap annotate``) adds where its room frame
+lies in the cell: ``{"offset": [x, y], "heading_deg": h}``
+(:class:`~hrc_sim.mocap.suit.Placement`)."""
 
 
 def cache_root() -> Path:
@@ -107,8 +112,15 @@ def validate_annotation(ann: object, src: str, text: str, duration_s: float | No
         raise fail("the annotation must be a JSON object")
     if ann.get("schema") != SCHEMA:
         raise fail(f"schema {ann.get('schema')!r} is not {SCHEMA}", '"schema"')
-    if set(ann) != TOP_KEYS:
-        raise fail(f"keys {sorted(ann)} differ from {sorted(TOP_KEYS)}")
+    if not TOP_KEYS <= set(ann) <= TOP_KEYS | OPTIONAL_KEYS:
+        raise fail(f"keys {sorted(ann)} differ from {sorted(TOP_KEYS)} (and optional "
+                   f"{sorted(OPTIONAL_KEYS)})")
+    if "placement" in ann:
+        try:
+            Placement.from_dict(ann["placement"])
+        except (KeyError, TypeError, ValueError, IndexError):
+            raise fail("placement must be {\"offset\": [x, y], \"heading_deg\": h}",
+                       '"placement"') from None
     if fps is not None and abs(float(ann["fps"]) - fps) > 1e-3 * fps:
         raise fail(f"fps {ann['fps']} does not match the clip's {fps:g}", '"fps"')
     phases = ann["phases"]
@@ -144,7 +156,8 @@ def validate_annotation(ann: object, src: str, text: str, duration_s: float | No
 
 
 def load_session(bvh_path: str | os.PathLike) -> tuple[Clip, dict]:
-    """A session's clip and its validated annotation (the ``.json`` beside the ``.bvh``).
+    """A session's clip and its validated annotation (the ``.json`` beside the ``.bvh``); a
+    recording's clip is moved into the cell by its annotation's ``placement``.
 
     Raises:
         MocapError: a bad BVH or annotation (one line, naming the file and line).
@@ -160,4 +173,7 @@ def load_session(bvh_path: str | os.PathLike) -> tuple[Clip, dict]:
         ann = json.loads(text)
     except json.JSONDecodeError as e:
         raise MocapError(f"{js}:{e.lineno}: invalid JSON: {e.msg}") from None
-    return clip, validate_annotation(ann, str(js), text, clip.duration_s, clip.fps)
+    ann = validate_annotation(ann, str(js), text, clip.duration_s, clip.fps)
+    if "placement" in ann:
+        clip = place_clip(clip, Placement.from_dict(ann["placement"]))
+    return clip, ann
