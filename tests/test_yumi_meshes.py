@@ -1,10 +1,11 @@
 """Tests of YuMi's visual meshes: they load, sit on their links, and change no physics.
 
-The visual geometry is the Orebro description's coarse STL meshes (``assets/yumi/assets/``),
-placed like the URDF's ``<visual>`` (origin identity, scale 1, in the link frame). The collision
-geometry stays the primitives. These tests check that the meshes are the shipped files, that each
-one sits in its URDF link frame and on its link's collision primitives, that no visual geom ever
-takes part in a contact, and that a model with the meshes removed moves exactly like the full one.
+The visual geometry is the Orebro description's coarse STL meshes (``assets/yumi/assets/``,
+links 1-6 decimated to 40 %), placed like the URDF's ``<visual>`` (origin identity, scale 1, in
+the link frame). The collision geometry stays the primitives. These tests check that the meshes
+are the shipped files, that each one sits in its URDF link frame and on its link's collision
+primitives, that no visual geom ever takes part in a contact, and that a model with the meshes
+removed moves exactly like the full one.
 """
 
 from __future__ import annotations
@@ -18,8 +19,9 @@ import pytest
 
 from assets.yumi import HOME_KEYFRAME, MESH_DIR, SCENE_XML, YUMI_XML
 
-# Mesh asset -> (file, bounding box of the STL in its URDF link frame, as FACTS §10 lists it:
-# min x y z, max x y z in m). The same numbers say the file is the one of the description.
+# Mesh asset -> (file, bounding box of the source STL in its URDF link frame, as FACTS §10 lists
+# it: min x y z, max x y z in m). The shipped files are the description's, links 1-6 decimated
+# (assets/yumi/tools/decimate_meshes.py); their boxes stay within BBOX_OF_SOURCE_M of these.
 MESHES = {
     "yumi_mesh_body": ("body.stl", (-0.3607, -0.1997, -0.1000), (0.1349, 0.1997, 0.4709)),
     "yumi_mesh_link_1": ("link_1.stl", (-0.0614, -0.0780, 0.0), (0.0787, 0.0624, 0.1489)),
@@ -53,6 +55,8 @@ BBOX_TOL_BY_MESH_M = {"yumi_mesh_link_2": 0.025, "yumi_mesh_link_6": 0.045}
 # gripper_r_base at `home` in yumi_body's frame, as README.md states it from the primitive-only
 # model (and within 1.1 mm of Berkeley yumipy's R_HOME_POSE): the meshes must not move it.
 HOME_GRIPPER_R_BASE = (-0.0098, -0.1824, 0.1970)
+
+BBOX_OF_SOURCE_M = 0.001  # decimation moves a mesh's extremes by at most 0.66 mm (link 2)
 
 
 def read_binary_stl(path: Path) -> np.ndarray:
@@ -130,8 +134,8 @@ def test_each_mesh_sits_in_its_urdf_link_frame(model: mujoco.MjModel) -> None:
         placed = mesh_vertices_in_body(model, g)
         np.testing.assert_allclose(placed.min(0), stl.min(0), atol=1e-5, err_msg=name)
         np.testing.assert_allclose(placed.max(0), stl.max(0), atol=1e-5, err_msg=name)
-        np.testing.assert_allclose(stl.min(0), lo, atol=6e-5, err_msg=name)
-        np.testing.assert_allclose(stl.max(0), hi, atol=6e-5, err_msg=name)
+        np.testing.assert_allclose(stl.min(0), lo, atol=BBOX_OF_SOURCE_M, err_msg=name)
+        np.testing.assert_allclose(stl.max(0), hi, atol=BBOX_OF_SOURCE_M, err_msg=name)
 
 
 def test_each_mesh_lies_on_its_links_collision_geoms(model: mujoco.MjModel) -> None:

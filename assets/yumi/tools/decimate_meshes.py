@@ -1,0 +1,90 @@
+"""Make ``assets/yumi/assets/*.stl`` from the Orebro description's coarse STL meshes.
+
+The six big link meshes (6 000 to 10 700 triangles each) are decimated to 40 % of their
+triangles by quadric edge collapse (fast-simplification, aggressiveness 3), because the video
+renderer's time grows with the triangle count: with every mesh at full count the 640x480 frames
+rendered 28 % slower than with the primitive YuMi (the numbers are in assets/yumi/README.md).
+The small meshes (body, link 7, gripper base and finger) are copied unchanged.
+``tests/test_yumi_meshes.py`` checks each result's bounding box against the source's (1 mm).
+
+A development tool, not part of the package (it needs ``pip install fast-simplification==0.2.0``,
+which the project does not depend on). From the repository root:
+
+    python assets/yumi/tools/decimate_meshes.py ../shared/reference/yumi/meshes_coarse
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import struct
+import sys
+from pathlib import Path
+
+import numpy as np
+
+OUT = Path(__file__).resolve().parents[1] / "assets"
+
+# Output name -> (source path under meshes_coarse/, fraction of triangles kept).
+MESHES: dict[str, tuple[str, float]] = {
+    "body.stl": ("body.stl", 1.0),
+    **{f"link_{k}.stl": (f"link_{k}.stl", 0.4) for k in range(1, 7)},
+    "link_7.stl": ("link_7.stl", 1.0),
+    "gripper_base.stl": ("gripper/base.stl", 1.0),
+    "gripper_finger.stl": ("gripper/finger.stl", 1.0),
+}
+
+_TRIANGLE = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def read_stl(path: Path) -> np.ndarray:
+    """Triangle corners (n, 3, 3) of a binary STL."""
+    raw = path.read_bytes()
+    (count,) = struct.unpack_from("<I", raw, 80)
+    if len(raw) != 84 + 50 * count:
+        raise SystemExit(f"{path}: not a binary STL of {count} triangles")
+    return np.frombuffer(raw, dtype=_TRIANGLE, count=count, offset=84)["v"].astype(np.float64)
+
+
+def decimate(corners: np.ndarray, keep: float) -> np.ndarray:
+    """The same surface with about ``keep`` of its triangles (quadric edge collapse)."""
+    import fast_simplification
+
+    verts, index = np.unique(corners.reshape(-1, 3), axis=0, return_inverse=True)
+    faces = index.reshape(-1, 3)
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
+                  & (faces[:, 0] != faces[:, 2])]
+    # agg=3: a gentler collapse than the default 7, which shaved 5 mm off a rim of link 2
+    verts, faces = fast_simplification.simplify(verts, faces, target_reduction=1.0 - keep, agg=3)
+    return np.asarray(verts, dtype=np.float64)[np.asarray(faces)]
+
+
+def write_stl(path: Path, corners: np.ndarray, header: bytes) -> None:
+    """A binary STL with face normals from the corners' winding, written via a temp file."""
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-30)
+    rec = np.zeros(len(corners), dtype=_TRIANGLE)
+    rec["normal"], rec["v"] = normal, corners
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(header.ljust(80)[:80] + struct.pack("<I", len(rec)) + rec.tobytes())
+    tmp.replace(path)
+
+
+def main(src: Path) -> None:
+    for name, (rel, keep) in MESHES.items():
+        source, target = src / rel, OUT / name
+        if keep >= 1.0:
+            shutil.copyfile(source, target)
+        else:
+            write_stl(target, decimate(read_stl(source), keep),
+                      f"hrc_sim: {rel} decimated to {keep:.0%}".encode())
+        digest = hashlib.sha256(target.read_bytes()).hexdigest()[:16]
+        print(f"{name}: {len(read_stl(source))} -> {len(read_stl(target))} triangles, "
+              f"sha256 {digest}")
+    shutil.copyfile(src / "LICENSE.license.dat.txt", OUT / "LICENSE")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        raise SystemExit(__doc__.strip().splitlines()[-1].strip())
+    main(Path(sys.argv[1]))
