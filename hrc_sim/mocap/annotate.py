@@ -14,9 +14,9 @@ walking through the hand rests of :mod:`hrc_sim.mocap.stations` in time order:
   the table) at the first frame of that rest, plus :data:`ARRIVAL_LAG_S`;
 - a wrist resting at the sheet stack, then the same wrist coming to rest over the box: the
   **bubble** event (the sheet laid into the box) at the first frame of that rest plus the lag;
-- a wrist resting at the tape roll while the tape is on its table: the **wrap** event (the
-  tape leaves its table) at the last frame of that rest, less :data:`DEPARTURE_LEAD_S`; the
-  next rest at the roll is the tape put back.
+- a wrist resting at the tape roll while the tape is on its table (and no sheet is being
+  carried to the box): the **wrap** event (the tape leaves its table) at the last frame of that
+  rest, less :data:`DEPARTURE_LEAD_S`; the next rest at the roll is the tape put back.
 
 The truth of each phase follows from the events: box type and position from the box event,
 ``next`` from the phase after it (a wrap phase's is ``wrap``), as the generator writes it.
@@ -115,6 +115,8 @@ def detect_events(frames: np.ndarray, fps: float, layout: Layout = DEFAULT_LAYOU
         elif st.name == f"sheet_{box[1]}" and sheet_hand == rest.hands:
             events.append(Event("bubble", rest.start / fps + ARRIVAL_LAG_S, *box))
             sheet_hand = None
+        elif st.name == "tape" and sheet_hand is not None:
+            continue  # a hand passing the roll while the other carries a sheet to the box
         elif st.name == "tape" and tape_on_table:
             events.append(Event("wrap", (rest.stop - 1) / fps - DEPARTURE_LEAD_S, *box))
             tape_on_table = False

@@ -37,9 +37,9 @@ EXTRA_ROOT: dict[str, str] = {"xsens_mvn": "L5"}
 """A joint between the root and the spine (Xsens' L5)."""
 
 
-def _renamed(rig: Rig, prefix: str) -> tuple[Skeleton, list[int]]:
-    """ROKOKO21 under ``rig``'s names with its extra joints; the new index of every suit joint."""
-    sk = ROKOKO21
+def _renamed(sk: Skeleton, rig: Rig, prefix: str) -> tuple[Skeleton, list[int]]:
+    """A ROKOKO21 skeleton under ``rig``'s names with its extra joints; the new index of every
+    suit joint."""
     trunk = {"hips": rig.root, "spine": rig.spine, "chest": rig.chest, "neck": rig.neck,
              "head": rig.head}
     names: list[str] = []
@@ -115,7 +115,7 @@ def reexport(clip: Clip, rig: Rig, fps: float, placement: Placement, seed: int =
         raise MocapError(f"{clip.source}: only ROKOKO21 clips can be re-exported")
     if not rig.clavicle:
         raise MocapError(f"{rig.label}: a rig without clavicle joints cannot be exported to")
-    sk, where = _renamed(rig, prefix)
+    sk, where = _renamed(clip.skeleton, rig, prefix)
     t = clip.n_frames
     glob = clip.global_rotations()
     rng = np.random.default_rng(seed)
