@@ -9,7 +9,12 @@
 - :mod:`~hrc_sim.mocap.dataset`: :func:`default_dataset`, :func:`load_session`,
   :func:`session_files`;
 - :mod:`~hrc_sim.mocap.partners`: the eight partner styles and :func:`partners_for_split`;
-- :mod:`~hrc_sim.mocap.metrics`: realism figures (walking speed, foot skate, joint speeds).
+- :mod:`~hrc_sim.mocap.metrics`: realism figures (walking speed, foot skate, joint speeds);
+- :mod:`~hrc_sim.mocap.rigs`: the one table of the rigs we read (:func:`match_rig`);
+- a lab's recordings: :mod:`~hrc_sim.mocap.suit` (any rig as the suit's 21 joints, in the cell,
+  at 100 fps), :mod:`~hrc_sim.mocap.stations` (where the hands work; the placement estimate),
+  :mod:`~hrc_sim.mocap.annotate` (``python -m hrc_sim.mocap annotate``),
+  :mod:`~hrc_sim.mocap.export` (a suit clip re-exported as another rig records it).
 """
 
 from hrc_sim.mocap.bvh import read_bvh, write_bvh
