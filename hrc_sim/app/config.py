@@ -34,7 +34,8 @@ class TrainConfig:
     sessions: int = 200
     """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
     data: Path | None = None
-    """A folder of session_*.bvh + .json to train on instead of the synthetic set."""
+    """A folder of .bvh + .json (generated sessions, or recordings annotated by ``python -m
+    hrc_sim.mocap annotate``) to train on instead of the synthetic set."""
     data_seed: int = 0
     """Seed of the default synthetic data set."""
     durations: Path | None = None

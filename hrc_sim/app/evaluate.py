@@ -29,7 +29,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mode", choices=("fast", "physics"), default="fast")
     parser.add_argument("--reward", choices=("timing", "fixed"), default="timing")
     parser.add_argument("--data", type=Path, default=None,
-                        help="a folder of session_*.bvh/.json (default: the synthetic set)")
+                        help="a folder of .bvh/.json sessions or annotated recordings "
+                        "(default: the synthetic set)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
