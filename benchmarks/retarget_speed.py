@@ -1,26 +1,43 @@
-"""Retargeting speed (frames/s) and keypoint errors per clip.
+"""Retargeting speed (frames/s) and keypoint errors per clip, now and (optionally) before.
 
 Runs :func:`hrc_sim.retarget.retarget_clip` on every BVH given (default: the real CMU clips in
 ``../shared/mocap/cmu``) and on a humanoid-FK motion (targets the humanoid can reach exactly),
-one process, one thread. Prints one line per clip and a total; the issue's target is >= 200
-frames/s with mean <= 3 cm and max <= 8 cm.
+one process, one BLAS thread. Prints one line per clip and a total: frames per CPU second of
+this process (``cpu_f/s``: per core, the figure that does not depend on how loaded the machine
+is) and per wall second (``wall_f/s``), and the mean and max keypoint errors. The issue's target
+is >= 1,000 frames/s per core with mean <= 1 cm and max <= 6 cm on the CMU clips.
 
-    python benchmarks/retarget_speed.py [--bvh FILE ...] [--fk-frames 1000]
+``--before REV`` runs the same clips through the retargeter of git revision ``REV`` as well (its
+``hrc_sim/retarget.py`` loaded beside the current package; e.g. ``9deecc3``, the last one on
+mink), so one run prints the figures before and after.
+
+    python benchmarks/retarget_speed.py [--bvh FILE ...] [--fk-frames 1000] [--before REV]
 """
 
 from __future__ import annotations
 
-import argparse
-import time
-from pathlib import Path
+import os
 
-import mujoco
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # before numpy: one core means one BLAS thread
 
-from hrc_sim.humanoid import KEYPOINTS, humanoid_model, keypoint_sites
-from hrc_sim.retarget import _posture, retarget, retarget_clip
+import argparse  # noqa: E402
+import importlib.util  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from types import ModuleType  # noqa: E402
 
-SHARED_CMU = Path(__file__).resolve().parents[2] / "shared" / "mocap" / "cmu"
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hrc_sim.humanoid import KEYPOINTS, humanoid_model, keypoint_sites  # noqa: E402
+from hrc_sim.ik import relaxed_pose  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_CMU = ROOT.parent / "shared" / "mocap" / "cmu"
 
 
 def fk_keypoints(n: int, seed: int = 0) -> np.ndarray:
@@ -28,7 +45,7 @@ def fk_keypoints(n: int, seed: int = 0) -> np.ndarray:
     model = humanoid_model()
     data = mujoco.MjData(model)
     rng = np.random.default_rng(seed)
-    base = _posture(model)
+    base = relaxed_pose(model)
     lo, hi = model.jnt_range[1:, 0], model.jnt_range[1:, 1]
     t = np.arange(n)[:, None] / 100.0
     q = np.tile(base, (n, 1))
@@ -44,29 +61,60 @@ def fk_keypoints(n: int, seed: int = 0) -> np.ndarray:
     return out
 
 
+def retargeter_at(rev: str) -> ModuleType:
+    """``hrc_sim/retarget.py`` of git revision ``rev``, imported as its own module."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:hrc_sim/retarget.py"],
+                         capture_output=True, text=True, check=True).stdout
+    path = Path(tempfile.mkdtemp()) / f"retarget_{rev}.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def run(label: str, retargeter: ModuleType, clips: list, fk: np.ndarray) -> None:
+    """Print one line per clip and the total for one retargeter."""
+    print(f"{label}\n{'clip':<14} {'frames':>6} {'fps':>5} {'mean_cm':>7} {'max_cm':>7} "
+          f"{'cpu_f/s':>8} {'wall_f/s':>8}")
+    jobs = [(name, lambda c=c: retargeter.retarget_clip(c)) for name, c in clips]
+    jobs.append(("humanoid-FK", lambda: retargeter.retarget(fk, KEYPOINTS, 100.0, scale=1.0)))
+    frames = cpu = wall = 0.0
+    worst_mean = worst_max = 0.0
+    for name, job in jobs:
+        c0, w0 = time.process_time(), time.perf_counter()
+        result = job()
+        dc, dw = time.process_time() - c0, time.perf_counter() - w0
+        n = result.qpos.shape[0]
+        frames, cpu, wall = frames + n, cpu + dc, wall + dw
+        if name != "humanoid-FK":
+            worst_mean, worst_max = max(worst_mean, result.mean_err), max(worst_max,
+                                                                          result.max_err)
+        print(f"{name:<14} {n:>6} {result.fps:>5.0f} {100 * result.mean_err:>7.2f} "
+              f"{100 * result.max_err:>7.2f} {n / dc:>8.0f} {n / dw:>8.0f}")
+    print(f"{'total':<14} {frames:>6.0f} {'':>5} {100 * worst_mean:>7.2f} {100 * worst_max:>7.2f} "
+          f"{frames / cpu:>8.0f} {frames / wall:>8.0f}   (errors: the worst real clip)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bvh", type=Path, nargs="*", default=None,
                         help="BVH files (default: every clip in ../shared/mocap/cmu)")
     parser.add_argument("--fk-frames", type=int, default=1000)
+    parser.add_argument("--before", default=None, metavar="REV",
+                        help="also run the retargeter of this git revision")
     args = parser.parse_args()
+    from hrc_sim import retarget
     from hrc_sim.mocap import read_bvh
 
     files = args.bvh if args.bvh is not None else sorted(SHARED_CMU.glob("*.bvh"))
-    total_frames, total_s = 0, 0.0
-    print(f"{'clip':<14} {'frames':>6} {'fps':>5} {'mean_cm':>7} {'max_cm':>7} {'frames/s':>8}")
-    jobs = [(f.name, lambda f=f: retarget_clip(read_bvh(f))) for f in files]
-    jobs.append(("humanoid-FK", lambda: retarget(fk_keypoints(args.fk_frames), KEYPOINTS, 100.0,
-                                                 scale=1.0)))
-    for name, job in jobs:
-        t0 = time.perf_counter()
-        result = job()
-        dt = time.perf_counter() - t0
-        n = result.qpos.shape[0]
-        total_frames, total_s = total_frames + n, total_s + dt
-        print(f"{name:<14} {n:>6} {result.fps:>5.0f} {100 * result.mean_err:>7.2f} "
-              f"{100 * result.max_err:>7.2f} {n / dt:>8.0f}")
-    print(f"{'total':<14} {total_frames:>6} {'':>5} {'':>7} {'':>7} {total_frames / total_s:>8.0f}")
+    clips = [(f.name, read_bvh(f)) for f in files]
+    fk = fk_keypoints(args.fk_frames)
+    if args.before:
+        run(f"before ({args.before})", retargeter_at(args.before), clips, fk)
+        print()
+    run("now", retarget, clips, fk)
 
 
 if __name__ == "__main__":
