@@ -31,37 +31,53 @@ from hrc_sim.retarget import (
 )
 
 HUMAN_PREFIX = "human/"
-CACHE_VERSION = 1
-"""Bump when the retargeter's output changes, so cached playback motion is recomputed."""
+CACHE_VERSION = 2
+"""Bump when the retargeter's output changes, so cached playback motion is recomputed (2: the
+whole clip per entry, solved by :mod:`hrc_sim.ik`)."""
+
+
+def cache_path(bvh_path: str | os.PathLike, config: IKConfig | None = None,
+               cache_dir: str | os.PathLike | None = None) -> Path:
+    """``<cache>/retarget/<key>.npz`` of a BVH: its content hash, the solver settings and
+    :data:`CACHE_VERSION` (the file's name and place do not matter, its bytes do)."""
+    digest = hashlib.sha256(Path(bvh_path).read_bytes()).hexdigest()
+    key = hashlib.sha256(f"{digest}|{config or IKConfig()!r}|{CACHE_VERSION}".encode())
+    folder = Path(cache_dir) if cache_dir is not None else cache_root()
+    return folder / "retarget" / f"{key.hexdigest()[:24]}.npz"
+
+
+def session_motion(bvh_path: str | os.PathLike, clip=None, config: IKConfig | None = None,
+                   cache_dir: str | os.PathLike | None = None) -> tuple[RetargetResult, bool]:
+    """The whole clip of a BVH retargeted, computed once: ``(result, was_cached)``.
+
+    Every range, phase and command of one session shares this one solve (and one body shape,
+    fitted on the whole clip). The file (:func:`cache_path`) is written atomically
+    (:meth:`RetargetResult.save`), so a crash or two processes filling it at once never leave
+    a half file; a damaged one is recomputed. ``clip``: the BVH already read (else read here).
+    """
+    path = cache_path(bvh_path, config, cache_dir)
+    if path.is_file():
+        try:
+            return load_result(path), True
+        except RetargetError:
+            path.unlink(missing_ok=True)  # a foreign or damaged file: recompute
+    if clip is None:
+        from hrc_sim.mocap import read_bvh
+
+        clip = read_bvh(bvh_path)
+    kp, kp_names = suit_keypoints(clip)
+    result = retarget(kp, kp_names, clip.fps, config=config or IKConfig())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    result.save(path)
+    return result, False
 
 
 def cached_retarget(bvh_path: str | os.PathLike, clip, start: int = 0, stop: int | None = None,
                     config: IKConfig | None = None, cache_dir: str | os.PathLike | None = None
                     ) -> RetargetResult:
-    """The retargeted humanoid motion of frames [start, stop) of a BVH, computed once.
-
-    The cache file ``<cache>/retarget/<key>.npz`` is keyed by the BVH file's content hash, the
-    frame range, the solver settings and :data:`CACHE_VERSION`; it is written atomically
-    (:meth:`RetargetResult.save`), so a crash never leaves a half file.
-    """
-    stop = clip.n_frames if stop is None else stop
-    digest = hashlib.sha256(Path(bvh_path).read_bytes()).hexdigest()
-    cfg = config or IKConfig()
-    key = hashlib.sha256(f"{digest}|{start}|{stop}|{cfg!r}|{CACHE_VERSION}".encode()).hexdigest()
-    folder = (Path(cache_dir) if cache_dir is not None else cache_root()) / "retarget"
-    path = folder / f"{key[:24]}.npz"
-    if path.is_file():
-        try:
-            return load_result(path)
-        except RetargetError:
-            path.unlink(missing_ok=True)  # a foreign or damaged file: recompute
-    names = list(clip.skeleton.names)
-    kp, kp_names = keypoints_from_joints(np.asarray(clip.positions()), names,
-                                         detect_mapping(names))
-    result = retarget(kp[start:stop], kp_names, clip.fps, config=cfg)
-    folder.mkdir(parents=True, exist_ok=True)
-    result.save(path)
-    return result
+    """The retargeted humanoid motion of frames [start, stop) of a BVH: the range of the whole
+    clip's motion (:func:`session_motion`), so a second range of the session costs no solve."""
+    return session_motion(bvh_path, clip, config, cache_dir)[0].frames(start, stop)
 
 
 def suit_keypoints(clip) -> tuple[np.ndarray, tuple[str, ...]]:
