@@ -19,23 +19,22 @@ skipped on a rerun (after checking that its ``config.json`` matches); one with o
 is resumed. ``<out>/summary-<name>.json`` lists every job of the sweep with its held-out result.
 
 Executors: ``process`` (default) runs ``--jobs`` local processes (spawned; torch threads per job
-``max(1, cpus // jobs)`` unless the config sets ``threads``). ``ray`` sends each job to a Ray
-cluster (``--address``, default: a running local instance or a new one); the job trains in a
-temporary folder on whichever node runs it and returns the folder's files, which the driver
-writes into ``<out>/<job>/``, so results land in one place without a shared file system. The
-nodes need hrc_sim installed (``pip install hrc_sim[ray]``) and generate the default data set on
-first use (it is deterministic and cached per node).
+``max(1, cpus // jobs)`` unless the config sets ``threads``); SIGTERM or SIGINT to the driver
+ends them (:mod:`hrc_sim.app.processes`; exit status 128 + the signal) and a rerun resumes.
+``ray`` sends each job to a Ray cluster (``--address``, default: a running local instance or
+a new one); the job trains in a temporary folder on whichever node runs it and returns the
+folder's files, which the driver writes into ``<out>/<job>/``, so results land in one place
+without a shared file system. The nodes need hrc_sim installed (``pip install hrc_sim[ray]``)
+and generate the default data set on first use (it is deterministic and cached per node).
 """
 
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import dataclasses
 import hashlib
 import itertools
 import json
-import multiprocessing as mp
 import os
 import re
 import sys
@@ -49,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.app.config import TrainConfig, config_json
+from hrc_sim.app.processes import Stopped, run_in_processes, stop_on_signals
 from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS
 from hrc_sim.atomic import write_bytes_atomic, write_json_atomic
 from hrc_sim.cli import run_cli
@@ -365,14 +365,12 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
         write_json_atomic(sweep.summary_path, _summary(sweep, records))
 
     if todo and executor == "process":
-        ctx = mp.get_context("spawn")
-        with cf.ProcessPoolExecutor(max_workers=min(n_jobs, len(todo)), mp_context=ctx) as pool:
-            t0 = time.perf_counter()
-            futs = {pool.submit(_run_local, job, str(sweep.out / job.name), threads,
-                                state == "partial"): job for job, state in todo}
-            for fut in cf.as_completed(futs):
-                exc = fut.exception()
-                finished(futs[fut], t0, None if exc else fut.result(), exc)
+        t0 = time.perf_counter()
+        calls = [(_run_local, (job, str(sweep.out / job.name), threads, state == "partial"))
+                 for job, state in todo]
+        # a stop (SIGTERM/SIGINT under main, Ctrl-C) ends every worker before it propagates
+        run_in_processes(calls, min(n_jobs, len(todo)),
+                         lambda i, result, exc: finished(todo[i][0], t0, result, exc))
     elif todo:
         _run_ray(sweep, todo, address, finished)
     summary = _summary(sweep, records)
@@ -451,7 +449,13 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.dry_run:
         _print_plan(sweep)
         return 0
-    summary = run_sweep(sweep, args.executor, args.jobs, args.address)
+    try:
+        with stop_on_signals():
+            summary = run_sweep(sweep, args.executor, args.jobs, args.address)
+    except Stopped as stop:
+        print(f"stopped by {stop}: the workers are ended; run the same command again to "
+              f"resume -> {sweep.summary_path}", file=sys.stderr, flush=True)
+        return 128 + stop.signum
     failed = [j["name"] for j in summary["jobs"] if j.get("status") == "failed"]
     print(f"{len(summary['jobs']) - len(failed)}/{len(summary['jobs'])} jobs finished -> "
           f"{sweep.summary_path}")
