@@ -157,3 +157,26 @@ def test_unknown_rig_is_one_line_naming_the_joints_it_could_not_map(tmp_path: Pa
     msg = str(info.value)
     assert "\n" not in msg and str(path) in msg
     assert "no joint for l_hand" in msg and "closest rig: ROKOKO21" in msg
+
+
+def test_cli_bad_inputs_fail_in_one_line(recordings, tmp_path: Path) -> None:
+    path = recordings[0][0]
+    odd = tmp_path / "odd.bvh"
+    names = [("torso" if n == "spine" else n) for n in ROKOKO21.names]
+    write_bvh(Clip(Skeleton(tuple(names), ROKOKO21.parents, ROKOKO21.offsets), 100.0,
+                   np.full((5, 3), 0.95), np.broadcast_to(np.eye(3), (5, 21, 3, 3))), odd)
+    layout = tmp_path / "cell.json"
+    layout.write_text('{"table_hight": 0.8}')
+    cases = [
+        ([str(tmp_path / "none.bvh")], "none.bvh:0: cannot read"),
+        ([str(odd)], "odd.bvh: unknown rig: no joint for spine"),
+        ([str(path), "--layout", str(layout)], "unknown layout field(s) ['table_hight']"),
+        ([str(path), "--offset", "1", "2"], "--offset and --heading go together"),
+    ]
+    for args, message in cases:
+        out = tmp_path / "out.json"
+        proc = subprocess.run([sys.executable, "-m", "hrc_sim.mocap", "annotate", *args,
+                               "--out", str(out)], capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert message in proc.stderr and not out.exists(), (args, proc.stderr)
+        assert proc.stderr.strip().count("\n") == 0 or "usage:" in proc.stderr, proc.stderr
