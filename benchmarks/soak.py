@@ -1,26 +1,40 @@
 """Soak test: many env episodes under random policies; no NaN, no warning, memory flat.
 
     python benchmarks/soak.py [--fast-episodes 100000] [--physics-episodes 1000]
+                              [--workers 2] [--order sessions|uniform]
                               [--sessions 200 | --data DIR] [--seed 0] [--out soak.json]
 
 Fast mode (precomputed episodes) and physics mode (the closed-loop referee of
-:mod:`envs.physics`; skipped with a note when that module is not installed) each play their
-episodes with a random policy: at every decision, wait with probability ``p`` and otherwise take
-a uniformly random action, ``p`` itself drawn per episode from [0, 1] so that early, late and
-never-acting episodes all occur. Every observation, reward and numeric ``info`` entry must be
-finite; every Python warning (``warnings``) and every MuJoCo warning (the C library's warning
-callback, which otherwise only prints) is counted and must be zero.
+:mod:`envs.physics`) each play their episodes with a random policy: at every decision, wait with
+probability ``p`` and otherwise take a uniformly random action, ``p`` itself drawn per episode
+from [0, 1] so that early, late and never-acting episodes all occur. Every observation, reward
+and numeric ``info`` entry must be finite; every Python warning (``warnings``) and every MuJoCo
+warning (the C library's warning callback, which otherwise only prints) is counted and must be
+zero.
 
-Memory: the resident set size (``VmRSS``) and its peak (``VmHWM``) from ``/proc/self/status``,
-after the env is built, after the first 10% of the episodes (caches warm) and at the end. "Flat"
-means the RSS grew by less than ``--max-growth-mb`` (default 20 MB) from the 10% mark to the end.
-Exit status 1 when any check fails, so the script can gate a release.
+Physics mode runs over every session of the data set (split ``all``): first the retarget cache
+is filled (:func:`hrc_sim.playback.prepare.prepare_sessions`, ``--workers`` processes; reported
+apart as ``retarget_fill``: cold when it had to retarget, else a check of the hashes), then
+``--workers`` processes play the episodes. ``--order sessions`` (default) draws the episodes
+session by session (each session gets ``episodes / sessions`` of them, phases and decisions at
+random) and gives worker ``k`` the sessions ``k, k + workers, ...``, so each session's scene is
+built once, as an evaluation over the data set runs; ``--order uniform`` draws each episode
+uniformly from all of them (nearly every episode then builds a new scene). The rate is reported
+per wall second and per CPU second of the workers: the CPU figure is what the same cores give
+when nothing else runs on them, and the projection for ``--project`` episodes (default 1,000)
+uses it, labelled as a projection.
+
+Memory: each worker's resident set size (``VmRSS``, ``/proc/self/status``) after its env is
+built, after the first 10% of its episodes (warm-up: caches and scenes warm) and at every 10%
+after. "Flat" means the RSS at the end is within ``--max-growth`` (default 10%) of the warm-up
+value. Exit status 1 when any check fails, so the script can gate a release.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing as mp
 import sys
 import time
 import warnings
@@ -72,20 +86,27 @@ class MujocoWarnings:
         mujoco.set_mju_user_warning(self._old)
 
 
-def soak(env: PackagingEnv, episodes: int, seed: int, label: str) -> dict[str, Any]:
-    """Play ``episodes`` random-policy episodes; the counts, the memory and the speed."""
+def soak(env: PackagingEnv, episodes: int | list[int], seed: int,
+         label: str) -> dict[str, Any]:
+    """Play random-policy episodes (a count: drawn by the env; a list: these episode indices);
+    the counts, the memory and the speed."""
     rng = np.random.default_rng(seed)
+    order = list(episodes) if isinstance(episodes, list) else None
+    n = len(order) if order is not None else int(episodes)
     n_actions = env.action_space.n
     bad: list[str] = []
     steps = 0
-    rewards = np.empty(episodes)
+    rewards = np.empty(n)
     mem = {"start": memory_mb()}
-    warm_at = max(1, episodes // 10)
-    t0 = time.perf_counter()
+    rss: list[tuple[int, float]] = []
+    tenth = max(1, n // 10)
+    t0, c0 = time.perf_counter(), time.process_time()
     with warnings.catch_warnings(record=True) as py_warn, MujocoWarnings() as mj_warn:
         warnings.simplefilter("always")
-        for k in range(episodes):
-            obs, info = env.reset(seed=int(rng.integers(2**31)) if k == 0 else None)
+        for k in range(n):
+            options = {"episode": order[k]} if order is not None else None
+            obs, info = env.reset(seed=int(rng.integers(2**31)) if k == 0 else None,
+                                  options=options)
             p_wait = rng.random()
             done = False
             while not done:
@@ -98,65 +119,144 @@ def soak(env: PackagingEnv, episodes: int, seed: int, label: str) -> dict[str, A
             if not (math.isfinite(reward) and _finite(obs) and _finite(info)) and len(bad) < 20:
                 bad.append(f"episode {k}: non-finite reward {reward!r} or final obs/info")
             rewards[k] = reward
-            if k + 1 == warm_at:
+            if k + 1 == tenth:
                 mem["warm"] = memory_mb()
-            if (k + 1) % max(1, episodes // 10) == 0:
-                print(f"  {label}: {k + 1}/{episodes} episodes, "
-                      f"RSS {memory_mb()['VmRSS']:.0f} MiB", file=sys.stderr, flush=True)
-    wall = time.perf_counter() - t0
+            if (k + 1) % tenth == 0 or k + 1 == n:
+                rss.append((k + 1, memory_mb()["VmRSS"]))
+                print(f"  {label}: {k + 1}/{n} episodes, RSS {rss[-1][1]:.0f} MiB, "
+                      f"{time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     mem["end"] = memory_mb()
-    return {"episodes": episodes, "steps": steps, "wall_s": round(wall, 2),
-            "episodes_per_s": round(episodes / wall, 1),
+    warm = mem["warm"]["VmRSS"]
+    return {"episodes": n, "steps": steps, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2),
+            "episodes_per_s": round(n / wall, 3), "episodes_per_cpu_s": round(n / cpu, 3),
             "mean_reward_s": float(rewards.mean()), "nonfinite": bad,
             "python_warnings": sorted({f"{w.category.__name__}: {w.message}" for w in py_warn}),
             "mujoco_warnings": sorted(set(mj_warn.messages))[:20],
-            "memory_mib": mem,
-            "rss_growth_after_warmup_mib": round(mem["end"]["VmRSS"] - mem["warm"]["VmRSS"], 1)}
+            "memory_mib": mem, "rss_mib": rss,
+            "rss_growth_after_warmup": round((mem["end"]["VmRSS"] - warm) / warm, 4)}
+
+
+def session_order(env: PackagingEnv, episodes: int, workers: int,
+                  seed: int) -> list[list[int]]:
+    """Episode indices per worker, session by session (see the module docstring)."""
+    rng = np.random.default_rng(seed)
+    by_session: dict[int, list[int]] = {}
+    for i, ep in enumerate(env.episodes):
+        by_session.setdefault(ep.session, []).append(i)
+    sessions = sorted(by_session)
+    share = np.full(len(sessions), episodes // len(sessions))
+    share[rng.choice(len(sessions), episodes % len(sessions), replace=False)] += 1
+    out: list[list[int]] = [[] for _ in range(workers)]
+    for j, (s, k) in enumerate(zip(sessions, share, strict=True)):
+        out[j % workers].extend(int(i) for i in rng.choice(by_session[s], k))
+    return out
+
+
+def physics_worker(args: tuple[dict, int | list[int], int, str]) -> dict[str, Any]:
+    """One worker process of the physics soak."""
+    kw, episodes, seed, label = args
+    env = PackagingEnv(mode="physics", **kw)
+    try:
+        result = soak(env, episodes, seed, label)
+        referee = env.referee
+        result["sim_s"], result["referee_wall_s"] = round(referee.sim_s, 1), round(
+            referee.wall_s, 1)
+        return result
+    finally:
+        env.referee.close()
+
+
+def physics_soak(args: argparse.Namespace, kw: dict) -> dict[str, Any]:
+    """Fill the retarget cache, then play the physics episodes in ``--workers`` processes."""
+    from hrc_sim.playback.prepare import prepare_sessions
+
+    probe = PackagingEnv(mode="fast", **kw)
+    bvhs = [s.path for s in probe.sessions]
+    fill = prepare_sessions(bvhs, jobs=args.workers, progress=False)
+    out: dict[str, Any] = {"retarget_fill": {**vars(fill), "summary": fill.summary(),
+                                             "cold": fill.computed > 0}}
+    print(fill.summary(), file=sys.stderr, flush=True)
+    if args.order == "sessions":
+        plans = session_order(probe, args.physics_episodes, args.workers, args.seed)
+    else:
+        share = [args.physics_episodes // args.workers] * args.workers
+        share[0] += args.physics_episodes % args.workers
+        plans = share
+    jobs = [(kw, plan, args.seed + 1 + k, f"physics[{k}]") for k, plan in enumerate(plans)]
+    t0 = time.perf_counter()
+    with mp.get_context("spawn").Pool(args.workers) as pool:
+        workers = pool.map(physics_worker, jobs, chunksize=1)
+    wall = time.perf_counter() - t0
+    n = sum(w["episodes"] for w in workers)
+    cpu = sum(w["cpu_s"] for w in workers)
+    per_cpu = cpu / n
+    out["physics"] = {
+        "episodes": n, "sessions": len(bvhs), "workers": workers, "wall_s": round(wall, 1),
+        "cpu_s": round(cpu, 1), "episodes_per_s": round(n / wall, 3),
+        "cpu_s_per_episode": round(per_cpu, 3),
+        "projection": {"episodes": args.project, "cores": args.workers,
+                       "wall_min_if_cores_free": round(args.project * per_cpu
+                                                       / args.workers / 60, 1),
+                       "wall_min_at_measured_rate": round(args.project / (n / wall) / 60, 1)},
+        "nonfinite": [x for w in workers for x in w["nonfinite"]],
+        "python_warnings": sorted({x for w in workers for x in w["python_warnings"]}),
+        "mujoco_warnings": sorted({x for w in workers for x in w["mujoco_warnings"]}),
+        "rss_growth_after_warmup": max(w["rss_growth_after_warmup"] for w in workers)}
+    return out
+
+
+def _report(mode: str, r: dict[str, Any], max_growth: float) -> bool:
+    fine = (not r["nonfinite"] and not r["python_warnings"] and not r["mujoco_warnings"]
+            and r["rss_growth_after_warmup"] <= max_growth)
+    print(f"{mode}: {'OK' if fine else 'FAILED'}: {r['episodes']} episodes in "
+          f"{r['wall_s']:.1f} s ({r['episodes_per_s']:.2f} episodes/s); non-finite "
+          f"{len(r['nonfinite'])}, Python warnings {len(r['python_warnings'])}, MuJoCo warnings "
+          f"{len(r['mujoco_warnings'])}; RSS growth after warm-up "
+          f"{100 * r['rss_growth_after_warmup']:+.1f}% (limit {100 * max_growth:.0f}%)")
+    for w in r.get("workers", [r]):
+        m = w["memory_mib"]
+        print(f"  RSS {m['start']['VmRSS']:.0f} -> {m['warm']['VmRSS']:.0f} (10%) -> "
+              f"{m['end']['VmRSS']:.0f} MiB, peak {m['end']['VmHWM']:.0f} MiB; every 10%: "
+              f"{' '.join(f'{v:.0f}' for _, v in w['rss_mib'])}; {w['cpu_s']:.0f} CPU s")
+    if "projection" in r:
+        p = r["projection"]
+        print(f"  {r['cpu_s_per_episode']:.2f} CPU s per episode -> PROJECTION for "
+              f"{p['episodes']} episodes on {p['cores']} cores: {p['wall_min_if_cores_free']} min "
+              f"with the cores free, {p['wall_min_at_measured_rate']} min at this run's rate")
+    for line in r["nonfinite"] + r["python_warnings"] + r["mujoco_warnings"]:
+        print(f"  {line}")
+    return fine
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--fast-episodes", type=int, default=100_000)
     parser.add_argument("--physics-episodes", type=int, default=1000)
+    parser.add_argument("--workers", type=int, default=2, help="physics worker processes")
+    parser.add_argument("--order", choices=("sessions", "uniform"), default="sessions")
+    parser.add_argument("--project", type=int, default=1000,
+                        help="episodes to project the physics time for")
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set")
     parser.add_argument("--data", default=None, help="a folder of session_*.bvh/.json instead")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--max-growth-mb", type=float, default=20.0)
+    parser.add_argument("--max-growth", type=float, default=0.10,
+                        help="allowed RSS growth after warm-up (fraction)")
     parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     args = parser.parse_args()
-    kw = dict(reward="timing", split="train", data=args.data, sessions=args.sessions)
     results: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()}}
     ok = True
     if args.fast_episodes:
-        env = PackagingEnv(mode="fast", **kw)
-        results["fast"] = soak(env, args.fast_episodes, args.seed, "fast")
+        kw = dict(reward="timing", split="train", data=args.data, sessions=args.sessions)
+        results["fast"] = soak(PackagingEnv(mode="fast", **kw), args.fast_episodes, args.seed,
+                               "fast")
+        ok &= _report("fast", results["fast"], args.max_growth)
     if args.physics_episodes:
-        try:
-            import envs.physics  # noqa: F401
-        except ImportError as exc:
-            results["physics"] = {"skipped": f"envs.physics is not available ({exc})"}
-        else:
-            env = PackagingEnv(mode="physics", **kw)
-            results["physics"] = soak(env, args.physics_episodes, args.seed + 1, "physics")
-    for mode, r in results.items():
-        if mode == "args":
-            continue
-        if "skipped" in r:
-            print(f"{mode}: skipped: {r['skipped']}")
-            continue
-        fine = (not r["nonfinite"] and not r["python_warnings"] and not r["mujoco_warnings"]
-                and r["rss_growth_after_warmup_mib"] < args.max_growth_mb)
-        ok &= fine
-        m = r["memory_mib"]
-        print(f"{mode}: {'OK' if fine else 'FAILED'}: {r['episodes']} episodes, {r['steps']} "
-              f"steps in {r['wall_s']:.1f} s ({r['episodes_per_s']:.0f} episodes/s); "
-              f"non-finite {len(r['nonfinite'])}, Python warnings {len(r['python_warnings'])}, "
-              f"MuJoCo warnings {len(r['mujoco_warnings'])}; RSS {m['start']['VmRSS']:.0f} -> "
-              f"{m['warm']['VmRSS']:.0f} (10%) -> {m['end']['VmRSS']:.0f} MiB, peak "
-              f"{m['start']['VmHWM']:.0f} -> {m['end']['VmHWM']:.0f} MiB")
-        for line in r["nonfinite"] + r["python_warnings"] + r["mujoco_warnings"]:
-            print(f"  {line}")
+        kw = dict(reward="timing", split="all", data=args.data, sessions=args.sessions)
+        results.update(physics_soak(args, kw))
+        print(results["retarget_fill"]["summary"])
+        ok &= _report("physics", results["physics"], args.max_growth)
     if args.out is not None:
         from hrc_sim.atomic import write_json_atomic
 
