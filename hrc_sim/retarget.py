@@ -1,4 +1,4 @@
-"""Retarget any motion clip onto the CMU humanoid with mink (per-frame differential IK).
+"""Retarget any motion clip onto the CMU humanoid (per-frame IK, warm-started).
 
 One job: turn source keypoints (T, K, 3) into humanoid ``qpos`` (T, nq) whose keypoint sites follow
 them. The method:
@@ -13,19 +13,17 @@ them. The method:
    uniformly. Either way the humanoid moves in the source's world coordinates (metres, z up), so
    its hands meet the objects the source's hands meet; the scene plays ``qpos`` on
    ``humanoid_model(result.shape)``.
-3. **IK.** One mink ``FrameTask`` per keypoint (position only: keypoints carry no orientation)
-   on the ``kp_*`` sites, a low-cost ``PostureTask`` towards a relaxed standing pose (it settles
-   the joints no keypoint sees: hands, fingers, toes, the split of a bend over the spine
-   joints), a ``ConfigurationLimit`` on the humanoid's joint ranges, and the free root joint.
-   The first frame starts from a root pose aligned to the source's hips and trunk and iterates
-   to convergence; every later frame warm-starts from the previous solution and runs a few
-   iterations (more while the error is still falling).
+3. **IK** (:mod:`hrc_sim.ik`). A damped Gauss-Newton solve of the keypoint sites (``kp_*``,
+   position only: keypoints carry no orientation) onto the targets, with a low-cost pull towards
+   a relaxed standing pose (it settles the joints no keypoint sees: hands, fingers, toes, the
+   split of a bend over the spine joints), the humanoid's joint ranges as bounds, and the free
+   root joint. The first frame starts from a root pose aligned to the source's hips and trunk
+   and iterates to convergence; every later frame warm-starts from the previous solution and
+   iterates while the error still falls (two iterations for most frames).
 
-Why our own mappings and not ``hrc_sim.mocap``'s (``CMU_MAPPING`` etc., made for the ST-GCN's 17
-keypoints): the retargeter also tracks ``chest`` and ``neck`` and needs the hip-joint midpoint as
-``pelvis`` (a BVH root joint sits 2 to 10 cm away from it depending on the rig); the
-MotionBuilder rig's ``Neck`` coincides with ``Spine1`` (zero offset), so its base of the neck is
-``Neck1``.
+Our keypoint mappings and ``hrc_sim.mocap``'s (the ST-GCN's 17) come from one rig table,
+:data:`hrc_sim.mocap.rigs.RIGS`; ours also track ``chest`` and ``neck`` and take the hip-joint
+midpoint as ``pelvis`` (a BVH root joint sits 2 to 10 cm from it, depending on the rig).
 
 Known limits: keypoints carry no orientation, so the hands' roll and the wrists, fingers and toes
 follow the posture target; the rigid pelvis and torso of the humanoid cannot bend where a source
@@ -46,133 +44,29 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import mink
-import mujoco
 import numpy as np
 
 from hrc_sim.atomic import atomic_path
-from hrc_sim.cli import USER_ERRORS, report
-from hrc_sim.humanoid import (
-    KEYPOINTS,
-    BodyShape,
-    humanoid_model,
-    keypoint_sites,
-)
+from hrc_sim.cli import run_cli
+from hrc_sim.humanoid import KEYPOINTS, BodyShape, humanoid_model
+from hrc_sim.ik import TWIST_SEEDS, ClipSolver, IKConfig, initial_root, relaxed_pose
+from hrc_sim.mocap.rigs import RIGS, RigError, match_rig, retarget_keypoints
 
 
 class RetargetError(ValueError):
     """Bad input to the retargeter (shapes, NaN, unknown names, missing files)."""
 
 
-# --- Source skeleton -> canonical keypoint mappings (data) ---------------------------------------
-# Keys are canonical keypoints; values a source joint name, or a tuple whose mean is used. Joints
-# are joint centres (BVH joint origins). Keypoints a mapping leaves out are simply not tracked.
-
-ROKOKO21_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("l_thigh", "r_thigh"),
-    "spine": "spine",
-    "chest": "chest",
-    "neck": "neck",
-    "head": "head",
-    "l_shoulder": "l_upper_arm", "l_elbow": "l_forearm", "l_wrist": "l_hand",
-    "r_shoulder": "r_upper_arm", "r_elbow": "r_forearm", "r_wrist": "r_hand",
-    "l_hip": "l_thigh", "l_knee": "l_shin", "l_ankle": "l_foot", "l_toe": "l_toe",
-    "r_hip": "r_thigh", "r_knee": "r_shin", "r_ankle": "r_foot", "r_toe": "r_toe",
-}
-"""``hrc_sim.mocap.ROKOKO21`` (our synthetic suit)."""
-
-CMU_MOTIONBUILDER_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("LeftUpLeg", "RightUpLeg"),
-    "spine": "Spine",
-    "chest": "Spine1",
-    "neck": "Neck1",  # "Neck" sits at Spine1 (zero offset); Neck1 is the base of the neck
-    "head": "Head",
-    "l_shoulder": "LeftArm", "l_elbow": "LeftForeArm", "l_wrist": "LeftHand",
-    "r_shoulder": "RightArm", "r_elbow": "RightForeArm", "r_wrist": "RightHand",
-    "l_hip": "LeftUpLeg", "l_knee": "LeftLeg", "l_ankle": "LeftFoot", "l_toe": "LeftToeBase",
-    "r_hip": "RightUpLeg", "r_knee": "RightLeg", "r_ankle": "RightFoot", "r_toe": "RightToeBase",
-}
-"""CMU 31-joint skeleton, cgspeed's MotionBuilder-friendly names (``02_01.bvh``)."""
-
-CMU_3DSMAX_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("LeftHip", "RightHip"),
-    "spine": "Chest",
-    "chest": "Chest2",
-    "neck": "Neck",  # as Neck1 above; "lowerneck" sits at Chest2
-    "head": "Head",
-    "l_shoulder": "LeftShoulder", "l_elbow": "LeftElbow", "l_wrist": "LeftWrist",
-    "r_shoulder": "RightShoulder", "r_elbow": "RightElbow", "r_wrist": "RightWrist",
-    "l_hip": "LeftHip", "l_knee": "LeftKnee", "l_ankle": "LeftAnkle", "l_toe": "LeftToe",
-    "r_hip": "RightHip", "r_knee": "RightKnee", "r_ankle": "RightAnkle", "r_toe": "RightToe",
-}
-"""The same CMU skeleton with cgspeed's 3dsMax-friendly names (``131_01.bvh``)."""
-
-CC_KEYPOINTS: dict[str, str | tuple[str, ...]] = {
-    "pelvis": ("CC_Base_L_Thigh", "CC_Base_R_Thigh"),
-    "spine": "CC_Base_Spine01",
-    "chest": "CC_Base_Spine02",
-    "neck": "CC_Base_NeckTwist01",
-    "head": "CC_Base_Head",
-    "l_shoulder": "CC_Base_L_Upperarm", "l_elbow": "CC_Base_L_Forearm",
-    "l_wrist": "CC_Base_L_Hand",
-    "r_shoulder": "CC_Base_R_Upperarm", "r_elbow": "CC_Base_R_Forearm",
-    "r_wrist": "CC_Base_R_Hand",
-    "l_hip": "CC_Base_L_Thigh", "l_knee": "CC_Base_L_Calf", "l_ankle": "CC_Base_L_Foot",
-    "l_toe": "CC_Base_L_ToeBase",
-    "r_hip": "CC_Base_R_Thigh", "r_knee": "CC_Base_R_Calf", "r_ankle": "CC_Base_R_Foot",
-    "r_toe": "CC_Base_R_ToeBase",
-}
-"""iClone Character Creator rig (``CC_Base_*``, the 006/007 CMU re-exports)."""
-
+# Keys are canonical keypoints; values a source joint (centre), or a tuple whose mean is used.
 SOURCE_MAPPINGS: dict[str, dict[str, str | tuple[str, ...]]] = {
-    "rokoko21": ROKOKO21_KEYPOINTS,
-    "cmu_motionbuilder": CMU_MOTIONBUILDER_KEYPOINTS,
-    "cmu_3dsmax": CMU_3DSMAX_KEYPOINTS,
-    "character_creator": CC_KEYPOINTS,
-}
-"""Every known skeleton; :func:`detect_mapping` picks the one whose joints a clip has."""
-
-
-@dataclasses.dataclass(frozen=True)
-class IKConfig:
-    """Solver settings. Costs are relative to a keypoint's position cost of 1 (per metre).
-
-    Attributes:
-        posture_cost: PostureTask cost per joint (small: keypoints dominate).
-        damping: Levenberg-Marquardt damping of every step (keeps steps short and smooth).
-        first_iterations: iterations on the first frame (from the aligned rest pose).
-        iterations: minimum iterations per later frame.
-        max_iterations: per-frame cap while the error keeps falling.
-        tol: stop once an iteration lowers the summed squared error by less than this (m^2).
-        rescue_err: a limb whose keypoint error exceeds this after a frame's iterations is
-            re-solved from the seeds of :data:`TWIST_SEEDS` (m).
-        rescue_iterations: iterations per seed.
-        rescue_margin: after a rescue that leaves a limb above ``rescue_err``, the next one waits
-            until its error has grown by this much (a pose the limits make unreachable would
-            otherwise be re-tried every frame) (m).
-    """
-
-    posture_cost: float = 1e-2
-    damping: float = 1e-4
-    first_iterations: int = 60
-    iterations: int = 2
-    max_iterations: int = 8
-    tol: float = 1e-6
-    rescue_err: float = 0.03
-    rescue_iterations: int = 20
-    rescue_margin: float = 0.01
-
-
-TWIST_SEEDS: dict[str, tuple[str, tuple[str, ...], tuple[float, ...]]] = {
-    "l_arm": ("lhumerusry", ("l_elbow", "l_wrist"), (-1.2, -0.4, 0.0, 0.4, 1.2)),
-    "r_arm": ("rhumerusry", ("r_elbow", "r_wrist"), (-1.2, -0.4, 0.0, 0.4, 1.2)),
-    "l_leg": ("lfemurry", ("l_knee", "l_ankle", "l_toe"), (-0.8, 0.0, 0.8)),
-    "r_leg": ("rfemurry", ("r_knee", "r_ankle", "r_toe"), (-0.8, 0.0, 0.8)),
-}
-"""Limb -> (twist joint, its keypoints, twist values to restart from). Warm-started IK can stick
-with the upper arm or thigh twisted against a joint limit while another twist reaches the target
-(the elbow and knee are hinges, so the twist decides where they can point); when a limb's error
-stays above ``IKConfig.rescue_err`` the frame is re-solved from these twists and the best kept."""
+    rig.key: retarget_keypoints(rig) for rig in RIGS}
+"""Every known skeleton (:data:`hrc_sim.mocap.rigs.RIGS`); :func:`detect_mapping` picks the one
+whose joints a clip has."""
+ROKOKO21_KEYPOINTS, CMU_MOTIONBUILDER_KEYPOINTS, CMU_3DSMAX_KEYPOINTS, CC_KEYPOINTS = (
+    list(SOURCE_MAPPINGS.values())[:4])
+"""Our suit (``hrc_sim.mocap.ROKOKO21``), the CMU skeleton under cgspeed's MotionBuilder- and
+3dsMax-friendly names, and the iClone Character Creator rig."""
+_posture, _initial_root = relaxed_pose, initial_root  # the names tests and benchmarks know
 
 
 @dataclasses.dataclass
@@ -204,6 +98,12 @@ class RetargetResult:
     def max_err(self) -> float:
         """Largest keypoint error in the clip, metres."""
         return float(self.errors.max())
+
+    def frames(self, start: int = 0, stop: int | None = None) -> RetargetResult:
+        """Frames [start, stop) of the motion (views of the arrays; same body shape)."""
+        return dataclasses.replace(self, qpos=self.qpos[start:stop],
+                                   errors=self.errors[start:stop],
+                                   targets=self.targets[start:stop])
 
     def summary(self) -> str:
         """The one-line report the CLI prints."""
@@ -244,15 +144,14 @@ def load_result(path: str | os.PathLike[str]) -> RetargetResult:
 
 
 def detect_mapping(joint_names: Sequence[str]) -> dict[str, str | tuple[str, ...]]:
-    """The mapping of :data:`SOURCE_MAPPINGS` whose joints are all in ``joint_names``."""
-    have = set(joint_names)
-    for mapping in SOURCE_MAPPINGS.values():
-        needed = {j for v in mapping.values() for j in ((v,) if isinstance(v, str) else v)}
-        if needed <= have:
-            return mapping
-    raise RetargetError(
-        f"no known keypoint mapping fits this skeleton (joints {list(joint_names)[:6]}...); "
-        f"known: {', '.join(SOURCE_MAPPINGS)}")
+    """The mapping of :data:`SOURCE_MAPPINGS` of the rig that fits ``joint_names``
+    (:func:`hrc_sim.mocap.rigs.match_rig`), in the skeleton's own joint names."""
+    try:
+        rig, names = match_rig(tuple(joint_names))
+    except RigError as exc:
+        raise RetargetError(f"no known keypoint mapping fits this skeleton: {exc}") from None
+    return {k: names[v] if isinstance(v, str) else tuple(names[j] for j in v)
+            for k, v in SOURCE_MAPPINGS[rig.key].items()}
 
 
 def keypoints_from_joints(
@@ -288,61 +187,6 @@ def keypoints_from_joints(
 
 
 # --- The solver ---
-
-
-def _frame(left: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Rotation whose columns are forward, left, up, from a left vector and a rough up vector."""
-    y = left / np.linalg.norm(left)
-    z = up - y * (up @ y)
-    z /= np.linalg.norm(z)
-    return np.stack([np.cross(y, z), y, z], axis=1)
-
-
-def _initial_root(
-    model: mujoco.MjModel, pose: np.ndarray, target: Mapping[str, np.ndarray]
-) -> np.ndarray:
-    """``pose`` with the root turned and moved so its pelvis and trunk meet the targets."""
-    data = mujoco.MjData(model)
-    data.qpos[:] = pose
-    mujoco.mj_kinematics(model, data)
-    sites = keypoint_sites()
-    rest = {k: data.site(s).xpos.copy() for k, s in sites.items()}
-    q = pose.copy()
-    if {"l_hip", "r_hip"} <= target.keys():
-        up_kp = next((k for k in ("neck", "chest", "spine", "head") if k in target), None)
-        up_src = target[up_kp] - target["pelvis"] if up_kp and "pelvis" in target else (
-            np.array([0.0, 0.0, 1.0]))
-        up_rest = rest[up_kp] - rest["pelvis"] if up_kp else np.array([0.0, 0.0, 1.0])
-        rot = _frame(target["l_hip"] - target["r_hip"], up_src) @ _frame(
-            rest["l_hip"] - rest["r_hip"], up_rest).T
-    else:
-        rot = np.eye(3)
-    quat_rot = np.empty(4)
-    mujoco.mju_mat2Quat(quat_rot, rot.ravel())
-    mujoco.mju_mulQuat(q[3:7], quat_rot, pose[3:7].copy())
-    anchor = "pelvis" if "pelvis" in target else next(iter(target))
-    q[:3] = target[anchor] - rot @ (rest[anchor] - pose[:3])
-    return q
-
-
-def _posture(model: mujoco.MjModel) -> np.ndarray:
-    """A relaxed standing pose: legs straight under the hips, arms down, knees and elbows bent a
-    little (the PostureTask's target; joint limits respected)."""
-    q = model.qpos0.copy()
-    # (the femur bodies are turned 20 degrees out in the XML: rz -/+0.35 brings the legs under
-    # the hips; the humerus frames are mirrored, so the right arm comes down with rz < 0)
-    bends = {"lfemurrz": -0.35, "rfemurrz": 0.35, "ltibiarx": 0.1, "rtibiarx": 0.1,
-             "lhumerusrz": 1.3, "rhumerusrz": -1.3, "lradiusrx": 0.3, "rradiusrx": 0.3}
-    for joint, value in bends.items():
-        jnt = model.joint(joint)
-        lo, hi = jnt.range
-        q[jnt.qposadr[0]] = np.clip(value, lo, hi)
-    for j in range(model.njnt):  # every hinge inside its range (qpos0 is 0, not always legal)
-        if model.jnt_limited[j] and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
-            adr = model.jnt_qposadr[j]
-            lo, hi = model.jnt_range[j]
-            q[adr] = np.clip(q[adr], lo + 1e-3, hi - 1e-3)
-    return q
 
 
 def _check_input(keypoints: np.ndarray, names: Sequence[str], fps: float) -> np.ndarray:
@@ -398,73 +242,12 @@ def retarget(
     else:
         raise RetargetError(f"scale must be positive, got {scale}")
     model = humanoid_model(shape)
-    sites = keypoint_sites()
-    site_ids = np.array([model.site(sites[n]).id for n in names])
-
-    tasks = [mink.FrameTask(sites[n], "site", position_cost=1.0, orientation_cost=0.0)
-             for n in names]
-    posture = mink.PostureTask(model, cost=config.posture_cost)
-    relaxed = _posture(model)
-    posture.set_target(relaxed)
-    limits = [mink.ConfigurationLimit(model)]
-    all_tasks = [*tasks, posture]
-    start = _initial_root(model, relaxed, dict(zip(names, kp[0], strict=True)))
-    configuration = mink.Configuration(model, start)
-    dt = 1.0 / fps
-
-    def solve(target: np.ndarray, min_it: int, max_it: int) -> float:
-        """Iterate the IK on one frame; returns the summed squared keypoint error."""
-        prev = np.inf
-        for it in range(max_it):
-            vel = mink.solve_ik(configuration, all_tasks, dt, solver="daqp",
-                                damping=config.damping, limits=limits)
-            configuration.integrate_inplace(vel, dt)
-            sq = float(np.sum((configuration.data.site_xpos[site_ids] - target) ** 2))
-            if it + 1 >= min_it and prev - sq < config.tol:
-                break
-            prev = sq
-        return sq
-
-    index = {n: i for i, n in enumerate(names)}
-    rescues = [(model.joint(joint).qposadr[0], [index[k] for k in kps if k in index], seeds)
-               for joint, kps, seeds in TWIST_SEEDS.values()]
-    stuck = [0.0] * len(rescues)  # per limb: its error after a rescue that did not fix it
+    solver = ClipSolver(model, names, kp[0], config)
     n_frames = kp.shape[0]
     qpos = np.empty((n_frames, model.nq))
     errors = np.empty((n_frames, len(names)))
     for t in range(n_frames):
-        for task, p in zip(tasks, kp[t], strict=True):
-            task.set_target(mink.SE3.from_translation(p))
-        if t == 0:
-            sq = solve(kp[t], config.first_iterations, config.first_iterations)
-        else:
-            sq = solve(kp[t], config.iterations, config.max_iterations)
-        err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
-        for i, (adr, kp_ids, seeds) in enumerate(rescues):
-            limb_err = err[kp_ids].max() if kp_ids else 0.0
-            if limb_err <= config.rescue_err:
-                stuck[i] = 0.0
-                continue
-            if limb_err <= stuck[i] + config.rescue_margin:
-                continue  # the last rescue of this limb found nothing better; the pose is hard
-            best_q, best_sq = configuration.q.copy(), sq
-            for seed in seeds:
-                q_try = best_q.copy()
-                q_try[adr] = seed
-                configuration.update(q_try)
-                n_it = config.first_iterations if t == 0 else config.rescue_iterations
-                sq_try = solve(kp[t], n_it, n_it)
-                if sq_try < best_sq:
-                    best_q, best_sq = configuration.q.copy(), sq_try
-            configuration.update(best_q)
-            sq = best_sq
-            err = np.linalg.norm(configuration.data.site_xpos[site_ids] - kp[t], axis=1)
-            limb_err = err[kp_ids].max()
-            stuck[i] = limb_err if limb_err > config.rescue_err else 0.0
-        q = configuration.q
-        q[3:7] /= np.linalg.norm(q[3:7])
-        qpos[t] = q
-        errors[t] = err
+        qpos[t], errors[t] = solver.frame(t, kp[t])
     return RetargetResult(qpos=qpos, errors=errors, fps=float(fps), names=names,
                           targets=kp, shape=shape)
 
@@ -504,28 +287,34 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stop", type=int, default=None, help="frame to stop before")
     args = parser.parse_args(argv)
 
+    # RetargetError and the BVH reader's errors are ValueErrors: one line, exit 2
+    return run_cli(lambda: _retarget_file(args), code=2)
+
+
+def _retarget_file(args: argparse.Namespace) -> int:
     from hrc_sim.mocap import read_bvh  # the project's BVH reader (hrc_sim.mocap)
 
-    try:
-        if not args.clip.is_file():
-            raise RetargetError(f"{args.clip}: no such file")
-        if not args.out.parent.is_dir():
-            raise RetargetError(f"{args.out}: folder {args.out.parent} does not exist")
-        clip = read_bvh(args.clip, scale=args.unit_scale)
-        joint_names = list(clip.skeleton.names)
-        kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
-                                          detect_mapping(joint_names))
-        kp = kp[args.start:args.stop]
-        if len(kp) == 0:
-            raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
-                                f"frame of its {clip.n_frames}")
-        result = retarget(kp, names, clip.fps, scale=args.scale)
-        result.save(args.out)
-    except USER_ERRORS as e:  # RetargetError and the BVH reader's errors are ValueErrors
-        report(e)
-        return 2
+    if not args.clip.is_file():
+        raise RetargetError(f"{args.clip}: no such file")
+    if not args.out.parent.is_dir():
+        raise RetargetError(f"{args.out}: folder {args.out.parent} does not exist")
+    clip = read_bvh(args.clip, scale=args.unit_scale)
+    joint_names = list(clip.skeleton.names)
+    kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
+                                      detect_mapping(joint_names))
+    kp = kp[args.start:args.stop]
+    if len(kp) == 0:
+        raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
+                            f"frame of its {clip.n_frames}")
+    result = retarget(kp, names, clip.fps, scale=args.scale)
+    result.save(args.out)
     print(result.summary())
     return 0
+
+
+__all__ = ["SOURCE_MAPPINGS", "TWIST_SEEDS", "IKConfig", "RetargetError", "RetargetResult",
+           "detect_mapping", "keypoints_from_joints", "load_result", "main", "retarget",
+           "retarget_clip"]
 
 
 if __name__ == "__main__":

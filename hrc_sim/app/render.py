@@ -1,0 +1,442 @@
+"""Headless rollout videos: a policy drives YuMi through a whole session in physics, on film.
+
+``python -m hrc_sim.render (--policy oracle|reactive|random | --checkpoint runs/<name>)
+--session I [--split test] [--seconds S] [--camera overview|robot] [--width 640 --height 480]
+[--fps 30] --out rollout.mp4 [--gif]`` (also ``--data DIR`` for a folder of sessions and
+``--seed`` for the random policy).
+
+One job: play session ``I`` of the split closed loop (:class:`hrc_sim.closed_loop.ClosedLoopWorld`,
+the behaviour tree's value node asking the policy at every decision) and film it. The phases are
+played one after another: a phase starts at its annotated start or, when the robot is still
+finishing the previous phase, when that program ends (the robot cannot work on two phases at once,
+so the decisions it is busy for are skipped); if that is later than ``EVENT_LEAD_S`` before the
+phase's event (the event would be missed), the clip's clock goes back to then and the overlay says
+so. The video's clock is the filmed simulated time, so ``--seconds S`` gives ``round(S * fps)``
+frames. Each phase starts from a fresh cell (:mod:`hrc_sim.closed_loop`'s simplification: items
+back in their bins). When the robot acted proactively in a phase, the same phase is played once
+more, unfilmed, with the reactive plan from the same start; the difference of the two completions
+is that phase's time saved, measured in physics, and the overlay's "saved so far" is their sum.
+
+Each frame carries an overlay: the session, clock and phase, the tree's value-node status and
+the running skill, the last decision and the action chosen, the policy's values at it (Q-values
+of a trained run; class probabilities and uncertainty for a baseline via
+:func:`baseline_readout`; none for the reference policies), and the time saved so far.
+
+Rendering stays off the physics loop: :class:`ClosedLoopWorld` steps at its control rate and a
+frame is drawn only when the video's clock reaches the next frame time, by one
+``mujoco.Renderer`` made once. ``MUJOCO_GL`` is chosen by ``hrc_sim/__init__`` before mujoco is
+imported (EGL, else OSMesa); with neither, the command prints one line and exits 1. The MP4
+(H.264, imageio-ffmpeg) and the optional GIF (half size, at most 10 frames/s, overlay redrawn at
+that size) are written to temporary files beside the outputs and renamed when complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import math
+import os
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hrc_sim.app.overlay import (
+    Decision,
+    Hud,
+    PhaseOutcome,
+    Readout,
+    ReadoutFn,
+    draw_overlay,
+    half_size,
+)
+from hrc_sim.app.run import env_kwargs, load_run_config, require_trained, run_folder
+from hrc_sim.cli import USER_ERRORS, run_cli
+from hrc_sim.gl import GLUnavailable, check_rendering
+from hrc_sim.task import WAIT
+
+# mujoco (and every module that imports it) is imported lazily: with MUJOCO_GL naming a backend
+# whose library is missing, ``import mujoco`` itself fails, and the command must say so in one
+# line (:func:`load_gl`). hrc_sim/__init__ has set MUJOCO_GL (EGL, else OSMesa) before this runs.
+if TYPE_CHECKING:
+    import mujoco
+
+    from hrc_sim.closed_loop import ClosedLoopWorld
+
+REFERENCE_POLICIES = ("oracle", "reactive", "random")
+MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
+GIF_MAX_FPS = 10.0
+EVENT_LEAD_S = 0.5  # a phase starts at least this long before its annotated event
+SHADOW_SIZE = 1024  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain
+MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
+
+
+class RenderError(ValueError):
+    """Bad arguments or input for a rollout video (a session index, a run folder, a size)."""
+
+
+# ---------------------------------------------------------------------------- what is shown
+class _Decider:
+    """The value node's ``policy(observation) -> action`` for one phase, from an episode
+    policy ``(episode, i, rng) -> action``: the decision index is the episode's latest
+    decision at the world's clock; past the annotated event (the physics event is late) or
+    without an episode for the phase it answers ``wait``."""
+
+    def __init__(self, policy: Callable, episode: Any, world: ClosedLoopWorld,
+                 rng: np.random.Generator, readout: ReadoutFn | None, hud: Hud) -> None:
+        self.policy, self.ep, self.world, self.rng = policy, episode, world, rng
+        self.readout, self.hud = readout, hud
+        self.fps = world.player.fps
+
+    def __call__(self, observation: Any) -> int:
+        ep, t = self.ep, self.world.time
+        i: int | None = None
+        if ep is not None and t < ep.event_s:
+            k = int(np.searchsorted(ep.decision_frames, round(t * self.fps), side="right")) - 1
+            i = k if k >= 0 else None
+        a = int(self.policy(ep, i, self.rng)) if i is not None else WAIT
+        r = self.readout(ep, i) if (self.readout is not None and i is not None) else None
+        self.hud.decisions.append(Decision(t, i, a, r))
+        return a
+
+
+def q_readout(policy: Any) -> ReadoutFn:
+    """Readouts of a policy with ``q_values(episode) -> (D, A)`` (a trained run)."""
+    return lambda ep, i: Readout("Q", np.asarray(policy.q_values(ep)[i], dtype=float))
+
+
+def baseline_readout(policy: Any) -> ReadoutFn:
+    """Readouts of a :class:`hrc_sim.app.baselines.BaselinePolicy`: the class probabilities and
+    the uncertainty it thresholds, from the same padded pass over its env's episodes that
+    makes its choices (so the display agrees with what it does)."""
+    from hrc_sim.app.baselines import predict_episodes
+
+    cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def readout(ep: Any, i: int) -> Readout:
+        if not cache:
+            eps = policy.env.episodes
+            pred = predict_episodes(policy.net, policy.latents, [e.bt for e in eps],
+                                    policy.n_samples, policy.measure, policy.seed)
+            cache.update({id(e): (p, u) for e, p, u in zip(eps, pred.probs, pred.uncertainty,
+                                                             strict=True)})
+        p, u = cache[id(ep)]
+        return Readout("p", np.asarray(p[i], dtype=float), float(u[i]))
+
+    return readout
+
+
+# ---------------------------------------------------------------------------- the rollout
+def play_session(world: ClosedLoopWorld, env: Any, policy: Callable, hud: Hud,
+                 on_step: Callable[[Hud], bool] | None = None, seed: int = 0,
+                 readout: ReadoutFn | None = None) -> list[PhaseOutcome]:
+    """Play every phase of ``world``'s session under ``policy`` (see the module docstring).
+
+    Args:
+        world: the session's closed-loop world.
+        env: a :class:`envs.packaging.PackagingEnv` over this one session (its episodes give
+            the decisions, and a trained policy's windows).
+        policy: an episode policy ``(episode, i, rng) -> action``.
+        hud: updated in place every control step.
+        on_step: called after every control step; returning False stops the rollout.
+        seed: the rng of the policy.
+        readout: what to show of the policy at each decision.
+
+    Returns:
+        The finished phases (the last may be missing when ``on_step`` stopped early).
+    """
+    from hrc_sim.closed_loop import REACTIVE, TreeController
+
+    rng = np.random.default_rng(seed)
+    episodes = {ep.phase_index: ep for ep in env.episodes}
+    session = env.sessions[0]
+    clock = float(world.phases[0]["start_s"])
+    filmed = 0.0
+    for index, phase in enumerate(world.phases):
+        start = max(float(phase["start_s"]), clock)
+        latest = float(phase["event_s"]) - EVENT_LEAD_S
+        hud.note = None
+        if start > latest:  # the robot was busy past this phase's event: replay from before it
+            start = max(float(phase["start_s"]), latest)
+            hud.note = f"clock back {clock - start:.1f} s: robot was busy past this event"
+        decider = _Decider(policy, episodes.get(index), world, rng, readout, hud)
+        world.begin(index, start, controller=TreeController(decider, frames=session.frames))
+        hud.phase_start_s = start
+        while not world.done:
+            hud.tick = world.step()
+            hud.elapsed_s = filmed + hud.tick.time_s - start
+            if on_step is not None and not on_step(hud):
+                world.close()
+                return hud.outcomes
+        run = world.result()
+        clock, filmed = run.completion_s, hud.elapsed_s
+        reactive_done = run.completion_s
+        if run.decision_s is not None:  # it acted early: the reactive plan, unfilmed, same start
+            world.begin(index, start, action=REACTIVE)
+            reactive_done = world.run().completion_s
+        hud.outcomes.append(PhaseOutcome(index, run.phase_kind, run.action if run.decision_s
+                                         is not None else REACTIVE, start, run.completion_s,
+                                         reactive_done, reactive_done - run.completion_s))
+    world.close()
+    return hud.outcomes
+
+
+@dataclasses.dataclass(frozen=True)
+class VideoSpec:
+    """What to film: size (px, even), frames per second, camera, the first ``seconds`` of the
+    session (None: all of it), whether to draw the overlay and to write a GIF."""
+
+    width: int = 640
+    height: int = 480
+    fps: float = 30.0
+    camera: str = "overview"
+    seconds: float | None = None
+    overlay: bool = True
+    gif: bool = False
+
+    def check(self) -> None:
+        """Raise :class:`RenderError` for a size, rate or camera the renderer cannot do."""
+        if not (16 <= self.width <= MAX_WIDTH and 16 <= self.height <= MAX_HEIGHT):
+            raise RenderError(f"--width must be 16..{MAX_WIDTH} and --height 16..{MAX_HEIGHT} "
+                              f"(got {self.width}x{self.height})")
+        if self.width % 2 or self.height % 2:
+            raise RenderError(f"--width and --height must be even for H.264 "
+                              f"(got {self.width}x{self.height})")
+        if not 1 <= self.fps <= 100:
+            raise RenderError(f"--fps must be 1..100 (the control rate), got {self.fps:g}")
+        from hrc_sim.scene import CAMERAS
+
+        if self.camera not in CAMERAS:
+            raise RenderError(f"unknown camera {self.camera!r}; expected one of "
+                              f"{', '.join(CAMERAS)}")
+        if self.seconds is not None and not self.seconds > 0:
+            raise RenderError(f"--seconds must be > 0, got {self.seconds:g}")
+
+
+@dataclasses.dataclass
+class RolloutVideo:
+    """What :func:`render_rollout` wrote and measured."""
+
+    out: Path
+    gif: Path | None
+    frames: int
+    sim_s: float
+    wall_s: float
+    render_s: float
+    outcomes: list[PhaseOutcome]
+
+    @property
+    def saved_s(self) -> float:
+        return float(sum(o.saved_s for o in self.outcomes))
+
+
+class FrameRenderer:
+    """One ``mujoco.Renderer`` for a whole video (made once; shadows and multisampling set
+    for video, see :data:`SHADOW_SIZE`)."""
+
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str) -> None:
+        import mujoco
+
+        vis = model.vis.quality
+        saved = (vis.shadowsize, vis.offsamples)
+        vis.shadowsize, vis.offsamples = SHADOW_SIZE, MSAA_SAMPLES  # read when the context is made
+        try:
+            self.renderer = mujoco.Renderer(model, height=height, width=width)
+        finally:
+            vis.shadowsize, vis.offsamples = saved
+        self.camera = camera
+
+    def __call__(self, data: mujoco.MjData) -> np.ndarray:
+        """The current state as an (H, W, 3) uint8 frame."""
+        self.renderer.update_scene(data, camera=self.camera)
+        return self.renderer.render()
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+@contextlib.contextmanager
+def _temp_beside(path: Path, suffix: str) -> Iterator[Path]:
+    """A temporary path beside ``path`` renamed onto it when the block succeeds."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def gif_path(out: Path) -> Path:
+    """Where ``--gif`` writes: beside the MP4, same name, ``.gif``."""
+    return out.with_suffix(".gif")
+
+
+def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str | os.PathLike,
+                   spec: VideoSpec = VideoSpec(), policy_name: str = "policy", seed: int = 0,
+                   readout: ReadoutFn | None = None) -> RolloutVideo:
+    """Play the session (:func:`play_session`) and write the MP4 (and GIF) atomically."""
+    import imageio
+
+    spec.check()
+    out = Path(out)
+    if out.suffix.lower() != ".mp4":
+        raise RenderError(f"{out}: --out must be an .mp4 file")
+    session = env.sessions[0]
+    hud = Hud(session.name, policy_name, len(world.phases))
+    n_max = None if spec.seconds is None else max(1, round(spec.seconds * spec.fps))
+    gif_every = max(1, math.ceil(spec.fps / GIF_MAX_FPS - 1e-9))
+    gif_frames: list[np.ndarray] = []
+    frames = 0
+    render_s = 0.0
+    renderer = FrameRenderer(world.model, spec.width, spec.height, spec.camera)
+    wall = time.perf_counter()
+    try:
+        gif_target = gif_path(out) if spec.gif else None
+        with contextlib.ExitStack() as stack:
+            tmp = stack.enter_context(_temp_beside(out, ".mp4"))
+            writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=spec.fps,
+                                        codec="libx264", pixelformat="yuv420p",
+                                        macro_block_size=1, quality=7)
+            try:
+                def on_step(h: Hud) -> bool:
+                    nonlocal frames, render_s
+                    while (n_max is None or frames < n_max) and \
+                            h.elapsed_s >= frames / spec.fps - 1e-9:
+                        r0 = time.perf_counter()
+                        raw = renderer(world.data)
+                        lines = h.lines() if spec.overlay else []
+                        writer.append_data(draw_overlay(raw, lines) if lines else raw)
+                        if gif_target is not None and frames % gif_every == 0:
+                            small = half_size(raw)
+                            gif_frames.append(draw_overlay(small, lines) if lines else small)
+                        render_s += time.perf_counter() - r0
+                        frames += 1
+                    return n_max is None or frames < n_max
+
+                outcomes = play_session(world, env, policy, hud, on_step, seed, readout)
+            finally:
+                writer.close()
+            if frames == 0:
+                raise RenderError(f"{out}: the rollout produced no frame")
+            if gif_target is not None:
+                gif_tmp = stack.enter_context(_temp_beside(gif_target, ".gif"))
+                import imageio.v3 as iio
+
+                iio.imwrite(gif_tmp, np.stack(gif_frames), extension=".gif",
+                            duration=1000.0 * gif_every / spec.fps, loop=0)
+    finally:
+        renderer.close()
+    return RolloutVideo(out, gif_target, frames, hud.elapsed_s, time.perf_counter() - wall,
+                        render_s, outcomes)
+
+
+# ---------------------------------------------------------------------------- the command
+def _session_folder(data: str | None, sessions: int, seed: int) -> Path:
+    if data is not None:
+        return Path(data)
+    from hrc_sim.mocap import default_dataset
+
+    return default_dataset(sessions=sessions, seed=seed)
+
+
+def setup(policy: str | None, checkpoint: Path | None, session: int, split: str = "test",
+          data: str | None = None) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
+    """(world, one-session env, episode policy, its name, readout) for the command.
+
+    A checkpoint's run decides the data set and the reward (its ``config.json``); the
+    reference policies use ``data`` or the default synthetic set and the timing reward.
+    """
+    from envs.data import load_sessions
+    from envs.packaging import PackagingEnv
+
+    reward, sessions, data_seed, durations, run = "timing", 200, 0, None, None
+    if checkpoint is not None:
+        run = require_trained(run_folder(checkpoint), RenderError)
+        kw = env_kwargs(load_run_config(run))
+        reward, sessions, data_seed = kw["reward"], int(kw["sessions"]), int(kw["seed"])
+        data, durations = data or kw["data"], kw["durations"]
+    folder = _session_folder(data, sessions, data_seed)
+    split_sessions = load_sessions(data=str(folder), split=split)
+    if not 0 <= session < len(split_sessions):
+        raise RenderError(f"{folder}: --session {session} out of range: the {split!r} split has "
+                          f"{len(split_sessions)} sessions (0..{len(split_sessions) - 1})")
+    chosen = split_sessions[session]
+    bvh = folder / f"{chosen.name}.bvh"
+    env = PackagingEnv(reward=reward, session_list=[chosen], durations=durations)
+    from hrc_sim.closed_loop import ClosedLoopWorld
+
+    world = ClosedLoopWorld(bvh)
+    if run is not None:
+        from hrc_sim.app.pipeline import LearnerPolicy
+
+        learner = LearnerPolicy(run, env)
+        return world, env, learner, f"learner {run.name}", q_readout(learner)
+    from envs.policies import POLICIES
+
+    return world, env, POLICIES[policy], str(policy), None
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (``error: ...``, exit 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command's arguments."""
+    p = _Parser(prog="python -m hrc_sim.render", description=main.__doc__)
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", choices=REFERENCE_POLICIES)
+    who.add_argument("--checkpoint", type=Path, help="a training run runs/<name> (or its .pt)")
+    p.add_argument("--session", type=int, required=True, help="index in the split's sessions")
+    p.add_argument("--split", choices=("train", "test", "all"), default="test")
+    p.add_argument("--data", default=None, help="a folder of session_*.bvh/.json (default: the "
+                   "synthetic set; a checkpoint's own data set)")
+    p.add_argument("--seconds", type=float, default=None, help="only the first S seconds")
+    p.add_argument("--camera", default="overview", help="a camera of hrc_sim.scene: "
+                   "overview (default) or robot")
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
+    p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
+    p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
+    return p
+
+
+def load_gl() -> str:
+    """The GL backend's name once a tiny offscreen context works (see :func:`check_rendering`)."""
+    return check_rendering()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Film a policy playing a session closed loop in physics (MP4, optional GIF)."""
+    args = build_parser().parse_args(argv)
+    return run_cli(lambda: _film(args), errors=(GLUnavailable, *USER_ERRORS))
+
+
+def _film(args: argparse.Namespace) -> int:
+    spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif)
+    backend = load_gl()
+    spec.check()
+    if args.out.suffix.lower() != ".mp4":
+        raise RenderError(f"{args.out}: --out must be an .mp4 file")
+    if args.session < 0:
+        raise RenderError(f"--session must be >= 0, got {args.session}")
+    world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
+                                              args.split, args.data)
+    video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
+    gif = f" and {video.gif} ({video.gif.stat().st_size / 1e6:.2f} MB)" if video.gif else ""
+    print(f"wrote {video.out}{gif}: {video.frames} frames {spec.width}x{spec.height} @ "
+          f"{spec.fps:g} fps ({backend}), {video.sim_s:.1f} s simulated in {video.wall_s:.1f} s; "
+          f"saved {video.saved_s:+.2f} s over {len(video.outcomes)} finished phases")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

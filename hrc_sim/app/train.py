@@ -1,0 +1,331 @@
+"""Train the paper's learner: ST-GCN beta-VAE, then recurrent Q-learning (DRQN) on its latents.
+
+``python -m hrc_sim.train`` with no arguments uses the default synthetic data set (generated and
+cached on first use), the shipped physics-measured durations (``--reward timing``), pretrains
+the VAE, trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences
+(the paper's §4.2), evaluates on the test partners against reactive, random and oracle, and
+writes ``runs/<name>/`` (:mod:`hrc_sim.app.run`): ``config.json``, ``metrics.json``, ``vae.pt``,
+``checkpoint.pt`` (written atomically every iteration; ``--resume`` continues from it),
+``learning_curve.png`` and TensorBoard event files.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hrc_sim.app.config import TrainConfig, config_json
+from hrc_sim.app.run import (
+    CHECKPOINT,
+    CONFIG,
+    CURVE,
+    METRICS,
+    TENSORBOARD,
+    VAE,
+    load_run_checkpoint,
+    resume_state,
+    run_envs,
+    save_run_checkpoint,
+)
+from hrc_sim.atomic import atomic_path, write_json_atomic
+from hrc_sim.cli import parse_tyro, run_cli
+from hrc_sim.task import DECISION_FRAMES
+
+ACTIVITIES = ("box1_L", "box1_R", "box2_L", "box2_R", "bubble", "wrap")
+"""Activity classes of the auxiliary loss: the annotated phase, and in the box phase the box type
+and where it goes (what the person is doing; the Q-learner itself never sees these labels)."""
+
+
+def activity_label(kind: str, box_type: int, position: str) -> int:
+    """Index in :data:`ACTIVITIES` of a phase's annotated activity."""
+    return ACTIVITIES.index(f"box{box_type}_{position}" if kind == "box" else kind)
+
+
+@dataclass
+class RunState:
+    """What a checkpoint holds beyond the agent: progress, the curve and the RNG of rollouts."""
+
+    iteration: int = 0
+    curve: list[dict[str, float]] = field(default_factory=list)
+    wall_s: float = 0.0
+
+
+@dataclass
+class Latents:
+    """The episodes of both splits encoded by the run's VAE, and where the VAE came from."""
+
+    train: list[np.ndarray]
+    test: list[np.ndarray]
+    vae_source: str
+    vae_s: float
+
+
+@dataclass
+class Learner:
+    """What the Q-learning loop updates: the agent, its replay, the rollout RNG and progress."""
+
+    agent: Any
+    replay: Any
+    rng: np.random.Generator
+    state: RunState
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not enabled, leave=False, file=sys.stderr)
+
+
+def pretrained_vae(cfg: TrainConfig, train_eps: list, train_win: list[np.ndarray]
+                   ) -> tuple[Any, str]:
+    """The run's VAE (resumed from its folder, from the cache, or pretrained) and its source;
+    a new one is saved as ``vae.pt``."""
+    from agents import VAEConfig, VAETrainConfig, load_vae
+    from hrc_sim.app.vae_cache import cached_or_pretrained_vae
+    from hrc_sim.mocap import ROKOKO21
+
+    vae_path = cfg.out / VAE
+    if cfg.resume and vae_path.is_file():  # written atomically, after config.json: complete
+        return load_vae(str(vae_path)), "resumed"
+    vae_cfg = VAEConfig(parents=tuple(ROKOKO21.parents), center=0, window=DECISION_FRAMES,
+                        latent_dim=cfg.latent_dim, beta=cfg.beta)
+    vae_train = VAETrainConfig(epochs=cfg.vae_epochs, max_windows=cfg.vae_windows,
+                               aux_weight=cfg.aux_weight)
+    x_vae = np.concatenate(train_win)
+    labels = None
+    if cfg.aux_weight > 0:
+        labels = np.concatenate([
+            np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
+            for e, w in zip(train_eps, train_win, strict=True)])
+    vae, vae_source = cached_or_pretrained_vae(x_vae, labels, vae_cfg, vae_train, cfg)
+    del x_vae
+    vae.save(str(vae_path))
+    return vae, vae_source
+
+
+def encode_splits(cfg: TrainConfig, train_env: Any, test_env: Any) -> Latents:
+    """The VAE of the run and both splits' latents (one pass per split)."""
+    from hrc_sim.app.pipeline import encode_episodes, episode_windows
+
+    train_win = episode_windows(train_env)
+    test_win = episode_windows(test_env)
+    t_vae = time.perf_counter()
+    vae, vae_source = pretrained_vae(cfg, train_env.episodes, train_win)
+    vae_s = time.perf_counter() - t_vae
+    return Latents(encode_episodes(vae, train_win), encode_episodes(vae, test_win), vae_source,
+                   vae_s)
+
+
+def new_learner(cfg: TrainConfig, from_checkpoint: bool) -> Learner:
+    """A fresh agent, replay and rollout RNG, or the ones of the run's checkpoint."""
+    from agents import DRQNAgent, DRQNConfig, EpisodeReplay
+    from agents.checkpoint import rng_state_from_plain
+    from hrc_sim.behavior import BT_DIM
+    from hrc_sim.task import N_ACTIONS
+
+    agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
+                                 hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr,
+                                 loss=cfg.q_loss, double=cfg.double_dqn),
+                      seed=cfg.seed)
+    replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
+    rng = np.random.default_rng(cfg.seed + 1)
+    state = RunState()
+    if from_checkpoint:
+        ckpt_path = cfg.out / CHECKPOINT
+        ck = load_run_checkpoint(ckpt_path)
+        agent = DRQNAgent.from_state_dict(ck["agent"], str(ckpt_path))
+        replay = EpisodeReplay.from_state_dict(ck["replay"])
+        rng.bit_generator.state = rng_state_from_plain(ck["rng"])
+        state = RunState(int(ck["iteration"]), json.loads(ck["curve"]), float(ck["wall_s"]))
+    return Learner(agent, replay, rng, state)
+
+
+def greedy_mean(agent: Any, lat: list[np.ndarray], bts: list[np.ndarray], eps: list) -> float:
+    """Mean reward of the greedy policy of ``agent`` over episodes ``eps``."""
+    from hrc_sim.app.pipeline import episode_q_values, greedy_choice
+
+    qs = episode_q_values(agent.online, lat, bts)
+    return float(np.mean([eps[k].rewards[i, a] for k, q in enumerate(qs)
+                          for i, a in [greedy_choice(q)]]))
+
+
+def collect(cfg: TrainConfig, learner: Learner, eps_now: float, train_eps: list,
+            train_lat: list[np.ndarray]) -> float:
+    """One iteration's epsilon-greedy episodes into the replay; their mean reward."""
+    from hrc_sim.app.pipeline import episode_q_values, epsilon_greedy_walk
+
+    rng, replay = learner.rng, learner.replay
+    picks = rng.choice(len(train_eps), size=cfg.episodes_per_iteration)
+    qs = episode_q_values(learner.agent.online, [train_lat[k] for k in picks],
+                          [train_eps[k].bt for k in picks])
+    rollout = []
+    for k, q in zip(picks, qs, strict=True):
+        lo, hi = cfg.explore_act
+        p_act = lo if lo == hi else float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+        i, a = epsilon_greedy_walk(q, eps_now, rng, p_act)
+        ep = train_eps[k]
+        actions = np.zeros(i + 1, dtype=np.int64)
+        actions[i] = a
+        rewards = np.zeros(i + 1, dtype=np.float32)
+        rewards[i] = ep.rewards[i, a]
+        rollout.append(float(rewards[i]))
+        replay.add_episode(train_lat[k][:i + 1], ep.bt[:i + 1], actions, rewards)
+    return float(np.mean(rollout))
+
+
+def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list,
+               test_eps: list, wall_before: float) -> float:
+    """The DRQN iterations still to do (a checkpoint after each); returns the loop's start."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    from agents import EpsilonSchedule, fit_iteration
+    from agents.checkpoint import rng_state_to_plain
+
+    agent, state = learner.agent, learner.state
+    curve_idx = np.random.default_rng(cfg.seed + 2).choice(
+        len(train_eps), size=min(cfg.curve_episodes, len(train_eps)), replace=False)
+    curve = ([lat.train[k] for k in curve_idx], [train_eps[k].bt for k in curve_idx],
+             [train_eps[k] for k in curve_idx])
+    test_bt = [e.bt for e in test_eps]
+    schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
+                               max(cfg.epsilon_decay * cfg.iterations, 1e-9))
+    writer = SummaryWriter(str(cfg.out / TENSORBOARD), purge_step=state.iteration)
+    bar = _bar(cfg.iterations, "q-learning", cfg.progress)
+    bar.update(state.iteration)
+    t_loop = time.perf_counter()
+    for it in range(state.iteration, cfg.iterations):
+        eps_now = schedule(it)
+        rollout = collect(cfg, learner, eps_now, train_eps, lat.train)
+        loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
+                             batch_size=cfg.batch_size, rng=agent.rng,
+                             sync_every=cfg.target_sync)
+        point = {"iteration": it + 1, "epsilon": eps_now, "loss": float(loss),
+                 "rollout_reward_s": rollout,
+                 "mean_reward_s": greedy_mean(agent, *curve),
+                 "heldout_reward_s": greedy_mean(agent, lat.test, test_bt, test_eps)}
+        state.curve.append(point)
+        for key, value in point.items():
+            if key != "iteration":
+                writer.add_scalar(key, value, it + 1)
+        wall = wall_before + (time.perf_counter() - t_loop)
+        save_run_checkpoint({"agent": agent.state_dict(), "replay": learner.replay.state_dict(),
+                             "rng": rng_state_to_plain(learner.rng), "iteration": it + 1,
+                             "curve": json.dumps(state.curve), "wall_s": wall}, cfg.out)
+        bar.update(1)
+        bar.set_postfix(reward=f"{point['mean_reward_s']:+.2f}", eps=f"{eps_now:.2f}")
+    bar.close()
+    writer.flush()
+    writer.close()
+    return t_loop
+
+
+def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env: Any,
+                    test_env: Any, wall_total: float) -> dict[str, Any]:
+    """metrics.json: the greedy learner on the test partners beside the reference policies."""
+    from envs.evaluation import reference_scores, summarize
+    from hrc_sim.app.pipeline import episode_q_values, greedy_choice
+
+    test_eps = test_env.episodes
+    qs = episode_q_values(learner.agent.online, lat.test, [e.bt for e in test_eps])
+    rewards = [float(e.rewards[i, a]) for e, q in zip(test_eps, qs, strict=True)
+               for i, a in [greedy_choice(q)]]
+    held = summarize(rewards, [e.kind for e in test_eps])
+    ref = reference_scores(test_eps, cfg.seed + 3)
+    oracle = ref["oracle"]["mean_reward_s"]
+    return {
+        "heldout_mean_reward_s": held["mean_reward_s"],
+        "heldout_ci95_s": held["ci95_s"],
+        "heldout_by_phase": held["by_phase"],
+        "heldout_episodes": held["episodes"],
+        "oracle_mean_reward_s": oracle,
+        "random_mean_reward_s": ref["random"]["mean_reward_s"],
+        "reactive_mean_reward_s": ref["reactive"]["mean_reward_s"],
+        "fraction_of_oracle": held["mean_reward_s"] / oracle if oracle else 0.0,
+        "reward_model": train_env.reward_model.name,
+        "train_episodes": len(train_env.episodes),
+        "curve": [{k: v for k, v in p.items()} for p in learner.state.curve],
+        "wall_s": float(wall_total),
+        "vae": lat.vae_source,
+        "vae_s": float(lat.vae_s),
+    }
+
+
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Run (or resume) training as configured; returns the metrics written to metrics.json."""
+    # Bad settings, a bad run folder, bad data or durations fail first, before torch is even
+    # imported and before anything is written into the run folder.
+    cfg.validate()
+    t_start = time.perf_counter()
+    from_checkpoint = resume_state(cfg)
+    train_env, test_env = run_envs(config_json(cfg))
+
+    import torch
+
+    torch.set_num_threads(cfg.threads)
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(cfg.out / CONFIG, config_json(cfg))
+    lat = encode_splits(cfg, train_env, test_env)
+    # The Q-function's batches are tiny: one thread is fastest, and several threads on a busy
+    # 2-core machine were measured 30x slower (thread oversubscription).
+    torch.set_num_threads(1)
+    learner = new_learner(cfg, from_checkpoint)
+    state = learner.state
+    wall_before = state.wall_s + (time.perf_counter() - t_start)
+    t_loop = q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, wall_before)
+    wall_total = (state.wall_s if state.iteration >= cfg.iterations else
+                  wall_before + (time.perf_counter() - t_loop))
+    metrics = heldout_metrics(cfg, learner, lat, train_env, test_env, wall_total)
+    write_json_atomic(cfg.out / METRICS, metrics)
+    plot_learning_curve(state.curve, cfg.out / CURVE, metrics)
+    return metrics
+
+
+def plot_learning_curve(curve: list[dict[str, float]], path: Path,
+                        metrics: dict[str, Any] | None = None) -> None:
+    """The greedy policy's mean reward per iteration (train sample and held-out), as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    its = [p["iteration"] for p in curve]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=110)
+    ax.plot(its, [p["mean_reward_s"] for p in curve], label="greedy, training partners")
+    ax.plot(its, [p["heldout_reward_s"] for p in curve], label="greedy, held-out partners")
+    if metrics:
+        ax.axhline(metrics["oracle_mean_reward_s"], ls="--", c="k", lw=1, label="oracle")
+        ax.axhline(0.0, ls=":", c="grey", lw=1, label="reactive")
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("mean time saved per phase [s]")
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    try:
+        with atomic_path(path, suffix=".png") as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse the flags (one per :class:`TrainConfig` field) and train."""
+    cfg = parse_tyro(TrainConfig, argv, description=__doc__)
+    return run_cli(lambda: _report(cfg, train(cfg)))
+
+
+def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
+    print(f"held-out mean time saved per phase: {metrics['heldout_mean_reward_s']:+.3f} s "
+          f"± {metrics['heldout_ci95_s']:.3f} (oracle {metrics['oracle_mean_reward_s']:+.3f}, "
+          f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0) in "
+          f"{metrics['wall_s']:.0f} s -> {cfg.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
