@@ -10,13 +10,16 @@ own frozen VAE latents:
 - a ridge-regularised linear probe of the box type from the latent of the decision nearest to
   ``t_b`` (fitted on the training partners, scored on the test partners): can the information
   be read off the latents at all, and how early;
+- the run's own Q-network: the box type of the item its best proactive action fetches at the
+  decision nearest ``t_b`` (training and test partners), against the probe's accuracy;
 - a *full-information* fit: the run's recurrent Q-network architecture, freshly initialised,
   regressed on the complete reward table of every training box episode (every action at every
-  decision, which DQN never sees), then scored greedily on the test partners' box episodes.
-  If even this does not learn the box phase, the bottleneck is fitting the recurrent net to
-  these latents, not exploration.
+  decision), scored by the same box-type accuracy. Its greedy reward is reported too, but it
+  is not a test of the learner: the table's ``wait`` column is 0 (the value of waiting for
+  ever, not of waiting and acting later), and at a box phase's first decision item 2 earns
+  +0.3 s on average, so a net that fits the table exactly acts there, at chance.
 
-Writes ``results/phase_diagnosis.json``.
+Writes ``results/phase_diagnosis.json`` and the ``phase_diagnosis`` section of RESULTS.md.
 """
 
 from __future__ import annotations
@@ -45,6 +48,16 @@ def probe_accuracy(lat_tr, eps_tr, lat_te, eps_te, t_b: float) -> float:
     at = np.c_[(xt - mu) / sd, np.ones(len(xt))]
     w = np.linalg.solve(a.T @ a + 1e-2 * np.eye(a.shape[1]), a.T @ y)
     return float(np.mean((at @ w > 0.5) == yt))
+
+
+def qnet_type_accuracy(net, lat, eps, t_b: float) -> float:
+    """How often the item of the net's best proactive item action at the decision nearest
+    ``t_b`` is the episode's box type (actions 1-2 fetch item 1, 3-4 item 2)."""
+    from hrc_sim.app.pipeline import episode_q_values
+
+    qs = episode_q_values(net, lat, [e.bt for e in eps])
+    return float(np.mean([(int(q[np.argmin(np.abs(e.t_b - t_b)), 1:5].argmax()) // 2 + 1)
+                          == e.truth.box_type for e, q in zip(eps, qs, strict=True)]))
 
 
 def full_information_fit(agent_cfg, lat_tr, eps_tr, lat_te, eps_te, updates: int,
@@ -81,7 +94,9 @@ def full_information_fit(agent_cfg, lat_tr, eps_tr, lat_te, eps_te, updates: int
                               for i, a in [greedy_choice(q)]]))
 
     return {"train_box_reward_s": greedy(lat_tr, eps_tr),
-            "heldout_box_reward_s": greedy(lat_te, eps_te), "updates": updates}
+            "heldout_box_reward_s": greedy(lat_te, eps_te), "updates": updates,
+            "heldout_type_accuracy": {f"{t:g}": qnet_type_accuracy(net, lat_te, eps_te, t)
+                                      for t in (6.0, 4.0)}}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,6 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("runs", type=Path, nargs="+", help="finished training run folders")
     ap.add_argument("--fit-updates", type=int, default=2500,
                     help="Adam steps of the full-information fit (0 = skip it)")
+    ap.add_argument("--label", default="the default configuration",
+                    help="what the runs are, for the RESULTS.md section")
+    ap.add_argument("--no-results-md", action="store_true",
+                    help="do not touch benchmarks/RESULTS.md (JSON only)")
     args = ap.parse_args(argv)
     if args.fit_updates < 0:
         raise ValueError("--fit-updates must be >= 0")
@@ -129,15 +148,21 @@ def main(argv: list[str] | None = None) -> int:
                "box_type_probe_accuracy": {f"{t:g}": probe_accuracy(lat_tr, box_tr, lat_te,
                                                                      box_te, t)
                                            for t in PROBE_T_B}}
+        agent = DRQNAgent.from_state_dict(load_run_checkpoint(run / CHECKPOINT)["agent"])
+        row["qnet_type_accuracy"] = {
+            split: {f"{t:g}": qnet_type_accuracy(agent.online, la, ep, t) for t in (6.0, 4.0)}
+            for split, la, ep in (("train", lat_tr, box_tr), ("test", lat_te, box_te))}
         if args.fit_updates:
-            cfg = DRQNAgent.from_state_dict(load_run_checkpoint(run / CHECKPOINT)["agent"]).cfg
+            cfg = agent.cfg
             row["full_information_fit"] = full_information_fit(cfg, lat_tr, box_tr, lat_te,
                                                                box_te, args.fit_updates)
         rows.append(row)
         probe = " ".join(f"{t}:{a:.2f}" for t, a in row["box_type_probe_accuracy"].items())
         fit = row.get("full_information_fit", {})
         print(f"{run}: by phase {row['heldout_by_phase_s']}; probe by t_b {probe}; "
-              f"full-information box fit {fit.get('heldout_box_reward_s', float('nan')):+.2f} s")
+              f"Q-net type accuracy {row['qnet_type_accuracy']}; full-information box fit "
+              f"{fit.get('heldout_box_reward_s', float('nan')):+.2f} s, type accuracy "
+              f"{fit.get('heldout_type_accuracy')}")
     kinds = rows[0]["heldout_by_phase_s"]
     by_phase = {k: [r["heldout_by_phase_s"][k] for r in rows] for k in kinds}
     P.save_json(NAME, {"runs": rows,
@@ -145,7 +170,43 @@ def main(argv: list[str] | None = None) -> int:
                                                    for k, v in by_phase.items()},
                        "heldout_by_phase_std_s": {k: float(np.std(v))
                                                   for k, v in by_phase.items()}})
+    if not args.no_results_md:
+        _section(rows, args.label)
     return 0
+
+
+def _section(rows: list[dict], label: str) -> None:
+    """The RESULTS.md section: per run, time saved by phase and the box-type readings."""
+    def acc(d: dict | None, key: str = "4") -> str:
+        return "-" if not d else f"{100 * d[key]:.0f}%"
+
+    lines = []
+    for r in rows:
+        ph, fit = r["heldout_by_phase_s"], r.get("full_information_fit")
+        lines.append(f"| {Path(r['run']).name} | {ph.get('box', 0):+.2f} | "
+                     f"{ph.get('bubble', 0):+.2f} | {ph.get('wrap', 0):+.2f} | "
+                     f"{acc(r['box_type_probe_accuracy'])} | "
+                     f"{acc(r['qnet_type_accuracy']['train'])} | "
+                     f"{acc(r['qnet_type_accuracy']['test'])} | "
+                     f"{acc(fit['heldout_type_accuracy'] if fit else None)} |")
+    box = np.array([r["heldout_by_phase_s"].get("box", 0.0) for r in rows])
+    table = "\n".join(lines)
+    P.write_section(NAME, f"""
+## Where the learner loses time (`benchmarks/phase_diagnosis.py`)
+
+Runs: {label}. Held-out time saved per phase kind [s]; box-type accuracy at the decision
+nearest t_b = 4 s: the linear probe of the frozen latent (test partners), the run's Q-network
+(the item of its best proactive action; training and test partners) and a fresh recurrent
+net of the same architecture regressed on the whole reward table of the training box
+episodes (test partners).
+
+| run | box | bubble | wrap | probe | Q-net (train) | Q-net (test) | full-information fit |
+| --- | --- | --- | --- | --- | --- | --- | --- |
+{table}
+
+Box phase: {box.mean():+.2f} ± {box.std():.2f} s over {len(rows)} runs, min {box.min():+.2f}
+(target: >= 2.4 in every seed).
+""")
 
 
 if __name__ == "__main__":

@@ -69,10 +69,17 @@ class TrainConfig:
     stopping time over the phase (mean 20 decisions = 5 s)."""
     double_dqn: bool = False
     """Double DQN targets (the online net picks the next action, the target net values it)."""
+    all_actions: bool = True
+    """Train every action at every stored decision on what the simulator says it earns there
+    (the episode's reward table), not only the action taken; ``wait`` still bootstraps by
+    eq. 2 (see :mod:`agents.drqn`). A departure from the paper, measured: with the taken action
+    only (``--no-all-actions``) the box phase is learned in some seeds only (RESULTS.md)."""
     q_loss: Literal["mse", "huber"] = "mse"
     """TD loss: squared error (paper eq. 2) or Huber."""
-    target_sync: int = 50
-    """Minibatch updates between target-network syncs (50 = once per paper iteration)."""
+    target_sync: int = 10
+    """Minibatch updates between target-network syncs (50 = once per paper iteration). 10: the
+    value of waiting has to travel back ~40 decisions from where the box type shows, one
+    decision per sync."""
     curve_episodes: int = 400
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
     threads: int = 2

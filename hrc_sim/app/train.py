@@ -131,7 +131,8 @@ def new_learner(cfg: TrainConfig, from_checkpoint: bool) -> Learner:
 
     agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
                                  hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr,
-                                 loss=cfg.q_loss, double=cfg.double_dqn),
+                                 loss=cfg.q_loss, double=cfg.double_dqn,
+                                 all_actions=cfg.all_actions),
                       seed=cfg.seed)
     replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
     rng = np.random.default_rng(cfg.seed + 1)
@@ -175,7 +176,9 @@ def collect(cfg: TrainConfig, learner: Learner, eps_now: float, train_eps: list,
         rewards = np.zeros(i + 1, dtype=np.float32)
         rewards[i] = ep.rewards[i, a]
         rollout.append(float(rewards[i]))
-        replay.add_episode(train_lat[k][:i + 1], ep.bt[:i + 1], actions, rewards)
+        table = ep.rewards[:i + 1] if cfg.all_actions else None
+        replay.add_episode(train_lat[k][:i + 1], ep.bt[:i + 1], actions, rewards, table=table,
+                           at_event=i == ep.n_decisions - 1)
     return float(np.mean(rollout))
 
 
