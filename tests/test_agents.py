@@ -505,3 +505,67 @@ def test_all_action_targets_train_every_action_on_its_tabled_outcome():
     plain.add_episode(np.zeros((1, 2)), np.zeros((1, 1)), [1], [1.0])
     with pytest.raises(ShapeError, match="reward tables"):
         agent.loss(plain._batch(np.array([0])))
+
+
+# The box phase in small: a long phase whose right item (1 or 2) shows in latent[0] only over
+# its last third; before that item 2 is right 60% of the time, so acting blind looks good to a
+# net that never learns what waiting is worth. Acting at step t earns +-3 while t_b > 1 s.
+LT, LCUE, LDT = 24, 16, 0.25
+
+
+def _late_cue_table(rng) -> tuple[np.ndarray, np.ndarray, int]:
+    right = 2 if rng.random() < 0.6 else 1
+    lat = rng.normal(0, 0.1, (LT, LAT)).astype(np.float32)
+    lat[LCUE:, 0] += 1.0 if right == 1 else -1.0
+    t_b = (LT - np.arange(LT)) * LDT
+    gain = 3.0 - np.maximum(1.0 - t_b, 0.0)
+    table = np.zeros((LT, 3), np.float32)
+    table[:, right] = gain
+    table[:, 3 - right] = -3.0
+    return lat, table, right
+
+
+def _late_cue_agent(all_actions: bool, seed: int = 0):
+    from hrc_sim.app.pipeline import epsilon_greedy_walk
+
+    rng = np.random.default_rng(seed)
+    agent = DRQNAgent(DRQNConfig(latent_dim=LAT, bt_dim=BT, n_actions=3, hidden=16, dense=16,
+                                 lr=3e-3, all_actions=all_actions), seed=seed)
+    rep = EpisodeReplay(LAT, BT)
+    bt = np.array([1.0, 0.0], np.float32)
+    sched = EpsilonSchedule(1.0, 0.05, duration=12)
+    for it in range(30):
+        for _ in range(16):
+            lat, table, _ = _late_cue_table(rng)
+            agent.reset()
+            q = np.stack([agent.q_values(lat[: t + 1], bt) for t in range(LT)])
+            i, a = epsilon_greedy_walk(q, sched(it), rng, explore_act=0.1)
+            acts = np.zeros(i + 1, np.int64)
+            acts[i] = a
+            rew = np.zeros(i + 1, np.float32)
+            rew[i] = table[i, a]
+            rep.add_episode(lat[: i + 1], bt, acts, rew,
+                            table=table[: i + 1] if all_actions else None,
+                            at_event=i == LT - 1)
+        fit_iteration(agent, rep, updates=10, batch_size=64, rng=rng, sync_every=5)
+    return agent
+
+
+def test_all_action_targets_learn_to_wait_for_a_late_cue():
+    from hrc_sim.app.pipeline import greedy_choice
+
+    # same seed and budget with only the taken action trained: +1.83 (measured), i.e. this
+    # catches a regression of the all-action path, not only a broken learner
+    agent = _late_cue_agent(all_actions=True, seed=1)
+    rng = np.random.default_rng(7)
+    got, when = [], []
+    for _ in range(100):
+        lat, table, _ = _late_cue_table(rng)
+        agent.reset()
+        q = np.stack([agent.q_values(lat[: t + 1], np.array([1.0, 0.0])) for t in range(LT)])
+        i, a = greedy_choice(q)
+        got.append(table[i, a])
+        when.append(i)
+    # the optimum: wait for the cue (step 16), then act right: +3; acting blind earns ~+0.6
+    assert np.mean(got) > 2.7
+    assert np.median(when) >= LCUE
