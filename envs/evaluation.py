@@ -132,13 +132,17 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
 
     Returns the keys of :func:`evaluate_episodes` (from the physics rewards) plus
     ``fast_mean_reward_s``, ``fast_vs_physics_abs_err_mean_s`` (and its median, p90, max),
-    ``fluency`` per session (policy and reactive plan side by side), ``real_time_factor``.
+    ``fluency`` per session (policy and reactive plan side by side), ``real_time_factor``, and
+    ``safety``: the robot-person separation and contact figures
+    (:class:`hrc_sim.closed_loop.safety.SafetyFigures`) of every episode's policy run and of
+    its reactive run, and both summarized (:func:`~hrc_sim.closed_loop.safety.summarize_safety`).
     """
     from envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
+    from hrc_sim.closed_loop.safety import summarize_safety
 
     referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee()
     rng = np.random.default_rng(seed)
-    physics, fast, kinds, acted_at = [], [], [], []
+    physics, fast, kinds, acted_at, safety = [], [], [], [], []
     by_session: dict[int, list[tuple[Episode, dict[str, Any]]]] = {}
     t0 = time.perf_counter()
     for idx in indices:
@@ -149,6 +153,10 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
         fast.append(play["fast_s"])
         kinds.append(ep.kind)
         acted_at.append(float(ep.t_b[i]) if a != WAIT else 0.0)
+        proactive, reactive = play["runs"]
+        safety.append({"episode": int(idx), "session": env.sessions[ep.session].name,
+                       "phase": ep.kind, "action": play["action"],
+                       "policy": proactive.safety.as_dict(), "reactive": reactive.safety.as_dict()})
         by_session.setdefault(ep.session, [])
         if all(e.phase_index != ep.phase_index for e, _ in by_session[ep.session]):
             by_session[ep.session].append((ep, play))
@@ -164,6 +172,9 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     out["fluency"] = {env.sessions[s].name: session_fluency(plays)
                       for s, plays in sorted(by_session.items())}
     out["real_time_factor"] = referee.sim_s / max(wall, 1e-9)
+    out["safety"] = {"summary": {"policy": summarize_safety([e["policy"] for e in safety]),
+                                 "reactive": summarize_safety([e["reactive"] for e in safety])},
+                     "episodes": safety}
     return out
 
 

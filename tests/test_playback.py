@@ -42,8 +42,11 @@ def _generator_pos(s, name: str, frame: int, body: str) -> np.ndarray:
 
 
 def _human_geoms(model: mujoco.MjModel) -> set[int]:
-    root = model.body(pb.HUMAN_PREFIX + "root").id
-    return {g for g in range(model.ngeom) if model.body_rootid[model.geom_bodyid[g]] == root}
+    """The person's geoms (one mocap body per humanoid body, all under HUMAN_PREFIX)."""
+    geoms = {g for g in range(model.ngeom)
+             if model.body(int(model.geom_bodyid[g])).name.startswith(pb.HUMAN_PREFIX)}
+    assert len(geoms) == 45
+    return geoms
 
 
 def _play(player: ScenePlayer, watch: str, hands: tuple[str, ...]) -> dict[str, np.ndarray]:

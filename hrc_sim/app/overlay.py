@@ -95,6 +95,7 @@ class Hud:
                (f"t={t.time_s:6.2f} s  phase {t.phase_index + 1}/{self.n_phases}: "
                 f"{t.phase_kind}{'  event: ' + t.event if t.event else ''}", white),
                (f"tree node: {t.node_status or '-'}  skill: {t.skill or '-'}", grey)]
+        out.append(separation_line(t))
         mine = [d for d in self.decisions if d.time_s >= self.phase_start_s]
         if mine:
             d = mine[-1]
@@ -113,6 +114,28 @@ class Hud:
         out.append((f"saved so far: {s:+.2f} s ({len(self.outcomes)} phase"
                     f"{'' if len(self.outcomes) == 1 else 's'} done)", colour))
         return out
+
+
+def separation_line(t: Tick) -> tuple[str, tuple[int, int, int]]:
+    """The robot-person separation now, with the ISO/TS 15066 protective distance; red with the
+    Annex A force while they touch, orange below the protective distance."""
+    if t.contact_force_n is not None:
+        return (f"CONTACT robot-person  {t.contact_force_n:.0f} N (ISO/TS 15066 A)",
+                (255, 80, 80))
+    if t.separation_m is None:
+        return ("separation > 1 m", (190, 190, 190))
+    below = t.protective_m is not None and t.separation_m < t.protective_m
+    sp = f"  S_p {t.protective_m:.2f} m" if t.protective_m is not None else ""
+    return (f"separation {t.separation_m:.2f} m{sp}", (255, 170, 60) if below else
+            (190, 190, 190))
+
+
+def mark_contact(frame: np.ndarray, width: int = 6) -> np.ndarray:
+    """``frame`` with a red border (drawn while the robot touches the person)."""
+    out = frame.copy()
+    red = np.array([255, 40, 40], dtype=np.uint8)
+    out[:width], out[-width:], out[:, :width], out[:, -width:] = red, red, red, red
+    return out
 
 
 def readout_lines(r: Readout) -> list[tuple[str, tuple[int, int, int]]]:

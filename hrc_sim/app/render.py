@@ -20,7 +20,9 @@ is that phase's time saved, measured in physics, and the overlay's "saved so far
 Each frame carries an overlay: the session, clock and phase, the tree's value-node status and
 the running skill, the last decision and the action chosen, the policy's values at it (Q-values
 of a trained run; class probabilities and uncertainty for a baseline via
-:func:`baseline_readout`; none for the reference policies), and the time saved so far.
+:func:`baseline_readout`; none for the reference policies), the robot-person separation with the
+ISO/TS 15066 protective distance (:mod:`hrc_sim.closed_loop.safety`), and the time saved so far.
+A frame in which the robot touches the person has a red border and says CONTACT with the force.
 
 Rendering stays off the physics loop: :class:`ClosedLoopWorld` steps at its control rate and a
 frame is drawn only when the video's clock reaches the next frame time, by one
@@ -52,6 +54,7 @@ from hrc_sim.app.overlay import (
     ReadoutFn,
     draw_overlay,
     half_size,
+    mark_contact,
 )
 from hrc_sim.app.run import env_kwargs, load_run_config, require_trained, run_folder
 from hrc_sim.cli import USER_ERRORS, run_cli
@@ -308,6 +311,8 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
                             h.elapsed_s >= frames / spec.fps - 1e-9:
                         r0 = time.perf_counter()
                         raw = renderer(world.data)
+                        if h.tick is not None and h.tick.contact_force_n is not None:
+                            raw = mark_contact(raw)
                         lines = h.lines() if spec.overlay else []
                         writer.append_data(draw_overlay(raw, lines) if lines else raw)
                         if gif_target is not None and frames % gif_every == 0:

@@ -64,7 +64,9 @@ the robot's programs, and the :class:`Controller` interface of who decides),
 :mod:`~hrc_sim.closed_loop.stepping` (the lock-step robot thread and executor),
 :mod:`~hrc_sim.closed_loop.controller` (the behaviour tree as the controller),
 :mod:`~hrc_sim.closed_loop.records` (what a run reports), :mod:`~hrc_sim.closed_loop.fluency`
-(Hoffman's metrics over runs).
+(Hoffman's metrics over runs), :mod:`~hrc_sim.closed_loop.safety` (robot-person separation,
+contacts and ISO/TS 15066 speed-and-separation monitoring, checked every physics step; a run's
+figures are ``PhaseRun.safety``).
 """
 
 from hrc_sim.closed_loop.controller import TreeController

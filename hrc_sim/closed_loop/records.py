@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from hrc_sim.closed_loop.safety import SafetyFigures
+
 PHASE_EVENTS = {"box": ("barcode_read",), "bubble": ("sheet_placed", "tape_picked"),
                 "wrap": ("sheet_placed", "tape_picked")}
 """The events that close a phase: what the reactive plan waits for (after the box phase, the
@@ -50,6 +52,11 @@ class Tick:
         done: the robot's program for this phase has ended.
         saved_s: time saved against the reactive plan once ``done`` and the reactive
             completion is known (``begin(..., reactive_completion_s=...)``), else None.
+        separation_m: robot-person distance now (m; None: farther than the safety monitor's
+            horizon, 1 m).
+        protective_m: ISO/TS 15066 protective separation distance at the TCP speed now (m;
+            None while far).
+        contact_force_n: normal force of a robot-person contact now (N; None: no contact).
     """
 
     time_s: float
@@ -61,6 +68,9 @@ class Tick:
     event: str | None
     done: bool
     saved_s: float | None
+    separation_m: float | None = None
+    protective_m: float | None = None
+    contact_force_n: float | None = None
 
 
 @dataclasses.dataclass
@@ -77,6 +87,8 @@ class PhaseRun:
         completion_s: physics time the robot's program ended (the phase is complete).
         activities: the robot's intervals (skills and waits) in time order.
         sim_s: simulated seconds.
+        safety: separation and contact figures of the run
+            (:class:`~hrc_sim.closed_loop.safety.SafetyFigures`).
     """
 
     phase_index: int
@@ -89,3 +101,4 @@ class PhaseRun:
     completion_s: float
     activities: list[Activity]
     sim_s: float
+    safety: SafetyFigures | None = None

@@ -23,6 +23,7 @@ from hrc_sim.closed_loop.records import (
     PhaseRun,
     Tick,
 )
+from hrc_sim.closed_loop.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.closed_loop.stepping import RobotThread, SceneExecutor
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.playback import PlaybackConfig, PlaybackEvent, ScenePlayer
@@ -88,6 +89,7 @@ class ClosedLoopWorld:
         # a view of the shared skill world acting on this scene: same planner and plan cache
         self.skills = base.acting_on(self.model, self.data,
                                      SceneExecutor(self.model, self.data, self._substep))
+        self.safety = SafetyMonitor(self.model, self.data)
         self._robot: RobotThread | None = None
         self._tick_end = 0.0
         self._phase = 0
@@ -158,6 +160,7 @@ class ClosedLoopWorld:
             raise ClosedLoopError("begin: give exactly one of action or controller")
         self.close()
         self._rewind(start_s)
+        self.safety.reset()
         self._phase = phase_index
         self._start = float(start_s)
         self._activities, self._events = [], []
@@ -199,6 +202,9 @@ class ClosedLoopWorld:
         new = p.kinematics(t) if frame else []
         mujoco.mj_step(self.model, d)
         if frame:
+            self.safety.person_moved()
+        self.safety.update()
+        if frame:
             self._next_frame = (math.floor(t * p.fps + 1e-6) + 1) / p.fps
             new += p.scanner.update(d, float(d.time), p.free_boxes())
         if new:
@@ -237,8 +243,11 @@ class ClosedLoopWorld:
         if self._completion is not None and self._reactive_completion is not None:
             saved = self._reactive_completion - self._completion
         status = self._controller.node_status() if self._controller is not None else None
+        sm = self.safety
         return Tick(self.time, self._phase, phase["kind"], self._action, self._skill, status,
-                    self._event.kind if self._event else None, self.done, saved)
+                    self._event.kind if self._event else None, self.done, saved,
+                    sm.separation_m if sm.separation_m < HORIZON_M else None, sm.protective_m,
+                    sm.contact_force_n if sm.in_contact else None)
 
     def run(self, on_tick: Callable[[Tick], None] | None = None) -> PhaseRun:
         """Step until the robot's program ends; ``on_tick`` sees every control step.
@@ -264,7 +273,8 @@ class ClosedLoopWorld:
                         self._event.time_s if self._event else None,
                         self._event.kind if self._event else None,
                         self._completion if self._completion is not None else math.nan,
-                        list(self._activities), self.time - self._start)
+                        list(self._activities), self.time - self._start,
+                        self.safety.figures())
 
     # ------------------------------------------------------------------ acting
     @property

@@ -5,14 +5,14 @@ cell in which the person moves, carries the boxes, sheets and tape, and the barc
 the boxes, so that a behaviour tree or a physics referee can consume the events with their times.
 
 The humanoid is kinematic. The retargeted ``qpos`` (:func:`hrc_sim.retarget.retarget_clip`,
-cached per BVH content) is written before every physics substep, interpolated at the physics
-time (joints linearly, the root quaternion by normalised lerp), and its ``qvel`` is zeroed. Its
-geoms neither collide nor are collided with (``contype = conaffinity = 0``) and its joint limits
-are off (the qpos already respects them), so it is never pushed, never falls, and never pushes
-the robot or a prop: it is the person's body for the eye and for keypoint checks, not a force.
-The humanoid is attached at the scene's ``human_attach`` frame; its free joint's ``qpos`` is a
-world pose, and the retargeted root poses are in the clip's world frame (the layout's), so the
-frame's offset only matters at ``qpos0``.
+cached per BVH content) is posed at every suit frame, interpolated at the clip time (joints
+linearly, the root quaternion by normalised lerp), on *mocap* bodies: each body of the humanoid is
+a mocap body of the scene (:mod:`hrc_sim.playback.person`), so the person has no degrees of
+freedom in the physics, is never pushed and never falls. Its geoms neither collide nor are
+collided with (``contype = conaffinity = 0``), so it never pushes the robot or a prop: it is the
+person's body for the eye, for keypoint checks and for the robot-person separation
+(:mod:`hrc_sim.closed_loop.safety`), not a force. The retargeted root poses are in the clip's
+world frame (the layout's).
 
 Carrying is kinematic too, following the **suit's** hands (the clip's wrist joints, which the
 humanoid's wrists track within the retargeting error): while held, an object's free joint is set
@@ -58,8 +58,9 @@ its table. Times are physics times in clip seconds. Rendering is never done in :
 ``python -m hrc_sim.playback SESSION.bvh [--start S] [--seconds S]`` plays a session and prints
 the events beside the annotated times.
 
-The package, one job per module: :mod:`~hrc_sim.playback.motion` (the retargeted motion, cached,
-and the humanoid written kinematically), :mod:`~hrc_sim.playback.poses` (quaternion helpers),
+The package, one job per module: :mod:`~hrc_sim.playback.motion` (the retargeted motion, cached),
+:mod:`~hrc_sim.playback.person` (the humanoid as mocap bodies, posed kinematically),
+:mod:`~hrc_sim.playback.poses` (quaternion helpers),
 :mod:`~hrc_sim.playback.carry` (the carry plan), :mod:`~hrc_sim.playback.scanner` (the sensors
 and their events), :mod:`~hrc_sim.playback.player` (:class:`ScenePlayer`, with
 :meth:`~ScenePlayer.rewind` for a closed loop that replays phases) and
@@ -69,13 +70,8 @@ and their events), :mod:`~hrc_sim.playback.player` (:class:`ScenePlayer`, with
 from hrc_sim.playback.carry import Carry, CarryPlanner, Handoff, PlaybackConfig
 from hrc_sim.playback.cli import main
 from hrc_sim.playback.errors import PlaybackError
-from hrc_sim.playback.motion import (
-    CACHE_VERSION,
-    HUMAN_PREFIX,
-    HumanPlayback,
-    cached_retarget,
-    suit_keypoints,
-)
+from hrc_sim.playback.motion import CACHE_VERSION, cached_retarget, suit_keypoints
+from hrc_sim.playback.person import HUMAN_PREFIX, HumanPlayback
 from hrc_sim.playback.player import ScenePlayer, annotated_events
 from hrc_sim.playback.scanner import PlaybackEvent, Scanner, ScannerConfig
 

@@ -1,10 +1,8 @@
 """The person's motion in the scene: retargeted once per BVH content, written kinematically.
 
 :func:`cached_retarget` turns a clip into humanoid ``qpos`` (:func:`hrc_sim.retarget.retarget`,
-cached under ``<cache>/retarget``); :class:`HumanPlayback` writes that motion into the scene
-at any clip time (joints interpolated linearly, the root quaternion by normalised lerp) with
-zero velocity: the humanoid is the person's body for the eye and for keypoint checks, never a
-force (see :mod:`hrc_sim.playback`).
+cached under ``<cache>/retarget``); :class:`hrc_sim.playback.person.HumanPlayback` writes that
+motion into the scene at any clip time (see :mod:`hrc_sim.playback`).
 """
 
 from __future__ import annotations
@@ -13,13 +11,9 @@ import hashlib
 import os
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
-from hrc_sim.humanoid import keypoint_sites
 from hrc_sim.mocap.dataset import cache_root
-from hrc_sim.playback.errors import PlaybackError
-from hrc_sim.playback.poses import nlerp
 from hrc_sim.retarget import (
     IKConfig,
     RetargetError,
@@ -30,7 +24,6 @@ from hrc_sim.retarget import (
     retarget,
 )
 
-HUMAN_PREFIX = "human/"
 CACHE_VERSION = 2
 """Bump when the retargeter's output changes, so cached playback motion is recomputed (2: the
 whole clip per entry, solved by :mod:`hrc_sim.ik`)."""
@@ -86,51 +79,3 @@ def suit_keypoints(clip) -> tuple[np.ndarray, tuple[str, ...]]:
     kp, kp_names = keypoints_from_joints(np.asarray(clip.positions()), names,
                                          detect_mapping(names))
     return kp, tuple(kp_names)
-
-
-class HumanPlayback:
-    """The humanoid's retargeted motion written into a scene model, kinematically.
-
-    Args:
-        model: the scene with the humanoid attached under :data:`HUMAN_PREFIX`.
-        result: the retargeted motion (its frame 0 is clip frame ``first_frame``).
-        first_frame: clip frame of ``result.qpos[0]``.
-    """
-
-    def __init__(self, model: mujoco.MjModel, result: RetargetResult, first_frame: int) -> None:
-        self.result = result
-        self.fps = result.fps
-        self.t0 = first_frame / result.fps
-        root = model.joint(HUMAN_PREFIX + "root").id
-        jids = [j for j in range(model.njnt) if model.joint(j).name.startswith(HUMAN_PREFIX)]
-        self.qadr = np.concatenate([np.arange(model.jnt_qposadr[j], model.jnt_qposadr[j] + (
-            7 if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 1)) for j in jids])
-        self.dadr = np.concatenate([np.arange(model.jnt_dofadr[j], model.jnt_dofadr[j] + (
-            6 if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 1)) for j in jids])
-        if len(self.qadr) != result.qpos.shape[1]:
-            raise PlaybackError(f"humanoid qpos size {result.qpos.shape[1]} does not match the "
-                                f"scene's {len(self.qadr)}")
-        self.quat = slice(3, 7)  # the root's quaternion within the humanoid's qpos
-        assert model.jnt_qposadr[root] == self.qadr[0]
-        self.sites = {k: model.site(HUMAN_PREFIX + s).id for k, s in keypoint_sites().items()}
-
-    @property
-    def end_s(self) -> float:
-        """Clip time of the last retargeted frame."""
-        return self.t0 + (len(self.result.qpos) - 1) / self.fps
-
-    def qpos_at(self, t: float) -> np.ndarray:
-        """Humanoid qpos at clip time ``t`` (clamped to the retargeted range)."""
-        q = self.result.qpos
-        f = float(np.clip((t - self.t0) * self.fps, 0.0, len(q) - 1))
-        i = min(int(f), len(q) - 2) if len(q) > 1 else 0
-        w = f - i
-        out = (1 - w) * q[i] + w * q[min(i + 1, len(q) - 1)]
-        out[self.quat] = nlerp(q[i, self.quat], q[min(i + 1, len(q) - 1), self.quat],
-                                np.array(w))
-        return out
-
-    def apply(self, data: mujoco.MjData, t: float) -> None:
-        """Write the pose at ``t`` and zero the humanoid's velocities."""
-        data.qpos[self.qadr] = self.qpos_at(t)
-        data.qvel[self.dadr] = 0.0

@@ -7,11 +7,11 @@ import os
 import mujoco
 import numpy as np
 
-from hrc_sim.humanoid import BodyShape, humanoid_spec
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.playback.carry import Carry, CarryPlanner, Handoff, PlaybackConfig
 from hrc_sim.playback.errors import PlaybackError
-from hrc_sim.playback.motion import HUMAN_PREFIX, HumanPlayback, cached_retarget
+from hrc_sim.playback.motion import cached_retarget
+from hrc_sim.playback.person import HumanPlayback, add_person
 from hrc_sim.playback.scanner import PlaybackEvent, Scanner, ScannerConfig
 from hrc_sim.scene import SceneOptions, build_spec, home_qpos
 from hrc_sim.stability import check_stable
@@ -83,11 +83,10 @@ class ScenePlayer:
         planner = CarryPlanner(self.clip, self.annotation, props, self.sheets, layout, config)
         self.carries, self.handoffs = planner.plan()
         result = cached_retarget(bvh_path, self.clip, f0, f1, cache_dir=cache_dir)
-        self._specs: list[mujoco.MjSpec] = []  # attached specs must outlive the compile
 
         def attach(spec: mujoco.MjSpec, frame: mujoco.MjsFrame) -> None:
             _add_sheets(spec, n_sheets)
-            self._attach_humanoid(frame, result.shape)
+            add_person(spec, result.shape)
 
         self.model = build_spec(SceneOptions(layout, with_robot, attach)).compile()
         self.data = mujoco.MjData(self.model)
@@ -111,16 +110,6 @@ class ScenePlayer:
         self._done: set[Handoff] = set()
         self._tape_rest_z = float(planner.start["tape"][0][2])
         self._reset(start_s)
-
-    def _attach_humanoid(self, frame: mujoco.MjsFrame, shape: BodyShape) -> None:
-        h = humanoid_spec(shape)
-        for g in h.geoms:
-            g.contype = 0
-            g.conaffinity = 0
-        for j in h.joints:
-            j.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        frame.attach_body(h.body("root"), HUMAN_PREFIX, "")
-        self._specs.append(h)
 
     # ------------------------------------------------------------------ state
     @property

@@ -1,0 +1,125 @@
+"""Robot-person separation and contact in physics, per policy: does acting early bring the robot
+closer to the person?
+
+    python benchmarks/safety.py [--episodes 20] [--seed 0] [--run /work/notes/base_run]
+                                [--out benchmarks/results/safety.json]
+
+The same ``--episodes`` test episodes (a seeded sample) are judged in physics
+(:func:`envs.evaluation.evaluate_physics`, one shared referee, so every reactive run is played
+once) under the reactive, oracle and random policies and, with ``--run``, a trained learner. For
+each policy the safety figures (:mod:`hrc_sim.closed_loop.safety`) of its runs are summarized,
+and paired with the reactive plan's runs of the same episodes: the mean change of the minimum
+separation and of the time below 0.5 m, contacts, and moments below the ISO/TS 15066 protective
+distance. The monitor's cost is measured too: the CPU seconds spent in
+:meth:`SafetyMonitor.update` against the referee's CPU seconds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from envs.evaluation import evaluate_physics, pick_episodes
+from envs.packaging import PackagingEnv
+from envs.physics import PhysicsReferee
+from envs.policies import POLICIES
+from hrc_sim.atomic import write_json_atomic
+from hrc_sim.closed_loop import safety as S
+
+
+class _Timed:
+    """Wraps :meth:`SafetyMonitor.update` to sum the CPU time spent in it."""
+
+    def __init__(self) -> None:
+        self.cpu_s = 0.0
+        self.calls = 0
+        self._update = S.SafetyMonitor.update
+
+    def install(self) -> None:
+        timed, inner = self, self._update
+
+        def update(monitor: S.SafetyMonitor) -> None:
+            c = time.process_time()
+            inner(monitor)
+            timed.cpu_s += time.process_time() - c
+            timed.calls += 1
+
+        S.SafetyMonitor.update = update
+
+
+def paired(episodes: list[dict[str, Any]]) -> dict[str, float]:
+    """Policy run minus reactive run of the same episodes (means, and counts)."""
+    def diff(key: str) -> float:
+        return float(np.mean([e["policy"][key] - e["reactive"][key] for e in episodes]))
+    acted = [e for e in episodes if e["action"] != "wait"]
+    return {"episodes_acted": len(acted),
+            "min_separation_change_m": diff("min_separation_m"),
+            "below_0_5_change_s": diff("below_0_5_s"),
+            "below_0_2_change_s": diff("below_0_2_s"),
+            "closer_than_reactive": int(sum(e["policy"]["min_separation_m"]
+                                            < e["reactive"]["min_separation_m"] - 1e-3
+                                            for e in episodes)),
+            "contacts_policy": int(sum(e["policy"]["contacts"] for e in episodes)),
+            "contacts_reactive": int(sum(e["reactive"]["contacts"] for e in episodes))}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--run", type=Path, default=None, help="a trained run folder")
+    parser.add_argument("--out", type=Path,
+                        default=Path(__file__).parent / "results" / "safety.json")
+    args = parser.parse_args()
+    timer = _Timed()
+    timer.install()
+    env = PackagingEnv(split="test")
+    env.referee = PhysicsReferee()
+    policies: dict[str, Any] = {name: POLICIES[name] for name in ("reactive", "oracle", "random")}
+    if args.run is not None:
+        from hrc_sim.app.pipeline import LearnerPolicy
+
+        policies[f"learner:{args.run.name}"] = LearnerPolicy(args.run, env)
+    indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
+    results: dict[str, Any] = {}
+    c0 = time.process_time()
+    for name, policy in policies.items():
+        out = evaluate_physics(env, policy, indices, seed=args.seed)
+        sm = out["safety"]
+        results[name] = {"mean_reward_s": out["mean_reward_s"], "ci95_s": out["ci95_s"],
+                         "safety": sm["summary"]["policy"],
+                         "reactive_same_episodes": sm["summary"]["reactive"],
+                         "vs_reactive": paired(sm["episodes"]), "episodes": sm["episodes"]}
+        s, p = sm["summary"]["policy"], results[name]["vs_reactive"]
+        print(f"{name:22s} reward {out['mean_reward_s']:+.2f} s | min sep "
+              f"{s['min_separation_m']:+.3f} m (mean {s['mean_min_separation_m']:.3f}, "
+              f"{p['min_separation_change_m']:+.3f} vs reactive) | <0.5 m "
+              f"{s['mean_below_0_5_s']:.2f} s ({p['below_0_5_change_s']:+.2f}) | contacts "
+              f"{s['contacts']} in {s['episodes_with_contact']} eps, peak "
+              f"{s['peak_contact_force_n']:.0f} N | below S_p in "
+              f"{s['episodes_below_protective']} eps", flush=True)
+    cpu = time.process_time() - c0
+    env.referee.close()
+    overhead = {"monitor_cpu_s": timer.cpu_s, "referee_cpu_s": cpu, "updates": timer.calls,
+                "share": timer.cpu_s / cpu, "us_per_step": 1e6 * timer.cpu_s / max(timer.calls, 1),
+                "sim_s": env.referee.sim_s}
+    print(f"monitor: {timer.cpu_s:.1f} s CPU of {cpu:.1f} s ({100 * overhead['share']:.0f}%), "
+          f"{overhead['us_per_step']:.1f} us per physics step")
+    write_json_atomic(args.out, {"episodes": [int(i) for i in indices], "policies": results,
+                                 "overhead": overhead, "constants": {
+                                     "human_speed_m_s": S.HUMAN_SPEED,
+                                     "reaction_time_s": S.REACTION_TIME_S,
+                                     "stop_decel_m_s2": S.STOP_DECEL,
+                                     "intrusion_c_m": S.INTRUSION_C,
+                                     "z_d_m": S.SENSOR_UNCERTAINTY,
+                                     "z_r_m": S.ROBOT_UNCERTAINTY}})
+    print(json.dumps(overhead))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+"""The person's body in the scene: the humanoid as mocap bodies, posed from the retargeted motion.
+
+One job: put the retargeted humanoid into the packaging scene at no cost to the physics, and pose
+it at any clip time. The humanoid is kinematic (the person's recording never reacts to the cell),
+so its bodies carry no degrees of freedom here: each body of the humanoid becomes a *mocap* body
+of the scene (a child of the world, posed by ``mocap_pos``/``mocap_quat``) holding the body's
+geoms and sites as the compiled humanoid has them. The pose at a clip time is the forward
+kinematics of the humanoid's own model (:func:`hrc_sim.humanoid.humanoid_model`) at the
+retargeted ``qpos``, copied onto the mocap bodies.
+
+Why: with its 62 joint dofs in the scene, the humanoid cost two thirds of every ``mj_step`` (the
+scene's mass matrix, its factorisation and the integrator ran over them, only for the pose to be
+overwritten at the next suit frame); as mocap bodies it costs one small forward-kinematics pass
+per suit frame. Bodies, geoms and sites keep their names under :data:`HUMAN_PREFIX`
+(``human/root``, ``human/kp_l_wrist``), the geoms their shapes, groups and material. The
+humanoid's sensors, cameras and joints are not copied (nothing in the scene reads them).
+
+The person's geoms collide with nothing (``contype = conaffinity = 0``): the recording never
+reacts to the cell, so a collision would only push the robot with an unyielding body. How close
+the robot comes, and whether they touch, is measured geometrically by
+:mod:`hrc_sim.closed_loop.safety`.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from hrc_sim.humanoid import BodyShape, humanoid_model, keypoint_sites
+from hrc_sim.playback.errors import PlaybackError
+from hrc_sim.playback.poses import nlerp
+from hrc_sim.retarget import RetargetResult
+
+HUMAN_PREFIX = "human/"
+
+
+def add_person(spec: mujoco.MjSpec, shape: BodyShape | None) -> None:
+    """Add the humanoid of ``shape`` to ``spec`` as mocap bodies (see the module docstring)."""
+    h = humanoid_model(shape)
+    mat = h.material(0) if h.nmat else None
+    if mat is not None:
+        spec.add_material(name=HUMAN_PREFIX + mat.name, rgba=list(mat.rgba),
+                          specular=float(mat.specular[0]), shininess=float(mat.shininess[0]),
+                          reflectance=float(mat.reflectance[0]), emission=float(mat.emission[0]))
+    for b in range(1, h.nbody):
+        body = spec.worldbody.add_body(name=HUMAN_PREFIX + h.body(b).name, mocap=True)
+        for g in np.flatnonzero(h.geom_bodyid == b):
+            name = h.geom(g).name
+            geom = body.add_geom(type=mujoco.mjtGeom(int(h.geom_type[g])), size=h.geom_size[g],
+                                 pos=h.geom_pos[g], quat=h.geom_quat[g], rgba=h.geom_rgba[g],
+                                 group=int(h.geom_group[g]), contype=0,
+                                 conaffinity=0, mass=0.0)
+            if name:
+                geom.name = HUMAN_PREFIX + name
+            if mat is not None and h.geom_matid[g] >= 0:
+                geom.material = HUMAN_PREFIX + h.material(int(h.geom_matid[g])).name
+        for s in np.flatnonzero(h.site_bodyid == b):
+            body.add_site(name=HUMAN_PREFIX + h.site(s).name,
+                          type=mujoco.mjtGeom(int(h.site_type[s])), size=h.site_size[s],
+                          pos=h.site_pos[s], quat=h.site_quat[s], rgba=h.site_rgba[s],
+                          group=int(h.site_group[s]))
+
+
+def person_geoms(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the person's geoms in a scene built with :func:`add_person`."""
+    return np.array([g for g in range(model.ngeom)
+                     if model.body(int(model.geom_bodyid[g])).name.startswith(HUMAN_PREFIX)],
+                    dtype=int)
+
+
+class HumanPlayback:
+    """The humanoid's retargeted motion written into a scene built with :func:`add_person`.
+
+    Args:
+        model: the scene.
+        result: the retargeted motion (its frame 0 is clip frame ``first_frame``).
+        first_frame: clip frame of ``result.qpos[0]``.
+
+    The pose between two suit frames interpolates the joints linearly and the root quaternion by
+    normalised lerp; on a suit frame it is that frame's ``qpos``.
+    """
+
+    def __init__(self, model: mujoco.MjModel, result: RetargetResult, first_frame: int) -> None:
+        self.result = result
+        self.fps = result.fps
+        self.t0 = first_frame / result.fps
+        self.pose_model = humanoid_model(result.shape)
+        self.pose_data = mujoco.MjData(self.pose_model)
+        if self.pose_model.nq != result.qpos.shape[1]:
+            raise PlaybackError(f"humanoid qpos size {result.qpos.shape[1]} does not match the "
+                                f"humanoid model's {self.pose_model.nq}")
+        h = self.pose_model
+        bodies = [model.body(HUMAN_PREFIX + h.body(b).name) for b in range(1, h.nbody)]
+        self.mocap = np.array([model.body_mocapid[b.id] for b in bodies], dtype=int)
+        if (self.mocap < 0).any():
+            raise PlaybackError("the scene's humanoid bodies are not mocap bodies (add_person)")
+        self.quat = slice(3, 7)  # the root's quaternion within the humanoid's qpos
+        self.sites = {k: model.site(HUMAN_PREFIX + s).id for k, s in keypoint_sites().items()}
+
+    @property
+    def end_s(self) -> float:
+        """Clip time of the last retargeted frame."""
+        return self.t0 + (len(self.result.qpos) - 1) / self.fps
+
+    def qpos_at(self, t: float) -> np.ndarray:
+        """Humanoid qpos at clip time ``t`` (clamped to the retargeted range)."""
+        q = self.result.qpos
+        f = float(np.clip((t - self.t0) * self.fps, 0.0, len(q) - 1))
+        i = min(int(f), len(q) - 2) if len(q) > 1 else 0
+        w = f - i
+        if w < 1e-9:
+            return q[i]
+        out = (1 - w) * q[i] + w * q[min(i + 1, len(q) - 1)]
+        out[self.quat] = nlerp(q[i, self.quat], q[min(i + 1, len(q) - 1), self.quat],
+                                np.array(w))
+        return out
+
+    def apply(self, data: mujoco.MjData, t: float) -> None:
+        """Pose the person's mocap bodies at clip time ``t``."""
+        h, hd = self.pose_model, self.pose_data
+        hd.qpos[:] = self.qpos_at(t)
+        mujoco.mj_kinematics(h, hd)
+        data.mocap_pos[self.mocap] = hd.xpos[1:]
+        data.mocap_quat[self.mocap] = hd.xquat[1:]
