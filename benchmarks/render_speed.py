@@ -7,6 +7,8 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
    ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.app.render` (1024 shadow map, no MSAA),
    the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
    pipeline (render + overlay + H.264 encode);
+   and the same video settings on a trivial scene (a plane and a box) at the same size, the
+   software-GL floor the pipeline is compared with (target: within 1.5x of its rate);
 2. plays the first phase (one episode) under the oracle unrendered, then the same span filmed at
    ``--fps`` (30) and the same size, and prints both wall times and their ratio.
 
@@ -32,6 +34,8 @@ from hrc_sim.app import render as R
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
 from hrc_sim.gl import check_rendering
 from hrc_sim.mocap import generate_session, write_session
+
+TARGET_TRIVIAL_RATIO = 1.5  # the pipeline within 1.5x of the trivial scene's rate (issue 16)
 
 
 def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, frames: int,
@@ -74,6 +78,40 @@ def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, fram
     else:
         plain.close()
     world.close()
+    return frames / spent
+
+
+TRIVIAL_SCENE = """
+<mujoco>
+  <visual><global offwidth="1920" offheight="1080"/></visual>
+  <worldbody>
+    <light name="key" pos="0.5 -1 3" dir="0 0.3 -1" directional="true" castshadow="true"/>
+    <geom name="floor" type="plane" size="6 6 0.05" rgba="0.4 0.42 0.44 1"/>
+    <geom name="box" type="box" size="0.2 0.2 0.2" pos="1 0 0.2" rgba="0.8 0.5 0.3 1"/>
+    <camera name="overview" pos="2.7 -2.2 2.2" xyaxes="{xyaxes}"/>
+  </worldbody>
+</mujoco>
+"""
+"""The software-GL floor: a plane and a box, one shadow-casting light, the overview camera."""
+
+
+def trivial_fps(width: int, height: int, frames: int) -> float:
+    """Frames/s of the trivial scene with the video settings (the renderer's floor here)."""
+    import mujoco
+
+    from hrc_sim.scene import _look_at  # the packaging scene's overview camera, same view
+
+    xyaxes = " ".join(f"{v:.6f}" for v in _look_at((2.7, -2.2, 2.2), (1.0, 0.0, 0.7)))
+    model = mujoco.MjModel.from_xml_string(TRIVIAL_SCENE.format(xyaxes=xyaxes))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    renderer = R.FrameRenderer(model, width, height, "overview")
+    renderer(data)  # warm-up
+    t = time.perf_counter()
+    for _ in range(frames):
+        renderer(data)
+    spent = time.perf_counter() - t
+    renderer.close()
     return frames / spent
 
 
@@ -120,6 +158,11 @@ def main() -> None:
                                                       args.frames, False)
         res["fps_pipeline"] = frames_per_second(world, env, args.width, args.height,
                                                 args.frames, True, tmp / "pipe.mp4")
+        res["fps_trivial_scene"] = trivial_fps(args.width, args.height, args.frames)
+        res["trivial_over_pipeline"] = res["fps_trivial_scene"] / res["fps_pipeline"]
+        print(f"trivial scene (a plane and a box) {size}: {res['fps_trivial_scene']:.1f} frames/s; "
+              f"it renders {res['trivial_over_pipeline']:.2f}x the pipeline's rate (target <= "
+              f"{TARGET_TRIVIAL_RATIO})")
         print(f"render {size} through {backend}: {res['fps_video_settings']:.1f} frames/s "
               f"(video settings), {res['fps_scene_settings']:.1f} frames/s (scene's settings); "
               f"render + overlay + H.264: {res['fps_pipeline']:.1f} frames/s")

@@ -83,7 +83,7 @@ def test_overlay_text_is_drawn(videos):
     fa, fb = _read(a.out)[1].astype(float), _read(b.out)[1].astype(float)
     size = O.font_size(H)
     panel = (slice(2, 2 + size), slice(2, W // 2))  # the first line of text
-    rest = (slice(H // 2, H), slice(0, W))  # below the panel
+    rest = (slice(3 * H // 4, H), slice(0, W))  # below the panel (8 lines at most)
     k = len(fa) // 2
     assert np.abs(fa[k][panel] - fb[k][panel]).mean() > 15
     assert np.abs(fa[k][rest] - fb[k][rest]).mean() < 3  # same scene below the panel
