@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,9 @@ from envs.physics import PhysicsReferee
 from envs.policies import POLICIES
 from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import safety as S
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _paper import write_section  # noqa: E402
 
 
 class _Timed:
@@ -68,6 +72,46 @@ def paired(episodes: list[dict[str, Any]]) -> dict[str, float]:
             "contacts_reactive": int(sum(e["reactive"]["contacts"] for e in episodes))}
 
 
+HEADER = ("| policy | reward [s] | min sep [m] | mean min sep [m] | < 0.5 m [s] | < 0.2 m [s] | "
+          "contacts / eps | peak force [N] | eps below S_p | below S_p [s] | max TCP [m/s] |")
+
+
+def section(result: dict[str, Any], command: str) -> str:
+    """The RESULTS.md section of a run (its JSON)."""
+    rows = []
+    for name, r in result["policies"].items():
+        s, p = r["safety"], r["vs_reactive"]
+        rows.append(f"| {name} | {r['mean_reward_s']:+.2f} | {s['min_separation_m']:+.3f} | "
+                    f"{s['mean_min_separation_m']:.3f} ({p['min_separation_change_m']:+.3f}) | "
+                    f"{s['mean_below_0_5_s']:.2f} ({p['below_0_5_change_s']:+.2f}) | "
+                    f"{s['mean_below_0_2_s']:.2f} ({p['below_0_2_change_s']:+.2f}) | "
+                    f"{s['contacts']} / {s['episodes_with_contact']} | "
+                    f"{s['peak_contact_force_n']:.0f} | {s['episodes_below_protective']} | "
+                    f"{s['mean_ssm_violation_s']:.2f} | {s['max_tcp_speed_m_s']:.2f} |")
+    o = result["overhead"]
+    n = len(result["episodes"])
+    return f"""## Robot-person separation and contact, per policy (`benchmarks/safety.py`)
+
+`{command}`: the same {n} test episodes judged in physics under each policy
+(`hrc_sim.closed_loop.safety`, checked every physics step). Per policy: the smallest separation
+over all episodes, the mean per-episode minimum and the mean time below 0.5 m and 0.2 m (in
+brackets: the change against the reactive plan's runs of the same episodes), contacts / episodes
+with one, the peak ISO/TS 15066 Annex A transient force, the episodes whose separation fell below
+the ISO/TS 15066 protective distance S_p (v_h 1.6 m/s, T_r 0.1 s, braking at 11 m/s^2, C 0,
+Z_d 0.06 m, Z_r 0.003 m), the mean time below S_p, and the fastest TCP speed near the person.
+A policy run starts at its decision, the reactive run 0.3 s before the event; both end when the
+robot's program ends.
+
+{HEADER}
+| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |
+{chr(10).join(rows)}
+
+Monitor cost: {o['us_per_step']:.1f} us of CPU per physics step, {100 * o['share']:.0f}% of the
+referee's CPU time ({o['monitor_cpu_s']:.1f} of {o['referee_cpu_s']:.1f} s, world builds
+included), on the shared 2-core machine.
+"""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
@@ -75,7 +119,14 @@ def main() -> None:
     parser.add_argument("--run", type=Path, default=None, help="a trained run folder")
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).parent / "results" / "safety.json")
+    parser.add_argument("--section-only", action="store_true",
+                        help="only rewrite the RESULTS.md section from --out")
     args = parser.parse_args()
+    command = (f"python benchmarks/safety.py --episodes {args.episodes} --seed {args.seed}"
+               + (f" --run {args.run}" if args.run else ""))
+    if args.section_only:
+        write_section("safety", section(json.loads(args.out.read_text()), command))
+        return
     timer = _Timed()
     timer.install()
     env = PackagingEnv(split="test")
@@ -110,14 +161,13 @@ def main() -> None:
                 "sim_s": env.referee.sim_s}
     print(f"monitor: {timer.cpu_s:.1f} s CPU of {cpu:.1f} s ({100 * overhead['share']:.0f}%), "
           f"{overhead['us_per_step']:.1f} us per physics step")
-    write_json_atomic(args.out, {"episodes": [int(i) for i in indices], "policies": results,
-                                 "overhead": overhead, "constants": {
-                                     "human_speed_m_s": S.HUMAN_SPEED,
-                                     "reaction_time_s": S.REACTION_TIME_S,
-                                     "stop_decel_m_s2": S.STOP_DECEL,
-                                     "intrusion_c_m": S.INTRUSION_C,
-                                     "z_d_m": S.SENSOR_UNCERTAINTY,
-                                     "z_r_m": S.ROBOT_UNCERTAINTY}})
+    result = {"episodes": [int(i) for i in indices], "policies": results, "overhead": overhead,
+              "constants": {"human_speed_m_s": S.HUMAN_SPEED,
+                            "reaction_time_s": S.REACTION_TIME_S,
+                            "stop_decel_m_s2": S.STOP_DECEL, "intrusion_c_m": S.INTRUSION_C,
+                            "z_d_m": S.SENSOR_UNCERTAINTY, "z_r_m": S.ROBOT_UNCERTAINTY}}
+    write_json_atomic(args.out, result)
+    write_section("safety", section(result, command))
     print(json.dumps(overhead))
 
 

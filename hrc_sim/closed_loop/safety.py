@@ -12,9 +12,11 @@ How it stays cheap (``benchmarks/safety.py`` measures the overhead)
     product) and takes the exact distance (``mj_geomDistance``) of the :data:`MAX_EXACT` pairs
     with the smallest bounds; those within :data:`PAIR_SLACK` of the closest are the candidates,
     and every physics step until the next frame takes the exact distance of the candidates only
-    (typically one to three pairs). The separation is thus the exact distance of the pairs
+    (typically one to three pairs); while the robot holds still (no joint faster than
+    :data:`STILL_RAD_S`) between frames nothing moves, and the step reuses the distances. The
+    separation is thus the exact distance of the pairs
     that the bounds rank closest; a closer pair outside them would need a sphere bound beyond
-    the sixth smallest while being the nearest (long capsules whose spheres are loose), which
+    the fifth smallest while being the nearest (long capsules whose spheres are loose), which
     the test against all pairs bounds (tests/test_safety.py). Beyond :data:`HORIZON_M` the
     separation is not needed exactly (it is above every band and every protective distance).
 
@@ -85,8 +87,13 @@ distance at YuMi's top TCP speed, about 0.68 m)."""
 PAIR_SLACK = 0.03
 """m: a geom pair stays a candidate until the next suit frame if its distance at the frame is
 within this of the closest pair's (3 m/s of relative surface motion over the 10 ms frame)."""
-MAX_EXACT = 6
+MAX_EXACT = 5
 """Exact distances taken per suit frame: the pairs with the smallest sphere bounds."""
+STILL_RAD_S = 1e-3
+"""rad/s (or m/s for the fingers): every robot joint slower than this in a step counts as still
+(at YuMi's 0.56 m reach, under 6 um per suit frame): the step reuses the last distances."""
+STILL_M_S = 1e-3
+"""m/s: a TCP slower than this is still (the reuse above needs both)."""
 
 REGIONS: dict[str, tuple[float, float]] = {
     "skull": (4.4, 150.0), "neck": (1.2, 50.0), "back": (40.0, 35.0), "chest": (40.0, 25.0),
@@ -214,13 +221,14 @@ class SafetyMonitor:
         self.model, self.data = model, data
         self.robot = robot_geoms(model)
         self.person = person_geoms(model)
-        self._r_rad = model.geom_rbound[self.robot][:, None]
-        self._p_rad = model.geom_rbound[self.person][None, :]
+        self._radii = model.geom_rbound[self.robot][:, None] + model.geom_rbound[self.person]
         self._robot_mass = dict(zip(self.robot.tolist(), arm_masses(model, self.robot),
                                     strict=True))
         self._region = {int(g): region_of(model.geom(int(g)).name or model.body(
             int(model.geom_bodyid[g])).name) for g in self.person}
         self._slot = {int(g): i for i, g in enumerate(self.person)}
+        root = model.body(ROOT_BODY).id
+        self._robot_dofs = np.flatnonzero(model.body_rootid[model.dof_bodyid] == root)
         self._tcp = [model.site(TCP_SITES[s]).id for s in SIDES]
         self._dt = float(model.opt.timestep)
         self._vel = np.zeros(6)
@@ -244,6 +252,7 @@ class SafetyMonitor:
         self._contact_steps = self._contacts = self._violations = 0
         self._peak = self._violation_s = self._vmax = self._sim = 0.0
         self._violating = False
+        self._still = False
 
     def person_moved(self) -> None:
         """The person's pose was written: the next check starts with a broad phase."""
@@ -258,17 +267,18 @@ class SafetyMonitor:
             self._p_vel = (pos - self._p_pos) / (t - self._p_time)
         self._p_pos, self._p_time = pos, t
         rob = d.geom_xpos[self.robot]
-        sq = (rob * rob).sum(1)[:, None] + (pos * pos).sum(1)[None, :] - 2.0 * rob @ pos.T
-        flat = (np.sqrt(np.maximum(sq, 0.0)) - self._r_rad - self._p_rad).ravel()
+        sq = (rob * rob).sum(1)[:, None] + (pos * pos).sum(1) - 2.0 * (rob @ pos.T)
+        flat = (np.sqrt(np.maximum(sq, 0.0), out=sq) - self._radii).ravel()
         self._frame_due = False
-        near = np.flatnonzero(flat < HORIZON_M)
-        if not len(near):
+        order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
+                 else np.arange(flat.size))
+        order = order[flat[order] < HORIZON_M]
+        if not len(order):
             self._cands = []
             return
-        order = near[np.argsort(flat[near])][:MAX_EXACT]
-        n_p = len(self.person)
+        n_p, m = len(self.person), self.model
         pairs = [(int(self.robot[k // n_p]), int(self.person[k % n_p])) for k in order]
-        dist = [mujoco.mj_geomDistance(self.model, d, a, b, HORIZON_M, None) for a, b in pairs]
+        dist = [mujoco.mj_geomDistance(m, d, a, b, HORIZON_M, None) for a, b in pairs]
         best = min(dist)
         self._cands = [p for p, x in zip(pairs, dist, strict=True) if x < best + PAIR_SLACK
                        and x < HORIZON_M]
@@ -300,12 +310,23 @@ class SafetyMonitor:
                                  self._vel, 0)
         return float(np.linalg.norm(self._vel[3:] - self._p_vel[self._slot[g_person]]))
 
+    def _robot_still(self) -> bool:
+        """No robot joint moved measurably in the last step (the person moves only at frames,
+        so then every distance is the last step's)."""
+        dofs = self._robot_dofs
+        return not len(dofs) or float(np.abs(self.data.qvel[dofs]).max()) < STILL_RAD_S
+
     def update(self) -> None:
         """Check the state of the last physics step (call right after ``mj_step``: the
         positions in ``data`` are then those the step started from)."""
         dt = self._dt
         self._sim += dt
-        sep = self.separation_m = self._separation()
+        if not self._frame_due and self._still and self._robot_still():
+            sep, v = self.separation_m, 0.0  # nothing moved: the same distances
+        else:
+            sep = self.separation_m = self._separation()
+            v = self._tcp_speed() if sep < HORIZON_M else 0.0
+            self._still = v < STILL_M_S
         if sep >= HORIZON_M:
             self.protective_m, self.in_contact, self._violating = None, False, False
             return
@@ -313,7 +334,6 @@ class SafetyMonitor:
         for i, band in enumerate(BANDS_M):
             if sep < band:
                 self._below[i] += dt
-        v = self._tcp_speed()
         self._vmax = max(self._vmax, v)
         sp = self.protective_m = protective_distance(v)
         below = sep < sp

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 
@@ -60,6 +61,9 @@ class _Plan:
     segments: dict[int, Segment] = field(default_factory=dict)  # by step index
 
 
+FIX_CACHE = 512  # remembered goal fixes (a few kB each), see SkillWorld._fix
+
+
 class SkillWorld:
     """A physics packaging cell with YuMi, ready to run skills.
 
@@ -79,6 +83,7 @@ class SkillWorld:
         self.home = self.planner.home
         self._key = self.model.key(HOME_KEYFRAME).id
         self._cache: dict[tuple, _Plan] = {}
+        self._fixes: OrderedDict[tuple, Segment] = OrderedDict()  # see _fix
         self._yaw0: dict[tuple[int, str], float] = {}
         self._slots = {name: self._nominal_pose(name) for name in self.item_names()}
         self.executor = Executor(self.model, self.data)
@@ -297,13 +302,35 @@ class SkillWorld:
                 end = seg.end
                 err = (seg.pos_err_m, seg.ori_err_deg)
             else:
-                fix = self.planner.plan(seg.end, goals, avoid_boxes=not move.touches_box,
-                                        name=f"{script.name}.{move.name}")
+                fix = self._fix(script, move, seg.end, goals, ctx)
                 end, err = fix.end, (fix.pos_err_m, fix.ori_err_deg)
             path = _bend(seg.path, q - seg.path[0], end - seg.end)
             out.segments[i] = Segment(path, goals, *err)
             q = end
         return out
+
+    def _fix(self, script: Script, move: Move, start: np.ndarray, goals: Mapping[str, Goal],
+             ctx: Context) -> Segment:
+        """The planner's path from a nominal segment's end to the moved goals, remembered.
+
+        The planner is a pure function of the start, the goals, ``avoid_boxes`` and the box it
+        was given (``_set_planner_box``: ``ctx.box_k`` at ``ctx.box_pose``), so a repeat, e.g.
+        the same phase played from another decision time with the box where the person put
+        it, takes the remembered segment: the same numbers, no IK. The last
+        :data:`FIX_CACHE` are kept.
+        """
+        key = (script.name, move.name, start.tobytes(), tuple(sorted(goals.items())),
+               move.touches_box, ctx.box_k, ctx.box_pose)
+        fix = self._fixes.get(key)
+        if fix is None:
+            fix = self.planner.plan(start, goals, avoid_boxes=not move.touches_box,
+                                    name=f"{script.name}.{move.name}")
+            self._fixes[key] = fix
+            if len(self._fixes) > FIX_CACHE:
+                self._fixes.popitem(last=False)
+        else:
+            self._fixes.move_to_end(key)
+        return fix
 
     # -- running ----------------------------------------------------------------------------
 
