@@ -55,6 +55,10 @@ class TrainConfig:
     """Discount factor of the Q-target (paper eq. 2)."""
     lr: float = 1e-3
     """Adam learning rate of the Q-function."""
+    lr_decay: float = 0.1
+    """Factor the Q-function's learning rate falls to, geometrically, over the second half of
+    the iterations (1 = constant, the paper says nothing). At a constant rate the last
+    iterate's greedy policy swung by up to 0.9 s per phase between neighbouring iterations."""
     epsilon_start: float = 1.0
     """Exploration rate at the first iteration."""
     epsilon_end: float = 0.05
@@ -105,6 +109,8 @@ class TrainConfig:
         lo, hi = self.explore_act
         if not 0 < lo <= hi <= 1:
             raise ValueError(f"--explore-act LO HI must satisfy 0 < LO <= HI <= 1, got {lo} {hi}")
+        if not 0 < self.lr_decay <= 1:
+            raise ValueError(f"--lr-decay must lie in (0, 1], got {self.lr_decay}")
         if self.target_sync < 1:
             raise ValueError(f"--target-sync must be >= 1, got {self.target_sync}")
         if self.aux_weight < 0:

@@ -147,6 +147,14 @@ def new_learner(cfg: TrainConfig, from_checkpoint: bool) -> Learner:
     return Learner(agent, replay, rng, state)
 
 
+def iteration_lr(cfg: TrainConfig, it: int) -> float:
+    """The Q-learning rate of iteration ``it`` (0-based): ``lr`` for the first half, then
+    falling geometrically to ``lr * lr_decay`` at the last iteration."""
+    half = cfg.iterations // 2
+    frac = max(it - half, 0) / max(cfg.iterations - 1 - half, 1)
+    return cfg.lr * cfg.lr_decay ** min(frac, 1.0)
+
+
 def greedy_mean(agent: Any, lat: list[np.ndarray], bts: list[np.ndarray], eps: list) -> float:
     """Mean reward of the greedy policy of ``agent`` over episodes ``eps``."""
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
@@ -204,6 +212,8 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list
     t_loop = time.perf_counter()
     for it in range(state.iteration, cfg.iterations):
         eps_now = schedule(it)
+        for group in agent.optimizer.param_groups:
+            group["lr"] = iteration_lr(cfg, it)
         rollout = collect(cfg, learner, eps_now, train_eps, lat.train)
         loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
                              batch_size=cfg.batch_size, rng=agent.rng,
