@@ -136,3 +136,16 @@ def test_evaluate_cli_on_a_checkpoint_matches_the_run(sessions, tmp_path):
                              capture_output=True, text=True, timeout=120)
         assert res.returncode == 0, res.stderr
         assert json.loads(out.read_text())["mean_reward_s"] == pytest.approx(expected)
+
+
+def test_the_q_learning_rate_decays_over_the_second_half():
+    from hrc_sim.app.train import iteration_lr
+
+    cfg = TrainConfig(iterations=10, lr=1.0, lr_decay=0.1)
+    lrs = [iteration_lr(cfg, it) for it in range(10)]
+    assert lrs[:6] == pytest.approx([1.0] * 6)
+    assert lrs[-1] == pytest.approx(0.1)
+    assert all(a > b for a, b in zip(lrs[5:], lrs[6:], strict=False))
+    assert iteration_lr(TrainConfig(iterations=10, lr=0.5, lr_decay=1.0), 9) == 0.5
+    with pytest.raises(ValueError, match="--lr-decay"):
+        TrainConfig(lr_decay=0.0).validate()
