@@ -57,7 +57,8 @@ def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, fram
             plain.update_scene(data, camera="overview")
             return plain.render()
     writer = (imageio.get_writer(pipeline, format="FFMPEG", fps=30, codec="libx264",
-                                 pixelformat="yuv420p", macro_block_size=1, quality=7)
+                                 pixelformat="yuv420p", macro_block_size=1, quality=7,
+                                 ffmpeg_params=R.X264)
               if pipeline is not None else None)
     draw(world.data)  # warm-up (context, shadow map, textures)
     spent = 0.0

@@ -75,6 +75,10 @@ GIF_MAX_FPS = 10.0
 EVENT_LEAD_S = 0.5  # a phase starts at least this long before its annotated event
 SHADOW_SIZE = 1024  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain
 MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
+SLICES, STACKS = 16, 8  # tessellation of capsules and cylinders (MuJoCo's 28 x 16): ~1.3x faster
+# through software GL (the humanoid and the arms are mostly capsules), no visible facets at 640x480
+X264 = ["-preset", "veryfast"]  # libx264's speed preset: 12 ms a 640x480 frame instead of 20, and
+# a smaller file than the default 'medium' at the same quality setting (benchmarks/render_speed.py)
 
 
 class RenderError(ValueError):
@@ -244,12 +248,14 @@ class FrameRenderer:
         import mujoco
 
         vis = model.vis.quality
-        saved = (vis.shadowsize, vis.offsamples)
-        vis.shadowsize, vis.offsamples = SHADOW_SIZE, MSAA_SAMPLES  # read when the context is made
+        saved = (vis.shadowsize, vis.offsamples, vis.numslices, vis.numstacks)
+        # read when the context is made
+        vis.shadowsize, vis.offsamples, vis.numslices, vis.numstacks = (SHADOW_SIZE, MSAA_SAMPLES,
+                                                                        SLICES, STACKS)
         try:
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         finally:
-            vis.shadowsize, vis.offsamples = saved
+            vis.shadowsize, vis.offsamples, vis.numslices, vis.numstacks = saved
         self.camera = camera
 
     def __call__(self, data: mujoco.MjData) -> np.ndarray:
@@ -303,7 +309,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
             tmp = stack.enter_context(_temp_beside(out, ".mp4"))
             writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=spec.fps,
                                         codec="libx264", pixelformat="yuv420p",
-                                        macro_block_size=1, quality=7)
+                                        macro_block_size=1, quality=7, ffmpeg_params=X264)
             try:
                 def on_step(h: Hud) -> bool:
                     nonlocal frames, render_s
