@@ -8,7 +8,9 @@ env's precomputed ``TimingReward``; the physics reward is
 :meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
 real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
 On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
-(simulated / this process's CPU seconds) is the figure an idle core would give. The first run
+(simulated / this process's CPU seconds) is the figure an idle core would give, and
+``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
+retargeting left out: the warm referee; issue 16 asks >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
 """
 
@@ -28,6 +30,7 @@ from hrc_sim.timing import write_json_atomic
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0
+TARGET_WARM_RTF = 40.0  # issue 16 §2: the referee warm, on one core (CPU-time factor)
 
 
 def main() -> None:
@@ -75,10 +78,15 @@ def main() -> None:
                "signed_err_mean_s": float(np.mean([r["physics_s"] - r["fast_s"] for r in rows])),
                "sim_s": referee.sim_s, "wall_s": wall, "real_time_factor": rtf,
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
+               "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
                "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF}
     print(json.dumps(summary, indent=1))
     ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
+    print(f"referee warm (runs only, world builds left out): "
+          f"{summary['real_time_factor_runs_only']:.1f}x real time by the wall clock, "
+          f"{summary['real_time_factor_runs_only_cpu']:.1f}x by CPU time (target >= "
+          f"{TARGET_WARM_RTF:.0f} on one core)")
     print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
           f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
           f"{'PASS' if ok else 'FAIL'}")

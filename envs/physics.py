@@ -48,6 +48,7 @@ class PhysicsReferee:
 
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
+        cpu_s: this process's CPU seconds in those runs (the factor an idle core would give).
     """
 
     def __init__(self, cache_dir: str | None = None) -> None:
@@ -57,6 +58,7 @@ class PhysicsReferee:
         self._reactive: dict[tuple[str, int], PhaseRun] = {}
         self.sim_s = 0.0
         self.wall_s = 0.0
+        self.cpu_s = 0.0
 
     def world(self, session: Session) -> ClosedLoopWorld:
         """The session's closed-loop world (built on first use, kept for a few sessions)."""
@@ -76,13 +78,14 @@ class PhysicsReferee:
 
     def _run(self, world: ClosedLoopWorld, phase: int, start_s: float, action: str,
              reactive_completion_s: float | None = None) -> PhaseRun:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             world.begin(phase, start_s, action, reactive_completion_s=reactive_completion_s)
             run = world.run()
         except ValueError as exc:  # ClosedLoopError, PlaybackError, ...
             raise PhysicsError(str(exc)) from None
         self.wall_s += time.perf_counter() - t0
+        self.cpu_s += time.process_time() - c0
         self.sim_s += run.sim_s
         return run
 
