@@ -77,7 +77,7 @@ class HumanPlayback:
         first_frame: clip frame of ``result.qpos[0]``.
 
     The pose between two suit frames interpolates the joints linearly and the root quaternion by
-    normalised lerp; on a suit frame it is that frame's ``qpos``.
+    normalised lerp; on a suit frame (within 1e-6 of a frame) it is that frame's ``qpos``.
     """
 
     def __init__(self, model: mujoco.MjModel, result: RetargetResult, first_frame: int) -> None:
@@ -106,10 +106,11 @@ class HumanPlayback:
         """Humanoid qpos at clip time ``t`` (clamped to the retargeted range)."""
         q = self.result.qpos
         f = float(np.clip((t - self.t0) * self.fps, 0.0, len(q) - 1))
+        nearest = round(f)
+        if abs(f - nearest) < 1e-6:  # on a suit frame (the closed loop poses only there)
+            return q[nearest]
         i = min(int(f), len(q) - 2) if len(q) > 1 else 0
         w = f - i
-        if w < 1e-9:
-            return q[i]
         out = (1 - w) * q[i] + w * q[min(i + 1, len(q) - 1)]
         out[self.quat] = nlerp(q[i, self.quat], q[min(i + 1, len(q) - 1), self.quat],
                                 np.array(w))

@@ -61,6 +61,7 @@ class Scanner:
             j = model.joint(f"box{k}_free").id
             self.boxes[f"box{k}"] = (k, int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
         self.read: set[str] = set()
+        self._cos_max_tilt = np.cos(np.radians(self.cfg.max_tilt_deg))
 
     def at(self, data: mujoco.MjData, box: str) -> str | None:
         """The position (L/R) where ``box`` now rests within tolerance, else None."""
@@ -69,8 +70,7 @@ class Scanner:
         pos = data.qpos[adr:adr + 3]
         q = data.qpos[adr + 3:adr + 7]
         cos_tilt = 1.0 - 2.0 * (q[1] ** 2 + q[2] ** 2) / max(float(q @ q), 1e-12)
-        if abs(pos[2] - self.top) > self.cfg.z_tol or \
-                cos_tilt < np.cos(np.radians(self.cfg.max_tilt_deg)):
+        if abs(pos[2] - self.top) > self.cfg.z_tol or cos_tilt < self._cos_max_tilt:
             return None
         if np.linalg.norm(data.qvel[dof:dof + 3]) > self.cfg.max_speed or \
                 np.linalg.norm(data.qvel[dof + 3:dof + 6]) > self.cfg.max_ang_speed:
