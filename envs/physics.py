@@ -18,6 +18,8 @@ hrc_sim.evaluate --mode physics``) lives in :mod:`envs.evaluation` with every ot
 
 from __future__ import annotations
 
+import ctypes
+import gc
 import time
 from collections import OrderedDict
 from pathlib import Path
@@ -29,6 +31,25 @@ from hrc_sim.task import ACTION_NAMES, WAIT
 
 REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
 KEEP_WORLDS = 4  # sessions whose scenes stay built
+
+
+def give_back_freed_memory() -> None:
+    """Collect, then hand the heap's free pages back to the OS (glibc ``malloc_trim``; a no-op
+    where the C library has none).
+
+    Why: a dropped world (a scene compiled twice, its robot thread, its run) frees its memory,
+    but glibc keeps the freed pages, scattered between live blocks, in the process; over the
+    sessions of a data set the resident set kept growing (``benchmarks/soak.py``: +108%
+    after warm-up over 150 sessions, 791 -> 1634 MiB) although nothing leaked (Python's traced
+    memory and the worlds alive stayed flat). Called once per dropped world (tens of ms).
+    """
+    gc.collect()  # a world's thread and callbacks hold reference cycles
+    trim = getattr(_LIBC, "malloc_trim", None)
+    if trim is not None:
+        trim(0)
+
+
+_LIBC = ctypes.CDLL(None)
 
 
 class PhysicsError(ValueError):
@@ -73,6 +94,8 @@ class PhysicsReferee:
             while len(self._worlds) > KEEP_WORLDS:
                 _, old = self._worlds.popitem(last=False)
                 old.close()
+                del old
+                give_back_freed_memory()
         self._worlds.move_to_end(key)
         return self._worlds[key]
 
