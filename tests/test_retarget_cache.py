@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -15,6 +16,7 @@ import pytest
 from hrc_sim.humanoid import humanoid_model, keypoint_sites
 from hrc_sim.mocap import load_session
 from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
+from hrc_sim.mocap.suit import Placement
 from hrc_sim.playback.motion import cache_path, cached_retarget, session_motion, suit_keypoints
 from hrc_sim.retarget import retarget
 
@@ -122,3 +124,26 @@ def test_prepare_reports_bad_input_in_one_line(sessions, tmp_path):
     assert "no .bvh file" in none.stderr
     bad_jobs = _prepare("--data", str(data), "--jobs", "0", cache=cache)
     assert bad_jobs.returncode == 2 and "--jobs must be at least 1" in bad_jobs.stderr
+
+
+def test_a_recording_placed_elsewhere_in_the_cell_is_another_entry(sessions, tmp_path):
+    """The key follows the annotation's placement, and a solve without a clip (``prepare``)
+    retargets the motion the player shows: moved into the cell, not the room-frame BVH."""
+    src = sessions[1]
+    placed = tmp_path / "rec" / "recording.bvh"
+    placed.parent.mkdir()
+    placed.write_bytes(src.read_bytes())
+    ann = json.loads(src.with_suffix(".json").read_text())
+    ann["placement"] = {"offset": [0.4, -0.3], "heading_deg": 25.0}
+    placed.with_suffix(".json").write_text(json.dumps(ann))
+    cache = tmp_path / "cache"
+    assert cache_path(placed, cache_dir=cache) != cache_path(src, cache_dir=cache)
+    first, cached = session_motion(placed, cache_dir=cache)  # as prepare calls it
+    assert not cached
+    clip, _ = load_session(placed)  # as the player calls it: the placed clip
+    again, cached = session_motion(placed, clip, cache_dir=cache)
+    assert cached
+    raw_kp, _ = suit_keypoints(load_session(src)[0])
+    moved = Placement.from_dict(ann["placement"]).apply(raw_kp)
+    np.testing.assert_allclose(again.targets, moved, atol=1e-9)
+    assert first.mean_err < 0.01

@@ -8,12 +8,14 @@ motion into the scene at any clip time (see :mod:`hrc_sim.playback`).
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from pathlib import Path
 
 import numpy as np
 
 from hrc_sim.mocap.dataset import cache_root
+from hrc_sim.mocap.suit import Placement, place_clip
 from hrc_sim.retarget import (
     IKConfig,
     RetargetError,
@@ -32,11 +34,25 @@ whole clip per entry, solved by :mod:`hrc_sim.ik`)."""
 def cache_path(bvh_path: str | os.PathLike, config: IKConfig | None = None,
                cache_dir: str | os.PathLike | None = None) -> Path:
     """``<cache>/retarget/<key>.npz`` of a BVH: its content hash, the solver settings and
-    :data:`CACHE_VERSION` (the file's name and place do not matter, its bytes do)."""
+    :data:`CACHE_VERSION` (the file's name and place do not matter, its bytes do), and the
+    ``placement`` of the annotation beside it, if any: a recording moved elsewhere in the cell
+    is another motion (a generated session has none, so its key is unchanged)."""
     digest = hashlib.sha256(Path(bvh_path).read_bytes()).hexdigest()
-    key = hashlib.sha256(f"{digest}|{config or IKConfig()!r}|{CACHE_VERSION}".encode())
+    placement = annotated_placement(bvh_path)
+    moved = "" if placement is None else f"|{placement.as_dict()!r}"
+    key = hashlib.sha256(f"{digest}|{config or IKConfig()!r}|{CACHE_VERSION}{moved}".encode())
     folder = Path(cache_dir) if cache_dir is not None else cache_root()
     return folder / "retarget" / f"{key.hexdigest()[:24]}.npz"
+
+
+def annotated_placement(bvh_path: str | os.PathLike) -> Placement | None:
+    """The ``placement`` of the annotation beside a BVH (``None`` without one); an unreadable
+    annotation counts as none here, the session loader reports it."""
+    try:
+        raw = json.loads(Path(bvh_path).with_suffix(".json").read_text())
+        return Placement.from_dict(raw["placement"]) if "placement" in raw else None
+    except (OSError, ValueError, KeyError, TypeError, IndexError):
+        return None
 
 
 def session_motion(bvh_path: str | os.PathLike, clip=None, config: IKConfig | None = None,
@@ -58,6 +74,9 @@ def session_motion(bvh_path: str | os.PathLike, clip=None, config: IKConfig | No
         from hrc_sim.mocap import read_bvh
 
         clip = read_bvh(bvh_path)
+        placement = annotated_placement(bvh_path)
+        if placement is not None:  # the motion the player shows: moved into the cell
+            clip = place_clip(clip, placement)
     kp, kp_names = suit_keypoints(clip)
     result = retarget(kp, kp_names, clip.fps, config=config or IKConfig())
     path.parent.mkdir(parents=True, exist_ok=True)
