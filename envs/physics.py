@@ -18,6 +18,8 @@ hrc_sim.evaluate --mode physics``) lives in :mod:`envs.evaluation` with every ot
 
 from __future__ import annotations
 
+import ctypes
+import gc
 import time
 from collections import OrderedDict
 from pathlib import Path
@@ -29,6 +31,25 @@ from hrc_sim.task import ACTION_NAMES, WAIT
 
 REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
 KEEP_WORLDS = 4  # sessions whose scenes stay built
+
+
+def give_back_freed_memory() -> None:
+    """Collect, then hand the heap's free pages back to the OS (glibc ``malloc_trim``; a no-op
+    where the C library has none).
+
+    Why: a dropped world (a scene compiled twice, its robot thread, its run) frees its memory,
+    but glibc keeps the freed pages, scattered between live blocks, in the process; over the
+    sessions of a data set the resident set kept growing (``benchmarks/soak.py``: +108%
+    after warm-up over 150 sessions, 791 -> 1634 MiB) although nothing leaked (Python's traced
+    memory and the worlds alive stayed flat). Called once per dropped world (tens of ms).
+    """
+    gc.collect()  # a world's thread and callbacks hold reference cycles
+    trim = getattr(_LIBC, "malloc_trim", None)
+    if trim is not None:
+        trim(0)
+
+
+_LIBC = ctypes.CDLL(None)
 
 
 class PhysicsError(ValueError):
@@ -48,6 +69,7 @@ class PhysicsReferee:
 
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
+        cpu_s: this process's CPU seconds in those runs (the factor an idle core would give).
     """
 
     def __init__(self, cache_dir: str | None = None) -> None:
@@ -57,6 +79,7 @@ class PhysicsReferee:
         self._reactive: dict[tuple[str, int], PhaseRun] = {}
         self.sim_s = 0.0
         self.wall_s = 0.0
+        self.cpu_s = 0.0
 
     def world(self, session: Session) -> ClosedLoopWorld:
         """The session's closed-loop world (built on first use, kept for a few sessions)."""
@@ -71,18 +94,21 @@ class PhysicsReferee:
             while len(self._worlds) > KEEP_WORLDS:
                 _, old = self._worlds.popitem(last=False)
                 old.close()
+                del old
+                give_back_freed_memory()
         self._worlds.move_to_end(key)
         return self._worlds[key]
 
     def _run(self, world: ClosedLoopWorld, phase: int, start_s: float, action: str,
              reactive_completion_s: float | None = None) -> PhaseRun:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             world.begin(phase, start_s, action, reactive_completion_s=reactive_completion_s)
             run = world.run()
         except ValueError as exc:  # ClosedLoopError, PlaybackError, ...
             raise PhysicsError(str(exc)) from None
         self.wall_s += time.perf_counter() - t0
+        self.cpu_s += time.process_time() - c0
         self.sim_s += run.sim_s
         return run
 
