@@ -1,8 +1,9 @@
 """Shared test fixtures: the test data shipped in tests/data, and ../shared (skipped when absent).
 
-The real mocap clips and the YuMi URDF that tests compare against live in ``tests/data`` (see its
-README), so a clone without ``../shared`` runs the same tests as CI. ``HRC_SHARED_DIR`` overrides
-where ``../shared`` is looked for (point it at a missing folder to see what a clone sees).
+The real mocap clips that tests read live in ``tests/data`` (see its README), so a clone without
+``../shared`` runs the same clip tests as CI. The YuMi reference description stays in
+``../shared`` (our MJCF is our own; its numbers are in docs/facts.md), so the two URDF comparisons
+skip on a clone without it. ``HRC_SHARED_DIR`` overrides where ``../shared`` is looked for.
 """
 
 from __future__ import annotations
@@ -35,5 +36,9 @@ def cmu_dir() -> Path:
 
 @pytest.fixture(scope="session")
 def yumi_urdf() -> Path:
-    """The Orebro YuMi URDF (BSD) that our MJCF's kinematics are checked against."""
-    return DATA / "yumi" / "yumi.urdf"
+    """The Orebro YuMi URDF that our MJCF's kinematics are checked against (in ../shared only:
+    the reference description is not shipped with the project; skipped when absent)."""
+    path = SHARED / "reference" / "yumi" / "orebro_yumi_description" / "yumi.urdf"
+    if not path.is_file():
+        pytest.skip(f"{path} is absent (the YuMi reference stays in ../shared)")
+    return path

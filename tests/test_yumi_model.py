@@ -1,7 +1,7 @@
 """Tests of our YuMi MJCF: it compiles, matches the Orebro URDF, tracks, grasps and stays stable.
 
-The URDF checks read the Orebro URDF shipped in ``tests/data/yumi/yumi.urdf`` (the
-``yumi_urdf`` fixture; a copy of ``../shared/reference/yumi/orebro_yumi_description/yumi.urdf``)
+The URDF checks read the Orebro URDF in ``../shared/reference/yumi/orebro_yumi_description/``
+(the ``yumi_urdf`` fixture; skipped on a clone without ../shared)
 and compute its forward kinematics with numpy, independently of MuJoCo.
 """
 
