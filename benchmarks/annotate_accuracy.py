@@ -2,7 +2,7 @@
 rig, rest pose, frame rate and room frame, their annotations dropped, then annotated again.
 
     python benchmarks/annotate_accuracy.py [--sessions 20] [--first 0] [--out DIR]
-                                           [--no-results-md]
+                                           [--motion v1|v2] [--no-results-md]
 
 Session i of the default data set (its first ``--sessions``) is re-exported by
 :func:`hrc_sim.mocap.export.reexport` under the Mixamo (``mixamorig:`` names), Rokoko Newton,
@@ -13,8 +13,10 @@ estimates the placement and detects the events, as ``python -m hrc_sim.mocap ann
 --partner P --out REC.json`` does. Measured: the sessions whose phases come back identical
 (kinds, box type, position, next), the event times against the generator's, and the placement
 against the truth. ``--out DIR`` keeps the re-exported recordings with their annotations (a
-folder ``python -m hrc_sim.train --data DIR`` reads). Writes the ``annotate`` section of
-benchmarks/RESULTS.md.
+folder ``python -m hrc_sim.train --data DIR`` reads). ``--motion`` picks the data set's motion
+style (:mod:`hrc_sim.mocap.styles`; the annotator's thresholds were tuned on v1). Writes the
+``annotate`` section of benchmarks/RESULTS.md (``annotate_<style>`` for a style that is not the
+default).
 """
 
 from __future__ import annotations
@@ -29,11 +31,12 @@ from pathlib import Path
 import numpy as np
 
 from hrc_sim.atomic import write_text_atomic
-from hrc_sim.mocap import default_dataset, load_session, write_bvh
+from hrc_sim.mocap import GeneratorConfig, default_dataset, load_session, write_bvh
 from hrc_sim.mocap.annotate import annotate
 from hrc_sim.mocap.export import reexport
 from hrc_sim.mocap.rigs import RIGS
 from hrc_sim.mocap.skeleton import MocapError
+from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 from hrc_sim.mocap.suit import Placement
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -82,9 +85,9 @@ def placement_error(est: dict, place: Placement) -> tuple[float, float]:
     return d, dh
 
 
-def run(n: int, first: int, out: Path) -> dict:
-    """Re-export, annotate and compare sessions first..first+n-1."""
-    src = default_dataset()
+def run(n: int, first: int, out: Path, motion: str = DEFAULT_MOTION) -> dict:
+    """Re-export, annotate and compare sessions first..first+n-1 of the ``motion`` data set."""
+    src = default_dataset(config=GeneratorConfig(motion=motion))
     rows = []
     for i in range(first, first + n):
         t0 = time.perf_counter()
@@ -108,7 +111,7 @@ def run(n: int, first: int, out: Path) -> dict:
     return {"rows": rows}
 
 
-def section(res: dict, n: int) -> str:
+def section(res: dict, n: int, motion: str = DEFAULT_MOTION) -> str:
     rows = res["rows"]
     errs = np.abs(np.concatenate([r["errors"] for r in rows if r["errors"]] or [[np.nan]]))
     same = sum(r["same"] for r in rows)
@@ -117,10 +120,15 @@ def section(res: dict, n: int) -> str:
     off = np.array([r["offset_err_m"] for r in rows]) * 100
     head = np.array([r["heading_err_deg"] for r in rows])
     lines = [
-        "## Annotating recordings (issue 17 §2)",
+        "## Annotating recordings (issue 17 §2)"
+        + ("" if motion == DEFAULT_MOTION else f", motion {motion}"),
         "",
-        f"`python benchmarks/annotate_accuracy.py --sessions {n}`: the first {n} sessions of the "
-        "default data set re-exported under the Mixamo (`mixamorig:` names), Rokoko Newton, "
+        f"`python benchmarks/annotate_accuracy.py --sessions {n}"
+        + ("" if motion == DEFAULT_MOTION else f" --motion {motion}")
+        + f"`: the first {n} sessions of the "
+        + ("default data set" if motion == DEFAULT_MOTION else
+           f"{motion} data set (the default set's plans and events, motion style {motion})")
+        + " re-exported under the Mixamo (`mixamorig:` names), Rokoko Newton, "
         "Xsens MVN and Perception Neuron rigs in turn (their extra trunk joints, head-top and "
         "finger leaves, no toes on Perception Neuron), at 60/120/90/50/60 fps, every rest frame "
         "turned 25 degrees, in a room frame shifted up to 3 m and turned by any heading; "
@@ -146,16 +154,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sessions", type=int, default=20)
     parser.add_argument("--first", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=DEFAULT_MOTION,
+                        help=f"motion style of the sessions (default {DEFAULT_MOTION})")
     parser.add_argument("--no-results-md", action="store_true")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        res = run(args.sessions, args.first, out)
-    text = section(res, args.sessions)
+        res = run(args.sessions, args.first, out, args.motion)
+    text = section(res, args.sessions, args.motion)
     print(text)
     if not args.no_results_md:
-        write_section("annotate", text)
+        write_section("annotate" if args.motion == DEFAULT_MOTION else f"annotate_{args.motion}",
+                      text)
     return 0 if all(r["same"] for r in res["rows"]) else 1
 
 
