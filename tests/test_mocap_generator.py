@@ -26,7 +26,7 @@ from hrc_sim.mocap import (
     write_session,
 )
 from hrc_sim.mocap.__main__ import main
-from hrc_sim.mocap.dataset import dataset_key
+from hrc_sim.mocap.dataset import dataset_cached, dataset_key
 from hrc_sim.mocap.metrics import foot_skate, walking_bouts
 from hrc_sim.mocap.partners import PARTNERS, partner
 from hrc_sim.mocap.pose import BodyModel
@@ -218,7 +218,9 @@ def test_cli_and_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
         "session_0000.bvh", "session_0000.json", "session_0001.bvh", "session_0001.json"]
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
     cfg = GeneratorConfig(noise_deg=0.3)
+    assert not dataset_cached(2, 3, cfg)
     d = default_dataset(sessions=2, seed=3, config=cfg, workers=1)
+    assert dataset_cached(2, 3, cfg) and not dataset_cached(2, 4, cfg)
     assert d.parent == tmp_path / "cache" / "sessions" and d.name == dataset_key(2, 3, cfg)
     assert (d / "session_0001.bvh").read_bytes() == (out / "session_0001.bvh").read_bytes()
     stamp = (d / "manifest.json").stat().st_mtime_ns

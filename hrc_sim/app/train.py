@@ -310,6 +310,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     cfg.validate()
     t_start = time.perf_counter()
     from_checkpoint = resume_state(cfg)
+    _announce_first_use(cfg)
     train_env, test_env = run_envs(config_json(cfg))
 
     import torch
@@ -331,6 +332,19 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     write_json_atomic(cfg.out / METRICS, metrics)
     plot_learning_curve(state.curve, cfg.out / CURVE, metrics)
     return metrics
+
+
+def _announce_first_use(cfg: TrainConfig) -> None:
+    """One line on stderr when the default data set is not cached yet: generating it and
+    parsing its frames is silent and takes a few minutes on a laptop."""
+    from hrc_sim.mocap import GeneratorConfig
+    from hrc_sim.mocap.dataset import cache_root, dataset_cached
+
+    if cfg.data is None and cfg.progress and not dataset_cached(
+            cfg.sessions, cfg.data_seed, GeneratorConfig(motion=cfg.motion)):
+        print(f"first use: generating the default data set ({cfg.sessions} sessions, motion "
+              f"{cfg.motion}) and its frame cache under {cache_root()}; this takes a few minutes",
+              file=sys.stderr, flush=True)
 
 
 def plot_learning_curve(curve: list[dict[str, float]], path: Path,

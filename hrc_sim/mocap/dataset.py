@@ -53,6 +53,14 @@ def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def dataset_cached(sessions: int = 200, seed: int = 0, config: GeneratorConfig | None = None
+                   ) -> bool:
+    """Whether :func:`default_dataset` with these parameters is already generated (so a
+    command can tell its user that the first use takes minutes)."""
+    key = dataset_key(sessions, seed, config or GeneratorConfig())
+    return (cache_root() / "sessions" / key / "manifest.json").is_file()
+
+
 def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig | None = None,
                     cache_dir: str | os.PathLike | None = None, workers: int | None = None
                     ) -> Path:
