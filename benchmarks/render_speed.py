@@ -4,7 +4,7 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
 
 1. renders ``--frames`` frames at ``--width x --height`` (640x480) of the cell in motion (the
    oracle's first phase; physics stepped between frames, not timed) with one
-   ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.app.render` (1024 shadow map, no MSAA),
+   ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.app.render` (512 shadow map, no MSAA),
    the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
    pipeline (render + overlay + H.264 encode);
    and the same video settings on a trivial scene (a plane and a box) at the same size, the

@@ -73,7 +73,10 @@ REFERENCE_POLICIES = ("oracle", "reactive", "random")
 MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
 GIF_MAX_FPS = 10.0
 EVENT_LEAD_S = 0.5  # a phase starts at least this long before its annotated event
-SHADOW_SIZE = 1024  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain
+SHADOW_SIZE = 512  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain;
+# 1024 -> 512 saves another ~10% of a 640x480 frame's CPU through software GL with the same look
+# (benchmarks/results/render_shadowsize.png: 1024, 512, 256, off); the rest of the shadows' cost is
+# the extra passes over the geometry, which no map size removes
 MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
 SLICES, STACKS = 16, 8  # tessellation of capsules and cylinders (MuJoCo's 28 x 16): ~1.3x faster
 # through software GL (the humanoid and the arms are mostly capsules), no visible facets at 640x480
