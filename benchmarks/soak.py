@@ -26,8 +26,10 @@ uses it, labelled as a projection.
 
 Memory: each worker's resident set size (``VmRSS``, ``/proc/self/status``) after its env is
 built, after the first 10% of its episodes (warm-up: caches and scenes warm) and at every 10%
-after. "Flat" means the RSS at the end is within ``--max-growth`` (default 10%) of the warm-up
-value. Exit status 1 when any check fails, so the script can gate a release.
+after. "Flat" means the RSS at the end and at every sample after the warm-up is within
+``--max-growth`` (default 10%) of the warm-up value (both are reported: the end alone would pass
+a worker whose RSS rose and fell back). Exit status 1 when any check fails, so the script can
+gate a release.
 """
 
 from __future__ import annotations
@@ -90,6 +92,15 @@ class MujocoWarnings:
         mujoco.set_mju_user_warning(self._old)
 
 
+def _max_growth(rss: list[tuple[int, float]], warmup: int, warm: float | None) -> float | None:
+    """The largest RSS sample after the warm-up sample, relative to it (None before warm-up):
+    flat means every later sample is within the limit, not only the last one."""
+    later = [v for k, v in rss if k > warmup]
+    if not warm or not later:
+        return None if not warm else 0.0
+    return round((max(later) - warm) / warm, 4)
+
+
 def soak(env: PackagingEnv, episodes: int | list[int], seed: int, label: str,
          progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
     """Play random-policy episodes (a count: drawn by the env; a list: these episode indices);
@@ -121,7 +132,8 @@ def soak(env: PackagingEnv, episodes: int | list[int], seed: int, label: str,
                 "mujoco_warnings": sorted(set(mj_warn.messages))[:20],
                 "memory_mib": {**mem, "end": end}, "rss_mib": list(rss),
                 "rss_growth_after_warmup": (round((end["VmRSS"] - warm) / warm, 4)
-                                            if warm else None)}
+                                            if warm else None),
+                "rss_max_growth_after_warmup": _max_growth(rss, tenth, warm)}
 
     with warnings.catch_warnings(record=True) as py_warn, MujocoWarnings() as mj_warn:
         warnings.simplefilter("always")
@@ -200,6 +212,8 @@ def _combine(workers: list[dict[str, Any]], wall: float, sessions: int,
     per_cpu = cpu / max(n, 1)
     growth = [w["rss_growth_after_warmup"] for w in workers
               if w["rss_growth_after_warmup"] is not None]
+    peak = [w["rss_max_growth_after_warmup"] for w in workers
+            if w.get("rss_max_growth_after_warmup") is not None]
     return {
         "episodes": n, "planned": sum(w["planned"] for w in workers), "partial": partial,
         "sessions": sessions, "workers": workers, "wall_s": round(wall, 1),
@@ -215,7 +229,8 @@ def _combine(workers: list[dict[str, Any]], wall: float, sessions: int,
         "nonfinite": [x for w in workers for x in w["nonfinite"]],
         "python_warnings": sorted({x for w in workers for x in w["python_warnings"]}),
         "mujoco_warnings": sorted({x for w in workers for x in w["mujoco_warnings"]}),
-        "rss_growth_after_warmup": max(growth) if growth else None}
+        "rss_growth_after_warmup": max(growth) if growth else None,
+        "rss_max_growth_after_warmup": max(peak) if peak else None}
 
 
 def physics_soak(args: argparse.Namespace, kw: dict) -> dict[str, Any]:
@@ -276,15 +291,19 @@ def physics_soak(args: argparse.Namespace, kw: dict) -> dict[str, Any]:
 
 def _report(mode: str, r: dict[str, Any], max_growth: float) -> bool:
     growth = r["rss_growth_after_warmup"]
+    peak = r.get("rss_max_growth_after_warmup")
     fine = (not r["nonfinite"] and not r["python_warnings"] and not r["mujoco_warnings"]
-            and growth is not None and growth <= max_growth and not r.get("partial"))
+            and growth is not None and growth <= max_growth and not r.get("partial")
+            and (peak is None or peak <= max_growth))
     part = f" (PARTIAL: {r['episodes']} of {r['planned']} planned; {r['stopped']})" \
         if r.get("partial") else ""
     print(f"{mode}: {'OK' if fine else 'FAILED'}{part}: {r['episodes']} episodes in "
           f"{r['wall_s']:.1f} s ({r['episodes_per_s']:.2f} episodes/s); non-finite "
           f"{len(r['nonfinite'])}, Python warnings {len(r['python_warnings'])}, MuJoCo warnings "
           f"{len(r['mujoco_warnings'])}; RSS growth after warm-up "
-          + (f"{100 * growth:+.1f}%" if growth is not None else "n/a (stopped before warm-up)")
+          + (f"{100 * growth:+.1f}% at the end, {100 * peak:+.1f}% at the largest sample"
+             if growth is not None and peak is not None else
+             f"{100 * growth:+.1f}%" if growth is not None else "n/a (stopped before warm-up)")
           + f" (limit {100 * max_growth:.0f}%)")
     for w in r.get("workers", [r]):
         m = w["memory_mib"]
