@@ -121,6 +121,25 @@ def test_draw_overlay_changes_only_its_panel():
     assert (out[H // 2:] == 128).all()
 
 
+def test_overlay_shows_the_separation_and_marks_a_contact():
+    from hrc_sim.closed_loop.records import Tick
+
+    def line(sep, sp, force):
+        return O.separation_line(Tick(1.0, 0, "box", "wait", None, None, None, False, None,
+                                      sep, sp, force))
+
+    assert line(None, None, None) == ("separation > 1 m", (190, 190, 190))
+    text, colour = line(0.4321, 0.25, None)
+    assert text == "separation 0.43 m  S_p 0.25 m" and colour == (190, 190, 190)
+    assert line(0.2, 0.25, None)[1] == (255, 170, 60)  # inside the protective distance
+    text, colour = line(-0.01, 0.3, 123.4)
+    assert text.startswith("CONTACT robot-person  123 N") and colour == (255, 80, 80)
+    frame = np.full((H, W, 3), 128, np.uint8)
+    marked = O.mark_contact(frame)
+    assert (marked[0] == [255, 40, 40]).all() and (marked[:, -1] == [255, 40, 40]).all()
+    assert (marked[10:-10, 10:-10] == 128).all() and (frame == 128).all()
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["--session", "0", "--out", "x.mp4"], "one of the arguments --policy --checkpoint"),
     (["--policy", "best", "--session", "0", "--out", "x.mp4"], "invalid choice"),
