@@ -83,7 +83,10 @@ def paired(runs: dict[int, dict], ref: dict[int, dict]) -> dict:
 
 
 def beyond_noise(d: dict) -> str:
-    """'higher' / 'lower' when the paired 95% interval excludes 0, else 'within seed noise'."""
+    """'higher' / 'lower' when the paired 95% interval excludes 0, else 'within seed noise'
+    ('identical' when every seed's difference is below 0.005 s)."""
+    if d["per_seed_s"] and max(abs(v) for v in d["per_seed_s"]) < 0.005:
+        return "identical"
     lo, hi = d["mean_s"] - d["ci95_s"], d["mean_s"] + d["ci95_s"]
     return "higher" if lo > 0 else "lower" if hi < 0 else "within seed noise"
 
@@ -242,7 +245,8 @@ in every seed |
 | --- | --- | --- | --- |
 {chr(10).join(target_rows)}
 
-{' '.join(verdicts)} {cost} {vae}. ![motion learning](results/{NAME}.png)
+{' '.join(verdicts)} Cost: {cost} {vae}; a v1 run read its seed's cached VAE, so its wall
+time is the Q-learning's alone. ![motion learning](results/{NAME}.png)
 """
 
 
