@@ -156,3 +156,90 @@ def test_supervised_needs_its_saved_baseline(tiny_run, tmp_path, capsys):
         assert "no saved dropout baseline" in err and "--checkpoints-only" in err
     finally:
         (tmp_path / "kept.pt").rename(tiny_run / "supervised_dropout.pt")
+
+
+def test_share_ramp_grows_the_partner_share():
+    st = AdaptSettings(partner_share=0.5, share_ramp=4)
+    assert [st.share(k) for k in (1, 2, 4, 8)] == [0.125, 0.25, 0.5, 0.5]
+    assert AdaptSettings(partner_share=0.5).share(1) == 0.5  # no ramp: the full share at once
+
+    class E:
+        def __init__(self, n):
+            self.t_b = np.zeros(n)
+
+    seen, old = Split([E(10)] * 2, [None] * 2), Split([E(30)] * 4, [None] * 4)
+    assert mixed_steps(seen, old, st.share(1)) == ([1, 1], [1] * 4)  # 20 of 140 steps
+    assert mixed_steps(seen, old, st.share(4)) == ([6, 6], [1] * 4)
+
+
+def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
+    """Real updates on the same data and minibatches: an L2 anchor to the unadapted weights
+    moves them less; the anchored step's returned loss is the plain eq. 2 loss."""
+    from hrc_sim.app.adapt import _moved
+    from hrc_sim.app.adapt_data import prepare_partner
+    from hrc_sim.app.adaptation import adapt_rl, anchored_update
+
+    st = AdaptSettings(sessions=2, eval_sessions=2, updates=15, batch_size=16, old_episodes=4,
+                       old_eval_episodes=4, lr=3e-3)
+    data = prepare_partner(tiny_run, "p6", st)
+    moved = {}
+    for anchor in (0.0, 1000.0):
+        agent = load_run_agent(tiny_run)
+        adapt_rl(agent, data, AdaptSettings(**{**st.__dict__, "anchor": anchor}))
+        moved[anchor] = _moved(load_run_agent(tiny_run).online, agent.online)
+    assert moved[0.0] > 1e-3
+    assert moved[1000.0] < 0.5 * moved[0.0]
+
+    from agents import EpisodeReplay
+    from hrc_sim.app.adaptation import fill_replay
+
+    agent = load_run_agent(tiny_run)
+    agent.cfg.all_actions = True
+    replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
+    fill_replay(replay, data.adapt[0], [1] * len(data.adapt[0]))
+    batch = replay.sample(np.random.default_rng(0), 16)
+    with torch.no_grad():
+        plain = float(agent.loss(batch))
+    step = anchored_update(agent, 1.0)
+    assert step(batch) == pytest.approx(plain, rel=1e-5)
+    assert agent.n_updates == load_run_agent(tiny_run).n_updates + 1
+
+
+def test_the_guard_undoes_sessions_that_forget(tiny_run):
+    """With a guard, the training partners' replayed episodes never score more than ``guard``
+    below the unadapted run at the end; undone sessions leave the weights as they were."""
+    from envs.evaluation import score_choices
+    from hrc_sim.app.adapt import _moved
+    from hrc_sim.app.adapt_data import prepare_partner
+    from hrc_sim.app.adaptation import adapt_rl
+
+    st = AdaptSettings(sessions=2, eval_sessions=2, updates=20, batch_size=16, old_episodes=6,
+                       old_eval_episodes=4, lr=3e-2, guard=1e-6)
+    data = prepare_partner(tiny_run, "p6", st)
+
+    def guard_score(agent):
+        return score_choices(data.old_replay.eps, choices_rl(agent, data.old_replay))[
+            "mean_reward_s"]
+
+    agent = load_run_agent(tiny_run)
+    ref = guard_score(agent)
+    res = adapt_rl(agent, data, st)
+    assert set(res["undone_sessions"]) <= {1, 2}
+    assert guard_score(agent) >= ref - 1e-6
+    if res["undone_sessions"] == [1, 2]:
+        assert _moved(load_run_agent(tiny_run).online, agent.online) == 0.0
+
+
+def test_the_forgetting_sample_does_not_depend_on_the_replay_size(tiny_run):
+    from hrc_sim.app.adapt_data import prepare_old
+
+    small = prepare_old(tiny_run, AdaptSettings(old_episodes=2, old_eval_episodes=4))
+    large = prepare_old(tiny_run, AdaptSettings(old_episodes=8, old_eval_episodes=4))
+    assert len(small[1]) == 4 and len(large[0]) > len(small[0]) == 2
+
+    def key(eps):
+        return [(e.session, e.phase_index) for e in eps]
+
+    assert key(small[1].eps) == key(large[1].eps)  # the same forgetting score
+    assert key(small[0].eps) == key(large[0].eps)[:2]  # the replay grows at its end
+    assert not set(key(large[0].eps)) & set(key(large[1].eps))

@@ -64,17 +64,18 @@ def _encode(vae: Any, env: Any, eps: list) -> list[np.ndarray]:
 
 def prepare_old(run: Path, st: AdaptSettings, vae: Any = None) -> tuple[Split, Split]:
     """Two disjoint seeded samples of the training partners' episodes, encoded by the run's
-    VAE: (``st.old_episodes`` to replay, ``st.old_eval_episodes`` to score forgetting on)."""
+    VAE: (``st.old_episodes`` to replay, ``st.old_eval_episodes`` to score forgetting on; fewer
+    where the training split has fewer episodes)."""
     from hrc_sim.app.run import env_kwargs, load_run_config, load_run_vae
 
     vae = load_run_vae(run) if vae is None else vae
     train_env = _env(env_kwargs(load_run_config(run)), "train")
-    rng = np.random.default_rng(st.seed + 7)
-    want = min(st.old_episodes + st.old_eval_episodes, len(train_env.episodes))
-    pick = rng.choice(len(train_env.episodes), size=want, replace=False)
-    n_old_eval = min(st.old_eval_episodes, want)
+    # one seeded order of the episodes: the forgetting score takes its head, the replay the
+    # next ones, so the scored episodes stay the same whatever --old-episodes is
+    pick = np.random.default_rng(st.seed + 7).permutation(len(train_env.episodes))
+    n_old_eval = min(st.old_eval_episodes, len(pick))
     old_eval = [train_env.episodes[i] for i in pick[:n_old_eval]]
-    old_replay = [train_env.episodes[i] for i in pick[n_old_eval:]]
+    old_replay = [train_env.episodes[i] for i in pick[n_old_eval:n_old_eval + st.old_episodes]]
     return (Split(old_replay, _encode(vae, train_env, old_replay)),
             Split(old_eval, _encode(vae, train_env, old_eval)))
 

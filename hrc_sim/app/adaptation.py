@@ -15,18 +15,24 @@ Update scheme, the same for both learners (stated because the result depends on 
   Adam state, the learning rate set to ``lr``): after each session ``updates`` minibatch updates
   of ``batch_size`` steps, all-action eq. 2 targets, the target net synced every
   ``target_sync`` updates. The replay holds the partner's episodes seen so far, repeated so that
-  they make ``partner_share`` of its steps, and ``old_episodes`` episodes of the training
-  partners (replay against forgetting; disjoint from the forgetting score's episodes).
+  they make the partner's share of its steps, and ``old_episodes`` episodes of the training
+  partners (replay against forgetting; disjoint from the forgetting score's episodes). The
+  partner's share grows with the sessions seen, ``partner_share * min(1, k / share_ramp)``
+  after k sessions, so one session's few episodes are not repeated dozens of times.
+  Optional, off by default (measured and not chosen, see the adaptation section of
+  benchmarks/RESULTS.md): an L2 anchor to the unadapted weights (``anchor``) and a forgetting
+  guard that undoes a session's updates (``guard``).
 - **Supervised** (:func:`adapt_supervised`): the run's saved MC-dropout classifier
   (``python -m hrc_sim.baselines RUN``), fine-tuned with the same mix, the same number of updates
   and batch size and the same learning rate on the same sessions, labelled with each phase's
-  right action; it acts at its saved threshold.
+  right action; it acts at its saved threshold (``anchor`` and ``guard`` are RL's only).
 - **Specialist** (:func:`train_specialist`): the reference. A fresh DRQN of the run's sizes,
   trained from scratch on the partner's adaptation sessions only (all-action targets).
 """
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -49,16 +55,26 @@ class AdaptSettings:
     """Adaptation sessions K (the partner needs K + eval_sessions)."""
     eval_sessions: int = 8
     """The partner's last sessions, kept for scoring; never trained on."""
-    updates: int = 50
-    """Minibatch updates after each session (the trainer's updates per iteration)."""
+    updates: int = 300
+    """Minibatch updates after each session (6 times the trainer's per iteration; chosen, see
+    the adaptation section of benchmarks/RESULTS.md)."""
     batch_size: int = 128
     """Steps per minibatch (the trainer's)."""
     lr: float = 3e-4
     """Adam learning rate of the updates (the trainer ends at 1e-4)."""
-    partner_share: float = 0.5
-    """Share of the replay's steps that are the partner's."""
-    old_episodes: int = 200
-    """Training partners' episodes replayed beside the partner's."""
+    partner_share: float = 0.3
+    """Share of the replay's steps that are the partner's (once ``share_ramp`` sessions are
+    seen)."""
+    share_ramp: int = 8
+    """Sessions over which the partner's share grows linearly to ``partner_share``: after k
+    sessions it is ``partner_share * min(1, k / share_ramp)``; 0: the full share from the first
+    session on."""
+    anchor: float = 0.0
+    """Weight of an L2 penalty pulling the parameters back to the unadapted ones (the sum of
+    their squared change, added to the loss); 0: none."""
+    old_episodes: int = 700
+    """Training partners' episodes replayed beside the partner's (the default train split has
+    926: with the 200 scored for forgetting, nearly all of them)."""
     old_eval_episodes: int = 200
     """Training partners' episodes scored for forgetting (disjoint from the replayed ones)."""
     target_sync: int = 10
@@ -67,6 +83,12 @@ class AdaptSettings:
     """Updates of the specialist trained from scratch."""
     seed: int = 0
     """Seed of the episode samples and minibatches."""
+
+    guard: float = 0.0
+    """Forgetting guard (s): after each session the training partners' replayed episodes (what
+    the learner may look at; never the forgetting score's) are scored, and if their score has
+    fallen more than ``guard`` below the unadapted run's, that session's updates are undone
+    (early stopping); 0: off."""
 
     def validate(self) -> None:
         """One-line errors for settings that cannot adapt."""
@@ -77,10 +99,22 @@ class AdaptSettings:
                                  f"got {getattr(self, name)}")
         if self.old_episodes < 0:
             raise ValueError(f"--old-episodes must be >= 0, got {self.old_episodes}")
+        if self.share_ramp < 0:
+            raise ValueError(f"--share-ramp must be >= 0, got {self.share_ramp}")
+        if not self.guard >= 0:
+            raise ValueError(f"--guard must be >= 0, got {self.guard}")
+        if not self.anchor >= 0:
+            raise ValueError(f"--anchor must be >= 0, got {self.anchor}")
         if not 0 < self.partner_share <= 1:
             raise ValueError(f"--partner-share must lie in (0, 1], got {self.partner_share}")
         if not self.lr > 0:
             raise ValueError(f"--lr must be > 0, got {self.lr}")
+
+    def share(self, k: int) -> float:
+        """The partner's share of the replay after ``k`` sessions (see ``share_ramp``)."""
+        if self.share_ramp <= 0:
+            return self.partner_share
+        return self.partner_share * min(1.0, k / self.share_ramp)
 
     def points(self) -> list[int]:
         """The curve's session counts: :data:`CURVE_POINTS` up to ``sessions``, and it."""
@@ -180,6 +214,29 @@ def _concat(parts: Sequence[Split]) -> Split:
     return Split([e for p in parts for e in p.eps], [x for p in parts for x in p.lat])
 
 
+def anchored_update(agent: Any, weight: float) -> Any:
+    """An update step for :func:`agents.fit_iteration`: the agent's eq. 2 loss plus ``weight``
+    times the squared L2 distance of its online parameters from their values now (the
+    unadapted run's, when called before adapting); returns the eq. 2 loss before the step."""
+    import torch
+
+    params = list(agent.online.parameters())
+    ref = [p.detach().clone() for p in params]
+
+    def step(batch: Any) -> float:
+        loss = agent.loss(batch)
+        reg = sum(((p - r) ** 2).sum() for p, r in zip(params, ref, strict=True))
+        agent.optimizer.zero_grad(set_to_none=True)
+        (loss + weight * reg).backward()
+        if agent.cfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(params, agent.cfg.grad_clip)
+        agent.optimizer.step()
+        agent.n_updates += 1
+        return float(loss.item())
+
+    return step
+
+
 def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """Adapt ``agent`` (a run's DRQN, updated in place) to the partner; see the module docs."""
     from agents import EpisodeReplay, fit_iteration
@@ -194,18 +251,31 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         curve.add(len(curve.rows), score_choices(data.eval.eps, choices_rl(agent, data.eval)),
                   score_choices(data.old_eval.eps, choices_rl(agent, data.old_eval)))
 
+    def guard_score() -> float:
+        return score_choices(data.old_replay.eps,
+                             choices_rl(agent, data.old_replay))["mean_reward_s"]
+
     score()
+    update = anchored_update(agent, st.anchor) if st.anchor > 0 else None
+    guarded = st.guard > 0 and len(data.old_replay) > 0
+    guard_ref = guard_score() if guarded else 0.0
+    undone: list[int] = []
     t0 = time.perf_counter()
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
-        seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.partner_share)
+        seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.share(k))
         replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
         fill_replay(replay, seen, seen_copies)
         fill_replay(replay, data.old_replay, old_copies)
+        kept = copy.deepcopy(agent.state_dict()) if guarded else None
         fit_iteration(agent, replay, updates=st.updates, batch_size=st.batch_size, rng=rng,
-                      sync_every=st.target_sync)
+                      sync_every=st.target_sync, update=update)
+        if kept is not None and guard_ref - guard_score() > st.guard:
+            agent.load_state_dict(kept)  # the session's updates undone
+            undone.append(k)
         score()
-    return {**curve.summary(st.points()), "update_s": time.perf_counter() - t0}
+    return {**curve.summary(st.points()), "update_s": time.perf_counter() - t0,
+            "undone_sessions": undone}
 
 
 def _labelled(split: Split, copies: Sequence[int], n_heads: int, seed: int) -> Any:
@@ -249,7 +319,7 @@ def adapt_supervised(saved: Any, data: PartnerData, st: AdaptSettings) -> dict[s
     t0 = time.perf_counter()
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
-        seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.partner_share)
+        seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.share(k))
         both = _concat([seen, data.old_replay])
         labelled = _labelled(both, [*seen_copies, *old_copies], saved.net.cfg.n_heads,
                              st.seed + k)
