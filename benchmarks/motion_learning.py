@@ -11,7 +11,9 @@ as much time, the box phase (whose answer the motion tells) included? The jobs a
 seeds 0-2, everything else default. The v1 jobs are the default runs ``runs/paper/seed-N``
 (shared with ``learning.py``, not retrained when finished); the v2 jobs are
 ``runs/paper/motion-v2_seed-N``, and each pretrains its own VAE on the v2 windows (the first
-v2 run also generates and caches the v2 data set).
+v2 run also generates and caches the v2 data set). A job's name holds the settings that differ
+from the defaults, so once ``DEFAULT_MOTION`` is v2 the same sweep names v2's runs
+``seed-N`` and v1's ``motion-v1_seed-N``: rename the folders to keep them.
 
 ``threads`` is not in a job's name, so a run made by ``python -m hrc_sim.train --motion v2
 --seed N --threads 1 --out runs/paper/motion-v2_seed-N`` counts as the job's (the v1 default
@@ -29,6 +31,8 @@ from __future__ import annotations
 
 import _paper as P
 import numpy as np
+
+from hrc_sim.mocap.styles import DEFAULT_MOTION
 
 NAME = "motion_learning"
 PHASES = ("box", "bubble", "wrap")
@@ -130,8 +134,10 @@ def main(argv: list[str] | None = None) -> int:
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
     by_style: dict[str, dict[int, dict]] = {}
+    folders: dict[str, list[str]] = {}
     for job, m in results:
         by_style.setdefault(str(job.overrides["motion"]), {})[job.overrides["seed"]] = m
+        folders.setdefault(str(job.overrides["motion"]), []).append(f"{sweep.out}/{job.name}")
     if REFERENCE not in by_style:
         raise RuntimeError(f"no finished {REFERENCE} run in {sweep.out}: nothing to pair with")
     styles = [REFERENCE, *sorted(s for s in by_style if s != REFERENCE)]
@@ -146,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     plot(by_style, summ, note)
     P.save_json(NAME, out)
     if not args.no_results_md:
-        P.write_section(NAME, section(summ, diffs, note, args))
+        P.write_section(NAME, section(summ, diffs, note, args, folders))
     for s in styles:
         o = summ[s]
         print(f"{NAME}: {s}: {o['mean_s']:+.2f} ± {o['std_s']:.2f} s (box "
@@ -164,8 +170,11 @@ def _command(args) -> str:
                      f"--jobs {args.jobs}" if args.jobs else ""]).strip()
 
 
-def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args) -> str:
-    """The RESULTS.md section."""
+def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
+            folders: dict[str, list[str]]) -> str:
+    """The RESULTS.md section (``folders``: each style's run folders)."""
+    runs = "; ".join(f"{s}: " + ", ".join(f"`{f}`" for f in sorted(fs))
+                     for s, fs in folders.items())
     mark = {True: "yes", False: "**no**"}
     rows, seed_rows, target_rows, diff_rows = [], [], [], []
     for s, o in summ.items():
@@ -214,12 +223,12 @@ def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args) -> s
 ## The learner on the v2 motion (`benchmarks/motion_learning.py`)
 
 Run: `{_command(args)}` ({note}); timing rewards, the default learner
-(`benchmarks/sweeps/motion.json`: `motion` v1 and v2, all else default). v1 is the default
-data set (the runs `runs/paper/seed-N` of `learning.py`); v2 is issue 17's motion style, the
-same sessions' plans, phases and event times with motion held to real mocap
-(`benchmarks/realism.py`); each v2 run pretrains its own VAE on v2 windows. Held out = the
-test partners, greedy policy. 95% CI: Student t over seeds; "paired": v2 - v1 for the same
-seed. Issue 13's targets are for 5 seeds; here 3 seeds ({', '.join(map(str, seeds))}).
+(`benchmarks/sweeps/motion.json`: `motion` v1 and v2, all else default; the default data
+set's motion is {DEFAULT_MOTION}, whose runs are `learning.py`'s). v2 is issue 17's motion
+style: the v1 sessions' plans, phases and event times with motion held to real mocap
+(`benchmarks/realism.py`); each v2 run pretrains its own VAE on v2 windows. Runs: {runs}.
+Held out = the test partners, greedy policy. 95% CI: Student t over seeds; "paired": v2 - v1
+for the same seed. Issue 13's targets are for 5 seeds; here 3 seeds ({', '.join(map(str, seeds))}).
 
 | motion | seeds | held-out [s] (mean ± std) | 95% CI of the mean | box | bubble | wrap \
 | of oracle | oracle [s] |
