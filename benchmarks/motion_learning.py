@@ -1,6 +1,6 @@
 """Does the default learner still learn on the v2 motion? v2 against v1, paired by seed.
 
-    python benchmarks/motion_learning.py --jobs 1     # 3 v2 runs; the v1 runs are runs/paper/seed-N
+    python benchmarks/motion_learning.py --jobs 1     # 5 v2 runs; the v1 runs are runs/paper/seed-N
     python benchmarks/motion_learning.py --seeds 1 --iterations 5 --sessions 24   # a reduced check
 
 Issue 17's v2 motion style (``hrc_sim/mocap/styles.py``) moves the body like real mocap with the
@@ -8,8 +8,8 @@ same plans, phases and event times as v1, so a v2 session is its v1 twin's with 
 Whether v2 can become the default is a learning question: does the default learner still save
 as much time, the box phase (whose answer the motion tells) included? The jobs are
 ``benchmarks/sweeps/motion.json``: the default learner, timing rewards, ``motion`` v1 and v2,
-seeds 0-2, everything else default. The v1 jobs are the default runs ``runs/paper/seed-N``
-(shared with ``learning.py``, not retrained when finished); the v2 jobs are
+seeds 0-4 (the paper's 5), everything else default. The v1 jobs are the default runs
+``runs/paper/seed-N`` (shared with ``learning.py``, not retrained when finished); the v2 jobs are
 ``runs/paper/motion-v2_seed-N``, and each pretrains its own VAE on the v2 windows (the first
 v2 run also generates and caches the v2 data set). A job's name holds the settings that differ
 from the defaults, so once ``DEFAULT_MOTION`` is v2 the same sweep names v2's runs
@@ -228,7 +228,7 @@ set's motion is {DEFAULT_MOTION}, whose runs are `learning.py`'s). v2 is issue 1
 style: the v1 sessions' plans, phases and event times with motion held to real mocap
 (`benchmarks/realism.py`); each v2 run pretrains its own VAE on v2 windows. Runs: {runs}.
 Held out = the test partners, greedy policy. 95% CI: Student t over seeds; "paired": v2 - v1
-for the same seed. Issue 13's targets are for 5 seeds; here 3 seeds ({', '.join(map(str, seeds))}).
+for the same seed, seeds {', '.join(map(str, seeds))} (issue 13's targets are for 5).
 
 | motion | seeds | held-out [s] (mean ± std) | 95% CI of the mean | box | bubble | wrap \
 | of oracle | oracle [s] |
