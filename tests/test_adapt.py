@@ -161,7 +161,7 @@ def test_supervised_needs_its_saved_baseline(tiny_run, tmp_path, capsys):
 def test_share_ramp_grows_the_partner_share():
     st = AdaptSettings(partner_share=0.5, share_ramp=4)
     assert [st.share(k) for k in (1, 2, 4, 8)] == [0.125, 0.25, 0.5, 0.5]
-    assert AdaptSettings(partner_share=0.5).share(1) == 0.5  # no ramp: the full share at once
+    assert AdaptSettings(partner_share=0.5, share_ramp=0).share(1) == 0.5  # the full share at once
 
     class E:
         def __init__(self, n):
@@ -233,13 +233,13 @@ def test_the_guard_undoes_sessions_that_forget(tiny_run):
 def test_the_forgetting_sample_does_not_depend_on_the_replay_size(tiny_run):
     from hrc_sim.app.adapt_data import prepare_old
 
-    small = prepare_old(tiny_run, AdaptSettings(old_episodes=2, old_eval_episodes=4))
-    large = prepare_old(tiny_run, AdaptSettings(old_episodes=8, old_eval_episodes=4))
-    assert len(small[1]) == 4 and len(large[0]) > len(small[0]) == 2
+    small = prepare_old(tiny_run, AdaptSettings(old_episodes=1, old_eval_episodes=2))
+    large = prepare_old(tiny_run, AdaptSettings(old_episodes=9, old_eval_episodes=2))
+    assert len(small[1]) == 2 and len(large[0]) > len(small[0]) == 1  # the split has 4
 
     def key(eps):
         return [(e.session, e.phase_index) for e in eps]
 
     assert key(small[1].eps) == key(large[1].eps)  # the same forgetting score
-    assert key(small[0].eps) == key(large[0].eps)[:2]  # the replay grows at its end
+    assert key(small[0].eps) == key(large[0].eps)[:1]  # the replay grows at its end
     assert not set(key(large[0].eps)) & set(key(large[1].eps))
