@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import _paper as P
@@ -49,14 +50,14 @@ def _slim(res: dict) -> dict:
                                              for k in ("mean_reward_s", "ci95_s")}}
                       for r in res["curve"]],
             "gain_s": res["gain_s"], "forgetting_s": res["forgetting_s"],
-            "update_s": res["update_s"]}
+            "update_s": res["update_s"], "undone_sessions": res.get("undone_sessions", [])}
 
 
 def _save_row(row: dict, st: AdaptSettings) -> None:
     saved = _load()
     saved["rows"] = [r for r in saved["rows"]
                      if (r["run"], r["partner"]) != (row["run"], row["partner"])] + [row]
-    saved["settings"] = st.__dict__
+    saved["settings"] = asdict(st)
     P.save_json(NAME, {k: v for k, v in saved.items() if k not in ("generated", "headline")})
 
 
@@ -74,7 +75,8 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
     torch.set_num_threads(1)
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
-    rows = {r["partner"]: r for r in _load()["rows"] if r["run"] == run}
+    rows = {r["partner"]: r for r in _load()["rows"]  # rows of other settings are redone
+            if r["run"] == run and r.get("settings") == asdict(st)}
     todo = [p for p in partners if any(m not in rows.get(p, {}) for m in wanted)]
     if not todo:
         return
@@ -85,7 +87,7 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
         c1 = time.process_time()
         data = prepare_partner(Path(run), partner, st, old)
         row = rows.get(partner, {})
-        row.update({"run": run, "partner": partner, "split": data.split,
+        row.update({"run": run, "partner": partner, "split": data.split, "settings": asdict(st),
                     "prepare_s": data.prepare_s, "prepare_cpu_s": time.process_time() - c1,
                     "prepare_old_s": old_s, "prepare_old_cpu_s": old_cpu,
                     "eval_episodes": len(data.eval),
