@@ -50,7 +50,8 @@ def _slim(res: dict) -> dict:
                                              for k in ("mean_reward_s", "ci95_s")}}
                       for r in res["curve"]],
             "gain_s": res["gain_s"], "forgetting_s": res["forgetting_s"],
-            "update_s": res["update_s"], "undone_sessions": res.get("undone_sessions", [])}
+            "update_s": res["update_s"], "undone_sessions": res.get("undone_sessions", []),
+            "guard_fractions": res.get("guard_fractions", [])}
 
 
 def _save_row(row: dict, st: AdaptSettings) -> None:
@@ -76,7 +77,9 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
     rows = {r["partner"]: r for r in _load()["rows"]  # rows of other settings are redone
-            if r["run"] == run and r.get("settings") == asdict(st)}
+            if r["run"] == run and "settings" in r
+            and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
+    # (a setting a row predates counts as its default: adding one does not redo the rows)
     todo = [p for p in partners if any(m not in rows.get(p, {}) for m in wanted)]
     if not todo:
         return

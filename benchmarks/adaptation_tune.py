@@ -28,7 +28,8 @@ import _paper as P
 from hrc_sim.app.adaptation import AdaptSettings
 
 NAME = "adaptation_tune"
-EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "guard")
+EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "guard",
+             "guard_mode")
 """The settings a row records as run (the ones the variants change)."""
 
 
@@ -96,12 +97,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--partners", nargs="+", default=["p8", "p10"])
     ap.add_argument("--variants", nargs="+", default=["base:"])
     ap.add_argument("--cache", type=Path, default=Path("/tmp/hrc_sim_adapt_cache"))
+    ap.add_argument("--results", default=NAME,
+                    help="the rows' file, results/RESULTS.json (default: the scheme's tuning; "
+                         "a new file takes its specialists from it)")
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     base = AdaptSettings()
     variants = [parse_variant(v) for v in args.variants]
-    path = P.RESULTS_DIR / f"{NAME}.json"
+    path, tune = P.RESULTS_DIR / f"{args.results}.json", P.RESULTS_DIR / f"{NAME}.json"
     saved = json.loads(path.read_text()) if path.is_file() else {"rows": [], "specialist": {}}
+    if path != tune and tune.is_file():  # the same settings and data: the same specialist
+        saved["specialist"] = {**json.loads(tune.read_text())["specialist"],
+                               **saved["specialist"]}
     for partner in args.partners:
         data = _data(args.run, partner, base, args.cache)
         key = f"{args.run}:{partner}"
@@ -124,17 +131,20 @@ def main(argv: list[str] | None = None) -> int:
             res = adapt_rl(load_run_agent(Path(args.run)), data, st)
             row = {"run": args.run, "partner": partner, "variant": name, "settings": over,
                    "effective": {k: getattr(st, k) for k in EFFECTIVE},
-                   **summarise(res, spec_s), "cpu_s": time.process_time() - c0}
+                   **summarise(res, spec_s), "cpu_s": time.process_time() - c0,
+                   "undone_sessions": res["undone_sessions"],
+                   "guard_fractions": res["guard_fractions"]}
             saved["rows"] = [r for r in saved["rows"]
                              if (r["run"], r["partner"], r["variant"]) != (args.run, partner, name)]
             saved["rows"].append(row)
-            P.save_json(NAME, {k: v for k, v in saved.items() if k != "generated"})
+            P.save_json(args.results, {k: v for k, v in saved.items() if k != "generated"})
             ps = row["partner_s"]
             print(f"{partner} {name:14s} partner " + " ".join(f"{ps[n]:+.2f}" for n in ps)
                   + f" | spec {spec_s:+.2f} rec8 "
                   + ("  –  " if row["recovery_at_8"] is None else f"{row['recovery_at_8']:+.2f}")
                   + f" | forget {row['forgetting_s']:+.2f} worst {row['worst_drop_s']:+.2f}"
-                  f" dip1 {row['first_session_dip_s']:+.2f} | {row['cpu_s']:.0f} cpu-s",
+                  f" dip1 {row['first_session_dip_s']:+.2f} | {row['cpu_s']:.0f} cpu-s"
+                  + (f" | fractions {row['guard_fractions']}" if st.guard > 0 else ""),
                   flush=True)
     return 0
 

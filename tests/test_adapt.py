@@ -127,6 +127,7 @@ def test_partner_share_of_the_replay():
     (["--partner", "p0"], "partner 'p0' is a training partner of this run"),
     (["--partner", "p6", "--sessions", "3"], "partner 'p6' has 4 sessions: --sessions 3 leaves"),
     (["--partner", "p6", "--updates", "0"], "--updates must be >= 1"),
+    (["--partner", "p6", "--guard-mode", "half"], "--guard-mode must be one of undo, scale"),
 ])
 def test_bad_input_is_one_line(tiny_run, tmp_path, capsys, extra, message):
     out = tmp_path / "bad"
@@ -243,3 +244,57 @@ def test_the_forgetting_sample_does_not_depend_on_the_replay_size(tiny_run):
     assert key(small[1].eps) == key(large[1].eps)  # the same forgetting score
     assert key(small[0].eps) == key(large[0].eps)[:1]  # the replay grows at its end
     assert not set(key(large[0].eps)) & set(key(large[1].eps))
+
+
+def test_the_scaled_guard_steps_back_between_the_two_weights(tiny_run):
+    """``--guard-mode scale``: after a real training step, the weights set to a fraction of it
+    lie on the line between the step's start and end (each parameter between the two, at that
+    fraction of the way); through :func:`adapt_rl`, every session keeps 1, 1/2, 1/4 or 0 of its
+    step and the replayed training episodes end within the guard."""
+    import copy
+
+    from agents import EpisodeReplay, fit_iteration
+    from envs.evaluation import score_choices
+    from hrc_sim.app.adapt import _moved_state
+    from hrc_sim.app.adapt_data import prepare_partner
+    from hrc_sim.app.adaptation import adapt_rl, fill_replay, interpolate_weights
+
+    st = AdaptSettings(sessions=2, eval_sessions=2, updates=20, batch_size=16, old_episodes=6,
+                       old_eval_episodes=4, lr=3e-2, guard=1e-6, guard_mode="scale")
+    data = prepare_partner(tiny_run, "p6", st)
+    agent = load_run_agent(tiny_run)
+    agent.cfg.all_actions = True
+    for group in agent.optimizer.param_groups:
+        group["lr"] = st.lr
+    replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
+    fill_replay(replay, data.adapt[0], [1] * len(data.adapt[0]))
+    start = copy.deepcopy(agent.state_dict())
+    fit_iteration(agent, replay, updates=10, batch_size=16, rng=np.random.default_rng(0),
+                  sync_every=3)
+    end = copy.deepcopy(agent.state_dict())
+    full = _moved_state(start["online"], end["online"])
+    assert full > 1e-3 and _moved_state(start["target"], end["target"]) > 1e-3
+    interpolate_weights(agent, start, end, 0.25)
+    for net in ("online", "target"):
+        now = getattr(agent, net).state_dict()
+        for k, a in start[net].items():
+            b = end[net][k]
+            assert torch.all(now[k] >= torch.minimum(a, b) - 1e-7), k
+            assert torch.all(now[k] <= torch.maximum(a, b) + 1e-7), k
+            assert torch.allclose(now[k] - a, 0.25 * (b - a), atol=1e-6), k
+    # a quarter of the way in every parameter: a quarter of the distance (relative to start)
+    assert _moved_state(start["online"], agent.online.state_dict()) == pytest.approx(
+        0.25 * full, rel=1e-4)
+
+    def guard_score(a):
+        return score_choices(data.old_replay.eps, choices_rl(a, data.old_replay))[
+            "mean_reward_s"]
+
+    agent = load_run_agent(tiny_run)
+    ref = guard_score(agent)
+    res = adapt_rl(agent, data, st)
+    assert len(res["guard_fractions"]) == 2 and set(res["guard_fractions"]) <= {1, 0.5, 0.25, 0}
+    assert res["undone_sessions"] == [k for k, f in enumerate(res["guard_fractions"], 1) if f == 0]
+    assert guard_score(agent) >= ref - 1e-6
+    off = adapt_rl(load_run_agent(tiny_run), data, AdaptSettings(**{**st.__dict__, "guard": 0}))
+    assert off["guard_fractions"] == [1.0, 1.0] and off["undone_sessions"] == []

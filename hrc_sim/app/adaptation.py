@@ -21,7 +21,8 @@ Update scheme, the same for both learners (stated because the result depends on 
   after k sessions, so one session's few episodes are not repeated dozens of times.
   Optional, off by default (measured and not chosen, see the adaptation section of
   benchmarks/RESULTS.md): an L2 anchor to the unadapted weights (``anchor``) and a forgetting
-  guard that undoes a session's updates (``guard``).
+  guard that undoes a session's updates (``guard``), or with ``guard_mode`` ``scale`` steps them
+  back to the largest fraction of 1/2, 1/4 that stays within it.
 - **Supervised** (:func:`adapt_supervised`): the run's saved MC-dropout classifier
   (``python -m hrc_sim.baselines RUN``), fine-tuned with the same mix, the same number of updates
   and batch size and the same learning rate on the same sessions, labelled with each phase's
@@ -45,6 +46,11 @@ from envs.evaluation import score_choices
 
 CURVE_POINTS = (0, 1, 2, 4, 8, 16)
 """Sessions after which the curve is reported (those up to ``--sessions``, and that one)."""
+GUARD_MODES = ("undo", "scale")
+"""What ``--guard-mode`` accepts (see :attr:`AdaptSettings.guard_mode`)."""
+GUARD_FRACTIONS = (0.5, 0.25)
+"""The fractions of a session's step ``--guard-mode scale`` tries, largest first, once the whole
+step (1) has failed the guard; if none passes, the session is undone (0)."""
 
 
 @dataclass
@@ -89,6 +95,11 @@ class AdaptSettings:
     the learner may look at; never the forgetting score's) are scored, and if their score has
     fallen more than ``guard`` below the unadapted run's, that session's updates are undone
     (early stopping); 0: off."""
+    guard_mode: str = "undo"
+    """What the guard does to a session that forgets too much: ``undo`` drops its updates
+    whole; ``scale`` steps the weights back along the line from the session's start to its end,
+    to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
+    as ``undo``)."""
 
     def validate(self) -> None:
         """One-line errors for settings that cannot adapt."""
@@ -103,6 +114,9 @@ class AdaptSettings:
             raise ValueError(f"--share-ramp must be >= 0, got {self.share_ramp}")
         if not self.guard >= 0:
             raise ValueError(f"--guard must be >= 0, got {self.guard}")
+        if self.guard_mode not in GUARD_MODES:
+            raise ValueError(f"--guard-mode must be one of {', '.join(GUARD_MODES)}, "
+                             f"got {self.guard_mode!r}")
         if not self.anchor >= 0:
             raise ValueError(f"--anchor must be >= 0, got {self.anchor}")
         if not 0 < self.partner_share <= 1:
@@ -237,6 +251,32 @@ def anchored_update(agent: Any, weight: float) -> Any:
     return step
 
 
+def interpolate_weights(agent: Any, start: dict[str, Any], end: dict[str, Any],
+                        fraction: float) -> None:
+    """Set ``agent``'s online and target networks to ``start + fraction * (end - start)``
+    (state dicts of :meth:`DRQNAgent.state_dict`); the optimiser, update count and RNG are
+    left as they are (the session's updates did happen; only how far the weights move is cut)."""
+    for net in ("online", "target"):
+        a, b = start[net], end[net]
+        getattr(agent, net).load_state_dict(
+            {k: a[k] + fraction * (b[k] - a[k]) if a[k].is_floating_point() else b[k]
+             for k in a})
+    agent.reset()
+
+
+def _guarded_fraction(agent: Any, kept: dict[str, Any], within: Any, mode: str) -> float:
+    """After a session that failed the guard: undo it (``undo``) or step back to the largest
+    :data:`GUARD_FRACTIONS` that is ``within`` the guard (``scale``); the fraction kept."""
+    if mode == "scale":
+        end = copy.deepcopy(agent.state_dict())
+        for fraction in GUARD_FRACTIONS:
+            interpolate_weights(agent, kept, end, fraction)
+            if within():
+                return fraction
+    agent.load_state_dict(kept)  # the session's updates undone
+    return 0.0
+
+
 def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """Adapt ``agent`` (a run's DRQN, updated in place) to the partner; see the module docs."""
     from agents import EpisodeReplay, fit_iteration
@@ -260,6 +300,11 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
     guarded = st.guard > 0 and len(data.old_replay) > 0
     guard_ref = guard_score() if guarded else 0.0
     undone: list[int] = []
+    fractions: list[float] = []
+
+    def within() -> bool:
+        return guard_ref - guard_score() <= st.guard
+
     t0 = time.perf_counter()
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
@@ -270,12 +315,15 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         kept = copy.deepcopy(agent.state_dict()) if guarded else None
         fit_iteration(agent, replay, updates=st.updates, batch_size=st.batch_size, rng=rng,
                       sync_every=st.target_sync, update=update)
-        if kept is not None and guard_ref - guard_score() > st.guard:
-            agent.load_state_dict(kept)  # the session's updates undone
+        fraction = 1.0
+        if kept is not None and not within():
+            fraction = _guarded_fraction(agent, kept, within, st.guard_mode)
+        if fraction == 0.0:
             undone.append(k)
+        fractions.append(fraction)
         score()
     return {**curve.summary(st.points()), "update_s": time.perf_counter() - t0,
-            "undone_sessions": undone}
+            "undone_sessions": undone, "guard_fractions": fractions}
 
 
 def _labelled(split: Split, copies: Sequence[int], n_heads: int, seed: int) -> Any:
