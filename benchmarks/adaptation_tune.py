@@ -29,7 +29,7 @@ from hrc_sim.app.adaptation import AdaptSettings
 
 NAME = "adaptation_tune"
 EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "guard",
-             "guard_mode")
+             "guard_mode", "guard_episodes")
 """The settings a row records as run (the ones the variants change)."""
 
 

@@ -128,6 +128,7 @@ def test_partner_share_of_the_replay():
     (["--partner", "p6", "--sessions", "3"], "partner 'p6' has 4 sessions: --sessions 3 leaves"),
     (["--partner", "p6", "--updates", "0"], "--updates must be >= 1"),
     (["--partner", "p6", "--guard-mode", "half"], "--guard-mode must be one of undo, scale"),
+    (["--partner", "p6", "--guard-episodes", "6"], "--guard-episodes must be >= 0 and below"),
 ])
 def test_bad_input_is_one_line(tiny_run, tmp_path, capsys, extra, message):
     out = tmp_path / "bad"
@@ -298,3 +299,14 @@ def test_the_scaled_guard_steps_back_between_the_two_weights(tiny_run):
     assert guard_score(agent) >= ref - 1e-6
     off = adapt_rl(load_run_agent(tiny_run), data, AdaptSettings(**{**st.__dict__, "guard": 0}))
     assert off["guard_fractions"] == [1.0, 1.0] and off["undone_sessions"] == []
+
+
+def test_the_guard_can_score_episodes_kept_out_of_the_replay():
+    from hrc_sim.app.adaptation import _guard_split
+
+    old = Split(list(range(10)), [np.zeros((1, 1))] * 10)
+    replayed, guard = _guard_split(old, 3)
+    assert replayed.eps == list(range(7)) and guard.eps == [7, 8, 9]  # disjoint, all of them
+    assert len(replayed.lat) == 7 and len(guard.lat) == 3
+    same = _guard_split(old, 0)
+    assert same[0] is old and same[1] is old  # 0: the guard scores the replayed ones

@@ -100,6 +100,10 @@ class AdaptSettings:
     whole; ``scale`` steps the weights back along the line from the session's start to its end,
     to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
     as ``undo``)."""
+    guard_episodes: int = 0
+    """RL only: the last ``guard_episodes`` of the ``old_episodes`` are kept out of the replay
+    and the guard scores them (never trained on, so not the optimistic proxy the replayed ones
+    are); 0: the guard scores the replayed episodes."""
 
     def validate(self) -> None:
         """One-line errors for settings that cannot adapt."""
@@ -110,6 +114,9 @@ class AdaptSettings:
                                  f"got {getattr(self, name)}")
         if self.old_episodes < 0:
             raise ValueError(f"--old-episodes must be >= 0, got {self.old_episodes}")
+        if not 0 <= self.guard_episodes < max(self.old_episodes, 1):
+            raise ValueError(f"--guard-episodes must be >= 0 and below --old-episodes "
+                             f"({self.old_episodes}), got {self.guard_episodes}")
         if self.share_ramp < 0:
             raise ValueError(f"--share-ramp must be >= 0, got {self.share_ramp}")
         if not self.guard >= 0:
@@ -277,6 +284,16 @@ def _guarded_fraction(agent: Any, kept: dict[str, Any], within: Any, mode: str) 
     return 0.0
 
 
+def _guard_split(old: Split, n: int) -> tuple[Split, Split]:
+    """(the training partners' episodes replayed, those the guard scores): with ``n`` > 0 the
+    last ``n`` of ``old`` are kept out of the replay for the guard; 0: the guard scores the
+    replayed ones."""
+    if n <= 0:
+        return old, old
+    cut = max(len(old) - n, 0)
+    return Split(old.eps[:cut], old.lat[:cut]), Split(old.eps[cut:], old.lat[cut:])
+
+
 def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """Adapt ``agent`` (a run's DRQN, updated in place) to the partner; see the module docs."""
     from agents import EpisodeReplay, fit_iteration
@@ -291,13 +308,14 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         curve.add(len(curve.rows), score_choices(data.eval.eps, choices_rl(agent, data.eval)),
                   score_choices(data.old_eval.eps, choices_rl(agent, data.old_eval)))
 
+    old_replay, guard_set = _guard_split(data.old_replay, st.guard_episodes)
+
     def guard_score() -> float:
-        return score_choices(data.old_replay.eps,
-                             choices_rl(agent, data.old_replay))["mean_reward_s"]
+        return score_choices(guard_set.eps, choices_rl(agent, guard_set))["mean_reward_s"]
 
     score()
     update = anchored_update(agent, st.anchor) if st.anchor > 0 else None
-    guarded = st.guard > 0 and len(data.old_replay) > 0
+    guarded = st.guard > 0 and len(guard_set) > 0
     guard_ref = guard_score() if guarded else 0.0
     undone: list[int] = []
     fractions: list[float] = []
@@ -308,10 +326,10 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
     t0 = time.perf_counter()
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
-        seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.share(k))
+        seen_copies, old_copies = mixed_steps(seen, old_replay, st.share(k))
         replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
         fill_replay(replay, seen, seen_copies)
-        fill_replay(replay, data.old_replay, old_copies)
+        fill_replay(replay, old_replay, old_copies)
         kept = copy.deepcopy(agent.state_dict()) if guarded else None
         fit_iteration(agent, replay, updates=st.updates, batch_size=st.batch_size, rng=rng,
                       sync_every=st.target_sync, update=update)
