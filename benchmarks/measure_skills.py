@@ -1,6 +1,7 @@
 """Skill measurement targets (issue 3, section 4): run the full measurement and check them.
 
     python benchmarks/measure_skills.py [--trials 20] [--seed 0] [--jobs 1] [--out FILE]
+        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Targets:
 
@@ -12,6 +13,9 @@ Targets:
   machine; the simulation's real-time factor is reported.
 
 Exits with status 1 when a target is missed. ``--out`` also writes the durations file.
+``--timestep``, ``--iterations`` and ``--solver`` measure on a scene with other MuJoCo options
+(benchmark only, see ``benchmarks/_physics_options.py``; default: the shipped scene): such a
+file is not the shipped durations, only something to compare with them.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from _physics_options import add_arguments, apply
 
 from hrc_sim.measure import format_durations, format_rewards, measure
 
@@ -36,7 +42,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", type=Path, default=None)
+    add_arguments(parser)
     args = parser.parse_args()
+    apply(args)
     result = measure(args.trials, args.seed, args.jobs, progress=False)
     table = result.table
     print(format_durations(table))

@@ -1,6 +1,7 @@
 """Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
 
     python benchmarks/physics_vs_fast.py [--episodes 30] [--seed 0] [--out FILE.json]
+        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
 action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
@@ -12,6 +13,11 @@ On a shared machine the wall clock counts other people's work too: ``real_time_f
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
 retargeting left out: the warm referee; issue 16 asks >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
+
+``--timestep``, ``--iterations`` and ``--solver`` (see ``benchmarks/_physics_options.py``) run
+the referee on a scene with other MuJoCo options, to ask what a cheaper physics step would
+change; the defaults leave the shipped scene as it is. The summary's ``physics_options`` says
+which were overridden.
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _physics_options import add_arguments, apply
 
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsError, PhysicsReferee
@@ -40,7 +47,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).parent / "results" / "physics_vs_fast.json")
+    add_arguments(parser)
     args = parser.parse_args()
+    options = apply(args)
     env = PackagingEnv(split="test")
     referee = PhysicsReferee()
     rng = np.random.default_rng(args.seed)
@@ -80,7 +89,8 @@ def main() -> None:
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
                "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
-               "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF}
+               "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF,
+               "physics_options": options}
     print(json.dumps(summary, indent=1))
     ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
     print(f"referee warm (runs only, world builds left out): "

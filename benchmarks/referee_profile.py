@@ -1,6 +1,7 @@
 """Where the physics referee's CPU time goes, warm: physics step, safety monitor, IK, the rest.
 
     python benchmarks/referee_profile.py [--episodes 40,0,100] [--plays 2] [--json OUT]
+        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 For each test episode index given, its session's world is built and the reactive runs of all of
 its phases are played first (warm: scene built, reactive runs cached); then ``--plays`` random
@@ -14,6 +15,9 @@ real-time factor by process CPU time (issue 16 §2 asks >= 40x warm on one core)
 
 cProfile is not used because its per-call overhead inflates the Python parts several times over.
 The wrappers cost about a microsecond per physics step (two clock reads per wrapped call).
+
+``--timestep``, ``--iterations`` and ``--solver`` profile a scene with other MuJoCo options
+(benchmark only, see ``benchmarks/_physics_options.py``; default: the shipped scene).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from _physics_options import add_arguments, apply
 
 import hrc_sim.closed_loop.world as world_module
 from envs.packaging import PackagingEnv
@@ -112,7 +117,9 @@ def main() -> None:
                         help="test episode indices whose sessions are played (comma-separated)")
     parser.add_argument("--plays", type=int, default=2, help="random plays per phase")
     parser.add_argument("--json", type=Path, default=None)
+    add_arguments(parser)
     args = parser.parse_args()
+    options = apply(args)
     res = profile([int(x) for x in args.episodes.split(",")], args.plays)
     total = sum(res["cpu_ms_per_sim_s"].values())
     print(f"{res['sim_s']:.1f} s simulated in {res['cpu_s']:.2f} CPU s: "
@@ -121,7 +128,7 @@ def main() -> None:
         print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
     print(f"mj_step alone allows {res['mj_step_bound']:.0f}x")
     if args.json is not None:
-        args.json.write_text(json.dumps(res, indent=1) + "\n")
+        args.json.write_text(json.dumps({**res, "physics_options": options}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,65 @@
+"""Benchmark-only override of the physics scene's MuJoCo options (timestep, solver iterations).
+
+The shipped scene (:func:`hrc_sim.scene.build_spec`) steps at 2 ms with the implicitfast
+integrator and MuJoCo's default Newton solver (100 iterations). To ask what a cheaper physics
+step would change, ``--timestep``/``--iterations``/``--solver`` set those options on every scene
+this process builds from then on (the referee's worlds, the planner's and the skill worlds'
+models), without touching a default: :func:`apply` wraps ``hrc_sim.scene._base_spec`` in this
+process only. Everything downstream reads ``model.opt.timestep`` (the executor's trajectory
+sampling, the person's substeps, the safety monitor's time counts), so nothing else is patched.
+
+Worlds already built keep their options: call :func:`apply` before building any. Results
+measured under an override are not the referee's: compare them with a run without one.
+Measured (RESULTS.md, "A larger timestep"): a timestep that does not divide the 10 ms suit frame
+(4 or 6 ms) poses the person up to a step late and costs more in the person's playback; 10 ms
+fails skills; ``--iterations 3`` or fewer breaks grasps (the solver needs up to ~10 on a grasp
+step, ~1 on most).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import mujoco
+
+import hrc_sim.scene as scene
+
+SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
+           "pgs": mujoco.mjtSolver.mjSOL_PGS}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The override flags (default: the shipped scene, unchanged)."""
+    g = parser.add_argument_group("physics options (benchmark only; default: the shipped scene)")
+    g.add_argument("--timestep", type=float, default=None,
+                   help="MuJoCo timestep [s] of every scene built (shipped: 0.002)")
+    g.add_argument("--iterations", type=int, default=None,
+                   help="constraint solver iterations (shipped: MuJoCo's default, 100)")
+    g.add_argument("--solver", choices=sorted(SOLVERS), default=None,
+                   help="constraint solver (shipped: newton)")
+
+
+def apply(args: argparse.Namespace) -> dict[str, object]:
+    """Install the override given by the flags; returns what was overridden (empty: nothing)."""
+    over: dict[str, object] = {k: getattr(args, k) for k in ("timestep", "iterations", "solver")
+                               if getattr(args, k, None) is not None}
+    if args.timestep is not None and not 0.0 < args.timestep <= 0.02:
+        raise SystemExit(f"--timestep {args.timestep}: expected a value in (0, 0.02] s")
+    if args.iterations is not None and args.iterations < 1:
+        raise SystemExit(f"--iterations {args.iterations}: expected >= 1")
+    if not over:
+        return over
+    base = scene._base_spec
+
+    def patched(options: scene.SceneOptions) -> mujoco.MjSpec:
+        spec = base(options)
+        if args.timestep is not None:
+            spec.option.timestep = args.timestep
+        if args.iterations is not None:
+            spec.option.iterations = args.iterations
+        if args.solver is not None:
+            spec.option.solver = SOLVERS[args.solver]
+        return spec
+
+    scene._base_spec = patched
+    return over
