@@ -42,6 +42,13 @@ def tiny_run(tmp_path_factory) -> Path:
     return out
 
 
+def _replayed_score(agent, data) -> float:
+    """The guard's score: the greedy policy's mean reward on the replayed training episodes."""
+    from envs.evaluation import score_choices
+
+    return score_choices(data.old_replay.eps, choices_rl(agent, data.old_replay))["mean_reward_s"]
+
+
 def test_rl_adaptation_updates_and_reports_the_curve(tiny_run, tmp_path, capsys):
     out = tmp_path / "rl"
     assert main(["--checkpoint", str(tiny_run), "--partner", "p6", "--out", str(out),
@@ -210,7 +217,6 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
 def test_the_guard_undoes_sessions_that_forget(tiny_run):
     """With a guard, the training partners' replayed episodes never score more than ``guard``
     below the unadapted run at the end; undone sessions leave the weights as they were."""
-    from envs.evaluation import score_choices
     from hrc_sim.app.adapt import _moved
     from hrc_sim.app.adapt_data import prepare_partner
     from hrc_sim.app.adaptation import adapt_rl
@@ -219,15 +225,11 @@ def test_the_guard_undoes_sessions_that_forget(tiny_run):
                        old_eval_episodes=4, lr=3e-2, guard=1e-6)
     data = prepare_partner(tiny_run, "p6", st)
 
-    def guard_score(agent):
-        return score_choices(data.old_replay.eps, choices_rl(agent, data.old_replay))[
-            "mean_reward_s"]
-
     agent = load_run_agent(tiny_run)
-    ref = guard_score(agent)
+    ref = _replayed_score(agent, data)
     res = adapt_rl(agent, data, st)
     assert set(res["undone_sessions"]) <= {1, 2}
-    assert guard_score(agent) >= ref - 1e-6
+    assert _replayed_score(agent, data) >= ref - 1e-6
     if res["undone_sessions"] == [1, 2]:
         assert _moved(load_run_agent(tiny_run).online, agent.online) == 0.0
 
@@ -255,7 +257,6 @@ def test_the_scaled_guard_steps_back_between_the_two_weights(tiny_run):
     import copy
 
     from agents import EpisodeReplay, fit_iteration
-    from envs.evaluation import score_choices
     from hrc_sim.app.adapt import _moved_state
     from hrc_sim.app.adapt_data import prepare_partner
     from hrc_sim.app.adaptation import adapt_rl, fill_replay, interpolate_weights
@@ -287,16 +288,12 @@ def test_the_scaled_guard_steps_back_between_the_two_weights(tiny_run):
     assert _moved_state(start["online"], agent.online.state_dict()) == pytest.approx(
         0.25 * full, rel=1e-4)
 
-    def guard_score(a):
-        return score_choices(data.old_replay.eps, choices_rl(a, data.old_replay))[
-            "mean_reward_s"]
-
     agent = load_run_agent(tiny_run)
-    ref = guard_score(agent)
+    ref = _replayed_score(agent, data)
     res = adapt_rl(agent, data, st)
     assert len(res["guard_fractions"]) == 2 and set(res["guard_fractions"]) <= {1, 0.5, 0.25, 0}
     assert res["undone_sessions"] == [k for k, f in enumerate(res["guard_fractions"], 1) if f == 0]
-    assert guard_score(agent) >= ref - 1e-6
+    assert _replayed_score(agent, data) >= ref - 1e-6
     off = adapt_rl(load_run_agent(tiny_run), data, AdaptSettings(**{**st.__dict__, "guard": 0}))
     assert off["guard_fractions"] == [1.0, 1.0] and off["undone_sessions"] == []
 
