@@ -42,3 +42,29 @@ def yumi_urdf() -> Path:
     if not path.is_file():
         pytest.skip(f"{path} is absent (the YuMi reference stays in ../shared)")
     return path
+
+
+@pytest.fixture
+def stop_training_after(monkeypatch: pytest.MonkeyPatch):
+    """``stop(cfg, iteration)``: run ``train(cfg)`` and interrupt it (KeyboardInterrupt, as a
+    user's Ctrl-C) right after the checkpoint of ``iteration`` is written, so that a test can
+    resume the run from that checkpoint."""
+    import agents
+    from hrc_sim.app.train import train
+
+    real = agents.save_checkpoint
+
+    def stop(cfg, iteration: int) -> None:
+        def save_then_stop(obj, path):
+            real(obj, path)
+            if obj.get("kind") == "TrainRun" and obj["iteration"] == iteration:
+                raise KeyboardInterrupt(f"stopped after iteration {iteration}")
+
+        monkeypatch.setattr(agents, "save_checkpoint", save_then_stop)
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                train(cfg)
+        finally:
+            monkeypatch.setattr(agents, "save_checkpoint", real)
+
+    return stop

@@ -181,19 +181,9 @@ def test_a_frozen_run_keeps_its_encoder(sessions, tmp_path):
 
 
 def test_resume_of_an_end_to_end_run_restores_the_encoder(e2e_run, sessions, tmp_path,
-                                                           monkeypatch):
+                                                           stop_training_after):
     full_run, full = e2e_run
-    real = agents.save_checkpoint
-
-    def stop_after_third(obj, path):
-        real(obj, path)
-        if obj.get("kind") == "TrainRun" and obj["iteration"] == 3:
-            raise KeyboardInterrupt("stopped after iteration 3")
-
-    monkeypatch.setattr(agents, "save_checkpoint", stop_after_third)
-    with pytest.raises(KeyboardInterrupt):
-        train(_cfg(sessions, tmp_path / "cut"))
-    monkeypatch.setattr(agents, "save_checkpoint", real)
+    stop_training_after(_cfg(sessions, tmp_path / "cut"), 3)
     # iteration 3 ran on the latents refreshed at iteration 2: resuming must not re-encode them
     resumed = train(_cfg(sessions, tmp_path / "cut", resume=True))
     assert _strip(resumed) == _strip(full)

@@ -84,21 +84,10 @@ def test_the_vae_cache_is_reused_only_for_the_same_windows_settings_and_seed(
     assert _strip(again) == _strip(a) and len(entries()) == 4
 
 
-def test_resume_after_a_stop_continues_from_the_last_iteration(sessions, tmp_path, monkeypatch):
+def test_resume_after_a_stop_continues_from_the_last_iteration(sessions, tmp_path,
+                                                                stop_training_after):
     full = train(_cfg(sessions, tmp_path / "full"))
-    real = agents.save_checkpoint
-    calls = {"n": 0}
-
-    def stop_after_first(obj, path):
-        real(obj, path)
-        calls["n"] += 1
-        if obj.get("kind") == "TrainRun" and obj["iteration"] == 1:
-            raise KeyboardInterrupt("stopped after iteration 1")
-
-    monkeypatch.setattr(agents, "save_checkpoint", stop_after_first)
-    with pytest.raises(KeyboardInterrupt):
-        train(_cfg(sessions, tmp_path / "cut"))
-    monkeypatch.setattr(agents, "save_checkpoint", real)
+    stop_training_after(_cfg(sessions, tmp_path / "cut"), 1)
     assert not (tmp_path / "cut" / "metrics.json").exists()
     resumed = train(_cfg(sessions, tmp_path / "cut", resume=True))
     assert _strip(resumed) == _strip(full)
