@@ -25,7 +25,9 @@ from hrc_sim.mocap import default_dataset
 from hrc_sim.mocap.generator import GeneratorConfig
 
 ROOT = Path(__file__).resolve().parents[1]
-ITERATIONS = 6
+ITERATIONS = 30
+"""Long enough that neither job can finish before the other writes its first checkpoint: on a
+quiet machine one job was 4-5 iterations ahead by then (with 6, a job sometimes finished)."""
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs /proc")
 
