@@ -211,8 +211,10 @@ def test_old_run_folders_load_with_the_end_to_end_settings_off(e2e_run, tmp_path
     assert all(torch.equal(v, pre.state_dict()[k]) for k, v in load_run_vae(old).state_dict()
                .items())
     default = config_json(TrainConfig())
-    over = {k: v for k, v in cfg.items() if k not in ("out", "resume", "progress", "seed")
+    # the sweep that finds it names what the old folder reads as (motion v1 since v2 is default)
+    over = {k: v for k, v in rc.items() if k not in ("out", "resume", "progress", "seed")
             and v != default[k]}
+    assert over.get("motion") == "v1"
     sweep = parse_sweep({"name": "t", "out": str(tmp_path), "base": over, "seeds": [cfg["seed"]]},
                         "test")
     job = sweep.jobs[0]

@@ -148,7 +148,9 @@ def test_gait_realism(written: list) -> None:
         clip, _ = load_session(bvh)
         kp = keypoints(clip, mapping_for(clip.skeleton))
         skate = foot_skate(kp, clip.fps)
-        assert skate["mean"] < 0.02, skate  # well under 5 cm/s
+        # v2 (the default) lets the planted forefoot creep as real feet do (2.6-2.9 cm/s here;
+        # v1's feet stood still, 0.5-0.75 cm/s, a tell of synthetic data) but never skates
+        assert 0.015 < skate["mean"] < 0.05, skate
         assert 0.5 < skate["contact_share"] < 0.95
         bouts += walking_bouts(kp, clip.fps)
         feet = kp[:, [KEYPOINTS.index(j) for j in ("l_toe", "r_toe")], 2]

@@ -17,6 +17,7 @@ from hrc_sim.mocap.dataset import dataset_key
 from hrc_sim.mocap.foot import FootShape, ankle_pose
 from hrc_sim.mocap.gait import walk_ratio_phase
 from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.mocap.pose import two_bone_ik
 from hrc_sim.mocap.styles import DEFAULT_MOTION, V2, motion_style
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,18 +36,22 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def test_v1_is_the_default_and_writes_the_old_bytes(tmp_path: Path) -> None:
-    assert DEFAULT_MOTION == "v1" and GeneratorConfig().motion == "v1"
+def test_v2_is_the_default_and_v1_writes_the_old_bytes(tmp_path: Path) -> None:
+    assert DEFAULT_MOTION == "v2" and GeneratorConfig().motion == "v2"
+    v1 = GeneratorConfig(motion="v1")
     for i, (bvh_hash, json_hash) in V1_HASHES.items():
-        bvh, js = write_session(generate_session(i, 0), tmp_path, i)
+        bvh, js = write_session(generate_session(i, 0, v1), tmp_path, i)
         assert (_sha(bvh), _sha(js)) == (bvh_hash, json_hash), f"session {i} changed"
 
 
 def test_cache_key_keeps_v1_and_names_other_styles() -> None:
-    assert dataset_key(200, 0, GeneratorConfig()) == "d3c40926f159df1f"  # the cached default
+    # v1 keeps the key of the data set cached before motion styles; the default is v2's key
     assert dataset_key(200, 0, GeneratorConfig(motion="v1")) == "d3c40926f159df1f"
     v2 = dataset_key(200, 0, GeneratorConfig(motion="v2"))
-    assert v2 != "d3c40926f159df1f" and v2 != dataset_key(100, 0, GeneratorConfig(motion="v2"))
+    assert dataset_key(200, 0, GeneratorConfig()) == v2 == "183cc303733fa0d5"
+    assert v2 != dataset_key(100, 0, GeneratorConfig(motion="v2"))
+    # every knob of a style is in the key: retuning v2 never reads its old sessions
+    assert GeneratorConfig().key_dict()["motion_knobs"]["leg_soft_reach"] == V2.leg_soft_reach
     assert GeneratorConfig(motion="v2").key_dict()["motion"] == "v2"
 
 
@@ -63,7 +68,7 @@ def test_unknown_style_is_a_one_line_error() -> None:
 
 @pytest.mark.parametrize("index", [0, 1, 2, 3, 4, 5, 6, 7])  # one session per partner
 def test_v2_twin_has_the_same_plan_and_events(index: int) -> None:
-    a = generate_session(index, 0)
+    a = generate_session(index, 0, GeneratorConfig(motion="v1"))
     b = generate_session(index, 0, GeneratorConfig(motion="v2"))
     assert a.clip.n_frames == b.clip.n_frames
     pa, pb = a.annotation["phases"], b.annotation["phases"]
@@ -147,7 +152,7 @@ def test_env_and_train_config_choose_the_style(tmp_path: Path, monkeypatch) -> N
 
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path))
     v2 = load_sessions(split="all", sessions=2, motion="v2")
-    v1 = load_sessions(split="all", sessions=2)
+    v1 = load_sessions(split="all", sessions=2, motion="v1")
     assert len(v1) == len(v2) == 2
     assert [s.phases for s in v1] == [s.phases for s in v2]
     assert not np.allclose(v1[0].frames, v2[0].frames)
@@ -156,3 +161,23 @@ def test_env_and_train_config_choose_the_style(tmp_path: Path, monkeypatch) -> N
     assert env_kwargs(rc)["motion"] == "v2"
     del rc["motion"]  # a run from before motion styles
     assert env_kwargs(rc)["motion"] == "v1"
+
+
+def test_soft_leg_ik_keeps_the_knee_from_snapping() -> None:
+    """A foothold moving 5 mm per frame (0.5 m/s at 100 fps) through full extension: the hard
+    clamp moves the knee by 4.6 cm in the frame the leg bends again; soft IK (v2) by at most
+    1 cm, twice the foot's step, as a knee near extension moves."""
+    a, b = 0.43, 0.43
+    hip = np.zeros((81, 3))
+    target = np.stack([np.zeros(81), np.zeros(81), -np.linspace(0.70, 1.10, 81)[::-1]], -1)
+    pole = np.tile([1.0, 0.0, 0.0], (81, 1))
+    steps = {}
+    for soft in (0.0, V2.leg_soft_reach):
+        u, _, _, miss = two_bone_ik(hip, target, a, b, pole, soft)
+        knee = a * u
+        steps[soft] = np.linalg.norm(np.diff(knee, axis=0), axis=1).max()
+        reach = np.linalg.norm(target, axis=1)
+        assert np.all(miss[reach < (a + b) * (1 - V2.leg_soft_reach) - 1e-9] < 1e-9)
+        assert np.all(miss[reach > a + b] > reach[reach > a + b] - (a + b) - 1e-6)
+    assert steps[0.0] > 0.035  # the snap
+    assert steps[V2.leg_soft_reach] < 0.0125

@@ -25,7 +25,8 @@ from hrc_sim.mocap.partners import (
 )
 
 DEFAULT_KEY = "d3c40926f159df1f"
-"""dataset_key(200, 0, GeneratorConfig()) before the novel partners (GENERATOR_VERSION 2)."""
+"""dataset_key(200, 0, GeneratorConfig(motion="v1")): the default before the novel partners
+(GENERATOR_VERSION 2) and before the v2 motion became the default (issue 17)."""
 DEFAULT_SESSION_SHA256 = {
     3: "3720a01cc02e29c81947383af86bc9f5ef1e2079f66cbbef80401450e3520a7a",
     6: "8dc0f053f8930e1932d65725cf611d5ef22ba7429a808b265adec51404114360",
@@ -37,10 +38,12 @@ GENERATOR_VERSION and update these."""
 
 
 def test_default_data_set_is_unchanged(tmp_path: Path) -> None:
-    assert dataset_key(200, 0, GeneratorConfig()) == DEFAULT_KEY
+    """The novel partners add sessions of their own and leave the training partners' bytes."""
+    v1 = GeneratorConfig(motion="v1")
+    assert dataset_key(200, 0, v1) == DEFAULT_KEY
     assert GeneratorConfig().partners == tuple(f"p{i}" for i in range(8))
     for index, want in DEFAULT_SESSION_SHA256.items():
-        bvh, js = write_session(generate_session(index, 0), tmp_path, index)
+        bvh, js = write_session(generate_session(index, 0, v1), tmp_path, index)
         got = hashlib.sha256(bvh.read_bytes() + js.read_bytes()).hexdigest()
         assert got == want, f"default session {index} changed"
 

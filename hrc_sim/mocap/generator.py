@@ -113,10 +113,13 @@ class GeneratorConfig:
     def key_dict(self) -> dict:
         """:meth:`as_dict` as the data-set cache key hashes it: style "v1" is left out, so
         the key of every v1 data set is the one it had before styles existed (the cached
-        default data set stays valid); any other style is in the key."""
+        v1 data set stays valid); any other style is in the key with all its knobs, so a
+        retuned style never reads sessions cached under its old values."""
         d = self.as_dict()
         if d["motion"] == "v1":
             del d["motion"]
+        else:
+            d["motion_knobs"] = asdict(motion_style(d["motion"]))
         return d
 
 

@@ -156,17 +156,29 @@ def solve_reach(model: BodyModel, style: PartnerStyle, xy: np.ndarray, yaw: floa
     return float(b[k]), float(s[k]), twist
 
 
-def two_bone_ik(root: np.ndarray, target: np.ndarray, a: float, b: float, pole: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def two_bone_ik(root: np.ndarray, target: np.ndarray, a: float, b: float, pole: np.ndarray,
+                soft: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Analytic two-bone IK, batched over (N, 3).
 
     Returns the unit directions of the first and second bone, the unit hinge normal
     (``pole x reach direction``, the same for both bones) and the distance by which the target
     was out of reach (0 where reachable).
+
+    ``soft`` > 0 (a fraction of ``a + b``) is "soft IK": over the last ``soft * (a + b)`` of
+    the reach the limb extends exponentially toward straight instead of reaching it at the
+    target. A hard clamp makes the middle joint's speed unbounded where a target crosses full
+    extension (the knee jumps by ~sqrt(2 * a * dd) in one frame: 9 m/s at 100 fps); the soft
+    zone bounds it, at the cost of the end stopping short by up to ``soft * (a + b)``.
     """
     d_vec = target - root
     d = np.linalg.norm(d_vec, axis=-1)
-    dc = np.clip(d, abs(a - b) + 1e-4, (a + b) * (1.0 - 1e-6))
+    reach = a + b
+    if soft > 0.0:
+        zone = soft * reach
+        start = reach - zone
+        d = np.where(d > start, start + zone * (1.0 - np.exp(-(d - start) / zone)), d)
+        miss_from = np.linalg.norm(d_vec, axis=-1)
+    dc = np.clip(d, abs(a - b) + 1e-4, reach * (1.0 - 1e-6))
     e = d_vec / np.maximum(d, 1e-9)[..., None]
     q = pole - np.sum(pole * e, -1, keepdims=True) * e
     qn = np.linalg.norm(q, axis=-1)
@@ -179,7 +191,7 @@ def two_bone_ik(root: np.ndarray, target: np.ndarray, a: float, b: float, pole: 
     mid = root + a * u
     f = normalize(root + dc[..., None] * e - mid)
     n = normalize(np.cross(q, e))
-    return u, f, n, d - dc
+    return u, f, n, (miss_from if soft > 0.0 else d) - dc
 
 
 def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[str],
@@ -400,7 +412,8 @@ class _Assembly:
         a_l, b_l = self.model.leg
         fy, fp = tl["feet_yaw"][:, k], tl["feet_pitch"][:, k]
         pole = np.stack([np.cos(fy), np.sin(fy), np.zeros(self.t_n)], -1)
-        u, f, nrm, miss = two_bone_ik(self.hips[:, k], self.feet[:, k], a_l, b_l, pole)
+        u, f, nrm, miss = two_bone_ik(self.hips[:, k], self.feet[:, k], a_l, b_l, pole,
+                                      self.motion.leg_soft_reach)
         u0 = normalize(sk.offsets[n_(f"{hand}_shin")])
         f0 = normalize(sk.offsets[n_(f"{hand}_foot")])
         n0 = np.array([0.0, 1.0, 0.0])

@@ -6,9 +6,11 @@ random draws of the plan are the same), shows them by the same paths, and every 
 on the same frame. So a session of one style and its twin of another (same seed, same index)
 carry the same annotation.
 
-- ``"v1"``: the motion of the default data set so far (bit for bit; ``GENERATOR_VERSION`` 2).
-- ``"v2"``: held to real mocap by ``benchmarks/realism.py`` (issue 17 §1; the section "Motion
-  realism" of ``benchmarks/RESULTS.md`` gives both against the real clips' ranges):
+- ``"v1"``: the first motion, the default data set until issue 17 (bit for bit;
+  ``GENERATOR_VERSION`` 2); run folders without a ``motion`` key read as v1.
+- ``"v2"``: the default since issue 17, held to real mocap by ``benchmarks/realism.py``
+  (issue 17 §1; the section "Motion realism" of ``benchmarks/RESULTS.md`` gives both against
+  the real clips' ranges):
 
   - cadence from each partner's walk ratio (step length / cadence, nearly constant over speed
     in people) instead of a forced step count, with 10 % longer steps: 140 -> 99 steps/min in
@@ -24,8 +26,9 @@ carry the same annotation.
   - within reaches, placements and releases, the trunk bend, squat and twist follow the hand's
     minimum-jerk blend instead of leading it.
 
-Which style the default data set uses is :data:`DEFAULT_MOTION` (flipping it is one line and a
-regeneration of the learning results).
+Which style the default data set uses is :data:`DEFAULT_MOTION`: v2 since issue 17, with every
+learning result in ``benchmarks/RESULTS.md`` regenerated on it (the section "Motion and
+learning" pairs v2 with v1 by seed).
 """
 
 from __future__ import annotations
@@ -77,6 +80,8 @@ class MotionStyle:
             length L and duration T).
         reach_sync: trunk bend, squat and twist of reach, place, lift and release follow the
             hand's min_jerk(u) (v1 lets them lead it, finishing at 1/1.1 to 1/1.5 of the move).
+        leg_soft_reach: the legs' two-bone IK extends softly over this last fraction of the
+            reach (:func:`hrc_sim.mocap.pose.two_bone_ik`); 0 is v1's hard clamp.
     """
 
     name: str
@@ -103,6 +108,7 @@ class MotionStyle:
     pitch_osc: float = 0.0
     peak_blend: float = 0.0
     reach_sync: bool = False
+    leg_soft_reach: float = 0.0
 
 
 V1 = MotionStyle("v1")
@@ -112,7 +118,7 @@ V2 = MotionStyle(
     foot_roll=True, heel_strike=0.42, toe_off=0.7, roll_radius=0.03, heel_off_steps=0.55,
     flatten_steps=0.3, stance_creep=0.05, swing_ramp=0.4, walk_leg_reach=0.95,
     drop_window_s=0.15, drop_smooth_s=0.08, impact_m=0.008, lean_offset=-0.04,
-    lean_per_accel=0.03, pitch_osc=0.015, peak_blend=0.5)
+    lean_per_accel=0.03, pitch_osc=0.015, peak_blend=0.5, leg_soft_reach=0.03)
 """The style held to real mocap. Each value against the figures of ``benchmarks/realism.py``
 (8-session scratch runs, one per partner, against the five CMU walks):
 
@@ -128,6 +134,12 @@ V2 = MotionStyle(
 - ``swing_ramp`` 0.4 and ``walk_leg_reach`` 0.95: legs jerk p95 1290 -> 930 (real 401-962;
   557 without the stylised 131_01); the knee snapping straight under two-bone IK and the swing's
   short speed ramps were the causes.
+- ``leg_soft_reach`` 0.03 (soft IK over the last 3 % of the leg's reach, 2.6 cm): a swinging
+  foot whose foothold crossed full extension snapped the knee by up to 9 cm in one frame (knee
+  speed 9-10.6 m/s at 100 fps, max over 8 sessions; p99.9 of joint speed 4.9 m/s); with it the
+  largest joint speed is a toe's swing peak, 6.2-7.2 m/s, and p99.9 4.8. Found when v2 became
+  the default (``test_gait_realism`` bounds every joint at 7 m/s: 6.3-6.7 now); 0.01 left
+  knee peaks of 8.6 m/s.
 - ``drop_window_s``/``drop_smooth_s`` 0.15/0.08 s and no drop for a swinging foot: trunk
   speed p99 2.3 -> 1.65 m/s, acceleration p95 10.8 -> 6.2 (real 1.4-1.9, 3.5-7.0); the swinging
   foot's reach had lowered the pelvis by up to 60 cm in a long stride.
@@ -150,7 +162,7 @@ V2 = MotionStyle(
 MOTION_STYLES: dict[str, MotionStyle] = {s.name: s for s in (V1, V2)}
 """Every motion style by name."""
 
-DEFAULT_MOTION = "v1"
+DEFAULT_MOTION = "v2"
 """The style of the default data set (``GeneratorConfig.motion``'s default)."""
 
 
