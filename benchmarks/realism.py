@@ -59,7 +59,7 @@ from hrc_sim.mocap import realism as R
 from hrc_sim.mocap.dataset import cache_root, dataset_key
 from hrc_sim.mocap.rigs import RIGS
 from hrc_sim.mocap.skeleton import rig_keypoints
-from hrc_sim.mocap.styles import MOTION_STYLES
+from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 
 HERE = Path(__file__).resolve().parent
 
@@ -304,6 +304,16 @@ def place_like(win: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return out
 
 
+def vae_motion(run: Path | None) -> str:
+    """The motion style of the windows ``run``'s VAE was trained on (a run folder from before
+    motion styles has no ``motion`` key: v1)."""
+    if run is None:
+        return DEFAULT_MOTION
+    import json
+
+    return json.loads((run / "config.json").read_text()).get("motion", "v1")
+
+
 def frechet_rows(run: Path | None, real: list[dict], syn: list[dict], seed: int = 0) -> dict:
     """Fréchet distances in the VAE's latent space (see the module docstring)."""
     if run is None:
@@ -445,8 +455,9 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
         + (f" --run {args.run}" if args.run else "") + "`"
         + f" ({seconds:.0f} s on the shared machine). Synthetic: the first {n} sessions of the "
         "default data set in each motion style (`hrc_sim.mocap.styles`; seed 0, generator "
-        "defaults, all eight partners; v1 is the default data set's motion, v2 the style held "
-        "to these figures, with the same plans and phase events). Real: "
+        f"defaults, all eight partners; the default data set's motion is {DEFAULT_MOTION}; v2 "
+        "is the style held to these figures, v1 the first one, with the same plans and phase "
+        "events). Real: "
         + ", ".join(f"`{c['name']}`" for c in real)
         + " (CMU; gait measures from all of them, arm measures from the plain walks only, "
         "since `006_02` dribbles a ball). Both mapped onto the 17 keypoints, resampled to "
@@ -527,7 +538,7 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
                 f"({fdm['synthetic_range'][0]:.1f}-{fdm['synthetic_range'][1]:.1f}); all "
                 f"synthetic against all real: {fdm['all_synthetic_vs_all_real']:.1f}; train "
                 f"against test partners: {fdm['train_vs_test_partners']:.1f} (the VAE was "
-                f"trained on {names[0]} windows).")
+                f"trained on {vae_motion(args.run)} windows).")
     lines += [
         "",
         "Reading the ranges: each real clip gives 3-7 steps and 3-4 s of walking, five clips "
