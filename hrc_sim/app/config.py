@@ -41,8 +41,8 @@ class TrainConfig:
     data_seed: int = 0
     """Seed of the default synthetic data set."""
     motion: Literal["v1", "v2"] = DEFAULT_MOTION  # type: ignore[assignment]
-    """Motion style of the synthetic data set (hrc_sim.mocap.styles): v1, the default set's
-    motion, or v2, held to real mocap (benchmarks/realism.py); the same plans and events."""
+    """Motion style of the synthetic data set (hrc_sim.mocap.styles): v2, the default, held to
+    real mocap (benchmarks/realism.py), or v1, the first style; the same plans and events."""
     durations: Path | None = None
     """A durations.json for the timing rewards (default: the one shipped with the package)."""
     resume: bool = False

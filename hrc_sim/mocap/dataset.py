@@ -46,8 +46,8 @@ def cache_root() -> Path:
 
 
 def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
-    """Hash of everything that determines the data set's content (the motion style too,
-    except "v1", whose sets keep the key they had before styles existed)."""
+    """Hash of everything that determines the data set's content (the motion style and its
+    knobs too, except "v1", whose sets keep the key they had before styles existed)."""
     spec = {"version": GENERATOR_VERSION, "sessions": sessions, "seed": seed,
             "config": config.key_dict(), "layout": repr(DEFAULT_LAYOUT)}
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
