@@ -8,7 +8,9 @@ the files do not hold) are the reference for where the props should be.
 
 from __future__ import annotations
 
+import gc
 import json
+import tracemalloc
 
 import mujoco
 import numpy as np
@@ -17,7 +19,7 @@ import pytest
 import hrc_sim.playback as pb
 from hrc_sim.humanoid import KEYPOINTS
 from hrc_sim.layout import DEFAULT_LAYOUT
-from hrc_sim.mocap import generate_session, write_session
+from hrc_sim.mocap import generate_session, load_session, write_session
 from hrc_sim.playback import PlaybackError, ScenePlayer, suit_keypoints
 
 SEED, INDEX = 3, 0
@@ -205,13 +207,41 @@ def test_retarget_cache_is_keyed_by_content(session, tmp_path, monkeypatch):
     assert len(files) == 1 and not list((tmp_path / "retarget").glob("*.tmp*"))
     monkeypatch.setattr("hrc_sim.playback.motion.retarget", _no_retarget)
     again = ScenePlayer(bvh, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
-    np.testing.assert_array_equal(again.human.result.qpos, player.human.result.qpos)
+    np.testing.assert_array_equal(again.human.qpos, player.human.qpos)
     # the same content under another name hits the same cache entry
     copy = tmp_path / "copy" / bvh.name
     copy.parent.mkdir()
     copy.write_bytes(bvh.read_bytes())
     copy.with_suffix(".json").write_text(bvh.with_suffix(".json").read_text())
     ScenePlayer(copy, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
+
+
+def test_a_built_scene_keeps_only_the_motion_it_plays(session):
+    """What a built scene holds per frame is the retargeted qpos and the pose cache, not the
+    clip's rotations or the retargeting's errors and targets (a physics referee keeps a few
+    worlds of sessions of different lengths: benchmarks/soak.py's memory swung with them)."""
+    bvh, _, cache = session
+    ScenePlayer(bvh, cache_dir=cache, with_robot=False)  # the whole clip retargeted and cached
+    gc.collect()
+    tracemalloc.start()
+    try:
+        player = ScenePlayer(bvh, cache_dir=cache, with_robot=False)
+        gc.collect()
+        kept = tracemalloc.get_traced_memory()[0]
+    finally:
+        tracemalloc.stop()
+    h = player.human
+    motion = h.qpos.nbytes + h._frame_pos.nbytes + h._frame_quat.nbytes
+    clip, _ = load_session(bvh)
+    assert player.n_frames == clip.n_frames == len(h.qpos) > 1000
+    dropped = clip.rotations.nbytes  # the largest array of the session, 1.5 KiB per frame
+    # the motion, plus less than a third of the rotations (scene bookkeeping, carries): keeping
+    # the rotations, or the errors and targets (~0.6 KiB per frame), would exceed it
+    assert motion <= kept < motion + dropped / 3, (kept, motion, dropped)
+    # the clip is read again on first use, the same as loaded
+    assert player._clip is None
+    np.testing.assert_array_equal(player.clip.rotations, clip.rotations)
+    np.testing.assert_array_equal(player.clip.root_pos, clip.root_pos)
 
 
 def test_bad_sessions_are_refused(session, tmp_path):

@@ -78,16 +78,23 @@ class HumanPlayback:
 
     The pose between two suit frames interpolates the joints linearly and the root quaternion by
     normalised lerp; on a suit frame (within 1e-6 of a frame) it is that frame's ``qpos``.
+
+    Attributes:
+        qpos: (T, nq) the retargeted configurations (a copy of ``result.qpos``: only these are
+            kept, not the result's per-frame ``errors`` and ``targets``, which nothing playing
+            the scene reads and which made a kept world ~0.6 KiB per frame larger).
+        shape: the humanoid's body shape.
     """
 
     def __init__(self, model: mujoco.MjModel, result: RetargetResult, first_frame: int) -> None:
-        self.result = result
+        self.qpos = np.array(result.qpos)  # a copy (same dtype), not a view into the result
+        self.shape = result.shape
         self.fps = result.fps
         self.t0 = first_frame / result.fps
         self.pose_model = humanoid_model(result.shape)
         self.pose_data = mujoco.MjData(self.pose_model)
-        if self.pose_model.nq != result.qpos.shape[1]:
-            raise PlaybackError(f"humanoid qpos size {result.qpos.shape[1]} does not match the "
+        if self.pose_model.nq != self.qpos.shape[1]:
+            raise PlaybackError(f"humanoid qpos size {self.qpos.shape[1]} does not match the "
                                 f"humanoid model's {self.pose_model.nq}")
         h = self.pose_model
         bodies = [model.body(HUMAN_PREFIX + h.body(b).name) for b in range(1, h.nbody)]
@@ -101,7 +108,7 @@ class HumanPlayback:
         self._slot = slice(lo, lo + len(self.mocap)) if contiguous else self.mocap
         # the mocap poses of each suit frame once computed (filled on first use): a session's
         # frames are posed again by every run over them (the reactive run and each decision's)
-        n = len(result.qpos)
+        n = len(self.qpos)
         self._frame_pos = np.empty((n, len(self.mocap), 3))
         self._frame_quat = np.empty((n, len(self.mocap), 4))
         self._posed = np.zeros(n, dtype=bool)
@@ -109,11 +116,11 @@ class HumanPlayback:
     @property
     def end_s(self) -> float:
         """Clip time of the last retargeted frame."""
-        return self.t0 + (len(self.result.qpos) - 1) / self.fps
+        return self.t0 + (len(self.qpos) - 1) / self.fps
 
     def qpos_at(self, t: float) -> np.ndarray:
         """Humanoid qpos at clip time ``t`` (clamped to the retargeted range)."""
-        q = self.result.qpos
+        q = self.qpos
         f = float(np.clip((t - self.t0) * self.fps, 0.0, len(q) - 1))
         nearest = round(f)
         if abs(f - nearest) < 1e-6:  # on a suit frame (the closed loop poses only there)

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.mocap.clip import Clip
 from hrc_sim.playback.carry import Carry, CarryPlanner, Handoff, PlaybackConfig
 from hrc_sim.playback.errors import PlaybackError
 from hrc_sim.playback.motion import cached_retarget
@@ -52,9 +54,11 @@ class ScenePlayer:
 
     Attributes:
         model, data: the MuJoCo scene and its state.
-        clip, annotation: the session.
+        clip, annotation: the session (``clip`` is read again from ``bvh_path`` on first use
+            after the build: see :attr:`clip`).
         carries, handoffs: the carry plan.
         events: every event so far, in time order.
+        path, n_frames: the BVH file (absolute) and its frame count.
     """
 
     def __init__(self, bvh_path: str | os.PathLike, start_s: float = 0.0,
@@ -64,25 +68,29 @@ class ScenePlayer:
                  cache_dir: str | os.PathLike | None = None) -> None:
         from hrc_sim.mocap import load_session
 
-        self.clip, self.annotation = load_session(bvh_path)
-        fps = self.fps = float(self.clip.fps)
-        n = self.clip.n_frames
-        stop_s = self.clip.duration_s if stop_s is None else stop_s
+        self.path = Path(bvh_path).absolute()
+        clip, self.annotation = load_session(bvh_path)
+        self._clip: Clip | None = None
+        self._source = clip.source
+        fps = self.fps = float(clip.fps)
+        n = self.n_frames = clip.n_frames
+        stop_s = clip.duration_s if stop_s is None else stop_s
         if not (np.isfinite(start_s) and np.isfinite(stop_s)):
             raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} "
                                 "(not finite)")
         f0, f1 = int(round(start_s * fps)), min(int(round(stop_s * fps)) + 1, n)
         if not 0 <= f0 < f1 - 1:
             raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} for a "
-                                f"{self.clip.duration_s:.2f} s clip")
+                                f"{clip.duration_s:.2f} s clip")
         n_sheets = max(1, _count_bubbles(self.annotation))
         self.sheets: list[str] = []
         # plan the carries first, on the props alone (fails fast, before the retargeting)
         props = build_spec(SceneOptions(layout, False, lambda spec, _: self.sheets.extend(
             _add_sheets(spec, n_sheets)))).compile()
-        planner = CarryPlanner(self.clip, self.annotation, props, self.sheets, layout, config)
+        planner = CarryPlanner(clip, self.annotation, props, self.sheets, layout, config)
         self.carries, self.handoffs = planner.plan()
-        result = cached_retarget(bvh_path, self.clip, f0, f1, cache_dir=cache_dir)
+        result = cached_retarget(bvh_path, clip, f0, f1, cache_dir=cache_dir)
+        del clip  # not kept: see the clip property
 
         def attach(spec: mujoco.MjSpec, frame: mujoco.MjsFrame) -> None:
             _add_sheets(spec, n_sheets)
@@ -112,6 +120,32 @@ class ScenePlayer:
         self._reset(start_s)
 
     # ------------------------------------------------------------------ state
+    @property
+    def clip(self) -> Clip:
+        """The session's clip, read again from ``path`` on first use (then kept).
+
+        Why not kept from the build: nothing that plays the scene needs it (the person is posed
+        from the retargeted ``qpos``, the carries were planned at the build), and its rotations
+        (T, J, 3, 3) float64 are the largest array of a world, 1.5 KiB per frame (21 MiB for a
+        14,527-frame session), which a physics referee keeping a few worlds (of sessions of
+        different lengths, ``envs.physics.KEEP_WORLDS``) held for nothing. A reader that needs
+        the suit (:class:`hrc_sim.closed_loop.TreeController`'s default frames) pays one BVH
+        read.
+
+        Raises:
+            PlaybackError: the file no longer holds the clip the scene was built from.
+        """
+        if self._clip is None:
+            from hrc_sim.mocap import load_session
+
+            clip = load_session(self.path)[0]
+            if clip.n_frames != self.n_frames or float(clip.fps) != self.fps:
+                raise PlaybackError(f"{self.path}: the clip changed since the scene was built "
+                                    f"({clip.n_frames} frames at {clip.fps:g} fps, built from "
+                                    f"{self.n_frames} at {self.fps:g})")
+            self._clip = clip
+        return self._clip
+
     @property
     def time(self) -> float:
         """Current clip time (s)."""
@@ -264,7 +298,7 @@ class ScenePlayer:
             events += self.kinematics(float(d.time))
             mujoco.mj_step(m, d)
             events += self.scanner.update(d, float(d.time), self.free_boxes())
-        check_stable(d, f"playback of {self.clip.source}")
+        check_stable(d, f"playback of {self._source}")
         events += self.kinematics(float(d.time))
         mujoco.mj_kinematics(m, d)
         self.events += events
