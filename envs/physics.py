@@ -50,23 +50,6 @@ def give_back_freed_memory() -> None:
 
 
 _LIBC = ctypes.CDLL(None)
-M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter (malloc.h)
-MMAP_THRESHOLD_BYTES = 1 << 20  # blocks from 1 MiB up are mmapped, returned to the OS on free
-
-
-def pin_mmap_threshold() -> None:
-    """Fix glibc's mmap threshold at 1 MiB for this process (a no-op without glibc's mallopt).
-
-    Why: glibc raises its threshold after every large block freed (up to 32 MiB), so a world's
-    large temporary arrays (the clip's forward kinematics at the build, a few MiB each) then
-    come from the heap between long-lived blocks and their pages stay resident: the soak's RSS
-    swung with the kept worlds' session lengths at ~2.4x their numpy size. Pinned, RSS was
-    ~130 MiB lower over 60 episodes of one worker and swung by ~1.5x the worlds' arrays
-    (notes/rss16.md). Allocation only: no number the physics computes changes.
-    """
-    mallopt = getattr(_LIBC, "mallopt", None)
-    if mallopt is not None:
-        mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
 
 
 class PhysicsError(ValueError):
@@ -90,7 +73,6 @@ class PhysicsReferee:
     """
 
     def __init__(self, cache_dir: str | None = None) -> None:
-        pin_mmap_threshold()
         self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.mocap.dataset.cache_root())
         self.skills = shared_skills()
         self._worlds: OrderedDict[str, ClosedLoopWorld] = OrderedDict()
