@@ -35,6 +35,7 @@ Writes ``benchmarks/results/realism.json`` (every per-clip and per-session figur
 from __future__ import annotations
 
 import argparse
+import json
 import re
 import sys
 import time
@@ -309,8 +310,6 @@ def vae_motion(run: Path | None) -> str:
     motion styles has no ``motion`` key: v1)."""
     if run is None:
         return DEFAULT_MOTION
-    import json
-
     return json.loads((run / "config.json").read_text()).get("motion", "v1")
 
 

@@ -171,13 +171,13 @@ def two_bone_ik(root: np.ndarray, target: np.ndarray, a: float, b: float, pole: 
     zone bounds it, at the cost of the end stopping short by up to ``soft * (a + b)``.
     """
     d_vec = target - root
-    d = np.linalg.norm(d_vec, axis=-1)
+    dist = np.linalg.norm(d_vec, axis=-1)
     reach = a + b
+    d = dist
     if soft > 0.0:
         zone = soft * reach
         start = reach - zone
-        d = np.where(d > start, start + zone * (1.0 - np.exp(-(d - start) / zone)), d)
-        miss_from = np.linalg.norm(d_vec, axis=-1)
+        d = np.where(dist > start, start + zone * (1.0 - np.exp(-(dist - start) / zone)), dist)
     dc = np.clip(d, abs(a - b) + 1e-4, reach * (1.0 - 1e-6))
     e = d_vec / np.maximum(d, 1e-9)[..., None]
     q = pole - np.sum(pole * e, -1, keepdims=True) * e
@@ -191,7 +191,7 @@ def two_bone_ik(root: np.ndarray, target: np.ndarray, a: float, b: float, pole: 
     mid = root + a * u
     f = normalize(root + dc[..., None] * e - mid)
     n = normalize(np.cross(q, e))
-    return u, f, n, (miss_from if soft > 0.0 else d) - dc
+    return u, f, n, dist - dc
 
 
 def assemble(tl: Timeline, model: BodyModel, style: PartnerStyle, objects: list[str],
