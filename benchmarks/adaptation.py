@@ -4,6 +4,7 @@ specialist trained from scratch as the reference.
     python benchmarks/adaptation.py                       # 5 seeds x p6..p11 x rl, supervised
     python benchmarks/adaptation.py --runs runs/paper/seed-0 --partners p8 p9   # fewer
     python benchmarks/adaptation.py --summary             # table, figure, RESULTS.md only
+    python benchmarks/adaptation.py --jobs 2              # runs in 2 worker processes
 
 For every run (default: the 5 runs of the default learner, ``runs/paper/seed-0..4``) and
 partner (the test partners p6, p7 and the novel p8..p11): the partner's data are encoded once;
@@ -12,8 +13,10 @@ MC-dropout baseline adapts the same way (:func:`~hrc_sim.app.adaptation.adapt_su
 made by ``python -m hrc_sim.baselines RUN --methods dropout --checkpoints-only``; a run without
 it is reported without), and a specialist is trained from scratch on the same 16 sessions.
 Results go to ``results/adaptation.json`` after every (run, partner), so a stopped benchmark
-keeps what it measured and a rerun continues; ``--summary`` (also run at the end) writes
-``results/adaptation.png`` and the ``adaptation`` section of RESULTS.md from what is there.
+keeps what it measured and a rerun continues (a row measured on another motion style than its
+run's, or before rows named their style, i.e. on v1, is redone); ``--summary`` (also run at
+the end) writes ``results/adaptation.png`` and the ``adaptation`` section of RESULTS.md from
+what is there.
 
 Targets: the zero-shot gap on novel partners shown; after 8 sessions RL recovers >= 50% of the
 gap between its zero-shot score and the specialist's (novel partners, mean over seeds); RL vs
@@ -23,8 +26,10 @@ supervised with intervals; forgetting <= 0.2 s; one adaptation of 16 sessions < 
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
@@ -55,11 +60,15 @@ def _slim(res: dict) -> dict:
 
 
 def _save_row(row: dict, st: AdaptSettings) -> None:
-    saved = _load()
-    saved["rows"] = [r for r in saved["rows"]
-                     if (r["run"], r["partner"]) != (row["run"], row["partner"])] + [row]
-    saved["settings"] = asdict(st)
-    P.save_json(NAME, {k: v for k, v in saved.items() if k not in ("generated", "headline")})
+    """Add ``row`` to the results file; a lock file makes this safe from several workers."""
+    P.RESULTS_DIR.mkdir(parents=True, exist_ok=True)
+    with open(P.RESULTS_DIR / f".{NAME}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        saved = _load()
+        saved["rows"] = [r for r in saved["rows"]
+                         if (r["run"], r["partner"]) != (row["run"], row["partner"])] + [row]
+        saved["settings"] = asdict(st)
+        P.save_json(NAME, {k: v for k, v in saved.items() if k not in ("generated", "headline")})
 
 
 def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings) -> None:
@@ -70,14 +79,15 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
     from envs.evaluation import reference_scores
     from hrc_sim.app.adapt_data import prepare_old, prepare_partner
     from hrc_sim.app.adaptation import adapt_rl, adapt_supervised, train_specialist
-    from hrc_sim.app.run import load_run_agent
+    from hrc_sim.app.run import env_kwargs, load_run_agent, load_run_config
     from hrc_sim.app.supervised_run import load_supervised, supervised_path
 
     torch.set_num_threads(1)
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
+    motion = env_kwargs(load_run_config(Path(run)))["motion"]
     rows = {r["partner"]: r for r in _load()["rows"]  # rows of other settings are redone
-            if r["run"] == run and "settings" in r
+            if r["run"] == run and "settings" in r and r.get("motion", "v1") == motion
             and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
     # (a setting a row predates counts as its default: adding one does not redo the rows)
     todo = [p for p in partners if any(m not in rows.get(p, {}) for m in wanted)]
@@ -90,7 +100,8 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
         c1 = time.process_time()
         data = prepare_partner(Path(run), partner, st, old)
         row = rows.get(partner, {})
-        row.update({"run": run, "partner": partner, "split": data.split, "settings": asdict(st),
+        row.update({"run": run, "partner": partner, "split": data.split, "motion": motion,
+                    "settings": asdict(st),
                     "prepare_s": data.prepare_s, "prepare_cpu_s": time.process_time() - c1,
                     "prepare_old_s": old_s, "prepare_old_cpu_s": old_cpu,
                     "eval_episodes": len(data.eval),
@@ -124,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
                     default=["rl", "supervised"])
     ap.add_argument("--summary", action="store_true", help="only the table/figure/section")
     ap.add_argument("--fresh", action="store_true", help="forget earlier rows")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes (one run each)")
     ap.add_argument("--add-cli", nargs=2, metavar=("ADAPTATION_JSON", "COMMAND"),
                     help="record one `python -m hrc_sim.adapt` result (and its command line)")
     args = ap.parse_args(argv)
@@ -137,8 +149,16 @@ def main(argv: list[str] | None = None) -> int:
     if not args.summary:
         if args.fresh:
             P.save_json(NAME, {"rows": []})
-        for run in args.runs:
-            measure(run, args.partners, args.methods, st)
+        if args.jobs < 1:
+            raise ValueError(f"--jobs {args.jobs}: must be at least 1")
+        if args.jobs == 1:
+            for run in args.runs:
+                measure(run, args.partners, args.methods, st)
+        else:
+            with ProcessPoolExecutor(args.jobs) as pool:
+                for done in [pool.submit(measure, run, args.partners, args.methods, st)
+                             for run in args.runs]:
+                    done.result()
     from adaptation_report import report
 
     report(_load(), NOVEL)

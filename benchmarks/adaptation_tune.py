@@ -28,8 +28,8 @@ import _paper as P
 from hrc_sim.app.adaptation import AdaptSettings
 
 NAME = "adaptation_tune"
-EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "guard",
-             "guard_mode", "guard_episodes")
+EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "distill",
+             "guard", "guard_mode", "guard_episodes")
 """The settings a row records as run (the ones the variants change)."""
 
 
@@ -57,10 +57,23 @@ def _cached(path: Path, make):
     return value
 
 
+def _run_tag(run: str) -> str:
+    """What the cached data depend on in the run: its folder, config and VAE (a retrained or
+    moved run, or one on another motion style, gets new pickles)."""
+    import hashlib
+
+    folder = Path(run).resolve()
+    vae = folder / "vae.pt"
+    h = hashlib.sha256(str(folder).encode())
+    h.update((folder / "config.json").read_bytes())
+    h.update(str(vae.stat().st_mtime_ns if vae.is_file() else 0).encode())
+    return h.hexdigest()[:12]
+
+
 def _data(run: str, partner: str, st: AdaptSettings, cache: Path):
     from hrc_sim.app.adapt_data import prepare_old, prepare_partner
 
-    tag = f"perm_{st.old_episodes}_{st.old_eval_episodes}_{st.seed}"
+    tag = f"perm_{st.old_episodes}_{st.old_eval_episodes}_{st.seed}_{_run_tag(run)}"
     old = _cached(cache / f"{Path(run).name}_old_{tag}.pkl", lambda: prepare_old(Path(run), st))
     return _cached(cache / f"{Path(run).name}_{partner}_{st.sessions}_{st.eval_sessions}_{tag}.pkl",
                    lambda: prepare_partner(Path(run), partner, st, old))

@@ -72,7 +72,7 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
     if data is not None:
         folder = Path(data)
     elif split == "novel":
-        folder = novel_dataset()
+        folder = novel_dataset(motion=motion)
     else:
         folder = default_dataset(sessions=sessions, seed=seed,
                                  config=GeneratorConfig(motion=motion))

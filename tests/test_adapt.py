@@ -214,6 +214,59 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
     assert agent.n_updates == load_run_agent(tiny_run).n_updates + 1
 
 
+def _old_q(agent, split) -> np.ndarray:
+    """Every Q-value of the greedy network on the episodes of ``split`` (wait to the event)."""
+    from agents.drqn import make_observations
+
+    out = []
+    with torch.no_grad():
+        for lat, ep in zip(split.lat, split.eps, strict=True):
+            x = torch.from_numpy(make_observations(lat, ep.bt)).unsqueeze(0)
+            out.append(agent.online(x)[0][0].numpy())
+    return np.concatenate(out)
+
+
+def test_distillation_holds_the_training_partners_q_values(tiny_run):
+    """Real updates on the same data and minibatches: distillation to the unadapted network
+    keeps the training partners' Q-values near the run's (where the plain update moves them),
+    while the partner's still move; its step returns the plain eq. 2 loss; it is refused with
+    the anchor."""
+    from agents import EpisodeReplay
+    from hrc_sim.app.adapt_data import prepare_partner
+    from hrc_sim.app.adaptation import OLD_SOURCE, adapt_rl, distilled_update, fill_replay
+
+    st = AdaptSettings(sessions=2, eval_sessions=2, updates=30, batch_size=32, old_episodes=8,
+                       old_eval_episodes=1, lr=1e-2, partner_share=0.5, share_ramp=0)
+    data = prepare_partner(tiny_run, "p6", st)
+    q0_old = _old_q(load_run_agent(tiny_run), data.old_replay)
+    seen = Split([e for a in data.adapt for e in a.eps], [x for a in data.adapt for x in a.lat])
+    assert len(seen) > 0 and len(data.old_replay) > 0
+    q0_new = _old_q(load_run_agent(tiny_run), seen)
+    moved_old, moved_new = {}, {}
+    for distill in (0.0, 100.0):
+        agent = load_run_agent(tiny_run)
+        adapt_rl(agent, data, AdaptSettings(**{**st.__dict__, "distill": distill}))
+        moved_old[distill] = float(np.abs(_old_q(agent, data.old_replay) - q0_old).mean())
+        moved_new[distill] = float(np.abs(_old_q(agent, seen) - q0_new).mean())
+    assert moved_old[0.0] > 1e-2
+    assert moved_old[100.0] < 0.3 * moved_old[0.0]
+    assert moved_new[100.0] > 2 * moved_old[100.0]
+
+    agent = load_run_agent(tiny_run)
+    agent.cfg.all_actions = True
+    replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
+    fill_replay(replay, seen, [1] * len(seen))
+    fill_replay(replay, data.old_replay, [1] * len(data.old_replay), source=OLD_SOURCE)
+    batch = replay.sample(np.random.default_rng(0), 10**6)  # every episode
+    assert (batch.sources == OLD_SOURCE).any() and (batch.sources == 0).any()
+    with torch.no_grad():
+        plain = float(agent.loss(batch))
+    assert distilled_update(agent, 1.0)(batch) == pytest.approx(plain, rel=1e-5)
+    with pytest.raises(ValueError, match="--anchor and --distill"):
+        adapt_rl(load_run_agent(tiny_run), data,
+                 AdaptSettings(**{**st.__dict__, "distill": 1.0, "anchor": 1.0}))
+
+
 def test_the_guard_undoes_sessions_that_forget(tiny_run):
     """With a guard, the training partners' replayed episodes never score more than ``guard``
     below the unadapted run at the end; undone sessions leave the weights as they were."""

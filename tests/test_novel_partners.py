@@ -23,6 +23,7 @@ from hrc_sim.mocap.partners import (
     partner,
     partners_for_split,
 )
+from hrc_sim.mocap.styles import DEFAULT_MOTION
 
 DEFAULT_KEY = "d3c40926f159df1f"
 """dataset_key(200, 0, GeneratorConfig(motion="v1")): the default before the novel partners
@@ -99,6 +100,28 @@ def test_novel_split(monkeypatch: pytest.MonkeyPatch) -> None:
     assert split_partners(["p0", "p6", "p9"], "test") == {"p6"}
     with pytest.raises(DataError, match="unknown split 'new'"):
         load_sessions(split="new")
+
+
+def test_the_novel_set_follows_the_motion_style(monkeypatch: pytest.MonkeyPatch,
+                                                tmp_path: Path) -> None:
+    """A v1 run's novel partners are generated in v1 (their own cache key), not in the
+    default style: ``load_sessions(split="novel", motion=...)`` asks for that style."""
+    import hrc_sim.mocap.dataset as dataset
+
+    assert novel_config("v1").motion == "v1" and novel_config().motion == DEFAULT_MOTION
+    assert (dataset_key(100, NOVEL_SEED, novel_config("v1"))
+            != dataset_key(100, NOVEL_SEED, novel_config("v2")))
+    asked = []
+
+    def fake(cache_dir=None, workers=None, motion="?"):
+        asked.append(motion)
+        raise DataError(f"{tmp_path}: stop here")
+
+    monkeypatch.setattr(dataset, "novel_dataset", fake)
+    for motion in ("v1", "v2"):
+        with pytest.raises(DataError, match="stop here"):
+            load_sessions(split="novel", motion=motion)
+    assert asked == ["v1", "v2"]
 
 
 def test_novel_sessions_load(tmp_path: Path) -> None:

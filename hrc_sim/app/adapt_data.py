@@ -23,7 +23,7 @@ def _env(kw: dict[str, Any], split: str, partner: str | None = None) -> Any:
     from envs.packaging import PackagingEnv
 
     sessions = load_sessions(data=kw["data"], split=split, sessions=kw["sessions"],
-                             seed=kw["seed"])
+                             seed=kw["seed"], motion=kw["motion"])
     if partner is not None:
         sessions = sorted((s for s in sessions if s.partner == partner), key=lambda s: s.name)
     return PackagingEnv(reward=kw["reward"], durations=kw["durations"], session_list=sessions)

@@ -100,6 +100,11 @@ class AdaptSettings:
     whole; ``scale`` steps the weights back along the line from the session's start to its end,
     to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
     as ``undo``)."""
+    distill: float = 0.0
+    """RL only: weight of a distillation term holding the Q-values of the training partners'
+    replayed steps to the unadapted network's (the mean squared difference over every action of
+    their steps in each minibatch, added to the loss; learning without forgetting in function
+    space, where ``anchor`` holds the weights); 0: off."""
     guard_episodes: int = 0
     """RL only: the last ``guard_episodes`` of the ``old_episodes`` are kept out of the replay
     and the guard scores them (never trained on, so not the optimistic proxy the replayed ones
@@ -126,6 +131,8 @@ class AdaptSettings:
                              f"got {self.guard_mode!r}")
         if not self.anchor >= 0:
             raise ValueError(f"--anchor must be >= 0, got {self.anchor}")
+        if not self.distill >= 0:
+            raise ValueError(f"--distill must be >= 0, got {self.distill}")
         if not 0 < self.partner_share <= 1:
             raise ValueError(f"--partner-share must lie in (0, 1], got {self.partner_share}")
         if not self.lr > 0:
@@ -221,14 +228,21 @@ def mixed_steps(seen: Split, old: Split, share: float) -> tuple[list[int], list[
     return [copies] * len(seen), [1] * len(old)
 
 
-def fill_replay(replay: Any, split: Split, copies: Sequence[int]) -> None:
-    """Add whole episodes (wait to the event) with their reward tables, ``copies`` times each."""
+OLD_SOURCE = 1
+"""The replay ``source`` of the training partners' episodes (the partner's are 0), so that an
+update can tell them apart in a minibatch (``distill``)."""
+
+
+def fill_replay(replay: Any, split: Split, copies: Sequence[int], source: int = 0) -> None:
+    """Add whole episodes (wait to the event) with their reward tables, ``copies`` times each,
+    stored with ``source``."""
     for lat, ep, c in zip(split.lat, split.eps, copies, strict=True):
         d = ep.n_decisions
         actions, rewards = np.zeros(d, dtype=np.int64), np.zeros(d, dtype=np.float32)
         rewards[-1] = ep.rewards[-1, 0]
         for _ in range(c):
-            replay.add_episode(lat, ep.bt, actions, rewards, table=ep.rewards, at_event=True)
+            replay.add_episode(lat, ep.bt, actions, rewards, table=ep.rewards, at_event=True,
+                               source=source)
 
 
 def _concat(parts: Sequence[Split]) -> Split:
@@ -249,6 +263,42 @@ def anchored_update(agent: Any, weight: float) -> Any:
         reg = sum(((p - r) ** 2).sum() for p, r in zip(params, ref, strict=True))
         agent.optimizer.zero_grad(set_to_none=True)
         (loss + weight * reg).backward()
+        if agent.cfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(params, agent.cfg.grad_clip)
+        agent.optimizer.step()
+        agent.n_updates += 1
+        return float(loss.item())
+
+    return step
+
+
+def distilled_update(agent: Any, weight: float) -> Any:
+    """An update step for :func:`agents.fit_iteration`: the agent's eq. 2 loss plus ``weight``
+    times the mean squared difference between its online Q-values and those of a frozen copy
+    of its online net as it is now (the unadapted run's, when called before adapting), over
+    every action of the training partners' steps of the minibatch (source
+    :data:`OLD_SOURCE`); returns the eq. 2 loss before the step."""
+    import torch
+
+    params = list(agent.online.parameters())
+    frozen = copy.deepcopy(agent.online).eval()
+    for p in frozen.parameters():
+        p.requires_grad_(False)
+
+    def step(batch: Any) -> float:
+        loss = agent.loss(batch)
+        batch = batch.to(agent.device)
+        old = (batch.sources == OLD_SOURCE).to(batch.obs.dtype)[:, None, None]
+        m = (batch.action_mask if batch.action_mask is not None
+             else batch.mask[..., None].expand(-1, -1, agent.cfg.n_actions)) * old
+        total = loss
+        if float(m.sum()) > 0:
+            q, _ = agent.online(batch.obs)
+            with torch.no_grad():
+                q0, _ = frozen(batch.obs)
+            total = loss + weight * (((q - q0) ** 2) * m).sum() / m.sum()
+        agent.optimizer.zero_grad(set_to_none=True)
+        total.backward()
         if agent.cfg.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(params, agent.cfg.grad_clip)
         agent.optimizer.step()
@@ -314,7 +364,10 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         return score_choices(guard_set.eps, choices_rl(agent, guard_set))["mean_reward_s"]
 
     score()
-    update = anchored_update(agent, st.anchor) if st.anchor > 0 else None
+    if st.anchor > 0 and st.distill > 0:
+        raise ValueError("--anchor and --distill cannot be combined; choose one")
+    update = (anchored_update(agent, st.anchor) if st.anchor > 0
+              else distilled_update(agent, st.distill) if st.distill > 0 else None)
     guarded = st.guard > 0 and len(guard_set) > 0
     guard_ref = guard_score() if guarded else 0.0
     undone: list[int] = []
@@ -329,7 +382,7 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         seen_copies, old_copies = mixed_steps(seen, old_replay, st.share(k))
         replay = EpisodeReplay(agent.cfg.latent_dim, agent.cfg.bt_dim)
         fill_replay(replay, seen, seen_copies)
-        fill_replay(replay, old_replay, old_copies)
+        fill_replay(replay, old_replay, old_copies, source=OLD_SOURCE)
         kept = copy.deepcopy(agent.state_dict()) if guarded else None
         fit_iteration(agent, replay, updates=st.updates, batch_size=st.batch_size, rng=rng,
                       sync_every=st.target_sync, update=update)

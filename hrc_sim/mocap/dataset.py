@@ -27,6 +27,7 @@ from hrc_sim.mocap.clip import Clip
 from hrc_sim.mocap.generator import GENERATOR_VERSION, SCHEMA, GeneratorConfig, generate_sessions
 from hrc_sim.mocap.partners import NOVEL_PARTNERS, partners_for_split
 from hrc_sim.mocap.skeleton import MocapError
+from hrc_sim.mocap.styles import DEFAULT_MOTION
 from hrc_sim.mocap.suit import Placement, place_clip
 
 KINDS = ("box", "bubble", "wrap")
@@ -99,17 +100,19 @@ NOVEL_SESSIONS_PER_PARTNER = 25
 """Sessions per novel partner, as many as a test partner has in the default set (200 / 8)."""
 
 
-def novel_config() -> GeneratorConfig:
-    """The default generator settings with the novel partners taking turns."""
-    return GeneratorConfig(partners=tuple(p.pid for p in NOVEL_PARTNERS))
+def novel_config(motion: str = DEFAULT_MOTION) -> GeneratorConfig:
+    """The default generator settings, in motion style ``motion``, with the novel partners
+    taking turns."""
+    return GeneratorConfig(partners=tuple(p.pid for p in NOVEL_PARTNERS), motion=motion)
 
 
-def novel_dataset(cache_dir: str | os.PathLike | None = None, workers: int | None = None
-                  ) -> Path:
+def novel_dataset(cache_dir: str | os.PathLike | None = None, workers: int | None = None,
+                  motion: str = DEFAULT_MOTION) -> Path:
     """The folder of the novel partners' sessions (``p8``..``p11``, 25 each, seed
-    :data:`NOVEL_SEED`), generated and cached on first use like :func:`default_dataset`."""
+    :data:`NOVEL_SEED`, motion style ``motion``), generated and cached on first use like
+    :func:`default_dataset`."""
     return default_dataset(NOVEL_SESSIONS_PER_PARTNER * len(NOVEL_PARTNERS), NOVEL_SEED,
-                           novel_config(), cache_dir, workers)
+                           novel_config(motion), cache_dir, workers)
 
 
 def session_files(folder: str | os.PathLike, split: str = "all") -> list[Path]:
