@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                                **saved["specialist"]}
     for partner in args.partners:
         data = _data(args.run, partner, base, args.cache)
-        key = f"{args.run}:{partner}"
+        key = f"{args.run}:{partner}:{_run_tag(args.run)}"  # a retrained run: a new one
         if key not in saved["specialist"]:
             c0 = time.process_time()
             spec = train_specialist(load_run_agent(Path(args.run)).cfg, data, base)
