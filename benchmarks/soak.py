@@ -28,8 +28,9 @@ Memory: each worker's resident set size (``VmRSS``, ``/proc/self/status``) after
 built, after the first 10% of its episodes (warm-up: caches and scenes warm) and at every 10%
 after. "Flat" means the RSS at the end and at every sample after the warm-up is within
 ``--max-growth`` (default 10%) of the warm-up value (both are reported: the end alone would pass
-a worker whose RSS rose and fell back). Exit status 1 when any check fails, so the script can
-gate a release.
+a worker whose RSS rose and fell back). Each worker pins glibc's mmap threshold first
+(:mod:`hrc_sim.memory`), as ``evaluate --mode physics`` does. Exit status 1 when any check
+fails, so the script can gate a release.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ import numpy as np
 
 import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
 from envs.packaging import PackagingEnv
+from hrc_sim.memory import pin_mmap_threshold
 
 
 def memory_mb() -> dict[str, float]:
@@ -184,6 +186,7 @@ def physics_worker(args: tuple[dict, int | list[int], int, str, str | None]) -> 
     """One worker process of the physics soak; with a progress file it rewrites that file
     (atomically) after every episode."""
     kw, episodes, seed, label, progress_file = args
+    pin_mmap_threshold()  # as `evaluate --mode physics` does; see hrc_sim.memory
     env = PackagingEnv(mode="physics", **kw)
     referee = env.referee
 

@@ -55,6 +55,10 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     from envs.packaging import PackagingEnv
     from envs.policies import POLICIES
 
+    if args.mode == "physics":  # a world per session, built and dropped: see hrc_sim.memory
+        from hrc_sim.memory import pin_mmap_threshold
+
+        pin_mmap_threshold()
     reward, run = args.reward, None
     if args.checkpoint is not None:
         if not args.checkpoint.exists():
