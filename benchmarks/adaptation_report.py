@@ -228,9 +228,39 @@ def report(saved: dict, novel: tuple[str, ...]) -> None:
                                "headline": h})
     tune_path = P.RESULTS_DIR / "adaptation_tune.json"
     tune = json.loads(tune_path.read_text()) if tune_path.is_file() else None
+    distill = [json.loads(f.read_text()) for f in sorted(P.RESULTS_DIR.glob(f"{DISTILL}_s*.json"))]
     P.write_section("adaptation", section(h, table, runs, partners, saved.get("settings", {}),
                                           saved.get("cli"),
-                                          sum("supervised" in r for r in rows), tune))
+                                          sum("supervised" in r for r in rows), tune,
+                                          distill_table(distill)))
+
+
+DISTILL = "adaptation_distill"
+"""The distillation weight's tuning rows: ``results/adaptation_distill_sN.json``, one file per
+tuning run (``adaptation_tune.py --results adaptation_distill_sN``)."""
+
+
+def distill_table(saved: list[dict]) -> str:
+    """p10 on the tuning runs by distillation weight: the score after 8 and 16 sessions and the
+    forgetting (± its 95% interval)."""
+    rows = [r for f in saved for r in f.get("rows", []) if r["partner"] == "p10"]
+    if not rows:
+        return "(no distillation rows)"
+    runs = sorted({r["run"] for r in rows})
+    weights = sorted({r["effective"].get("distill", 0.0) for r in rows})
+    lines = ["| distillation weight | " + " | ".join(
+        f"{Path(u).name} p10: after 8 / 16, forgetting" for u in runs) + " |",
+        "|" + " --- |" * (len(runs) + 1)]
+    for w in weights:
+        cells = []
+        for u in runs:
+            pr = [r for r in rows if r["run"] == u and r["effective"].get("distill", 0.0) == w]
+            ci = pr[-1].get("forgetting_ci95_s") if pr else None
+            cells.append("–" if not pr else f"{pr[-1]['partner_s']['8']:+.2f} / "
+                         f"{pr[-1]['partner_s']['16']:+.2f}, {pr[-1]['forgetting_s']:+.2f}"
+                         + (f" ± {ci:.2f}" if ci is not None else ""))
+        lines.append(f"| {w:g}{' (off)' if w == 0 else ''} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _oracle(h: dict) -> str:
@@ -336,7 +366,8 @@ def _met(ok: bool) -> str:
 
 
 def section(h: dict, table: str, runs: list[str], partners: list[str], st: dict,
-            cli: dict | None = None, sup_rows: int = 0, tune: dict | None = None) -> str:
+            cli: dict | None = None, sup_rows: int = 0, tune: dict | None = None,
+            distill: str = "(no distillation rows)") -> str:
     rec, rec_ci = h.get("recovery_at_8_of_means", float("nan")), h.get(
         "recovery_at_8_of_means_ci95", [float("nan")] * 2)
     by_run = h.get("recovery_at_8_over_runs")
@@ -368,9 +399,9 @@ updates of {st.get('batch_size')} steps at lr {st.get('lr')}; the partner's shar
 grows from {st.get('partner_share', 0) / max(st.get('share_ramp') or 1, 1):.3g} after the first
 session to {st.get('partner_share')} after {st.get('share_ramp')}; {st.get('old_episodes')}
 training partners' episodes replayed, {st.get('old_eval_episodes')} others scored for
-forgetting; each partner scored on its last {st.get('eval_sessions')} sessions, never trained
-on). The scheme: `hrc_sim/app/adaptation.py`. Scores are the mean time saved per phase (s),
-averaged over runs.{_missing(runs, partners, sup_rows)}
+forgetting; {_distill(st)}each partner scored on its last {st.get('eval_sessions')} sessions,
+never trained on). The scheme: `hrc_sim/app/adaptation.py`. Scores are the mean time saved per
+phase (s), averaged over runs.{_missing(runs, partners, sup_rows)}
 
 {table}
 
@@ -417,10 +448,24 @@ if by_p else '–'}, {max(v[0] for v in by_p.values()) if by_p else float('nan')
 {CHOICE}
 
 {tune_table(tune)}
+
+{DISTILL_CHOICE}
+
+{distill}
 """
 
 
+def _distill(st: dict) -> str:
+    w = st.get("distill") or 0
+    return (f"RL's updates also distil the training partners' replayed steps to the unadapted "
+            f"network's Q-values (weight {w:g}); " if w else "")
+
+
+
 CHOICE = """\
+(a) to (c) were measured in session 5 on the first motion style's (v1) default runs, then in
+the same folders; the distillation below on the v2 runs.
+
 Chosen (the defaults of `AdaptSettings` now, variant B below): after each session **300
 updates** (was 50), the partner's share of the replay **growing from 0.0375 after the first
 session to 0.3 after 8** (`--share-ramp 8 --partner-share 0.3`; was 0.5 from the first
@@ -460,3 +505,21 @@ defaults `updates=50,partner_share=0.5,share_ramp=0,old_episodes=200`; rows in
 `results/adaptation_tune.json` (the first forgetting sample's, drawn before the sample became
 a fixed order, in `results/adaptation_tune_first_sample.json`). Per cell: score after 8 / 16
 sessions, forgetting after 16 (s)."""
+
+
+DISTILL_CHOICE = """\
+**Distillation against forgetting (session 7, the v2 runs).** What no variant above did was keep
+p10 from costing the training partners: with replay alone p10 forgot 0.28-0.41 s on the two
+tuning runs. `--distill W` adds to each minibatch's eq. 2 loss W times the mean squared
+difference between the online network's Q-values and those of a frozen copy of the unadapted
+network, over every action of the minibatch's training-partner steps (learning without
+forgetting in function space: the anchor (b) held the weights, which does not hold the
+decisions). The partner's own steps are free to move. On the two tuning runs' p10 (below;
+`python benchmarks/adaptation_tune.py --results adaptation_distill_sN --run runs/paper/seed-N
+--partners p10 --variants base: d0.5:distill=0.5 d1:distill=1 d2:distill=2 d3:distill=3
+d10:distill=10 d100:distill=100`), weights 1 to 3 roughly halve the forgetting and keep p10's
+score after 16 sessions; 10 and more hold the training partners but p10 stops adapting. Weight
+1 (the eq. 2 loss and the distillation equally) is the default: the best p10 score after 16 on
+both runs, forgetting 0.18 s on both. Its cost: a second forward pass per update (RL adaptation
+~35 CPU s instead of ~21 for the updates). Seeds 2-4 were not used to choose it. Per cell: score
+after 8 / 16 sessions, forgetting after 16 (s, ± 95% over the 200 scored episodes)."""

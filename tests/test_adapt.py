@@ -189,7 +189,7 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
     from hrc_sim.app.adaptation import adapt_rl, anchored_update
 
     st = AdaptSettings(sessions=2, eval_sessions=2, updates=15, batch_size=16, old_episodes=4,
-                       old_eval_episodes=4, lr=3e-3)
+                       old_eval_episodes=4, lr=3e-3, distill=0.0)
     data = prepare_partner(tiny_run, "p6", st)
     moved = {}
     for anchor in (0.0, 1000.0):
@@ -262,9 +262,6 @@ def test_distillation_holds_the_training_partners_q_values(tiny_run):
     with torch.no_grad():
         plain = float(agent.loss(batch))
     assert distilled_update(agent, 1.0)(batch) == pytest.approx(plain, rel=1e-5)
-    with pytest.raises(ValueError, match="--anchor and --distill"):
-        adapt_rl(load_run_agent(tiny_run), data,
-                 AdaptSettings(**{**st.__dict__, "distill": 1.0, "anchor": 1.0}))
 
 
 def test_the_guard_undoes_sessions_that_forget(tiny_run):

@@ -18,7 +18,9 @@ Update scheme, the same for both learners (stated because the result depends on 
   they make the partner's share of its steps, and ``old_episodes`` episodes of the training
   partners (replay against forgetting; disjoint from the forgetting score's episodes). The
   partner's share grows with the sessions seen, ``partner_share * min(1, k / share_ramp)``
-  after k sessions, so one session's few episodes are not repeated dozens of times.
+  after k sessions, so one session's few episodes are not repeated dozens of times. Against
+  forgetting, each update also distils the training partners' replayed steps to the unadapted
+  network's Q-values (``distill``, weight 1: learning without forgetting in function space).
   Optional, off by default (measured and not chosen, see the adaptation section of
   benchmarks/RESULTS.md): an L2 anchor to the unadapted weights (``anchor``) and a forgetting
   guard that undoes a session's updates (``guard``), or with ``guard_mode`` ``scale`` steps them
@@ -100,11 +102,12 @@ class AdaptSettings:
     whole; ``scale`` steps the weights back along the line from the session's start to its end,
     to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
     as ``undo``)."""
-    distill: float = 0.0
+    distill: float = 1.0
     """RL only: weight of a distillation term holding the Q-values of the training partners'
     replayed steps to the unadapted network's (the mean squared difference over every action of
     their steps in each minibatch, added to the loss; learning without forgetting in function
-    space, where ``anchor`` holds the weights); 0: off."""
+    space, where ``anchor`` holds the weights; chosen on two runs' p10, see the adaptation
+    section of benchmarks/RESULTS.md); 0: off."""
     guard_episodes: int = 0
     """RL only: the last ``guard_episodes`` of the ``old_episodes`` are kept out of the replay
     and the guard scores them (never trained on, so not the optimistic proxy the replayed ones
@@ -249,54 +252,41 @@ def _concat(parts: Sequence[Split]) -> Split:
     return Split([e for p in parts for e in p.eps], [x for p in parts for x in p.lat])
 
 
-def anchored_update(agent: Any, weight: float) -> Any:
-    """An update step for :func:`agents.fit_iteration`: the agent's eq. 2 loss plus ``weight``
-    times the squared L2 distance of its online parameters from their values now (the
-    unadapted run's, when called before adapting); returns the eq. 2 loss before the step."""
+def regularised_update(agent: Any, anchor: float = 0.0, distill: float = 0.0) -> Any:
+    """An update step for :func:`agents.fit_iteration`: the agent's eq. 2 loss plus
+
+    - ``anchor`` times the squared L2 distance of its online parameters from their values now,
+    - ``distill`` times the mean squared difference between its online Q-values and those of a
+      frozen copy of its online net as it is now, over every action of the minibatch's training
+      partners' steps (source :data:`OLD_SOURCE`),
+
+    "now" being the unadapted run when called before adapting; returns the eq. 2 loss before
+    the step."""
     import torch
 
     params = list(agent.online.parameters())
-    ref = [p.detach().clone() for p in params]
+    ref = [p.detach().clone() for p in params] if anchor > 0 else []
+    frozen = copy.deepcopy(agent.online).eval() if distill > 0 else None
+    if frozen is not None:
+        for p in frozen.parameters():
+            p.requires_grad_(False)
 
     def step(batch: Any) -> float:
         loss = agent.loss(batch)
-        reg = sum(((p - r) ** 2).sum() for p, r in zip(params, ref, strict=True))
-        agent.optimizer.zero_grad(set_to_none=True)
-        (loss + weight * reg).backward()
-        if agent.cfg.grad_clip > 0:
-            torch.nn.utils.clip_grad_norm_(params, agent.cfg.grad_clip)
-        agent.optimizer.step()
-        agent.n_updates += 1
-        return float(loss.item())
-
-    return step
-
-
-def distilled_update(agent: Any, weight: float) -> Any:
-    """An update step for :func:`agents.fit_iteration`: the agent's eq. 2 loss plus ``weight``
-    times the mean squared difference between its online Q-values and those of a frozen copy
-    of its online net as it is now (the unadapted run's, when called before adapting), over
-    every action of the training partners' steps of the minibatch (source
-    :data:`OLD_SOURCE`); returns the eq. 2 loss before the step."""
-    import torch
-
-    params = list(agent.online.parameters())
-    frozen = copy.deepcopy(agent.online).eval()
-    for p in frozen.parameters():
-        p.requires_grad_(False)
-
-    def step(batch: Any) -> float:
-        loss = agent.loss(batch)
-        batch = batch.to(agent.device)
-        old = (batch.sources == OLD_SOURCE).to(batch.obs.dtype)[:, None, None]
-        m = (batch.action_mask if batch.action_mask is not None
-             else batch.mask[..., None].expand(-1, -1, agent.cfg.n_actions)) * old
         total = loss
-        if float(m.sum()) > 0:
-            q, _ = agent.online(batch.obs)
-            with torch.no_grad():
-                q0, _ = frozen(batch.obs)
-            total = loss + weight * (((q - q0) ** 2) * m).sum() / m.sum()
+        if ref:
+            total = total + anchor * sum(((p - r) ** 2).sum()
+                                         for p, r in zip(params, ref, strict=True))
+        if frozen is not None:
+            batch = batch.to(agent.device)
+            old = (batch.sources == OLD_SOURCE).to(batch.obs.dtype)[:, None, None]
+            m = (batch.action_mask if batch.action_mask is not None
+                 else batch.mask[..., None].expand(-1, -1, agent.cfg.n_actions)) * old
+            if float(m.sum()) > 0:
+                q, _ = agent.online(batch.obs)
+                with torch.no_grad():
+                    q0, _ = frozen(batch.obs)
+                total = total + distill * (((q - q0) ** 2) * m).sum() / m.sum()
         agent.optimizer.zero_grad(set_to_none=True)
         total.backward()
         if agent.cfg.grad_clip > 0:
@@ -306,6 +296,16 @@ def distilled_update(agent: Any, weight: float) -> Any:
         return float(loss.item())
 
     return step
+
+
+def anchored_update(agent: Any, weight: float) -> Any:
+    """:func:`regularised_update` with the L2 anchor only."""
+    return regularised_update(agent, anchor=weight)
+
+
+def distilled_update(agent: Any, weight: float) -> Any:
+    """:func:`regularised_update` with the distillation only."""
+    return regularised_update(agent, distill=weight)
 
 
 def interpolate_weights(agent: Any, start: dict[str, Any], end: dict[str, Any],
@@ -364,10 +364,8 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         return score_choices(guard_set.eps, choices_rl(agent, guard_set))["mean_reward_s"]
 
     score()
-    if st.anchor > 0 and st.distill > 0:
-        raise ValueError("--anchor and --distill cannot be combined; choose one")
-    update = (anchored_update(agent, st.anchor) if st.anchor > 0
-              else distilled_update(agent, st.distill) if st.distill > 0 else None)
+    update = (regularised_update(agent, st.anchor, st.distill)
+              if st.anchor > 0 or st.distill > 0 else None)
     guarded = st.guard > 0 and len(guard_set) > 0
     guard_ref = guard_score() if guarded else 0.0
     undone: list[int] = []
