@@ -1,11 +1,11 @@
 """Tests of YuMi's visual meshes: they load, sit on their links, and change no physics.
 
 The visual geometry is the Orebro description's coarse STL meshes (``assets/yumi/assets/``,
-links 1-6 decimated to 40 %), placed like the URDF's ``<visual>`` (origin identity, scale 1, in
-the link frame). The collision geometry stays the primitives. These tests check that the meshes
-are the shipped files, that each one sits in its URDF link frame and on its link's collision
-primitives, that no visual geom ever takes part in a contact, and that a model with the meshes
-removed moves exactly like the full one.
+links 1-6 decimated to 20 %, the gripper's to 40 %), placed like the URDF's ``<visual>``
+(origin identity, scale 1, in the link frame). The collision geometry stays the primitives.
+These tests check that the meshes are the shipped files, that each one sits in its URDF link
+frame and on its link's collision primitives, that no visual geom ever takes part in a contact,
+and that a model with the meshes removed moves exactly like the full one.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ BBOX_TOL_BY_MESH_M = {"yumi_mesh_link_2": 0.025, "yumi_mesh_link_6": 0.045}
 # model (and within 1.1 mm of Berkeley yumipy's R_HOME_POSE): the meshes must not move it.
 HOME_GRIPPER_R_BASE = (-0.0098, -0.1824, 0.1970)
 
-BBOX_OF_SOURCE_M = 0.001  # decimation moves a mesh's extremes by at most 0.66 mm (link 2)
+BBOX_OF_SOURCE_M = 0.001  # decimation moves a mesh's extremes by at most 0.37 mm (finger)
 
 
 def read_binary_stl(path: Path) -> np.ndarray:

@@ -1,14 +1,18 @@
 """Make ``assets/yumi/assets/*.stl`` from the Orebro description's coarse STL meshes.
 
-The six big link meshes (6 000 to 10 700 triangles each) are decimated to 40 % of their
-triangles by quadric edge collapse (fast-simplification, aggressiveness 3), because the video
-renderer's time grows with the triangle count: with every mesh at full count the 640x480 frames
-rendered 28 % slower than with the primitive YuMi (the numbers are in assets/yumi/README.md).
-The small meshes (body, link 7, gripper base and finger) are copied unchanged.
+The video renderer's time grows with the triangle count (software GL draws every mesh three
+times a frame with shadows), so the meshes that are many triangles for their size on screen are
+decimated by quadric edge collapse (MeshLab's, through pymeshlab, with its quality, normal,
+topology and boundary safeguards and optimal vertex placement): links 1-6 to 20 % of their
+triangles, the gripper base and finger to 40 %. The body (large in the robot camera's view) and
+link 7 (450 triangles) are copied unchanged. Rendered at 640x480 from both cameras, these meshes
+are closer to the full-count source than the earlier 40 % fast-simplification meshes with half
+their triangles (the numbers are in assets/yumi/README.md, item 11).
 ``tests/test_yumi_meshes.py`` checks each result's bounding box against the source's (1 mm).
 
-A development tool, not part of the package (it needs ``pip install fast-simplification==0.2.0``,
-which the project does not depend on). From the repository root:
+A development tool, not part of the package (it needs ``pip install pymeshlab==2025.7.post1``,
+which the project does not depend on; MeshLab is GPL, its output meshes stay under the source's
+BSD licence). From the repository root:
 
     python assets/yumi/tools/decimate_meshes.py ../shared/reference/yumi/meshes_coarse
 """
@@ -28,10 +32,10 @@ OUT = Path(__file__).resolve().parents[1] / "assets"
 # Output name -> (source path under meshes_coarse/, fraction of triangles kept).
 MESHES: dict[str, tuple[str, float]] = {
     "body.stl": ("body.stl", 1.0),
-    **{f"link_{k}.stl": (f"link_{k}.stl", 0.4) for k in range(1, 7)},
+    **{f"link_{k}.stl": (f"link_{k}.stl", 0.2) for k in range(1, 7)},
     "link_7.stl": ("link_7.stl", 1.0),
-    "gripper_base.stl": ("gripper/base.stl", 1.0),
-    "gripper_finger.stl": ("gripper/finger.stl", 1.0),
+    "gripper_base.stl": ("gripper/base.stl", 0.4),
+    "gripper_finger.stl": ("gripper/finger.stl", 0.4),
 }
 
 _TRIANGLE = np.dtype([("normal", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
@@ -47,16 +51,21 @@ def read_stl(path: Path) -> np.ndarray:
 
 
 def decimate(corners: np.ndarray, keep: float) -> np.ndarray:
-    """The same surface with about ``keep`` of its triangles (quadric edge collapse)."""
-    import fast_simplification
+    """The same surface with ``keep`` of its triangles (quadric edge collapse, MeshLab)."""
+    import pymeshlab
 
     verts, index = np.unique(corners.reshape(-1, 3), axis=0, return_inverse=True)
-    faces = index.reshape(-1, 3)
-    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2])
-                  & (faces[:, 0] != faces[:, 2])]
-    # agg=3: a gentler collapse than the default 7, which shaved 5 mm off a rim of link 2
-    verts, faces = fast_simplification.simplify(verts, faces, target_reduction=1.0 - keep, agg=3)
-    return np.asarray(verts, dtype=np.float64)[np.asarray(faces)]
+    meshes = pymeshlab.MeshSet()
+    meshes.add_mesh(pymeshlab.Mesh(verts, index.reshape(-1, 3)))
+    # the safeguards keep the silhouette and the shading: no flipped normals, no holes, no
+    # moved open edges; planar quadrics keep flat faces flat (fast-simplification, used before,
+    # stopped at ~40 % on links 1-4, whose non-manifold edges it cannot collapse)
+    meshes.meshing_decimation_quadric_edge_collapse(
+        targetfacenum=round(keep * len(corners)), qualitythr=0.5, preserveboundary=True,
+        preservenormal=True, preservetopology=True, optimalplacement=True, planarquadric=True,
+        autoclean=True)
+    out = meshes.current_mesh()
+    return np.asarray(out.vertex_matrix(), dtype=np.float64)[np.asarray(out.face_matrix())]
 
 
 def write_stl(path: Path, corners: np.ndarray, header: bytes) -> None:
