@@ -27,6 +27,7 @@ from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 
 CAMERAS = ("overview", "robot")
+FLOOR_GRID_M = 0.5  # the floor's rendering grid, half a cell [m] (see _base_spec)
 WOOD = (0.62, 0.48, 0.34, 1.0)
 GREY = (0.55, 0.56, 0.58, 1.0)
 SHEET = (0.80, 0.90, 0.95, 0.85)
@@ -131,7 +132,12 @@ def _base_spec(options: SceneOptions) -> mujoco.MjSpec:
                     diffuse=[0.7, 0.7, 0.7], castshadow=True)
     world.add_light(name="fill", pos=[2.0, 2.0, 3.0], dir=[-0.4, -0.4, -1], type=_DIRECTIONAL,
                     diffuse=[0.35, 0.35, 0.35], castshadow=False)
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[6, 6, 0.05],
+    # size[2] is the plane's rendering grid (half a cell; physics ignores it). Lit only by
+    # directional lights, the floor looks the same with 1 m cells as with 0.1 m ones (the grid
+    # only samples per-vertex lighting; texture and shadows are per pixel), and 14 x 14 cells
+    # instead of 122 x 122 save about a fifth of a video frame's CPU through software GL
+    # (benchmarks/results/render_speed_look.png)
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[6, 6, FLOOR_GRID_M],
                    material="floor", **_PROP)
 
     return spec
