@@ -8,7 +8,10 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
    the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
    pipeline (render + overlay + H.264 encode);
    and the same video settings on a trivial scene (a plane and a box) at the same size, the
-   software-GL floor the pipeline is compared with (target: within 1.5x of its rate);
+   software-GL floor the pipeline is compared with (target: within 1.5x of its rate), also with
+   its plane drawn on the cell floor's coarser grid (``hrc_sim.scene.FLOOR_GRID_M``). Each rate
+   comes with the CPU ms per frame (llvmpipe's raster threads and, for the pipeline, the ffmpeg
+   encoder included), the figure that a shared machine does not blur;
 2. plays the first phase (one episode) under the oracle unrendered, then the same span filmed at
    ``--fps`` (30) and the same size, and prints both wall times and their ratio.
 
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -34,13 +38,23 @@ from hrc_sim.app import render as R
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
 from hrc_sim.gl import check_rendering
 from hrc_sim.mocap import generate_session, write_session
+from hrc_sim.scene import FLOOR_GRID_M
 
 TARGET_TRIVIAL_RATIO = 1.5  # the pipeline within 1.5x of the trivial scene's rate (issue 16)
 
 
+def _cpu_s() -> float:
+    """CPU seconds of this process (all its threads: llvmpipe rasterizes in its own) and of its
+    finished children (the ffmpeg encoder, counted once the writer has closed)."""
+    own = time.process_time()
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own + kids.ru_utime + kids.ru_stime
+
+
 def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, frames: int,
-                      video_settings: bool, pipeline: Path | None = None) -> float:
-    """Frames/s of rendering (and, with ``pipeline``, overlay + encoding into that file)."""
+                      video_settings: bool, pipeline: Path | None = None) -> tuple[float, float]:
+    """(frames/s by the wall clock, CPU ms per frame) of rendering (and, with ``pipeline``,
+    overlay + encoding into that file, the encoder's CPU included)."""
     import imageio
     import mujoco
 
@@ -61,25 +75,27 @@ def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, fram
                                  ffmpeg_params=R.X264)
               if pipeline is not None else None)
     draw(world.data)  # warm-up (context, shadow map, textures)
-    spent = 0.0
+    spent = cpu = 0.0
     for _ in range(frames):
         for _ in range(3):  # 30 ms of physics between frames (not timed)
             hud.tick = world.step()
-        t = time.perf_counter()
+        t, c = time.perf_counter(), _cpu_s()
         img = draw(world.data)
         if writer is not None:
             writer.append_data(R.draw_overlay(img, hud.lines()))
         spent += time.perf_counter() - t
+        cpu += _cpu_s() - c
     if writer is not None:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), _cpu_s()
         writer.close()
         spent += time.perf_counter() - t
+        cpu += _cpu_s() - c  # the encoder's whole CPU time, now that it has exited
     if video_settings:
         renderer.close()
     else:
         plain.close()
     world.close()
-    return frames / spent
+    return frames / spent, 1000.0 * cpu / frames
 
 
 TRIVIAL_SCENE = """
@@ -87,33 +103,37 @@ TRIVIAL_SCENE = """
   <visual><global offwidth="1920" offheight="1080"/></visual>
   <worldbody>
     <light name="key" pos="0.5 -1 3" dir="0 0.3 -1" directional="true" castshadow="true"/>
-    <geom name="floor" type="plane" size="6 6 0.05" rgba="0.4 0.42 0.44 1"/>
+    <geom name="floor" type="plane" size="6 6 {grid}" rgba="0.4 0.42 0.44 1"/>
     <geom name="box" type="box" size="0.2 0.2 0.2" pos="1 0 0.2" rgba="0.8 0.5 0.3 1"/>
     <camera name="overview" pos="2.7 -2.2 2.2" xyaxes="{xyaxes}"/>
   </worldbody>
 </mujoco>
 """
 """The software-GL floor: a plane and a box, one shadow-casting light, the overview camera."""
+TRIVIAL_GRID_M = 0.05  # the plane's rendering grid as the issue measured it (122 x 122 cells,
+# which are most of its cost); ``trivial_fps(grid=FLOOR_GRID_M)`` draws it like the cell's floor
 
 
-def trivial_fps(width: int, height: int, frames: int) -> float:
-    """Frames/s of the trivial scene with the video settings (the renderer's floor here)."""
+def trivial_fps(width: int, height: int, frames: int,
+                grid: float = TRIVIAL_GRID_M) -> tuple[float, float]:
+    """(frames/s by the wall clock, CPU ms per frame) of the trivial scene with the video
+    settings (the renderer's floor here)."""
     import mujoco
 
     from hrc_sim.scene import _look_at  # the packaging scene's overview camera, same view
 
     xyaxes = " ".join(f"{v:.6f}" for v in _look_at((2.7, -2.2, 2.2), (1.0, 0.0, 0.7)))
-    model = mujoco.MjModel.from_xml_string(TRIVIAL_SCENE.format(xyaxes=xyaxes))
+    model = mujoco.MjModel.from_xml_string(TRIVIAL_SCENE.format(xyaxes=xyaxes, grid=grid))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     renderer = R.FrameRenderer(model, width, height, "overview")
     renderer(data)  # warm-up
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for _ in range(frames):
         renderer(data)
-    spent = time.perf_counter() - t
+    spent, cpu = time.perf_counter() - t, time.process_time() - c
     renderer.close()
-    return frames / spent
+    return frames / spent, 1000.0 * cpu / frames
 
 
 def episode_cost(world: ClosedLoopWorld, env, out: Path, width: int, height: int,
@@ -153,20 +173,30 @@ def main() -> None:
               f"first run); MUJOCO_GL={backend}")
         size = f"{args.width}x{args.height}"
         res = {"backend": backend, "size": size}
-        res["fps_video_settings"] = frames_per_second(world, env, args.width, args.height,
-                                                      args.frames, True)
-        res["fps_scene_settings"] = frames_per_second(world, env, args.width, args.height,
-                                                      args.frames, False)
-        res["fps_pipeline"] = frames_per_second(world, env, args.width, args.height,
-                                                args.frames, True, tmp / "pipe.mp4")
-        res["fps_trivial_scene"] = trivial_fps(args.width, args.height, args.frames)
+        for key, settings, pipe in (("video_settings", True, None),
+                                    ("scene_settings", False, None),
+                                    ("pipeline", True, tmp / "pipe.mp4")):
+            res[f"fps_{key}"], res[f"cpu_ms_{key}"] = frames_per_second(
+                world, env, args.width, args.height, args.frames, settings, pipe)
+        res["fps_trivial_scene"], res["cpu_ms_trivial_scene"] = trivial_fps(
+            args.width, args.height, args.frames)
+        res["fps_trivial_scene_floor_grid"], res["cpu_ms_trivial_scene_floor_grid"] = \
+            trivial_fps(args.width, args.height, args.frames, grid=FLOOR_GRID_M)
         res["trivial_over_pipeline"] = res["fps_trivial_scene"] / res["fps_pipeline"]
-        print(f"trivial scene (a plane and a box) {size}: {res['fps_trivial_scene']:.1f} frames/s; "
-              f"it renders {res['trivial_over_pipeline']:.2f}x the pipeline's rate (target <= "
+        res["trivial_over_pipeline_cpu"] = res["cpu_ms_pipeline"] / res["cpu_ms_trivial_scene"]
+        print(f"trivial scene (a plane and a box) {size}: {res['fps_trivial_scene']:.1f} frames/s "
+              f"({res['cpu_ms_trivial_scene']:.1f} ms CPU a frame); it renders "
+              f"{res['trivial_over_pipeline']:.2f}x the pipeline's rate by the wall clock, "
+              f"{res['trivial_over_pipeline_cpu']:.2f}x by CPU (target <= "
               f"{TARGET_TRIVIAL_RATIO})")
+        print(f"  the same with the plane's grid as the cell's floor ({FLOOR_GRID_M:g} m): "
+              f"{res['fps_trivial_scene_floor_grid']:.1f} frames/s "
+              f"({res['cpu_ms_trivial_scene_floor_grid']:.1f} ms CPU a frame)")
         print(f"render {size} through {backend}: {res['fps_video_settings']:.1f} frames/s "
-              f"(video settings), {res['fps_scene_settings']:.1f} frames/s (scene's settings); "
-              f"render + overlay + H.264: {res['fps_pipeline']:.1f} frames/s")
+              f"({res['cpu_ms_video_settings']:.1f} ms CPU) with the video settings, "
+              f"{res['fps_scene_settings']:.1f} frames/s ({res['cpu_ms_scene_settings']:.1f} ms) "
+              f"with the scene's; render + overlay + H.264: {res['fps_pipeline']:.1f} frames/s "
+              f"({res['cpu_ms_pipeline']:.1f} ms CPU a frame, the encoder's included)")
         res.update(episode_cost(world, env, tmp / "episode.mp4", args.width, args.height,
                                 args.fps))
         print(f"first phase ({res['episode_sim_s']:.1f} s simulated): unrendered "
