@@ -41,9 +41,6 @@ NAME = "adaptation"
 RUNS = [f"runs/paper/seed-{k}" for k in range(5)]
 PARTNERS = ["p6", "p7", "p8", "p9", "p10", "p11"]
 NOVEL = ("p8", "p9", "p10", "p11")
-PREDATED = {"distill": 0.0}
-"""What a row saved before a setting existed ran with, where that is not the setting's default
-(the distillation came in session 7, on by default)."""
 
 
 def _load() -> dict:
@@ -91,8 +88,8 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
     motion = env_kwargs(load_run_config(Path(run)))["motion"]
     rows = {r["partner"]: r for r in _load()["rows"]  # rows of other settings are redone
             if r["run"] == run and "settings" in r and r.get("motion", "v1") == motion
-            and {**asdict(AdaptSettings()), **PREDATED, **r["settings"]} == asdict(st)}
-    # (a setting a row predates counts as what ran then: PREDATED, else its default)
+            and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
+    # (a setting a row predates counts as its default: a new setting must default to what ran)
     todo = [p for p in partners if any(m not in rows.get(p, {}) for m in wanted)]
     if not todo:
         return

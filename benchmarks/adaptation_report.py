@@ -229,15 +229,45 @@ def report(saved: dict, novel: tuple[str, ...]) -> None:
     tune_path = P.RESULTS_DIR / "adaptation_tune.json"
     tune = json.loads(tune_path.read_text()) if tune_path.is_file() else None
     distill = [json.loads(f.read_text()) for f in sorted(P.RESULTS_DIR.glob(f"{DISTILL}_s*.json"))]
+    bench = P.RESULTS_DIR / f"{DISTILL}.json"
+    versus = (distill_versus(rows, json.loads(bench.read_text())["rows"], partners)
+              if bench.is_file() else "(the 5-run comparison was not made)")
     P.write_section("adaptation", section(h, table, runs, partners, saved.get("settings", {}),
                                           saved.get("cli"),
                                           sum("supervised" in r for r in rows), tune,
-                                          distill_table(distill)))
+                                          versus + "\n\n" + distill_table(distill)))
 
 
 DISTILL = "adaptation_distill"
 """The distillation weight's tuning rows: ``results/adaptation_distill_sN.json``, one file per
 tuning run (``adaptation_tune.py --results adaptation_distill_sN``)."""
+
+
+def distill_versus(rows: list[dict], other: list[dict], partners: list[str]) -> str:
+    """The benchmark's rows against the same benchmark with the distillation on
+    (``results/adaptation_distill.json``): per partner RL's score after 8 and 16 sessions and
+    its forgetting, mean over the runs both have, and the paired difference of the
+    forgetting (distillation minus none, ± 95% over runs)."""
+    mine = {(r["run"], r["partner"]): r["rl"] for r in rows if "rl" in r}
+    theirs = {(r["run"], r["partner"]): r["rl"] for r in other if "rl" in r}
+    lines = ["| partner | runs | RL after 8 / 16, none | with distillation | forgetting, none | "
+             "with distillation | paired difference | CPU s of RL's updates and scoring, none / "
+             "with |", "|" + " --- |" * 8]
+    for p in partners:
+        keys = sorted(k for k in mine if k[1] == p and k in theirs)
+        if not keys:
+            continue
+        a, b = [mine[k] for k in keys], [theirs[k] for k in keys]
+        fa = np.array([m["forgetting_s"]["mean_s"] for m in a])
+        fb = np.array([m["forgetting_s"]["mean_s"] for m in b])
+        d = fb - fa
+        lines.append(
+            f"| {p} | {len(keys)} | {np.mean([at(m, 8) for m in a]):+.2f} / "
+            f"{np.mean([at(m, 16) for m in a]):+.2f} | {np.mean([at(m, 8) for m in b]):+.2f} / "
+            f"{np.mean([at(m, 16) for m in b]):+.2f} | {fa.mean():+.2f} | {fb.mean():+.2f} | "
+            f"{d.mean():+.2f} ± {ci95(d):.2f} | {np.mean([m['cpu_s'] for m in a]):.0f} / "
+            f"{np.mean([m['cpu_s'] for m in b]):.0f} |")
+    return "\n".join(lines)
 
 
 def distill_table(saved: list[dict]) -> str:
@@ -508,18 +538,21 @@ sessions, forgetting after 16 (s)."""
 
 
 DISTILL_CHOICE = """\
-**Distillation against forgetting (session 7, the v2 runs).** What no variant above did was keep
-p10 from costing the training partners: with replay alone p10 forgot 0.28-0.41 s on the two
-tuning runs. `--distill W` adds to each minibatch's eq. 2 loss W times the mean squared
-difference between the online network's Q-values and those of a frozen copy of the unadapted
-network, over every action of the minibatch's training-partner steps (learning without
-forgetting in function space: the anchor (b) held the weights, which does not hold the
-decisions). The partner's own steps are free to move. On the two tuning runs' p10 (below;
-`python benchmarks/adaptation_tune.py --results adaptation_distill_sN --run runs/paper/seed-N
---partners p10 --variants base: d0.5:distill=0.5 d1:distill=1 d2:distill=2 d3:distill=3
-d10:distill=10 d100:distill=100`), weights 1 to 3 roughly halve the forgetting and keep p10's
-score after 16 sessions; 10 and more hold the training partners but p10 stops adapting. Weight
-1 (the eq. 2 loss and the distillation equally) is the default: the best p10 score after 16 on
-both runs, forgetting 0.18 s on both. Its cost: a second forward pass per update (RL adaptation
-~35 CPU s instead of ~21 for the updates). Seeds 2-4 were not used to choose it. Per cell: score
-after 8 / 16 sessions, forgetting after 16 (s, ± 95% over the 200 scored episodes)."""
+**Distillation against forgetting (session 7, the v2 runs; measured, not the default).** No
+variant above kept p10 from costing the training partners. `--distill W` adds to each
+minibatch's eq. 2 loss W times the mean squared difference between the online network's
+Q-values and a frozen copy of the unadapted network's, over every action of the minibatch's
+training-partner steps: learning without forgetting in function space, where the anchor (b)
+held the weights, which does not hold the decisions; the partner's own steps are free to move.
+Tuned on the two tuning runs' p10 (the second table; `python benchmarks/adaptation_tune.py
+--results adaptation_distill_sN --run runs/paper/seed-N --partners p10 --variants base:
+d0.5:distill=0.5 d1:distill=1 d2:distill=2 d3:distill=3 d10:distill=10 d100:distill=100`):
+weights 1 to 3 cut p10's forgetting from 0.28-0.35 s to 0.10-0.21 s and keep its score after 16
+sessions; 10 and more hold the training partners but p10 stops adapting. Weight 1 was then run
+over the whole benchmark (`--distill` default set to 1 for one `python benchmarks/adaptation.py
+--jobs 2`, 24 min wall; rows in `results/adaptation_distill.json`), the first table against
+the benchmark above: on the three runs it was not tuned on, p10's forgetting went 0.56 -> 0.22,
+0.41 -> 0.59 and 0.24 -> 0.25 s, so over 5 runs it is not resolved (paired difference in the
+table), while the other partners lose ~0.05-0.15 s of their adapted score and forget a little
+more, and the updates cost ~1.7x the CPU (a second forward pass). Not worth a default: the
+option stays, off. p10's forgetting remains the one target this scheme does not meet."""

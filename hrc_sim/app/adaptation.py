@@ -18,17 +18,18 @@ Update scheme, the same for both learners (stated because the result depends on 
   they make the partner's share of its steps, and ``old_episodes`` episodes of the training
   partners (replay against forgetting; disjoint from the forgetting score's episodes). The
   partner's share grows with the sessions seen, ``partner_share * min(1, k / share_ramp)``
-  after k sessions, so one session's few episodes are not repeated dozens of times. Against
-  forgetting, each update also distils the training partners' replayed steps to the unadapted
-  network's Q-values (``distill``, weight 1: learning without forgetting in function space).
+  after k sessions, so one session's few episodes are not repeated dozens of times.
   Optional, off by default (measured and not chosen, see the adaptation section of
-  benchmarks/RESULTS.md): an L2 anchor to the unadapted weights (``anchor``) and a forgetting
-  guard that undoes a session's updates (``guard``), or with ``guard_mode`` ``scale`` steps them
-  back to the largest fraction of 1/2, 1/4 that stays within it.
+  benchmarks/RESULTS.md): a distillation of the training partners' replayed steps to the
+  unadapted network's Q-values (``distill``), an L2 anchor to the unadapted weights
+  (``anchor``) and a forgetting guard that undoes a session's updates (``guard``), or with
+  ``guard_mode`` ``scale`` steps them back to the largest fraction of 1/2, 1/4 that stays
+  within it.
 - **Supervised** (:func:`adapt_supervised`): the run's saved MC-dropout classifier
   (``python -m hrc_sim.baselines RUN``), fine-tuned with the same mix, the same number of updates
   and batch size and the same learning rate on the same sessions, labelled with each phase's
-  right action; it acts at its saved threshold (``anchor`` and ``guard`` are RL's only).
+  right action; it acts at its saved threshold (``distill``, ``anchor`` and ``guard`` are RL's
+  only).
 - **Specialist** (:func:`train_specialist`): the reference. A fresh DRQN of the run's sizes,
   trained from scratch on the partner's adaptation sessions only (all-action targets).
 """
@@ -102,12 +103,12 @@ class AdaptSettings:
     whole; ``scale`` steps the weights back along the line from the session's start to its end,
     to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
     as ``undo``)."""
-    distill: float = 1.0
+    distill: float = 0.0
     """RL only: weight of a distillation term holding the Q-values of the training partners'
     replayed steps to the unadapted network's (the mean squared difference over every action of
     their steps in each minibatch, added to the loss; learning without forgetting in function
-    space, where ``anchor`` holds the weights; chosen on two runs' p10, see the adaptation
-    section of benchmarks/RESULTS.md); 0: off."""
+    space, where ``anchor`` holds the weights; measured at 1 over the benchmark's 5 runs and not
+    chosen, see the adaptation section of benchmarks/RESULTS.md); 0: off."""
     guard_episodes: int = 0
     """RL only: the last ``guard_episodes`` of the ``old_episodes`` are kept out of the replay
     and the guard scores them (never trained on, so not the optimistic proxy the replayed ones
