@@ -75,10 +75,10 @@ def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs) -> dict
     cfg = dataclasses.replace(TrainConfig(), out=out, seed=seed, progress=False,
                               latent_dim=lat_tr[0].shape[1], all_actions=targets == "all")
     out.mkdir(parents=True, exist_ok=True)
-    learner = new_learner(cfg, from_checkpoint=False)
+    lat = Latents(lat_tr, lat_te, "given", 0.0)
+    learner = new_learner(cfg, from_checkpoint=False, lat=lat)
     t0 = time.perf_counter()
-    q_learning(cfg, learner, Latents(lat_tr, lat_te, "given", 0.0), train_env.episodes,
-               test_env.episodes, 0.0)
+    q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, 0.0)
     test_eps = test_env.episodes
     qs = episode_q_values(learner.agent.online, lat_te, [e.bt for e in test_eps])
     rewards = [float(e.rewards[i, a]) for e, q in zip(test_eps, qs, strict=True)
