@@ -492,6 +492,11 @@ class DRQNAgent:
     # -- learning ----------------------------------------------------------------------------
     def loss(self, batch: EpisodeBatch) -> Tensor:
         """Eq. 2 over a padded batch of episodes (mean over valid steps)."""
+        return self.loss_and_q(batch)[0]
+
+    def loss_and_q(self, batch: EpisodeBatch) -> tuple[Tensor, Tensor]:
+        """(eq. 2 loss of :meth:`loss`, the online Q-values (B, T, A) it was computed from, with
+        their graph), for an update that adds a term on the same Q-values."""
         batch = batch.to(self.device)
         q, _ = self.online(batch.obs)
         if self.cfg.all_actions:
@@ -506,12 +511,13 @@ class DRQNAgent:
             else:
                 err = (q - y).pow(2)
             m = batch.action_mask
-            return (err * m).sum() / m.sum().clamp_min(1.0)
+            return (err * m).sum() / m.sum().clamp_min(1.0), q
         with torch.no_grad():
             target_q, _ = self.target(batch.obs)
             y = dqn_targets(target_q, batch.rewards, batch.dones, self.cfg.gamma,
                             q.detach() if self.cfg.double else None)
-        return sequence_td_loss(q, batch.actions, y, batch.mask, self.cfg.loss)  # type: ignore[arg-type]
+        return (sequence_td_loss(q, batch.actions, y, batch.mask,  # type: ignore[arg-type]
+                                 self.cfg.loss), q)
 
     def update(self, batch: EpisodeBatch) -> float:
         """One Adam step on the eq. 2 loss of ``batch``; returns the loss before the step."""

@@ -554,5 +554,6 @@ over the whole benchmark (`--distill` default set to 1 for one `python benchmark
 the benchmark above: on the three runs it was not tuned on, p10's forgetting went 0.56 -> 0.22,
 0.41 -> 0.59 and 0.24 -> 0.25 s, so over 5 runs it is not resolved (paired difference in the
 table), while the other partners lose ~0.05-0.15 s of their adapted score and forget a little
-more, and the updates cost ~1.7x the CPU (a second forward pass). Not worth a default: the
+more, and the updates cost ~1.7x the CPU as measured (then the online net ran its forward pass
+twice; it now shares the eq. 2 loss's, leaving the frozen net's). Not worth a default: the
 option stays, off. p10's forgetting remains the one target this scheme does not meet."""

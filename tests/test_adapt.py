@@ -233,7 +233,7 @@ def test_distillation_holds_the_training_partners_q_values(tiny_run):
     the anchor."""
     from agents import EpisodeReplay
     from hrc_sim.app.adapt_data import prepare_partner
-    from hrc_sim.app.adaptation import OLD_SOURCE, adapt_rl, distilled_update, fill_replay
+    from hrc_sim.app.adaptation import OLD_SOURCE, adapt_rl, fill_replay, regularised_update
 
     st = AdaptSettings(sessions=2, eval_sessions=2, updates=30, batch_size=32, old_episodes=8,
                        old_eval_episodes=1, lr=1e-2, partner_share=0.5, share_ramp=0)
@@ -261,7 +261,7 @@ def test_distillation_holds_the_training_partners_q_values(tiny_run):
     assert (batch.sources == OLD_SOURCE).any() and (batch.sources == 0).any()
     with torch.no_grad():
         plain = float(agent.loss(batch))
-    assert distilled_update(agent, 1.0)(batch) == pytest.approx(plain, rel=1e-5)
+    assert regularised_update(agent, distill=1.0)(batch) == pytest.approx(plain, rel=1e-5)
 
 
 def test_the_guard_undoes_sessions_that_forget(tiny_run):

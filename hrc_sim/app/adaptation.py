@@ -273,18 +273,15 @@ def regularised_update(agent: Any, anchor: float = 0.0, distill: float = 0.0) ->
             p.requires_grad_(False)
 
     def step(batch: Any) -> float:
-        loss = agent.loss(batch)
+        loss, q = agent.loss_and_q(batch)
         total = loss
         if ref:
             total = total + anchor * sum(((p - r) ** 2).sum()
                                          for p, r in zip(params, ref, strict=True))
-        if frozen is not None:
+        if frozen is not None:  # adaptation's replay has tables: action_mask is set
             batch = batch.to(agent.device)
-            old = (batch.sources == OLD_SOURCE).to(batch.obs.dtype)[:, None, None]
-            m = (batch.action_mask if batch.action_mask is not None
-                 else batch.mask[..., None].expand(-1, -1, agent.cfg.n_actions)) * old
+            m = batch.action_mask * (batch.sources == OLD_SOURCE).to(q.dtype)[:, None, None]
             if float(m.sum()) > 0:
-                q, _ = agent.online(batch.obs)
                 with torch.no_grad():
                     q0, _ = frozen(batch.obs)
                 total = total + distill * (((q - q0) ** 2) * m).sum() / m.sum()
@@ -302,11 +299,6 @@ def regularised_update(agent: Any, anchor: float = 0.0, distill: float = 0.0) ->
 def anchored_update(agent: Any, weight: float) -> Any:
     """:func:`regularised_update` with the L2 anchor only."""
     return regularised_update(agent, anchor=weight)
-
-
-def distilled_update(agent: Any, weight: float) -> Any:
-    """:func:`regularised_update` with the distillation only."""
-    return regularised_update(agent, distill=weight)
 
 
 def interpolate_weights(agent: Any, start: dict[str, Any], end: dict[str, Any],
