@@ -128,10 +128,10 @@ def trivial_fps(width: int, height: int, frames: int,
     mujoco.mj_forward(model, data)
     renderer = R.FrameRenderer(model, width, height, "overview")
     renderer(data)  # warm-up
-    t, c = time.perf_counter(), time.process_time()
+    t, c = time.perf_counter(), _cpu_s()
     for _ in range(frames):
         renderer(data)
-    spent, cpu = time.perf_counter() - t, time.process_time() - c
+    spent, cpu = time.perf_counter() - t, _cpu_s() - c
     renderer.close()
     return frames / spent, 1000.0 * cpu / frames
 
