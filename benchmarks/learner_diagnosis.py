@@ -13,6 +13,10 @@ default settings, 100 iterations) on one run's frozen VAE latents, changing one 
   ``benchmarks/phase_diagnosis.py``). A learner that does not learn the box phase even so is
   at fault, whatever the features.
 
+``--set KEY=VALUE`` overrides a Q-learning setting of every variant (a TrainConfig field, JSON
+value, as the paper scripts' flag), e.g. ``--set iterations=20`` for a reduced check; the rows
+and the section name the overrides.
+
 Reports the held-out time saved per phase kind of the greedy policy and the box-type accuracy
 of the item its best proactive action fetches at the decision nearest t_b = 4 s. Writes
 ``results/learner_diagnosis.json`` and the ``learner_diagnosis`` section of RESULTS.md.
@@ -22,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import time
 from pathlib import Path
 
@@ -47,7 +52,33 @@ def truth_features(eps, lat: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
-def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs) -> dict:
+FIXED = ("out", "seed", "progress", "latent_dim", "all_actions")
+"""TrainConfig fields the variants set themselves (not overridable by ``--set``)."""
+
+
+def parse_overrides(items: list[str]) -> dict:
+    """``--set KEY=VALUE`` items -> {field: value} (JSON values, else the text), checked
+    against the TrainConfig fields."""
+    from hrc_sim.app.config import TrainConfig
+
+    names = {f.name for f in dataclasses.fields(TrainConfig)}
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        if key not in names or key in FIXED:
+            raise ValueError(f"--set {item!r}: {key!r} is not a TrainConfig field the variants "
+                             f"leave alone")
+        try:
+            out[key] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key] = value
+    return out
+
+
+def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs,
+                overrides: dict | None = None) -> dict:
     """One Q-learning run of ``variant``; held-out reward by phase and box-type accuracy."""
     import torch
     from phase_diagnosis import qnet_type_accuracy
@@ -72,7 +103,8 @@ def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs) -> dict
     if feat == "truth":
         lat_tr = truth_features(train_env.episodes, lat_tr)
         lat_te = truth_features(test_env.episodes, lat_te)
-    cfg = dataclasses.replace(TrainConfig(), out=out, seed=seed, progress=False,
+    cfg = dataclasses.replace(TrainConfig(), **(overrides or {}), out=out, seed=seed,
+                              progress=False,
                               latent_dim=lat_tr[0].shape[1], all_actions=targets == "all")
     out.mkdir(parents=True, exist_ok=True)
     lat = Latents(lat_tr, lat_te, "given", 0.0)
@@ -101,8 +133,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     ap.add_argument("--seeds", type=int, default=2, help="Q-learning seeds 0..N-1")
     ap.add_argument("--out", type=Path, default=Path("runs/diagnosis"))
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a Q-learning setting of every variant (TrainConfig field, JSON value), "
+                         "e.g. --set iterations=20")
     ap.add_argument("--no-results-md", action="store_true")
     args = ap.parse_args(argv)
+    overrides = parse_overrides(args.set)
     from hrc_sim.app.run import load_run_config, require_finished, run_envs
 
     require_finished(args.vae_run)
@@ -111,28 +147,30 @@ def main(argv: list[str] | None = None) -> int:
     for variant in args.variants:
         for seed in range(args.seeds):
             r = run_variant(variant, seed, args.vae_run, args.out / f"{variant}_seed-{seed}",
-                            envs)
+                            envs, overrides)
             rows.append(r)
             print(f"{variant} seed {seed}: held-out {r['heldout_s']:+.2f} s, by phase "
                   f"{ {k: round(v, 2) for k, v in r['by_phase_s'].items()} }, box type at "
                   f"t_b 4 s {100 * r['box_type_accuracy_t_b_4']:.0f}% "
                   f"[{r['wall_s']:.0f} s]", flush=True)
-    P.save_json(NAME, {"vae_run": str(args.vae_run), "rows": rows})
+    P.save_json(NAME, {"vae_run": str(args.vae_run), "overrides": overrides, "rows": rows})
     if not args.no_results_md:
-        _section(rows, args.vae_run)
+        _section(rows, args.vae_run, overrides)
     return 0
 
 
-def _section(rows: list[dict], vae_run: Path) -> None:
+def _section(rows: list[dict], vae_run: Path, overrides: dict) -> None:
     lines = "\n".join(
         f"| {r['variant']} | {r['seed']} | {r['heldout_s']:+.2f} | "
         f"{r['by_phase_s']['box']:+.2f} | {r['by_phase_s']['bubble']:+.2f} | "
         f"{r['by_phase_s']['wrap']:+.2f} | {100 * r['box_type_accuracy_t_b_4']:.0f}% |"
         for r in rows)
+    settings = (f"default settings but {overrides} -- REDUCED" if overrides else
+                "default settings otherwise, 100 iterations")
     P.write_section(NAME, f"""
 ## Controlled experiments on the Q-learner (`benchmarks/learner_diagnosis.py`)
 
-The trainer's own Q-learning loop (default settings otherwise, 100 iterations) on the frozen
+The trainer's own Q-learning loop ({settings}) on the frozen
 latents of `{vae_run}`; "taken" trains only the action the epsilon-greedy episode took (the
 paper's DQN), "all" every action at every stored decision on its tabled outcome (the default
 now); "truth" appends the true box type and position from t_b <= {TRUTH_FROM_T_B:g} s in the box
