@@ -68,3 +68,26 @@ def stop_training_after(monkeypatch: pytest.MonkeyPatch):
             monkeypatch.setattr(agents, "save_checkpoint", real)
 
     return stop
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory) -> Path:
+    """A finished 2-iteration training run on 6 short sessions (p0 trains, p6 with 4 sessions is
+    the test partner) with its saved MC-dropout baseline; trained once per test session and
+    shared read-only (tests/test_adapt.py, tests/test_benchmark_smoke.py)."""
+    from hrc_sim.app.baselines import BaselineConfig, run_baselines
+    from hrc_sim.app.train import TrainConfig, train
+    from hrc_sim.mocap import default_dataset
+    from hrc_sim.mocap.generator import GeneratorConfig
+
+    data = default_dataset(sessions=6, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
+                           config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
+                                                  bubble_prob=0.3, partners=("p0", "p6", "p6")),
+                           workers=1)
+    out = tmp_path_factory.mktemp("runs") / "tiny"
+    train(TrainConfig(out=out, data=data, reward="fixed", iterations=2, updates_per_iteration=3,
+                      batch_size=16, episodes_per_iteration=8, vae_epochs=1, vae_windows=64,
+                      latent_dim=4, lstm_hidden=8, curve_episodes=4, threads=1, progress=False))
+    run_baselines(out, BaselineConfig(methods=("dropout",), updates=10, n_samples=3, dense=8,
+                                      thresholds=(0.5, 0.9)), write=False)
+    return out

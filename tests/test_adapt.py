@@ -5,7 +5,6 @@ supervised baseline adapting the same way, a specialist, and one-line errors for
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,27 +18,6 @@ torch.set_num_threads(1)
 
 TINY = ["--sessions", "2", "--eval-sessions", "2", "--updates", "6", "--batch-size", "16",
         "--old-episodes", "6", "--old-eval-episodes", "6"]
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory) -> Path:
-    """A 2-iteration run on 6 short sessions: p0 trains, p6 (4 sessions) is the test partner."""
-    from hrc_sim.app.baselines import BaselineConfig, run_baselines
-    from hrc_sim.app.train import TrainConfig, train
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
-
-    data = default_dataset(sessions=6, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
-                           config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
-                                                  bubble_prob=0.3, partners=("p0", "p6", "p6")),
-                           workers=1)
-    out = tmp_path_factory.mktemp("runs") / "tiny"
-    train(TrainConfig(out=out, data=data, reward="fixed", iterations=2, updates_per_iteration=3,
-                      batch_size=16, episodes_per_iteration=8, vae_epochs=1, vae_windows=64,
-                      latent_dim=4, lstm_hidden=8, curve_episodes=4, threads=1, progress=False))
-    run_baselines(out, BaselineConfig(methods=("dropout",), updates=10, n_samples=3, dense=8,
-                                      thresholds=(0.5, 0.9)), write=False)
-    return out
 
 
 def _replayed_score(agent, data) -> float:
