@@ -1,0 +1,445 @@
+"""The benchmark scripts run as a user runs them, on tiny inputs, end to end.
+
+``benchmarks/`` holds the paper's figures and the speed measurements; nothing else tests them, and
+``learner_diagnosis.py`` once broke silently when ``new_learner``'s signature changed. Here each
+script that can run tiny is started as ``python benchmarks/X.py ...`` (a subprocess, cwd the
+repository, ``MUJOCO_GL=egl``) with the smallest arguments that still take its real code path,
+and its output is checked (keys, finite numbers in a plausible range, exit code). Every script
+also answers ``--help`` (imports and argparse), in one process for all of them.
+
+Nothing is written outside pytest's temporary folders: ``HRC_SIM_CACHE`` points at a
+session-wide temporary cache (the scripts share its generated data sets), every output path is
+given, and the scripts that always write ``benchmarks/results/`` or ``benchmarks/RESULTS.md``
+(the ``_paper.py`` ones, whose folders are fixed to the script's own) run from a copy of
+``benchmarks/`` in a temporary folder, whose RESULTS.md copy is checked to change in the
+script's own section only. The repository's default outputs of each script are checked to be
+untouched. Scripts not run tiny are listed in :data:`NOT_RUN` with the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+CMU_CLIPS = ROOT / "tests" / "data" / "cmu"
+
+NOT_RUN = {
+    "adaptation": "adapts over 16 partner sessions (no flag shrinks AdaptSettings) on runs with "
+                  "a saved baseline; needs partners with >= 16 + held-out sessions (the "
+                  "200-session and novel data sets): minutes",
+    "adaptation_tune": "the partner data and specialist use the default 16 sessions whatever the "
+                       "variants say; same data needs as adaptation.py",
+    "annotate_accuracy": "reads the 200-session default data set (no flag for a smaller one): "
+                         "generating it into the test cache takes ~50 s and 750 MB",
+    "beta_sweep": "a fixed 3-value grid of VAEs (3 more trainings); its _paper.py plumbing is "
+                  "learning.py's",
+    "end_to_end": "needs the finished frozen runs of the same seeds beside it, then trains "
+                  "end-to-end runs; _paper.py plumbing as learning.py",
+    "motion": "prints only; its realism half needs ../shared/mocap/cmu (realism.py is run on the "
+              "shipped clips instead); its generation is the data sets the others generate",
+    "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); _paper.py "
+                       "plumbing as learning.py",
+    "paper_fig4": "a 3 x 3 grid of trainings (shrinkable, but each cell is a run like "
+                  "learning.py's, ~10 s); _paper.py plumbing as learning.py",
+    "paper_fig5": "a 2-value grid of trainings; _paper.py plumbing as learning.py",
+    "paper_fig6": "trainings plus the supervised baselines of every run; _paper.py plumbing as "
+                  "learning.py",
+    "physics_vs_fast": "plays test episodes of the 200-session default data set (no --sessions "
+                       "flag): generating it takes ~50 s",
+    "playback_speed": "budget (~5 s): its ScenePlayer path is covered by render_speed.py and "
+                      "soak.py's physics episodes and by tests/test_playback.py",
+    "referee_profile": "profiles episodes of the 200-session default data set (no --sessions "
+                       "flag)",
+    "reward_sources": "two reward models x seeds of trainings plus physics episodes; _paper.py "
+                      "plumbing as learning.py",
+    "safety": "judges episodes of the 200-session default data set (no --sessions flag) and "
+              "always rewrites its RESULTS.md section",
+}
+"""Scripts not run tiny here, and why (each still answers ``--help`` below)."""
+
+MODULES = {"adaptation_report": "the table/figure half of adaptation.py (no command line)"}
+"""Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
+
+RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
+       "phase_diagnosis", "realism", "render_speed", "retarget_speed", "scene_speed", "soak",
+       "style_probe")
+"""Scripts run tiny by a test below."""
+
+TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
+                 "--set", "lstm_hidden=8", "--set", "updates_per_iteration=2",
+                 "--set", "batch_size=16", "--set", "episodes_per_iteration=8",
+                 "--set", "curve_episodes=4", "--set", "threads=1"]
+"""TrainConfig overrides that make a training run take seconds."""
+
+
+def _scripts() -> list[str]:
+    return sorted(p.stem for p in BENCH.glob("*.py") if not p.stem.startswith("_"))
+
+
+def _finite(x, lo: float = -math.inf, hi: float = math.inf) -> bool:
+    return isinstance(x, int | float) and math.isfinite(x) and lo <= x <= hi
+
+
+def _is_png(path: Path) -> bool:
+    return path.is_file() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="session")
+def bench_env(tmp_path_factory) -> dict[str, str]:
+    """The scripts' environment: headless GL and a session-wide temporary data cache."""
+    return {**os.environ, "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1",
+            "HRC_SIM_CACHE": str(tmp_path_factory.mktemp("bench_cache"))}
+
+
+@pytest.fixture(scope="session")
+def bench_copy(tmp_path_factory) -> Path:
+    """A copy of benchmarks/ (scripts, sweeps, RESULTS.md; no results) for the scripts whose
+    results folder and RESULTS.md are fixed to the script's own folder."""
+    dest = tmp_path_factory.mktemp("bench_copy") / "benchmarks"
+    dest.mkdir()
+    for p in BENCH.glob("*.py"):
+        shutil.copy2(p, dest / p.name)
+    shutil.copytree(BENCH / "sweeps", dest / "sweeps")
+    shutil.copy2(BENCH / "RESULTS.md", dest / "RESULTS.md")
+    return dest
+
+
+def run_script(env: dict, script: str, *args, folder: Path = BENCH,
+               timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python <folder>/<script>.py args`` from the repository root; exit code 0 asserted."""
+    res = subprocess.run([sys.executable, str(folder / f"{script}.py"), *map(str, args)],
+                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    assert res.returncode == 0, (f"{script}.py exited {res.returncode}\n--- stdout\n"
+                                 f"{res.stdout[-3000:]}\n--- stderr\n{res.stderr[-3000:]}")
+    return res
+
+
+@contextmanager
+def untouched(*paths: Path) -> Iterator[None]:
+    """Assert that the repository's default outputs of a script are not written."""
+    def state(p: Path):
+        if p.is_dir():
+            return sorted((q.name, q.stat().st_mtime_ns) for q in p.iterdir())
+        return p.stat().st_mtime_ns if p.exists() else None
+
+    before = {p: state(p) for p in paths}
+    yield
+    changed = [str(p.relative_to(ROOT)) for p in paths if state(p) != before[p]]
+    assert not changed, f"the test wrote into the repository: {changed}"
+
+
+def sections(text: str) -> dict[str, str]:
+    """RESULTS.md's ``<!-- BEGIN name -->`` sections by name."""
+    return dict(re.findall(r"<!-- BEGIN (\S+) -->\n(.*?)<!-- END \1 -->", text, re.S))
+
+
+@contextmanager
+def only_section_changes(results_md: Path, name: str) -> Iterator[dict]:
+    """Yield a dict that holds the new text of section ``name`` after the block; every other
+    section of the (copied) RESULTS.md must be unchanged."""
+    before = sections(results_md.read_text())
+    out: dict = {}
+    yield out
+    after = sections(results_md.read_text())
+    assert set(after) == set(before) | {name}
+    assert {k: v for k, v in after.items() if k != name} == \
+        {k: v for k, v in before.items() if k != name}
+    out["text"] = after[name]
+
+
+# --- every script: listed, and answers --help -------------------------------------------------
+
+def test_every_script_is_run_or_listed_with_a_reason():
+    """A new script is either run tiny below or named in NOT_RUN with its reason."""
+    listed = set(RUN) | set(NOT_RUN) | set(MODULES)
+    assert len(listed) == len(RUN) + len(NOT_RUN) + len(MODULES), "a script is listed twice"
+    assert set(_scripts()) == listed
+    assert all(len(why) > 20 for why in NOT_RUN.values())
+
+
+HELP_BATCH = r"""
+import contextlib, io, json, runpy, sys, traceback
+bench, out_path, names = sys.argv[1], sys.argv[2], sys.argv[3:]
+sys.path.insert(0, bench)
+out = {}
+for name in names:
+    buf, code, err = io.StringIO(), None, ""
+    sys.argv = [f"{bench}/{name}.py", "--help"]
+    try:
+        with contextlib.redirect_stdout(buf):
+            runpy.run_path(sys.argv[0], run_name="__main__")
+    except SystemExit as exc:
+        code = exc.code
+    except BaseException:
+        err = traceback.format_exc()
+    out[name] = {"code": code, "stdout": buf.getvalue(), "error": err}
+open(out_path, "w").write(json.dumps(out))
+"""
+
+
+@pytest.fixture(scope="session")
+def help_pages(bench_env, tmp_path_factory) -> dict[str, dict]:
+    """``X.py --help`` of every script, run as ``__main__`` one after the other in one process
+    (a process each would cost ~20 s of imports)."""
+    out = tmp_path_factory.mktemp("help") / "help.json"
+    res = subprocess.run([sys.executable, "-c", HELP_BATCH, str(BENCH), str(out), *_scripts()],
+                         cwd=ROOT, env=bench_env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.parametrize("script", _scripts())
+def test_help(help_pages, script):
+    page = help_pages[script]
+    assert page["error"] == "", page["error"]
+    if script in MODULES:
+        assert page["code"] is None and page["stdout"] == ""  # imports cleanly, runs nothing
+    else:
+        assert page["code"] == 0 and "usage:" in page["stdout"]
+        assert page["stdout"].count("\n") > 3  # the description and the flags
+
+
+# --- the learning plumbing shared by the paper figures ---------------------------------------
+
+def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(
+        bench_env, bench_copy, tmp_path):
+    """learning.py shrunk to one 2-iteration run on 8 sessions: the sweep, the metrics, the
+    JSON, the PNG and its RESULTS.md section (the _paper.py path of every figure script)."""
+    runs = tmp_path / "runs"
+    with untouched(BENCH / "results", BENCH / "RESULTS.md", ROOT / "runs" / "paper"), \
+            only_section_changes(bench_copy / "RESULTS.md", "learning") as section:
+        run_script(bench_env, "learning", "--seeds", "1", "--iterations", "2", "--sessions", "8",
+                   "--only-default", "--jobs", "1", "--out", runs, *TINY_TRAINING,
+                   folder=bench_copy)
+    doc = json.loads((bench_copy / "results" / "learning.json").read_text())
+    assert _is_png(bench_copy / "results" / "learning.png")
+    assert "1 seed(s), 2 iterations, 8 sessions" in doc["protocol"] and "REDUCED" in doc["protocol"]
+    assert doc["seeds"] == 1 and len(doc["per_seed"]) == 1
+    held, oracle, rand = doc["heldout_mean_s"], doc["oracle_mean_s"], doc["random_mean_s"]
+    assert _finite(held, -10, 10) and _finite(rand, -10, 10) and _finite(oracle, 0.5, 10)
+    assert held <= oracle and rand < oracle  # the oracle knows the truth at the first decision
+    assert doc["fraction_of_oracle_mean"] == pytest.approx(held / oracle)
+    (job,) = (d for d in runs.iterdir() if d.is_dir())  # the sweep's one job, a finished run
+    assert (runs / "summary-learning.json").is_file()
+    metrics = json.loads((job / "metrics.json").read_text())
+    assert doc["per_seed"][0]["heldout_s"] == pytest.approx(metrics["heldout_mean_reward_s"])
+    assert len(metrics["curve"]) == 2
+    (scheme,) = doc["exploration_schemes"]
+    assert scheme["explore_act"] == [0.05, 0.05] and scheme["mean_s"] == pytest.approx(held)
+    assert "REDUCED" in section["text"] and "| 0 |" in section["text"]
+    assert any((Path(bench_env["HRC_SIM_CACHE"]) / "sessions").iterdir())  # not the user's cache
+
+
+# --- the diagnosis scripts on the shared tiny run --------------------------------------------
+
+def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
+        bench_env, bench_copy, tiny_run, tmp_path):
+    """Two variants (truth features, taken action only) of one seed, 2 iterations each."""
+    out = tmp_path / "diagnosis"
+    with untouched(BENCH / "results", BENCH / "RESULTS.md", ROOT / "runs" / "diagnosis"), \
+            only_section_changes(bench_copy / "RESULTS.md", "learner_diagnosis") as section:
+        run_script(bench_env, "learner_diagnosis", "--vae-run", tiny_run, "--variants",
+                   "truth-all", "latent-taken", "--seeds", "1", "--out", out,
+                   "--set", "iterations=2", "--set", "updates_per_iteration=2",
+                   "--set", "batch_size=16", "--set", "episodes_per_iteration=8",
+                   "--set", "curve_episodes=4", "--set", "lstm_hidden=8", "--set", "threads=1",
+                   folder=bench_copy)
+    doc = json.loads((bench_copy / "results" / "learner_diagnosis.json").read_text())
+    assert doc["vae_run"] == str(tiny_run) and doc["overrides"]["iterations"] == 2
+    assert [(r["variant"], r["seed"]) for r in doc["rows"]] == [("truth-all", 0),
+                                                                ("latent-taken", 0)]
+    for r in doc["rows"]:
+        assert _finite(r["heldout_s"], -10, 10)
+        assert set(r["by_phase_s"]) == {"box", "bubble", "wrap"}
+        assert all(_finite(v, -10, 10) for v in r["by_phase_s"].values())
+        assert _finite(r["box_type_accuracy_t_b_4"], 0, 1)
+        assert (out / f"{r['variant']}_seed-0" / "checkpoint.pt").is_file()
+    assert "REDUCED" in section["text"] and "| truth-all | 0 |" in section["text"]
+
+    bad = subprocess.run([sys.executable, str(bench_copy / "learner_diagnosis.py"), "--set",
+                          "seed=3", "--vae-run", str(tiny_run)], cwd=ROOT, env=bench_env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and bad.stderr.startswith("error: --set 'seed=3'")
+    assert bad.stderr.count("\n") == 1
+
+
+def test_phase_diagnosis_reads_a_finished_run(bench_env, bench_copy, tiny_run):
+    """Probe, Q-net and a 5-step full-information fit on the tiny run; its held-out figures are
+    the run's own metrics."""
+    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+            only_section_changes(bench_copy / "RESULTS.md", "phase_diagnosis") as section:
+        run_script(bench_env, "phase_diagnosis", tiny_run, "--fit-updates", "5", "--label",
+                   "the tiny test run", folder=bench_copy)
+    doc = json.loads((bench_copy / "results" / "phase_diagnosis.json").read_text())
+    metrics = json.loads((tiny_run / "metrics.json").read_text())
+    (row,) = doc["runs"]
+    assert row["heldout_by_phase_s"] == pytest.approx(
+        {k: v["mean_reward_s"] for k, v in metrics["heldout_by_phase"].items()})
+    assert doc["heldout_by_phase_mean_s"] == pytest.approx(row["heldout_by_phase_s"])
+    assert set(row["box_type_probe_accuracy"]) == {"8", "6", "5", "4", "3", "2", "1"}
+    accs = [*row["box_type_probe_accuracy"].values(),
+            *(a for split in row["qnet_type_accuracy"].values() for a in split.values()),
+            *row["full_information_fit"]["heldout_type_accuracy"].values()]
+    assert all(_finite(a, 0, 1) for a in accs)
+    assert set(row["qnet_type_accuracy"]) == {"train", "test"}
+    assert row["full_information_fit"]["updates"] == 5
+    assert _finite(row["full_information_fit"]["heldout_box_reward_s"], -10, 10)
+    assert "Runs: the tiny test run." in section["text"]
+
+
+def test_style_probe_reads_the_box_type_from_a_vae(bench_env, tiny_run, tmp_path):
+    out = tmp_path / "style_probe.json"
+    with untouched(BENCH / "results" / "style_probe.json"):
+        run_script(bench_env, "style_probe", "--vae", tiny_run / "vae.pt", "--sessions", "8",
+                   "--motion", "v2", "--out", out)
+    doc = json.loads(out.read_text())
+    assert doc["sessions"] == 8 and list(doc["styles"]) == ["v2"]
+    v2 = doc["styles"]["v2"]
+    assert v2["box_episodes_train"] > 0 and v2["box_episodes_test"] > 0
+    probes = {k: v for k, v in v2.items() if isinstance(v, dict)}
+    assert len(probes) >= 3
+    assert all(_finite(p[kind], 0, 1) for p in probes.values() for kind in ("latent", "raw"))
+
+
+# --- data, motion and learning signals --------------------------------------------------------
+
+def test_information_curve(bench_env, tmp_path):
+    out = tmp_path / "information.png"
+    with untouched(BENCH / "information.json", BENCH / "information.png"):
+        run_script(bench_env, "information", "--sessions", "8", "--out", out)
+    assert _is_png(out)
+    curve = json.loads(out.with_suffix(".json").read_text())
+    assert curve["t_b_s"] == pytest.approx([0.25 + 0.5 * k for k in range(16)])
+    values = [a for kind in ("box", "bubble", "wrap") for a in curve[kind]]
+    assert len(values) == 48 and all(a is None or _finite(a, 0, 1) for a in values)
+    assert sum(a is not None for a in values) >= 5  # bins with >= 5 held-out decisions
+
+
+def test_realism_measures_synthetic_against_the_shipped_real_clips(bench_env, tiny_run,
+                                                                     tmp_path):
+    """8 v2 sessions against the five shipped CMU clips (not ../shared), Fréchet distance in the
+    tiny run's VAE latent space."""
+    out, plot = tmp_path / "realism.json", tmp_path / "realism.png"
+    with untouched(BENCH / "results" / "realism.json", BENCH / "results" / "realism.png",
+                   BENCH / "RESULTS.md"):
+        run_script(bench_env, "realism", "--sessions", "8", "--motion", "v2", "--no-cmu",
+                   "--real", CMU_CLIPS, "--run", tiny_run, "--out", out, "--plot", plot,
+                   "--no-results-md")
+    assert _is_png(plot)
+    doc = json.loads(out.read_text())
+    clips = sorted(p.stem for p in CMU_CLIPS.glob("*.bvh"))
+    assert sorted(doc["real_clips"]) == clips and sorted(doc["per_clip"]) == clips
+    v2 = doc["versions"]["v2"]
+    assert len(v2["synthetic_sessions"]) == 8 and len(v2["per_session"]) == 8
+    rows = {r["key"]: r for r in v2["rows"]}
+    assert {"walk_speed_median", "cadence", "foot_sliding_cm_s"} <= set(rows)
+    assert _finite(rows["walk_speed_median"]["synthetic"], 0.3, 2.5)  # m/s, a walking person
+    assert _finite(rows["cadence"]["synthetic"], 50, 150)  # steps/min
+    lo, hi = rows["cadence"]["real"]
+    assert 50 < lo <= hi < 150
+    fd = v2["frechet"]
+    assert fd["latent_dim"] == 4 and fd["synthetic_windows"] > 0 and fd["real_windows"] > 0
+    assert all(_finite(fd[k], 0) for k in ("synthetic_median", "all_synthetic_vs_all_real",
+                                           "train_vs_test_partners"))
+
+
+def test_env_speed_fast_mode(bench_env):
+    res = run_script(bench_env, "env_speed", "--steps", "2000", "--sessions", "8", "--runs", "2")
+    m = re.search(r"fast mode: median ([\d,]+) steps/s over 2 runs \(min ([\d,]+), max "
+                  r"([\d,]+)\); (\d+) episodes", res.stdout)
+    assert m, res.stdout
+    med, lo, hi = (float(g.replace(",", "")) for g in m.groups()[:3])
+    assert 0 < lo <= med <= hi and int(m.group(4)) >= 8  # a few phases per session
+
+
+def test_scene_speed(bench_env):
+    res = run_script(bench_env, "scene_speed", "--steps", "200", "--runs", "2")
+    m = re.search(r"median ([\d,]+) mj_step/s over 2 runs of 200 steps .*real-time factor "
+                  r"([\d.]+)x; nq=(\d+), ngeom=(\d+)", res.stdout)
+    assert m, res.stdout
+    rate, rtf = float(m.group(1).replace(",", "")), float(m.group(2))
+    assert rtf == pytest.approx(rate * 0.002, rel=0.01)  # the scene's 2 ms step
+    assert int(m.group(3)) > 14 and int(m.group(4)) > 20  # the YuMi's joints and the props
+
+
+# --- robot, retargeting, physics and rendering -----------------------------------------------
+
+def test_measure_skills_meets_its_targets_on_one_trial(bench_env, tmp_path):
+    """One trial per skill variant through the real planner and physics; the script exits 1
+    when a target (IK tolerance, success, speed ratio, lower bounds) is missed."""
+    out = tmp_path / "durations.json"
+    res = run_script(bench_env, "measure_skills", "--trials", "1", "--out", out)
+    assert "[FAIL]" not in res.stdout and res.stdout.count("[PASS]") >= 4
+    doc = json.loads(out.read_text())
+    assert doc["trials"] == 1 and len(doc["skills"]) >= 10
+    for name, s in doc["skills"].items():
+        assert s["successes"] == s["trials"] == 1, name
+        assert s["lower_bound_s"] <= s["mean_s"] < 30, name
+        assert _finite(s["max_speed_ratio"], 0.1, 1.05), name
+
+
+def test_retarget_speed_errors_on_a_real_clip(bench_env):
+    """The retargeter on one shipped CMU clip and a humanoid-FK motion: the issue's error
+    targets (mean <= 1 cm, max <= 6 cm) hold."""
+    res = run_script(bench_env, "retarget_speed", "--bvh", CMU_CLIPS / "006_01.bvh",
+                     "--fk-frames", "50")
+    rows = {ln.split()[0]: ln.split() for ln in res.stdout.splitlines()
+            if ln.startswith(("006_01.bvh", "humanoid-FK"))}
+    assert set(rows) == {"006_01.bvh", "humanoid-FK"}, res.stdout
+    frames, _, mean_cm, max_cm, cpu_fs, wall_fs = map(float, rows["006_01.bvh"][1:7])
+    assert frames > 10 and mean_cm <= 1.0 and max_cm <= 6.0 and cpu_fs > 0 and wall_fs > 0
+    assert int(rows["humanoid-FK"][1]) == 50 and float(rows["humanoid-FK"][3]) <= 1.0
+
+
+def test_soak_one_physics_episode_and_twenty_fast_ones(bench_env, tmp_path):
+    """Fast and physics mode under the random policies: finite, no warning, memory sampled."""
+    out = tmp_path / "soak.json"
+    run_script(bench_env, "soak", "--fast-episodes", "20", "--physics-episodes", "1",
+               "--workers", "1", "--sessions", "1", "--out", out)
+    doc = json.loads(out.read_text())
+    assert doc["fast"]["episodes"] == 20 and doc["fast"]["steps"] >= 20
+    assert _finite(doc["fast"]["mean_reward_s"], -20, 20)
+    phys = doc["physics"]
+    assert phys["episodes"] == phys["planned"] == 1 and phys["sessions"] == 1
+    assert doc["retarget_fill"]["computed"] == 1 and doc["retarget_fill"]["frames"] > 100
+    (worker,) = phys["workers"]
+    assert worker["steps"] >= 1 and _finite(worker["mean_reward_s"], -20, 20)
+    assert _finite(phys["sim_s"], 0.5, 60) and _finite(phys["real_time_factor_cpu"], 0.01)
+    for mode in (doc["fast"], phys, worker):
+        assert mode["nonfinite"] == [] and mode["python_warnings"] == []
+        assert mode["mujoco_warnings"] == []
+    for mode in (doc["fast"], worker):
+        assert _finite(mode["memory_mib"]["end"]["VmRSS"], 20, 8000)
+
+
+def test_render_speed_films_the_first_phase(bench_env, tmp_path):
+    """64 x 48 frames through EGL: every rate measured, the filmed phase's frame count."""
+    from hrc_sim.gl import GLUnavailable, check_rendering
+
+    try:
+        check_rendering()
+    except GLUnavailable as exc:
+        pytest.skip(str(exc))
+    out = tmp_path / "render.json"
+    run_script(bench_env, "render_speed", "--frames", "2", "--width", "64", "--height", "48",
+               "--fps", "2", "--json", out)
+    doc = json.loads(out.read_text())
+    assert doc["backend"] == "egl" and doc["size"] == "64x48"
+    for key in ("video_settings", "scene_settings", "pipeline", "trivial_scene",
+                "trivial_scene_floor_grid"):
+        assert _finite(doc[f"fps_{key}"], 0.1) and _finite(doc[f"cpu_ms_{key}"], 0.01), key
+    assert _finite(doc["episode_sim_s"], 1, 60)
+    assert abs(doc["rendered_frames"] - 2 * doc["episode_sim_s"]) <= 2  # filmed at 2 fps
+    assert _finite(doc["render_share"], 0, 1) and _finite(doc["unrendered_wall_s"], 0.01)
