@@ -51,11 +51,7 @@ NOT_RUN = {
               "shipped clips instead); its generation is the data sets the others generate",
     "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); _paper.py "
                        "plumbing as learning.py",
-    "paper_fig4": "a 3 x 3 grid of trainings (shrinkable, but each cell is a run like "
-                  "learning.py's, ~10 s); _paper.py plumbing as learning.py",
     "paper_fig5": "a 2-value grid of trainings; _paper.py plumbing as learning.py",
-    "paper_fig6": "trainings plus the supervised baselines of every run; _paper.py plumbing as "
-                  "learning.py",
     "physics_vs_fast": "plays test episodes of the 200-session default data set (no --sessions "
                        "flag): generating it takes ~50 s",
     "playback_speed": "budget (~5 s): its ScenePlayer path is covered by render_speed.py and "
@@ -73,8 +69,8 @@ MODULES = {"adaptation_report": "the table/figure half of adaptation.py (no comm
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
-       "phase_diagnosis", "realism", "render_speed", "retarget_speed", "scene_speed", "soak",
-       "style_probe")
+       "paper_fig4", "paper_fig6", "phase_diagnosis", "realism", "render_speed", "retarget_speed",
+       "scene_speed", "soak", "style_probe")
 """Scripts run tiny by a test below."""
 
 TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
@@ -211,18 +207,28 @@ def test_help(help_pages, script):
         assert page["stdout"].count("\n") > 3  # the description and the flags
 
 
-# --- the learning plumbing shared by the paper figures ---------------------------------------
+# --- the paper figures' plumbing (_paper.py): learning.py, then Fig. 4 and 6 on its run -------
 
-def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(
-        bench_env, bench_copy, tmp_path):
-    """learning.py shrunk to one 2-iteration run on 8 sessions: the sweep, the metrics, the
-    JSON, the PNG and its RESULTS.md section (the _paper.py path of every figure script)."""
-    runs = tmp_path / "runs"
+PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", *TINY_TRAINING]
+"""The shrink flags of a paper script: one seed, a 2-iteration run on 8 sessions."""
+
+
+@pytest.fixture(scope="session")
+def paper_runs(bench_env, bench_copy, tmp_path_factory) -> dict:
+    """learning.py shrunk to one 2-iteration run (``--only-default``): its job folder (shared by
+    the Fig. 4 and Fig. 6 scripts, as runs/paper is) and its new RESULTS.md section."""
+    runs = tmp_path_factory.mktemp("paper") / "runs"
     with untouched(BENCH / "results", BENCH / "RESULTS.md", ROOT / "runs" / "paper"), \
             only_section_changes(bench_copy / "RESULTS.md", "learning") as section:
-        run_script(bench_env, "learning", "--seeds", "1", "--iterations", "2", "--sessions", "8",
-                   "--only-default", "--jobs", "1", "--out", runs, *TINY_TRAINING,
+        run_script(bench_env, "learning", *PAPER, "--only-default", "--out", runs,
                    folder=bench_copy)
+    return {"runs": runs, "section": section["text"]}
+
+
+def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(bench_env, bench_copy,
+                                                                        paper_runs):
+    """The sweep, the metrics, the JSON, the PNG and the RESULTS.md section of learning.py."""
+    runs = paper_runs["runs"]
     doc = json.loads((bench_copy / "results" / "learning.json").read_text())
     assert _is_png(bench_copy / "results" / "learning.png")
     assert "1 seed(s), 2 iterations, 8 sessions" in doc["protocol"] and "REDUCED" in doc["protocol"]
@@ -238,8 +244,58 @@ def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(
     assert len(metrics["curve"]) == 2
     (scheme,) = doc["exploration_schemes"]
     assert scheme["explore_act"] == [0.05, 0.05] and scheme["mean_s"] == pytest.approx(held)
-    assert "REDUCED" in section["text"] and "| 0 |" in section["text"]
+    assert "REDUCED" in paper_runs["section"] and "| 0 |" in paper_runs["section"]
     assert any((Path(bench_env["HRC_SIM_CACHE"]) / "sessions").iterdir())  # not the user's cache
+
+
+def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, paper_runs):
+    """Fig. 4's 1 x 1 grid (latent 4 x hidden 8, learning.py's job) trains nothing: the figure
+    scripts share finished jobs through their folder."""
+    learning = json.loads((bench_copy / "results" / "learning.json").read_text())
+    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+            only_section_changes(bench_copy / "RESULTS.md", "paper_fig4") as section:
+        res = run_script(bench_env, "paper_fig4", *PAPER, "--latent", "4", "--hidden", "8",
+                         "--set", "explore_act=[0.05, 0.05]", "--out", paper_runs["runs"],
+                         folder=bench_copy)
+    assert "1 finished, 0 to run" in res.stdout + res.stderr
+    doc = json.loads((bench_copy / "results" / "paper_fig4.json").read_text())
+    assert _is_png(bench_copy / "results" / "paper_fig4.png")
+    assert doc["full_protocol"] is False and doc["reward_model"] == "timing"
+    (cfg,) = doc["configs"]
+    assert (cfg["latent_dim"], cfg["lstm_hidden"], cfg["seeds"]) == (4, 8, 1)
+    assert cfg["heldout_mean_s"] == pytest.approx(learning["heldout_mean_s"])
+    assert cfg["oracle_s"] == pytest.approx(learning["oracle_mean_s"])
+    assert len(cfg["curve_mean"]) == 2 and cfg["curve_mean"][-1] == pytest.approx(
+        cfg["heldout_mean_s"], abs=1e-5)
+    assert "| 4 | 8 | 1 |" in section["text"]
+
+
+def test_paper_fig6_trains_the_baselines_of_learnings_run(bench_env, bench_copy, paper_runs):
+    """Fig. 6 on learning.py's run: the three supervised baselines (10 Adam steps each) at every
+    threshold, against RL's held-out score."""
+    learning = json.loads((bench_copy / "results" / "learning.json").read_text())
+    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+            only_section_changes(bench_copy / "RESULTS.md", "paper_fig6") as section:
+        run_script(bench_env, "paper_fig6", *PAPER, "--only-default", "--baseline-updates",
+                   "10", "--n-samples", "3", "--out", paper_runs["runs"], folder=bench_copy)
+    doc = json.loads((bench_copy / "results" / "paper_fig6.json").read_text())
+    assert _is_png(bench_copy / "results" / "paper_fig6.png")
+    assert doc["baseline_config"]["updates"] == 10 and doc["frozen_encoder"] is True
+    assert doc["rl_mean_s"] == pytest.approx(learning["heldout_mean_s"])
+    thresholds = doc["baseline_config"]["thresholds"]
+    assert set(doc["methods"]) == {"bootstrap", "dropout", "both"}
+    for name, m in doc["methods"].items():
+        assert len(m["mean_s"]) == len(thresholds) > 5, name
+        assert all(_finite(y, -10, 10) for y in m["mean_s"]), name
+        assert all(_finite(w, 0, 1) for w in m["wrong_action_rate"]), name
+        assert m["best_threshold"] in thresholds and m["best_mean_s"] == max(m["mean_s"])
+        assert m["margin_rl_minus_best_s"] == pytest.approx(doc["rl_mean_s"] - m["best_mean_s"])
+    assert doc["best_method"] == max(doc["methods"], key=lambda k: doc["methods"][k]["best_mean_s"])
+    (scheme,) = doc["exploration_schemes"]
+    assert scheme["target_holds"] is False  # one seed: no interval, so the target cannot hold
+    (job,) = (d for d in paper_runs["runs"].iterdir() if d.is_dir())
+    assert (job / "baselines.json").is_file()  # kept in the run for a rerun
+    assert doc["best_method"] in section["text"]
 
 
 # --- the diagnosis scripts on the shared tiny run --------------------------------------------
