@@ -136,6 +136,12 @@ def untouched(*paths: Path) -> Iterator[None]:
     assert not changed, f"the test wrote into the repository: {changed}"
 
 
+def results_of(name: str) -> list[Path]:
+    """The repository's ``benchmarks/results/<name>.{json,png}`` and RESULTS.md."""
+    return [BENCH / "results" / f"{name}.json", BENCH / "results" / f"{name}.png",
+            BENCH / "RESULTS.md"]
+
+
 def sections(text: str) -> dict[str, str]:
     """RESULTS.md's ``<!-- BEGIN name -->`` sections by name."""
     return dict(re.findall(r"<!-- BEGIN (\S+) -->\n(.*?)<!-- END \1 -->", text, re.S))
@@ -218,7 +224,7 @@ def paper_runs(bench_env, bench_copy, tmp_path_factory) -> dict:
     """learning.py shrunk to one 2-iteration run (``--only-default``): its job folder (shared by
     the Fig. 4 and Fig. 6 scripts, as runs/paper is) and its new RESULTS.md section."""
     runs = tmp_path_factory.mktemp("paper") / "runs"
-    with untouched(BENCH / "results", BENCH / "RESULTS.md", ROOT / "runs" / "paper"), \
+    with untouched(*results_of("learning"), ROOT / "runs" / "paper" / "summary-learning.json"), \
             only_section_changes(bench_copy / "RESULTS.md", "learning") as section:
         run_script(bench_env, "learning", *PAPER, "--only-default", "--out", runs,
                    folder=bench_copy)
@@ -252,7 +258,7 @@ def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, p
     """Fig. 4's 1 x 1 grid (latent 4 x hidden 8, learning.py's job) trains nothing: the figure
     scripts share finished jobs through their folder."""
     learning = json.loads((bench_copy / "results" / "learning.json").read_text())
-    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+    with untouched(*results_of("paper_fig4")), \
             only_section_changes(bench_copy / "RESULTS.md", "paper_fig4") as section:
         res = run_script(bench_env, "paper_fig4", *PAPER, "--latent", "4", "--hidden", "8",
                          "--set", "explore_act=[0.05, 0.05]", "--out", paper_runs["runs"],
@@ -274,7 +280,7 @@ def test_paper_fig6_trains_the_baselines_of_learnings_run(bench_env, bench_copy,
     """Fig. 6 on learning.py's run: the three supervised baselines (10 Adam steps each) at every
     threshold, against RL's held-out score."""
     learning = json.loads((bench_copy / "results" / "learning.json").read_text())
-    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+    with untouched(*results_of("paper_fig6")), \
             only_section_changes(bench_copy / "RESULTS.md", "paper_fig6") as section:
         run_script(bench_env, "paper_fig6", *PAPER, "--only-default", "--baseline-updates",
                    "10", "--n-samples", "3", "--out", paper_runs["runs"], folder=bench_copy)
@@ -304,7 +310,7 @@ def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
         bench_env, bench_copy, tiny_run, tmp_path):
     """Two variants (truth features, taken action only) of one seed, 2 iterations each."""
     out = tmp_path / "diagnosis"
-    with untouched(BENCH / "results", BENCH / "RESULTS.md", ROOT / "runs" / "diagnosis"), \
+    with untouched(*results_of("learner_diagnosis"), ROOT / "runs" / "diagnosis"), \
             only_section_changes(bench_copy / "RESULTS.md", "learner_diagnosis") as section:
         run_script(bench_env, "learner_diagnosis", "--vae-run", tiny_run, "--variants",
                    "truth-all", "latent-taken", "--seeds", "1", "--out", out,
@@ -334,7 +340,7 @@ def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
 def test_phase_diagnosis_reads_a_finished_run(bench_env, bench_copy, tiny_run):
     """Probe, Q-net and a 5-step full-information fit on the tiny run; its held-out figures are
     the run's own metrics."""
-    with untouched(BENCH / "results", BENCH / "RESULTS.md"), \
+    with untouched(*results_of("phase_diagnosis")), \
             only_section_changes(bench_copy / "RESULTS.md", "phase_diagnosis") as section:
         run_script(bench_env, "phase_diagnosis", tiny_run, "--fit-updates", "5", "--label",
                    "the tiny test run", folder=bench_copy)
@@ -426,7 +432,7 @@ def test_scene_speed(bench_env):
                   r"([\d.]+)x; nq=(\d+), ngeom=(\d+)", res.stdout)
     assert m, res.stdout
     rate, rtf = float(m.group(1).replace(",", "")), float(m.group(2))
-    assert rtf == pytest.approx(rate * 0.002, rel=0.01)  # the scene's 2 ms step
+    assert rtf == pytest.approx(rate * 0.002, abs=0.06)  # the scene's 2 ms step (1 decimal)
     assert int(m.group(3)) > 14 and int(m.group(4)) > 20  # the YuMi's joints and the props
 
 
