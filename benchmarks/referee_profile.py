@@ -23,7 +23,6 @@ The wrappers cost about a microsecond per physics step (two clock reads per wrap
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -36,6 +35,7 @@ from _physics_options import add_arguments, apply
 import hrc_sim.closed_loop.world as world_module
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsReferee
+from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import safety
 from hrc_sim.playback import player
 from hrc_sim.robot import planner
@@ -128,7 +128,7 @@ def main() -> None:
         print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
     print(f"mj_step alone allows {res['mj_step_bound']:.0f}x")
     if args.json is not None:
-        args.json.write_text(json.dumps({**res, "physics_options": options}, indent=1) + "\n")
+        write_json_atomic(args.json, {**res, "physics_options": options})
 
 
 if __name__ == "__main__":

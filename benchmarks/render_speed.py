@@ -22,7 +22,6 @@ prints one line per number and ``--json OUT`` writes them too.
 from __future__ import annotations
 
 import argparse
-import json
 import resource
 import tempfile
 import time
@@ -35,6 +34,7 @@ from envs.data import load_sessions
 from envs.packaging import PackagingEnv
 from envs.policies import oracle
 from hrc_sim.app import render as R
+from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
 from hrc_sim.gl import check_rendering
 from hrc_sim.mocap import generate_session, write_session
@@ -205,7 +205,7 @@ def main() -> None:
               f"{res['ratio_rendered_to_unrendered']:.0f}x (rendering "
               f"{100 * res['render_share']:.0f}% of it)")
     if args.json is not None:
-        args.json.write_text(json.dumps(res, indent=1) + "\n")
+        write_json_atomic(args.json, res)
 
 
 if __name__ == "__main__":
