@@ -1,6 +1,7 @@
 """Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
 
-    python benchmarks/physics_vs_fast.py [--episodes 30] [--seed 0] [--out FILE.json]
+    python benchmarks/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
+        [--out FILE.json]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
@@ -45,12 +46,15 @@ def main() -> None:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sessions", type=int, default=200,
+                        help="sessions of the default synthetic data set (its test split is "
+                             "played; default: the 200 every figure uses)")
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).parent / "results" / "physics_vs_fast.json")
     add_arguments(parser)
     args = parser.parse_args()
     options = apply(args)
-    env = PackagingEnv(split="test")
+    env = PackagingEnv(split="test", sessions=args.sessions)
     referee = PhysicsReferee()
     rng = np.random.default_rng(args.seed)
     order = rng.permutation(len(env.episodes))
@@ -89,7 +93,8 @@ def main() -> None:
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
                "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
-               "target_mean_err_s": TARGET_MEAN_ERR_S, "target_rtf": TARGET_RTF,
+               "sessions": args.sessions, "target_mean_err_s": TARGET_MEAN_ERR_S,
+               "target_rtf": TARGET_RTF,
                "physics_options": options}
     print(json.dumps(summary, indent=1))
     ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF

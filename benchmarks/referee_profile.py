@@ -1,6 +1,7 @@
 """Where the physics referee's CPU time goes, warm: physics step, safety monitor, IK, the rest.
 
-    python benchmarks/referee_profile.py [--episodes 40,0,100] [--plays 2] [--json OUT]
+    python benchmarks/referee_profile.py [--episodes 40,0,100] [--plays 2] [--sessions 200]
+        [--json OUT]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 For each test episode index given, its session's world is built and the reactive runs of all of
@@ -79,11 +80,12 @@ def _instrument(c: _Counters) -> None:
     player.ScenePlayer.kinematics = c.wrap("person + props", player.ScenePlayer.kinematics)
 
 
-def profile(episodes: list[int], plays: int, seed: int = 0) -> dict[str, Any]:
+def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200
+            ) -> dict[str, Any]:
     """Play the warm plays and return the CPU per part (see the module docstring)."""
     c = _Counters()
     _instrument(c)
-    env = PackagingEnv(split="test")
+    env = PackagingEnv(split="test", sessions=sessions)
     referee = PhysicsReferee()
     sim = cpu = 0.0
     try:
@@ -116,11 +118,15 @@ def main() -> None:
     parser.add_argument("--episodes", default="40,0,100",
                         help="test episode indices whose sessions are played (comma-separated)")
     parser.add_argument("--plays", type=int, default=2, help="random plays per phase")
+    parser.add_argument("--sessions", type=int, default=200,
+                        help="sessions of the default synthetic data set (its test split is "
+                             "played; default: the 200 every figure uses)")
     parser.add_argument("--json", type=Path, default=None)
     add_arguments(parser)
     args = parser.parse_args()
     options = apply(args)
-    res = profile([int(x) for x in args.episodes.split(",")], args.plays)
+    res = profile([int(x) for x in args.episodes.split(",")], args.plays,
+                  sessions=args.sessions)
     total = sum(res["cpu_ms_per_sim_s"].values())
     print(f"{res['sim_s']:.1f} s simulated in {res['cpu_s']:.2f} CPU s: "
           f"{res['real_time_factor_cpu']:.1f}x real time by CPU (target >= 40)")

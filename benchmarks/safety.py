@@ -2,7 +2,8 @@
 closer to the person?
 
     python benchmarks/safety.py [--episodes 20] [--seed 0] [--run runs/NAME]
-                                [--out benchmarks/results/safety.json]
+                                [--sessions 200] [--out benchmarks/results/safety.json]
+                                [--no-results-md]
 
 The same ``--episodes`` test episodes (a seeded sample) are judged in physics
 (:func:`envs.evaluation.evaluate_physics`, one shared referee, so every reactive run is played
@@ -119,17 +120,23 @@ def main() -> None:
     parser.add_argument("--run", type=Path, default=None, help="a trained run folder")
     parser.add_argument("--out", type=Path,
                         default=Path(__file__).parent / "results" / "safety.json")
+    parser.add_argument("--sessions", type=int, default=200,
+                        help="sessions of the default synthetic data set (its test split is "
+                             "played; default: the 200 every figure uses)")
+    parser.add_argument("--no-results-md", action="store_true",
+                        help="leave RESULTS.md alone (a reduced check)")
     parser.add_argument("--section-only", action="store_true",
                         help="only rewrite the RESULTS.md section from --out")
     args = parser.parse_args()
     command = (f"python benchmarks/safety.py --episodes {args.episodes} --seed {args.seed}"
+               + (f" --sessions {args.sessions}" if args.sessions != 200 else "")
                + (f" --run {args.run}" if args.run else ""))
     if args.section_only:
         write_section("safety", section(json.loads(args.out.read_text()), command))
         return
     timer = _Timed()
     timer.install()
-    env = PackagingEnv(split="test")
+    env = PackagingEnv(split="test", sessions=args.sessions)
     env.referee = PhysicsReferee()
     policies: dict[str, Any] = {name: POLICIES[name] for name in ("reactive", "oracle", "random")}
     if args.run is not None:
@@ -167,7 +174,8 @@ def main() -> None:
                             "stop_decel_m_s2": S.STOP_DECEL, "intrusion_c_m": S.INTRUSION_C,
                             "z_d_m": S.SENSOR_UNCERTAINTY, "z_r_m": S.ROBOT_UNCERTAINTY}}
     write_json_atomic(args.out, result)
-    write_section("safety", section(result, command))
+    if not args.no_results_md:
+        write_section("safety", section(result, command))
     print(json.dumps(overhead))
 
 

@@ -52,16 +52,10 @@ NOT_RUN = {
     "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); _paper.py "
                        "plumbing as learning.py",
     "paper_fig5": "a 2-value grid of trainings; _paper.py plumbing as learning.py",
-    "physics_vs_fast": "plays test episodes of the 200-session default data set (no --sessions "
-                       "flag): generating it takes ~50 s",
     "playback_speed": "budget (~5 s): its ScenePlayer path is covered by render_speed.py and "
                       "soak.py's physics episodes and by tests/test_playback.py",
-    "referee_profile": "profiles episodes of the 200-session default data set (no --sessions "
-                       "flag)",
     "reward_sources": "two reward models x seeds of trainings plus physics episodes; _paper.py "
                       "plumbing as learning.py",
-    "safety": "judges episodes of the 200-session default data set (no --sessions flag) and "
-              "always rewrites its RESULTS.md section",
 }
 """Scripts not run tiny here, and why (each still answers ``--help`` below)."""
 
@@ -69,8 +63,9 @@ MODULES = {"adaptation_report": "the table/figure half of adaptation.py (no comm
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
-       "paper_fig4", "paper_fig6", "phase_diagnosis", "realism", "render_speed", "retarget_speed",
-       "scene_speed", "soak", "style_probe")
+       "paper_fig4", "paper_fig6", "phase_diagnosis", "physics_vs_fast", "realism",
+       "referee_profile", "render_speed", "retarget_speed", "safety", "scene_speed", "soak",
+       "style_probe")
 """Scripts run tiny by a test below."""
 
 TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
@@ -484,6 +479,70 @@ def test_soak_one_physics_episode_and_twenty_fast_ones(bench_env, tmp_path):
         assert mode["mujoco_warnings"] == []
     for mode in (doc["fast"], worker):
         assert _finite(mode["memory_mib"]["end"]["VmRSS"], 20, 8000)
+
+
+def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
+    """Two random proactive plays of an 8-session set's test split: the referee's saved time
+    agrees with the reward model within the benchmark's target, and the factors are reported."""
+    out = tmp_path / "pvf.json"
+    with untouched(*results_of("physics_vs_fast")):
+        run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "2",
+                   "--out", out)
+    doc = json.loads(out.read_text())
+    s = doc["summary"]
+    assert s["episodes"] == 2 and s["failures"] == 0 and s["sessions"] == 8
+    assert s["physics_options"] == {}
+    assert len(doc["trials"]) == 2 and len({r["episode"] for r in doc["trials"]}) == 2
+    for r in doc["trials"]:
+        assert r["action"] != "wait"
+        assert _finite(r["fast_s"], -10, 10) and _finite(r["physics_s"], -10, 10)
+        assert r["abs_err_s"] == pytest.approx(abs(r["fast_s"] - r["physics_s"]))
+    assert s["abs_err_mean_s"] <= s["target_mean_err_s"] == 0.3
+    for key in ("real_time_factor", "real_time_factor_runs_only_cpu", "real_time_factor_cpu"):
+        assert _finite(s[key], 0.1)
+    assert s["real_time_factor_runs_only_cpu"] >= s["real_time_factor_cpu"]  # builds excluded
+
+
+def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
+    """Warm plays of one test session: the parts add up to the CPU the plays took."""
+    out = tmp_path / "profile.json"
+    run_script(bench_env, "referee_profile", "--sessions", "8", "--episodes", "0", "--plays",
+               "1", "--json", out)
+    doc = json.loads(out.read_text())
+    parts = doc["cpu_ms_per_sim_s"]
+    assert set(parts) == {"mj_step", "safety monitor", "IK planning", "person + props", "rest"}
+    assert all(_finite(v, 0.0) for k, v in parts.items() if k != "rest")
+    assert parts["mj_step"] > 1.0 and parts["safety monitor"] > 0.1
+    assert sum(parts.values()) * doc["sim_s"] / 1e3 == pytest.approx(doc["cpu_s"], rel=1e-6)
+    assert doc["real_time_factor_cpu"] == pytest.approx(doc["sim_s"] / doc["cpu_s"])
+    assert doc["mj_step_bound"] == pytest.approx(1e3 / parts["mj_step"])
+    assert _finite(doc["sim_s"], 5.0) and doc["physics_options"] == {}
+
+
+def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
+    """Reactive, oracle and random on two episodes: the reactive plan paired with itself moves
+    nothing, the oracle saves time over it, the monitor's share is reported; RESULTS.md is left
+    alone under --no-results-md."""
+    from hrc_sim.closed_loop import safety as S
+
+    out = tmp_path / "safety.json"
+    with untouched(*results_of("safety")):
+        run_script(bench_env, "safety", "--sessions", "8", "--episodes", "2", "--no-results-md",
+                   "--out", out)
+    doc = json.loads(out.read_text())
+    pol = doc["policies"]
+    assert set(pol) == {"reactive", "oracle", "random"} and len(doc["episodes"]) == 2
+    same = pol["reactive"]["vs_reactive"]
+    assert same["min_separation_change_m"] == 0.0 and same["below_0_5_change_s"] == 0.0
+    assert pol["reactive"]["mean_reward_s"] == pytest.approx(0.0, abs=1e-9)
+    assert pol["oracle"]["mean_reward_s"] > pol["reactive"]["mean_reward_s"] + 0.5
+    for p in pol.values():
+        s = p["safety"]
+        assert _finite(s["min_separation_m"], -0.5, S.HORIZON_M)
+        assert 0 <= s["episodes_with_contact"] <= 2 and s["peak_contact_force_n"] >= 0.0
+    ov = doc["overhead"]
+    assert 0.0 < ov["share"] < 1.0 and ov["updates"] > 1000 and _finite(ov["us_per_step"], 0.1)
+    assert doc["constants"]["human_speed_m_s"] == S.HUMAN_SPEED
 
 
 def test_render_speed_films_the_first_phase(bench_env, tmp_path):
