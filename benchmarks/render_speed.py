@@ -6,7 +6,8 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
    oracle's first phase; physics stepped between frames, not timed) with one
    ``mujoco.Renderer``: the video settings of :mod:`hrc_sim.app.render` (512 shadow map, no MSAA),
    the scene's own settings (4096 shadow map, 4x MSAA) for comparison, and the whole per-frame
-   pipeline (render + overlay + H.264 encode);
+   pipeline (render + overlay + H.264 encode), also as ``python -m hrc_sim.render --no-shadows``
+   films it;
    and the same video settings on a trivial scene (a plane and a box) at the same size, the
    software-GL floor the pipeline is compared with (target: within 1.5x of its rate), also with
    its plane drawn on the cell floor's coarser grid (``hrc_sim.scene.FLOOR_GRID_M``). Each rate
@@ -52,7 +53,8 @@ def _cpu_s() -> float:
 
 
 def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, frames: int,
-                      video_settings: bool, pipeline: Path | None = None) -> tuple[float, float]:
+                      video_settings: bool, pipeline: Path | None = None,
+                      shadows: bool = True) -> tuple[float, float]:
     """(frames/s by the wall clock, CPU ms per frame) of rendering (and, with ``pipeline``,
     overlay + encoding into that file, the encoder's CPU included)."""
     import imageio
@@ -62,7 +64,7 @@ def frames_per_second(world: ClosedLoopWorld, env, width: int, height: int, fram
     decider = R._Decider(oracle, env.episodes[0], world, np.random.default_rng(0), None, hud)
     world.begin(0, 0.0, controller=TreeController(decider, frames=env.sessions[0].frames))
     if video_settings:
-        renderer = R.FrameRenderer(world.model, width, height, "overview")
+        renderer = R.FrameRenderer(world.model, width, height, "overview", shadows)
         draw = renderer
     else:
         plain = mujoco.Renderer(world.model, height=height, width=width)
@@ -173,22 +175,30 @@ def main() -> None:
               f"first run); MUJOCO_GL={backend}")
         size = f"{args.width}x{args.height}"
         res = {"backend": backend, "size": size}
-        for key, settings, pipe in (("video_settings", True, None),
-                                    ("scene_settings", False, None),
-                                    ("pipeline", True, tmp / "pipe.mp4")):
+        for key, settings, pipe, shadows in (("video_settings", True, None, True),
+                                             ("scene_settings", False, None, True),
+                                             ("pipeline", True, tmp / "pipe.mp4", True),
+                                             ("pipeline_no_shadows", True, tmp / "flat.mp4",
+                                              False)):
             res[f"fps_{key}"], res[f"cpu_ms_{key}"] = frames_per_second(
-                world, env, args.width, args.height, args.frames, settings, pipe)
+                world, env, args.width, args.height, args.frames, settings, pipe, shadows)
         res["fps_trivial_scene"], res["cpu_ms_trivial_scene"] = trivial_fps(
             args.width, args.height, args.frames)
         res["fps_trivial_scene_floor_grid"], res["cpu_ms_trivial_scene_floor_grid"] = \
             trivial_fps(args.width, args.height, args.frames, grid=FLOOR_GRID_M)
         res["trivial_over_pipeline"] = res["fps_trivial_scene"] / res["fps_pipeline"]
         res["trivial_over_pipeline_cpu"] = res["cpu_ms_pipeline"] / res["cpu_ms_trivial_scene"]
+        res["trivial_over_pipeline_no_shadows_cpu"] = (res["cpu_ms_pipeline_no_shadows"]
+                                                       / res["cpu_ms_trivial_scene"])
         print(f"trivial scene (a plane and a box) {size}: {res['fps_trivial_scene']:.1f} frames/s "
               f"({res['cpu_ms_trivial_scene']:.1f} ms CPU a frame); it renders "
               f"{res['trivial_over_pipeline']:.2f}x the pipeline's rate by the wall clock, "
               f"{res['trivial_over_pipeline_cpu']:.2f}x by CPU (target <= "
               f"{TARGET_TRIVIAL_RATIO})")
+        print(f"  the pipeline with --no-shadows: {res['fps_pipeline_no_shadows']:.1f} frames/s "
+              f"({res['cpu_ms_pipeline_no_shadows']:.1f} ms CPU a frame): "
+              f"{res['trivial_over_pipeline_no_shadows_cpu']:.2f}x by CPU (the trivial scene "
+              f"keeps its shadow)")
         print(f"  the same with the plane's grid as the cell's floor ({FLOOR_GRID_M:g} m): "
               f"{res['fps_trivial_scene_floor_grid']:.1f} frames/s "
               f"({res['cpu_ms_trivial_scene_floor_grid']:.1f} ms CPU a frame)")

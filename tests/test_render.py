@@ -180,3 +180,28 @@ def test_no_opengl_is_one_line(monkeypatch, capsys, tmp_path):
     code = R.main(["--policy", "oracle", "--session", "0", "--out", str(tmp_path / "x.mp4")])
     err = capsys.readouterr().err.strip()
     assert code == 1 and err == "error: no headless OpenGL (MUJOCO_GL=egl): test"
+
+
+def test_no_shadows_reaches_the_renderer(rollout):
+    """``--no-shadows`` (VideoSpec.shadows) turns the scene's shadow flag off in the video's
+    renderer, and the frame changes: MuJoCo then lights the scene in one pass instead of its
+    shadowed multi-pass, so the shadows go and the lit surfaces come out darker (measured: 48%
+    of a 320x240 overview's pixels darker by more than 16 per channel on average)."""
+    import mujoco
+
+    world = rollout[0]
+    args = R.build_parser().parse_args(["--policy", "oracle", "--session", "0", "--out", "x.mp4"])
+    assert args.shadows is True and R.VideoSpec().shadows is R.SHADOWS is True
+    assert R.build_parser().parse_args(["--policy", "oracle", "--session", "0", "--out",
+                                        "x.mp4", "--no-shadows"]).shadows is False
+    frames = {}
+    for shadows in (True, False):
+        renderer = R.FrameRenderer(world.model, 320, 240, "overview", shadows)
+        try:
+            frames[shadows] = renderer(world.data).astype(int).sum(-1)
+            assert renderer.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == shadows
+        finally:
+            renderer.close()
+    lift = frames[False] - frames[True]  # summed over RGB
+    assert (np.abs(lift) > 48).mean() > 0.2
+    assert frames[False].std() > 20  # not a blank frame

@@ -80,6 +80,9 @@ SHADOW_SIZE = 512  # shadow map texels: 4096 (the scene's) costs 2x per frame fo
 MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
 SLICES, STACKS = 16, 8  # tessellation of capsules and cylinders (MuJoCo's 28 x 16): ~1.3x faster
 # through software GL (the humanoid and the arms are mostly capsules), no visible facets at 640x480
+SHADOWS = True  # the key light's shadows (``--no-shadows`` turns them off): through software GL
+# they draw every geom three times, about half of a 640x480 frame's CPU; without them the frame
+# is flat (benchmarks/results/render_shadows_on_off.png), so they stay the default
 REFLECTION = False  # the floor's mirror image: a second pass over the scene, ~25% of a 640x480
 # frame's CPU through software GL (105 -> 78 ms), for a faint ghost of the legs and tables on the
 # floor (benchmarks/results/render_reflection_on_off.png: left with it, right without)
@@ -200,7 +203,8 @@ def play_session(world: ClosedLoopWorld, env: Any, policy: Callable, hud: Hud,
 @dataclasses.dataclass(frozen=True)
 class VideoSpec:
     """What to film: size (px, even), frames per second, camera, the first ``seconds`` of the
-    session (None: all of it), whether to draw the overlay and to write a GIF."""
+    session (None: all of it), whether to draw the overlay, to write a GIF and to draw shadows
+    (:data:`SHADOWS`)."""
 
     width: int = 640
     height: int = 480
@@ -209,6 +213,7 @@ class VideoSpec:
     seconds: float | None = None
     overlay: bool = True
     gif: bool = False
+    shadows: bool = True
 
     def check(self) -> None:
         """Raise :class:`RenderError` for a size, rate or camera the renderer cannot do."""
@@ -250,7 +255,8 @@ class FrameRenderer:
     """One ``mujoco.Renderer`` for a whole video (made once; shadows, multisampling and the
     floor reflection set for video, see :data:`SHADOW_SIZE` and :data:`REFLECTION`)."""
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str) -> None:
+    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str,
+                 shadows: bool = SHADOWS) -> None:
         import mujoco
 
         vis = model.vis.quality
@@ -264,6 +270,7 @@ class FrameRenderer:
             vis.shadowsize, vis.offsamples, vis.numslices, vis.numstacks = saved
         # the scene's render flags persist across update_scene calls
         self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(REFLECTION)
+        self.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
         self.camera = camera
 
     def __call__(self, data: mujoco.MjData) -> np.ndarray:
@@ -309,7 +316,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
     gif_frames: list[np.ndarray] = []
     frames = 0
     render_s = 0.0
-    renderer = FrameRenderer(world.model, spec.width, spec.height, spec.camera)
+    renderer = FrameRenderer(world.model, spec.width, spec.height, spec.camera, spec.shadows)
     wall = time.perf_counter()
     try:
         gif_target = gif_path(out) if spec.gif else None
@@ -431,6 +438,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
+    p.add_argument("--no-shadows", dest="shadows", action="store_false",
+                   help="no shadows: about 2x faster through software GL, a flatter picture")
     return p
 
 
@@ -446,7 +455,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _film(args: argparse.Namespace) -> int:
-    spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif)
+    spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif,
+                     shadows=args.shadows)
     backend = load_gl()
     spec.check()
     if args.out.suffix.lower() != ".mp4":
