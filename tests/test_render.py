@@ -185,8 +185,8 @@ def test_no_opengl_is_one_line(monkeypatch, capsys, tmp_path):
 def test_no_shadows_reaches_the_renderer(rollout):
     """``--no-shadows`` (VideoSpec.shadows) turns the scene's shadow flag off in the video's
     renderer, and the frame changes: MuJoCo then lights the scene in one pass instead of its
-    shadowed multi-pass, so the shadows go and the lit surfaces come out darker (measured: 48%
-    of a 320x240 overview's pixels darker by more than 16 per channel on average)."""
+    shadowed multi-pass, so the shadows go and the floor comes out darker (about half of a
+    320x240 overview's pixels, nearly all floor, by more than 16 per channel on average)."""
     import mujoco
 
     world = rollout[0]
