@@ -184,9 +184,11 @@ def test_no_opengl_is_one_line(monkeypatch, capsys, tmp_path):
 
 def test_no_shadows_reaches_the_renderer(rollout):
     """``--no-shadows`` (VideoSpec.shadows) turns the scene's shadow flag off in the video's
-    renderer, and the frame changes: MuJoCo then lights the scene in one pass instead of its
-    shadowed multi-pass, so the shadows go and the floor comes out darker (about half of a
-    320x240 overview's pixels, nearly all floor, by more than 16 per channel on average)."""
+    renderer and removes the shadows, nothing else, once the lights' sum stays below 1: with
+    the key light alone the frame only brightens where the shadows were. With all three lights
+    (headlight, key, fill) MuJoCo's one-pass lighting clamps their sum on the textured floor,
+    which the shadowed passes do not, so the floor comes out darker (about half of a 320x240
+    overview's pixels, by more than 16 per channel on average)."""
     import mujoco
 
     world = rollout[0]
@@ -194,14 +196,23 @@ def test_no_shadows_reaches_the_renderer(rollout):
     assert args.shadows is True and R.VideoSpec().shadows is R.SHADOWS is True
     assert R.build_parser().parse_args(["--policy", "oracle", "--session", "0", "--out",
                                         "x.mp4", "--no-shadows"]).shadows is False
-    frames = {}
-    for shadows in (True, False):
+
+    def draw(shadows: bool, key_only: bool) -> np.ndarray:
         renderer = R.FrameRenderer(world.model, 320, 240, "overview", shadows)
         try:
-            frames[shadows] = renderer(world.data).astype(int).sum(-1)
-            assert renderer.renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == shadows
+            scene = renderer.renderer.scene
+            assert scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] == shadows
+            renderer.renderer.update_scene(world.data, camera="overview")
+            for i in range(scene.nlight if key_only else 0):
+                if not scene.lights[i].castshadow:
+                    scene.lights[i].diffuse[:] = 0.0
+                    scene.lights[i].specular[:] = 0.0
+            return renderer.renderer.render().astype(int).sum(-1)
         finally:
             renderer.close()
-    lift = frames[False] - frames[True]  # summed over RGB
-    assert (np.abs(lift) > 48).mean() > 0.2
-    assert frames[False].std() > 20  # not a blank frame
+
+    lift = draw(False, True) - draw(True, True)  # summed over RGB
+    assert (lift > 48).mean() > 0.02  # the shadows are gone
+    assert (lift < -48).mean() < 0.001  # and nothing else changed
+    full = draw(False, False) - draw(True, False)
+    assert (full < -48).mean() > 0.2  # the clamped floor

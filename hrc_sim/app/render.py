@@ -82,8 +82,8 @@ SLICES, STACKS = 16, 8  # tessellation of capsules and cylinders (MuJoCo's 28 x 
 # through software GL (the humanoid and the arms are mostly capsules), no visible facets at 640x480
 SHADOWS = True  # the key light's shadows (``--no-shadows`` turns them off): through software GL
 # they draw every geom three times, about half of a 640x480 frame's CPU; without them the frame
-# is flat and MuJoCo's one-pass lighting draws the floor darker
-# (benchmarks/results/render_shadows_on_off.png), so they stay the default
+# is flat, and MuJoCo's one-pass lighting clamps the lights' sum on the textured floor, which
+# comes out darker (benchmarks/results/render_shadows_on_off.png), so they stay the default
 REFLECTION = False  # the floor's mirror image: a second pass over the scene, ~25% of a 640x480
 # frame's CPU through software GL (105 -> 78 ms), for a faint ghost of the legs and tables on the
 # floor (benchmarks/results/render_reflection_on_off.png: left with it, right without)
