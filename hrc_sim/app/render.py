@@ -214,7 +214,7 @@ class VideoSpec:
     seconds: float | None = None
     overlay: bool = True
     gif: bool = False
-    shadows: bool = True
+    shadows: bool = SHADOWS
 
     def check(self) -> None:
         """Raise :class:`RenderError` for a size, rate or camera the renderer cannot do."""
@@ -439,8 +439,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
-    p.add_argument("--no-shadows", dest="shadows", action="store_false",
-                   help="no shadows: about 2x faster through software GL, a flatter picture")
+    p.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=SHADOWS,
+                   help=f"the key light's shadows (default: {'on' if SHADOWS else 'off'}); "
+                        "--no-shadows films about 2x faster through software GL, with a flatter "
+                        "picture and a darker floor")
     return p
 
 
