@@ -52,8 +52,6 @@ NOT_RUN = {
     "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); _paper.py "
                        "plumbing as learning.py",
     "paper_fig5": "a 2-value grid of trainings; _paper.py plumbing as learning.py",
-    "playback_speed": "budget (~5 s): its ScenePlayer path is covered by render_speed.py and "
-                      "soak.py's physics episodes and by tests/test_playback.py",
     "reward_sources": "two reward models x seeds of trainings plus physics episodes; _paper.py "
                       "plumbing as learning.py",
 }
@@ -63,9 +61,9 @@ MODULES = {"adaptation_report": "the table/figure half of adaptation.py (no comm
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
-       "paper_fig4", "paper_fig6", "phase_diagnosis", "physics_vs_fast", "realism",
-       "referee_profile", "render_speed", "retarget_speed", "safety", "scene_speed", "soak",
-       "style_probe")
+       "paper_fig4", "paper_fig6", "phase_diagnosis", "physics_vs_fast", "playback_speed",
+       "realism", "referee_profile", "render_speed", "retarget_speed", "safety", "scene_speed",
+       "soak", "style_probe")
 """Scripts run tiny by a test below."""
 
 TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
@@ -543,6 +541,22 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     ov = doc["overhead"]
     assert 0.0 < ov["share"] < 1.0 and ov["updates"] > 1000 and _finite(ov["us_per_step"], 0.1)
     assert doc["constants"]["human_speed_m_s"] == S.HUMAN_SPEED
+
+
+def test_playback_speed_reports_every_annotated_event(bench_env):
+    """One session played with and without YuMi, and a slice around each annotated event: both
+    real-time factors printed, every event reported by the scene, the barcode and the sheet at
+    their annotated times (within a suit frame or so), the tape once it has left its table."""
+    out = run_script(bench_env, "playback_speed", "--sessions", "1", "--seconds", "2").stdout
+    rtf = re.findall(r"real-time factor (with|without) YuMi: ([\d.]+)", out)
+    assert [w for w, _ in rtf] == ["with", "without"] and all(float(x) > 0 for _, x in rtf)
+    events = {m[0]: (int(m[1]), float(m[2]), int(m[3])) for m in re.findall(
+        r"(\w+)\s+n=\s*(\d+)\s+reported - annotated: mean\s+([-+\d.]+) ms.*missing (\d+)",
+        out)}
+    assert set(events) == {"barcode_read", "sheet_placed", "tape_picked"}
+    assert all(n >= 1 and missing == 0 for n, _, missing in events.values())
+    assert abs(events["barcode_read"][1]) <= 20 and abs(events["sheet_placed"][1]) <= 20
+    assert 0 <= events["tape_picked"][1] <= 200
 
 
 def test_render_speed_films_the_first_phase(bench_env, tmp_path):
