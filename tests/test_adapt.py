@@ -164,7 +164,7 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
     moves them less; the anchored step's returned loss is the plain eq. 2 loss."""
     from hrc_sim.app.adapt import _moved
     from hrc_sim.app.adapt_data import prepare_partner
-    from hrc_sim.app.adaptation import adapt_rl, anchored_update
+    from hrc_sim.app.adaptation import adapt_rl, regularised_update
 
     st = AdaptSettings(sessions=2, eval_sessions=2, updates=15, batch_size=16, old_episodes=4,
                        old_eval_episodes=4, lr=3e-3, distill=0.0)
@@ -187,7 +187,7 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
     batch = replay.sample(np.random.default_rng(0), 16)
     with torch.no_grad():
         plain = float(agent.loss(batch))
-    step = anchored_update(agent, 1.0)
+    step = regularised_update(agent, anchor=1.0)
     assert step(batch) == pytest.approx(plain, rel=1e-5)
     assert agent.n_updates == load_run_agent(tiny_run).n_updates + 1
 

@@ -296,11 +296,6 @@ def regularised_update(agent: Any, anchor: float = 0.0, distill: float = 0.0) ->
     return step
 
 
-def anchored_update(agent: Any, weight: float) -> Any:
-    """:func:`regularised_update` with the L2 anchor only."""
-    return regularised_update(agent, anchor=weight)
-
-
 def interpolate_weights(agent: Any, start: dict[str, Any], end: dict[str, Any],
                         fraction: float) -> None:
     """Set ``agent``'s online and target networks to ``start + fraction * (end - start)``
