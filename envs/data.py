@@ -103,8 +103,9 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
     A recording of another rig, rate or room frame is brought to the suit's joints, the cell
     and 100 fps (:mod:`hrc_sim.mocap.suit`); a generated session passes unchanged. Parsing a BVH
     and its forward kinematics cost about a second per session, so the result is cached under a
-    hash of the BVH's and the annotation's bytes (a changed file is re-read). The annotation is
-    validated against the clip on the first read.
+    hash of the BVH's and the annotation's bytes and the numpy version that computes the frames
+    (a changed file, or another numpy, reads it again). The annotation is validated against the
+    clip on the first read.
     """
     from hrc_sim.mocap.dataset import validate_annotation
     from hrc_sim.mocap.suit import SUIT_FPS, resample, suit_frames
@@ -113,6 +114,7 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
     ann_text = ann_path.read_text()
     digest = hashlib.blake2b(bvh.read_bytes(), digest_size=16)
     digest.update(ann_text.encode())
+    digest.update(f"numpy {np.__version__}".encode())
     cached = frames_cache_dir() / f"{digest.hexdigest()}.npz"
     if cached.is_file():
         try:

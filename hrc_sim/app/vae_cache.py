@@ -22,7 +22,7 @@ VAE_CACHE_VERSION = 1
 def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: Any,
                    train_cfg: Any, seed: int, threads: int) -> Path:
     """Where the VAE pretrained on exactly these windows (and labels) with these settings,
-    seed and torch thread count is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
+    seed, torch thread count and torch version is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
 
     The key hashes the training windows' bytes themselves, so a changed data set, generator or
     window extraction cannot hit an entry made from other data. The thread count is part of
@@ -34,7 +34,10 @@ def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: An
     from hrc_sim.mocap.dataset import cache_root
 
     h = hashlib.blake2b(digest_size=16)
+    import torch
+
     h.update(json.dumps({"version": VAE_CACHE_VERSION, "seed": seed, "threads": threads,
+                         "torch": torch.__version__,
                          "model": asdict(model_cfg),
                          "train": asdict(train_cfg), "shape": list(windows.shape)},
                         sort_keys=True).encode())

@@ -2,9 +2,10 @@
 
 Cache: ``$HRC_SIM_CACHE/sessions/<key>/`` (default ``~/.cache/hrc_sim/sessions/<key>/``) where
 ``<key>`` hashes the generator version, the session count, the seed, every
-:class:`~hrc_sim.mocap.generator.GeneratorConfig` field and the layout. A finished data set holds
-``manifest.json``; it is generated in a temporary sibling folder and renamed into place, so a
-crash never leaves a half data set that looks complete.
+:class:`~hrc_sim.mocap.generator.GeneratorConfig` field, the layout and the numpy version (the
+one package whose arithmetic writes the bytes). A finished data set holds ``manifest.json``,
+with the content :func:`fingerprint` of its sessions; it is generated in a temporary sibling
+folder and renamed into place, so a crash never leaves a half data set that looks complete.
 
 Partner split: sessions by ``p0``..``p5`` are "train", by ``p6``/``p7`` "test"
 (:func:`~hrc_sim.mocap.partners.partners_for_split`). The novel partners ``p8``..``p11`` have
@@ -20,6 +21,8 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 from hrc_sim.layout import DEFAULT_LAYOUT
 from hrc_sim.mocap.bvh import read_bvh
@@ -47,11 +50,33 @@ def cache_root() -> Path:
 
 
 def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
-    """Hash of everything that determines the data set's content (the motion style and its
-    knobs too, except "v1", whose sets keep the key they had before styles existed)."""
+    """Hash of everything that determines the data set's content: the parameters (the motion
+    style and its knobs too, except "v1", whose key leaves them out) and the numpy version, so
+    a set generated under another numpy is generated again, never silently reused."""
     spec = {"version": GENERATOR_VERSION, "sessions": sessions, "seed": seed,
-            "config": config.key_dict(), "layout": repr(DEFAULT_LAYOUT)}
+            "config": config.key_dict(), "layout": repr(DEFAULT_LAYOUT),
+            "numpy": np.__version__}
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def fingerprint(folder: str | os.PathLike) -> str:
+    """Content hash of a folder of sessions: the names and bytes of every ``.bvh`` and its
+    ``.json`` annotation, in name order (what the sessions are, not how they were made)."""
+    h = hashlib.sha256()
+    for bvh in sorted(Path(folder).glob("*.bvh")):
+        for f in (bvh, bvh.with_suffix(".json")):
+            if f.is_file():
+                h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def manifest_fingerprint(folder: str | os.PathLike) -> str:
+    """A folder's :func:`fingerprint`, read from its ``manifest.json`` when the generator wrote
+    one (a cached data set), else computed (a user's folder)."""
+    try:
+        return str(json.loads((Path(folder) / "manifest.json").read_text())["fingerprint"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return fingerprint(folder)
 
 
 def dataset_cached(sessions: int = 200, seed: int = 0, config: GeneratorConfig | None = None
@@ -80,7 +105,8 @@ def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig 
     try:
         generate_sessions(sessions, seed, tmp, cfg, workers)
         manifest = {"key": key, "sessions": sessions, "seed": seed, "schema": SCHEMA,
-                    "generator_version": GENERATOR_VERSION, "config": cfg.as_dict()}
+                    "generator_version": GENERATOR_VERSION, "config": cfg.as_dict(),
+                    "numpy": np.__version__, "fingerprint": fingerprint(tmp)}
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=1) + "\n")
         if final.exists():  # an incomplete leftover (no manifest) or a racing process
             if (final / "manifest.json").is_file():

@@ -12,6 +12,7 @@ import json
 import os
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from hrc_sim.mocap.dataset import cache_root
@@ -34,13 +35,15 @@ whole clip per entry, solved by :mod:`hrc_sim.ik`)."""
 def cache_path(bvh_path: str | os.PathLike, config: IKConfig | None = None,
                cache_dir: str | os.PathLike | None = None) -> Path:
     """``<cache>/retarget/<key>.npz`` of a BVH: its content hash, the solver settings and
-    :data:`CACHE_VERSION` (the file's name and place do not matter, its bytes do), and the
-    ``placement`` of the annotation beside it, if any: a recording moved elsewhere in the cell
-    is another motion (a generated session has none, so its key is unchanged)."""
+    :data:`CACHE_VERSION` (the file's name and place do not matter, its bytes do), the versions
+    of mujoco and numpy that solve it, and the ``placement`` of the annotation beside it, if
+    any: a recording moved elsewhere in the cell is another motion."""
     digest = hashlib.sha256(Path(bvh_path).read_bytes()).hexdigest()
     placement = annotated_placement(bvh_path)
     moved = "" if placement is None else f"|{placement.as_dict()!r}"
-    key = hashlib.sha256(f"{digest}|{config or IKConfig()!r}|{CACHE_VERSION}{moved}".encode())
+    solvers = f"mujoco {mujoco.__version__} numpy {np.__version__}"
+    key = hashlib.sha256(
+        f"{digest}|{config or IKConfig()!r}|{CACHE_VERSION}|{solvers}{moved}".encode())
     folder = Path(cache_dir) if cache_dir is not None else cache_root()
     return folder / "retarget" / f"{key.hexdigest()[:24]}.npz"
 
