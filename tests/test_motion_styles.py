@@ -1,9 +1,8 @@
-"""Motion styles (issue 17 §1): v1 is the old motion bit for bit, v2 keeps the plan and the
-events and moves like the real clips (``benchmarks/realism.py``)."""
+"""Motion styles: v2 (the default) keeps v1's plan and events and moves like the real clips
+(``benchmarks/realism.py``). The pinned bytes of both are in test_data_bytes.py."""
 
 from __future__ import annotations
 
-import hashlib
 import subprocess
 import sys
 from pathlib import Path
@@ -13,47 +12,13 @@ import pytest
 
 from hrc_sim.mocap import keypoints, mapping_for
 from hrc_sim.mocap import realism as R
-from hrc_sim.mocap.dataset import dataset_key
 from hrc_sim.mocap.foot import FootShape, ankle_pose
 from hrc_sim.mocap.gait import walk_ratio_phase
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.mocap.generator import GeneratorConfig, generate_session
 from hrc_sim.mocap.pose import two_bone_ik
-from hrc_sim.mocap.styles import DEFAULT_MOTION, V2, motion_style
+from hrc_sim.mocap.styles import V2, motion_style
 
 ROOT = Path(__file__).resolve().parents[1]
-
-V1_HASHES = {  # sha256 of session_XXXX.bvh and .json of the default set (seed 0) before styles
-    0: ("c5ea774e552f8ce64a519672be61d74f1bedd19ea824ec4f583873362557bcba",
-        "a9b7f89a3d724d7445507f915787bffd63a4b97911eae66a4a8993f6bcad75be"),
-    5: ("c7bde1c2e09c2bd398899b63f524e5bad77cd6406c7ec0c912d081a42dba76ad",
-        "9d269960ea21e66985b514737ff583657fe465d1f5717bdf6de4eddd86c9a1f3"),
-    11: ("03748b0c69d36cb3bb541364388360d361c067b35e79a223a9fa85f86f74ddf2",
-         "8aca8a43c624b0da8f899ad1cadc6902f99d21ad4405aad120d82dd30c8370ce"),
-}
-
-
-def _sha(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-def test_v2_is_the_default_and_v1_writes_the_old_bytes(tmp_path: Path) -> None:
-    assert DEFAULT_MOTION == "v2" and GeneratorConfig().motion == "v2"
-    v1 = GeneratorConfig(motion="v1")
-    for i, (bvh_hash, json_hash) in V1_HASHES.items():
-        bvh, js = write_session(generate_session(i, 0, v1), tmp_path, i)
-        assert (_sha(bvh), _sha(js)) == (bvh_hash, json_hash), f"session {i} changed"
-
-
-def test_cache_key_keeps_v1_and_names_other_styles() -> None:
-    # v1 keeps the key of the data set cached before motion styles; the default is v2's key
-    assert dataset_key(200, 0, GeneratorConfig(motion="v1")) == "d3c40926f159df1f"
-    v2 = dataset_key(200, 0, GeneratorConfig(motion="v2"))
-    assert dataset_key(200, 0, GeneratorConfig()) == v2 == "183cc303733fa0d5"
-    assert v2 != dataset_key(100, 0, GeneratorConfig(motion="v2"))
-    # every knob of a style is in the key: retuning v2 never reads its old sessions
-    assert GeneratorConfig().key_dict()["motion_knobs"]["leg_soft_reach"] == V2.leg_soft_reach
-    assert GeneratorConfig(motion="v2").key_dict()["motion"] == "v2"
-
 
 def test_unknown_style_is_a_one_line_error() -> None:
     with pytest.raises(ValueError, match=r"unknown motion style 'v9'; known: v1, v2"):

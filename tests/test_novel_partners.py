@@ -1,13 +1,10 @@
 """The novel partners (split "novel"): outside the training range, generated *in addition*.
 
-The default data set must stay byte-identical (every cached VAE and every run depends on it):
-its cache key and a few of its sessions' bytes are pinned to the values measured before the
-novel partners existed.
+The default data set's bytes are pinned in test_data_bytes.py.
 """
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -24,29 +21,6 @@ from hrc_sim.mocap.partners import (
     partners_for_split,
 )
 from hrc_sim.mocap.styles import DEFAULT_MOTION
-
-DEFAULT_KEY = "d3c40926f159df1f"
-"""dataset_key(200, 0, GeneratorConfig(motion="v1")): the default before the novel partners
-(GENERATOR_VERSION 2) and before the v2 motion became the default (issue 17)."""
-DEFAULT_SESSION_SHA256 = {
-    3: "3720a01cc02e29c81947383af86bc9f5ef1e2079f66cbbef80401450e3520a7a",
-    6: "8dc0f053f8930e1932d65725cf611d5ef22ba7429a808b265adec51404114360",
-    7: "d412a4ea8f079e0f853e77fb0f703b779c8249d1fc44e89c893c8f936ac49de8",
-}
-"""sha256(BVH bytes + annotation bytes) of default sessions 3 (p3, left-handed), 6 and 7 (the
-test partners), measured before the change. If the motion was changed on purpose, bump
-GENERATOR_VERSION and update these."""
-
-
-def test_default_data_set_is_unchanged(tmp_path: Path) -> None:
-    """The novel partners add sessions of their own and leave the training partners' bytes."""
-    v1 = GeneratorConfig(motion="v1")
-    assert dataset_key(200, 0, v1) == DEFAULT_KEY
-    assert GeneratorConfig().partners == tuple(f"p{i}" for i in range(8))
-    for index, want in DEFAULT_SESSION_SHA256.items():
-        bvh, js = write_session(generate_session(index, 0, v1), tmp_path, index)
-        got = hashlib.sha256(bvh.read_bytes() + js.read_bytes()).hexdigest()
-        assert got == want, f"default session {index} changed"
 
 
 def test_novel_partners_lie_outside_the_training_range() -> None:
@@ -95,7 +69,7 @@ def test_mirrored_partner_stands_on_the_other_side() -> None:
 
 def test_novel_split(monkeypatch: pytest.MonkeyPatch) -> None:
     assert novel_config().partners == ("p8", "p9", "p10", "p11")
-    assert dataset_key(100, NOVEL_SEED, novel_config()) != DEFAULT_KEY
+    assert dataset_key(100, NOVEL_SEED, novel_config()) != dataset_key(200, 0, GeneratorConfig())
     assert split_partners(["p0", "p6", "p9"], "novel") == {"p9"}
     assert split_partners(["p0", "p6", "p9"], "test") == {"p6"}
     with pytest.raises(DataError, match="unknown split 'new'"):

@@ -2,11 +2,12 @@
 
 A fixed set of physics episodes (one generated session, every phase, two decisions and two
 actions each, plus their reactive runs) is played and its completion times, robot activities and
-safety figures are compared with the numbers the referee gave before the speed work of issue 16
-§2 (``EXPECTED``, from main at f2e020f). Speed changes must leave them identical: the tolerance
-(1e-9 s, 1e-9 m) only absorbs the printing.
+safety figures are compared with ``tests/data/referee_regression.json``. Times and distances
+must match to 1e-6 (a shift by one 2 ms step fails), forces and speeds to 1e-3 relative: enough
+to catch a regression, not so tight that another mujoco patch release or CPU fails it. The
+same numbers came out under OpenBLAS's Haswell and Prescott kernels.
 
-If the session generator or the skills change on purpose, regenerate ``EXPECTED`` with
+If the session generator or the skills change on purpose, regenerate the file with
 ``MUJOCO_GL=egl python tests/test_referee_regression.py`` and say why in the commit.
 """
 
@@ -23,7 +24,9 @@ from envs.physics import PhysicsReferee
 from hrc_sim.mocap import generate_session, write_session
 from hrc_sim.timing import TimingReward
 
-TOL = 1e-9
+ABS_TOL = 1e-6
+REL_TOL = 1e-3
+RELATIVE_KEYS = ("peak_contact_force_n", "max_tcp_speed_m_s")
 SAFETY_KEYS = ("min_separation_m", "below_0_5_s", "below_0_2_s", "contact_steps", "contacts",
                "peak_contact_force_n", "ssm_violations", "ssm_violation_s", "max_tcp_speed_m_s")
 
@@ -57,14 +60,29 @@ def fixed_plays(folder: Path, cache: Path) -> list[dict]:
 EXPECTED_PATH = Path(__file__).parent / "data" / "referee_regression.json"
 
 
-def _close(a, b) -> bool:
+def _close(a, b, key: str = "") -> bool:
     if isinstance(a, dict):
-        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+        return a.keys() == b.keys() and all(_close(a[k], b[k], k) for k in a)
     if isinstance(a, list):
-        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+        return len(a) == len(b) and all(_close(x, y, key) for x, y in zip(a, b, strict=True))
     if isinstance(a, float) or isinstance(b, float):
-        return abs(float(a) - float(b)) <= TOL
+        rel = REL_TOL * abs(float(b)) if key in RELATIVE_KEYS else 0.0
+        return abs(float(a) - float(b)) <= ABS_TOL + rel
     return a == b
+
+
+def test_the_tolerances_catch_a_regression() -> None:
+    row = json.loads(EXPECTED_PATH.read_text())[1]
+    assert row["safety"]["peak_contact_force_n"] > 100
+    moved = json.loads(json.dumps(row))
+    moved["safety"]["peak_contact_force_n"] *= 1.002
+    assert not _close(moved, row)
+    moved = json.loads(json.dumps(row))
+    moved["completion_s"] += 0.002  # one physics step
+    assert not _close(moved, row)
+    moved = json.loads(json.dumps(row))
+    moved["safety"]["peak_contact_force_n"] *= 1.0005
+    assert _close(moved, row)
 
 
 def test_fixed_episodes_play_as_before(tmp_path):

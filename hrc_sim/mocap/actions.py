@@ -23,7 +23,7 @@ from hrc_sim.mocap.gait import (
 )
 from hrc_sim.mocap.partners import PartnerStyle
 from hrc_sim.mocap.pose import HANDS, BodyModel, solve_reach
-from hrc_sim.mocap.rotations import rot_z
+from hrc_sim.mocap.rotations import apply, norm, rot_z
 from hrc_sim.mocap.styles import V1, MotionStyle
 from hrc_sim.mocap.timeline import Timeline
 
@@ -40,7 +40,7 @@ ACCEL = 1.8  # m/s^2, gait initiation reaches cruise speed within about two step
 
 
 def unit(v: np.ndarray) -> np.ndarray:
-    return v / max(float(np.linalg.norm(v)), 1e-9)
+    return v / max(float(norm(v)), 1e-9)
 
 
 def _rate_limited(yaw: np.ndarray, max_step: float) -> np.ndarray:
@@ -244,7 +244,7 @@ class Planner:
         if obj is None:
             return np.asarray(grip, dtype=np.float64)
         p, y = self.object_pose(obj)
-        return p + rot_z(y) @ grip
+        return p + apply(rot_z(y), grip)
 
     def reach(self, hands: dict[str, tuple[str | None, np.ndarray, np.ndarray | None]],
               seconds: float, commit_fraction: float) -> None:
@@ -309,7 +309,7 @@ class Planner:
         hands = {h: self.tl.last[f"{h}.grip"] for h in HANDS
                  if self.tl.last[f"{h}.w"] > 0.5 and
                  int(self.tl.last[f"{h}.obj"]) == self.objects.index(obj)}
-        targets = {h: pos + rot_z(yaw) @ g for h, g in hands.items()}
+        targets = {h: pos + apply(rot_z(yaw), g) for h, g in hands.items()}
         bend, squat, twist = solve_reach(self.model, self.style, self.xy, self.yaw, targets)
         if decoy is None:
             wpos = np.broadcast_to(pos, (n, 3))
@@ -349,7 +349,7 @@ class Planner:
         theta = 0.5 * np.pi + 2 * np.pi * loops * min_jerk((u - 0.12) / 0.76)
         ring = centre + np.cos(theta)[:, None] * ry * lat + np.sin(theta)[:, None] * rz * [0, 0, 1]
         tyaw = float(self.tl.last[f"{tape}.lyaw"]) + self.yaw
-        tape_pos = ring - rot_z(tyaw) @ TAPE_GRIP
+        tape_pos = ring - apply(rot_z(tyaw), TAPE_GRIP)
         c = 1.0 - min_jerk(u / 0.12) + min_jerk((u - 0.88) / 0.12)
         other = "l" if tape_hand == "r" else "r"
         hold = centre + [0.0, 0.0, 0.5 * box_height + 0.05] + 0.4 * ry * lat * (

@@ -33,7 +33,7 @@ import numpy as np
 
 from hrc_sim.atomic import write_text_atomic
 from hrc_sim.mocap.clip import Clip
-from hrc_sim.mocap.rotations import euler_to_matrix, matrix_to_euler
+from hrc_sim.mocap.rotations import apply, euler_to_matrix, matmul, matrix_to_euler
 from hrc_sim.mocap.skeleton import MocapError, Skeleton
 
 P_BVH_TO_WORLD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -328,16 +328,17 @@ def read_bvh(path: str | os.PathLike, scale: float | None = None) -> Clip:
     if scale is None:
         scale = detect_unit_scale(float(np.median(root_b[:, 1])), src, root_line)
     p = P_BVH_TO_WORLD
-    offsets_w = offsets_b @ p.T * scale
+    offsets_w = apply(p, offsets_b) * scale
     offsets_w[0] = 0.0
-    ends = tuple((k, tuple(float(v) for v in p @ j.end_site * scale))
+    ends = tuple((k, tuple(float(v) for v in apply(p, j.end_site) * scale))
                  for k, j in enumerate(joints) if j.end_site is not None)
     skeleton = Skeleton(tuple(j.name for j in joints), tuple(j.parent for j in joints),
                         offsets_w, ends)
-    rotations = p @ local_b @ p.T
+    rotations = matmul(matmul(p, local_b), p.T)
     meta = {"unit_scale": float(scale), "frame_time": frame_time,
             "first_motion_line": line_nos[0]}
-    return Clip(skeleton, 1.0 / frame_time, root_b @ p.T * scale, rotations, src, root_line, meta)
+    return Clip(skeleton, 1.0 / frame_time, apply(p, root_b) * scale, rotations, src, root_line,
+                meta)
 
 
 def _hierarchy_text(sk: Skeleton, unit: float) -> list[str]:
@@ -350,7 +351,7 @@ def _hierarchy_text(sk: Skeleton, unit: float) -> list[str]:
     out = ["HIERARCHY"]
 
     def vec(v: np.ndarray) -> str:
-        return " ".join(f"{x:.6f}" for x in pt @ np.asarray(v, dtype=np.float64) / unit)
+        return " ".join(f"{x:.6f}" for x in apply(pt, np.asarray(v, dtype=np.float64)) / unit)
 
     def emit(k: int, depth: int) -> None:
         pad = "\t" * depth
@@ -387,8 +388,8 @@ def write_bvh(clip: Clip, path: str | os.PathLike) -> None:
     if not (np.isfinite(clip.root_pos).all() and np.isfinite(clip.rotations).all()):
         raise MocapError(f"{path}:0: refusing to write a clip with non-finite values")
     pt = P_BVH_TO_WORLD.T
-    root = clip.root_pos @ pt.T / WRITE_UNIT_M
-    local_b = pt @ clip.rotations @ P_BVH_TO_WORLD
+    root = apply(pt, clip.root_pos) / WRITE_UNIT_M
+    local_b = matmul(matmul(pt, clip.rotations), P_BVH_TO_WORLD)
     angles = np.degrees(matrix_to_euler(local_b, WRITE_ORDER))
     order = _depth_first(sk)
     values = np.concatenate([root, angles[:, order].reshape(clip.n_frames, -1)], axis=1)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hrc_sim.mocap.rotations import apply, matmul
 from hrc_sim.mocap.skeleton import MocapError, Skeleton
 
 
@@ -79,8 +80,8 @@ class Clip:
         glob[:, 0] = self.rotations[:, 0]
         for k in range(1, j):
             p = sk.parents[k]
-            pos[:, k] = pos[:, p] + glob[:, p] @ sk.offsets[k]
-            np.matmul(glob[:, p], self.rotations[:, k], out=glob[:, k])
+            pos[:, k] = pos[:, p] + apply(glob[:, p], sk.offsets[k])
+            glob[:, k] = matmul(glob[:, p], self.rotations[:, k])
         return pos, glob
 
     def slice(self, start: int, stop: int) -> Clip:

@@ -32,6 +32,7 @@ from hrc_sim.mocap.partners import NOVEL_PARTNERS, partners_for_split
 from hrc_sim.mocap.skeleton import MocapError
 from hrc_sim.mocap.styles import DEFAULT_MOTION
 from hrc_sim.mocap.suit import Placement, place_clip
+from hrc_sim.task import phase_order_problem
 
 KINDS = ("box", "bubble", "wrap")
 PHASE_KEYS = {"kind", "start_s", "end_s", "event_s", "truth"}
@@ -51,8 +52,8 @@ def cache_root() -> Path:
 
 def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
     """Hash of everything that determines the data set's content: the parameters (the motion
-    style and its knobs too, except "v1", whose key leaves them out) and the numpy version, so
-    a set generated under another numpy is generated again, never silently reused."""
+    style and its knobs too) and the numpy version, so a set generated under another numpy is
+    generated again, never silently reused."""
     spec = {"version": GENERATOR_VERSION, "sessions": sessions, "seed": seed,
             "config": config.key_dict(), "layout": repr(DEFAULT_LAYOUT),
             "numpy": np.__version__}
@@ -163,7 +164,8 @@ def _line_of(text: str, needle: str, occurrence: int = 0) -> int:
 
 def validate_annotation(ann: object, src: str, text: str, duration_s: float | None = None,
                         fps: float | None = None) -> dict:
-    """Check an annotation against schema 1; MocapError ``"<file>:<line>: <problem>"``."""
+    """Check an annotation against schema 1 and the task model's phase order
+    (:func:`hrc_sim.task.phase_order_problem`); MocapError ``"<file>:<line>: <problem>"``."""
 
     def fail(problem: str, needle: str = "{", occurrence: int = 0) -> MocapError:
         return MocapError(f"{src}:{_line_of(text, needle, occurrence)}: {problem}")
@@ -212,6 +214,11 @@ def validate_annotation(ann: object, src: str, text: str, duration_s: float | No
             raise fail(f"phase {i}: end_s {end} is after the clip's end {duration_s:g}",
                        '"end_s"', i)
         prev_event = event
+    problem = phase_order_problem([ph["kind"] for ph in phases],
+                                  [ph["truth"]["next"] for ph in phases])
+    if problem is not None:
+        i, what = problem
+        raise fail(f"phase {i} ({phases[i]['kind']}): {what}", '"kind"', i)
     return ann
 
 

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hrc_sim.mocap.gait import Step, min_jerk, swing_progress, wrap_angle
+from hrc_sim.mocap.rotations import norm
 from hrc_sim.mocap.styles import MotionStyle
 
 FULL_STEP_M = 0.5
@@ -103,7 +104,7 @@ def rolling_foot_tracks(n: int, phi: np.ndarray, start_pos: np.ndarray, start_ya
 
         for st in mine:
             cur_p = _stance(fp, creep_step, seg, st.lift, cur_p, cur_y)
-            dist = float(np.linalg.norm(st.pos - cur_p))
+            dist = float(norm(st.pos - cur_p))
             scale = min(1.0, dist / FULL_STEP_M)
             h0 = max(flat_from, _frame_at(phi, phi[st.lift] - style.heel_off_steps))
             p_off = style.toe_off * scale

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hrc_sim.mocap.rotations import norm
+
 SWING_START, SWING_END = 0.07, 0.93
 
 
@@ -131,8 +133,8 @@ def gaussian_smooth(x: np.ndarray, sigma_frames: float) -> np.ndarray:
     head = 2 * x[:1] - x[1: r + 1][::-1]
     tail = 2 * x[-1:] - x[-r - 1: -1][::-1]
     xp = np.concatenate([head, x, tail])
-    return np.apply_along_axis(lambda c: np.convolve(c, k, mode="valid"), 0, xp) \
-        if x.ndim > 1 else np.convolve(xp, k, mode="valid")
+    windows = np.lib.stride_tricks.sliding_window_view(xp, len(k), axis=0)
+    return np.einsum("...l,l->...", windows, k)  # k is symmetric; np.convolve would use BLAS
 
 
 def speed_profile(length: float, v_cruise: float, accel: float, fps: float,
@@ -240,7 +242,7 @@ def foot_tracks(n: int, start_pos: np.ndarray, start_yaw: np.ndarray, steps: lis
         tgt_yaw = cur_y[f] + wrap_angle(st.yaw - cur_y[f])
         sl = slice(st.lift, st.land + 1)
         pos[sl, f, :2] = cur_p[f] + b * (st.pos - cur_p[f])
-        dist = float(np.linalg.norm(st.pos - cur_p[f]))
+        dist = float(norm(st.pos - cur_p[f]))
         lift = clearance * min(1.0, 0.75 + dist / 0.6)
         pos[sl, f, 2] = ankle_height + lift * np.sin(np.pi * u) ** 0.7
         yaw[sl, f] = cur_y[f] + b[:, 0] * (tgt_yaw - cur_y[f])

@@ -43,9 +43,9 @@ from hrc_sim.mocap.skeleton import ROKOKO21
 from hrc_sim.mocap.styles import DEFAULT_MOTION, motion_style
 
 SCHEMA = 1
-GENERATOR_VERSION = 2
-"""Bump when the motion changes, so cached data sets are regenerated (2: elbow pole back and
-down, :data:`~hrc_sim.mocap.pose.ELBOW_POLE`)."""
+GENERATOR_VERSION = 3
+"""Bump when the motion's bytes change, so cached data sets are regenerated (3: products and
+smoothing without BLAS, the same bytes on every CPU: :mod:`hrc_sim.mocap.rotations`)."""
 
 
 @dataclass(frozen=True)
@@ -111,15 +111,10 @@ class GeneratorConfig:
         return d
 
     def key_dict(self) -> dict:
-        """:meth:`as_dict` as the data-set cache key hashes it: style "v1" is left out, so
-        the key of every v1 data set is the one it had before styles existed (the cached
-        v1 data set stays valid); any other style is in the key with all its knobs, so a
-        retuned style never reads sessions cached under its old values."""
+        """:meth:`as_dict` as the data-set cache key hashes it: with the motion style's knobs,
+        so a retuned style never reads sessions cached under its old values."""
         d = self.as_dict()
-        if d["motion"] == "v1":
-            del d["motion"]
-        else:
-            d["motion_knobs"] = asdict(motion_style(d["motion"]))
+        d["motion_knobs"] = asdict(motion_style(d["motion"]))
         return d
 
 

@@ -28,6 +28,9 @@ from hrc_sim.mocap.gait import gaussian_smooth, smooth_noise, wrap_angle
 from hrc_sim.mocap.partners import PartnerStyle
 from hrc_sim.mocap.rotations import (
     aligning_rotation,
+    apply,
+    matmul,
+    norm,
     normalize,
     rot_x,
     rot_y,
@@ -71,11 +74,11 @@ class BodyModel:
     def of(cls, skeleton: Skeleton) -> BodyModel:
         n = skeleton.index
         off = skeleton.offsets
-        ankle_h = -off[n("l_toe"), 2] + 0.02 * np.linalg.norm(off[n("l_shin")]) / 0.44
-        thigh = float(np.linalg.norm(off[n("l_shin")]))
-        shin = float(np.linalg.norm(off[n("l_foot")]))
+        ankle_h = -off[n("l_toe"), 2] + 0.02 * norm(off[n("l_shin")]) / 0.44
+        thigh = float(norm(off[n("l_shin")]))
+        shin = float(norm(off[n("l_foot")]))
         stand = -off[n("l_thigh"), 2] + thigh + shin + ankle_h
-        arm = (float(np.linalg.norm(off[n("l_forearm")])), float(np.linalg.norm(off[n("l_hand")])))
+        arm = (float(norm(off[n("l_forearm")])), float(norm(off[n("l_hand")])))
         return cls(skeleton, float(stand), float(ankle_h), arm, (thigh, shin), 0.12 * thigh / 0.44)
 
     def idx(self, name: str) -> int:
@@ -87,8 +90,8 @@ def _fk_chain(sk: Skeleton, root_pos: np.ndarray, glob: dict[int, np.ndarray],
     """Extend global rotations/positions (dicts by joint) down ``joints`` with local rotations."""
     for j in joints:
         p = sk.parents[j]
-        pos[j] = pos[p] + glob[p] @ sk.offsets[j]
-        glob[j] = glob[p] @ local[j] if j in local else glob[p]
+        pos[j] = pos[p] + apply(glob[p], sk.offsets[j])
+        glob[j] = matmul(glob[p], local[j]) if j in local else glob[p]
 
 
 def trunk(model: BodyModel, pelvis_pos: np.ndarray, pelvis_rot: np.ndarray,
@@ -115,9 +118,9 @@ def _trunk_from_bend(model: BodyModel, xy: np.ndarray, yaw: np.ndarray, bend: np
     pxy = xy - fwd * (model.hip_back * np.sin(bend))[..., None]
     pz = model.stand_z - 0.015 - squat
     ppos = np.concatenate([pxy, np.broadcast_to(pz, pxy.shape[:-1])[..., None]], -1)
-    prot = rot_z(yaw) @ rot_y(BEND_SHARES[0] * bend + 0.4 * lean)
-    spine = rot_y(BEND_SHARES[1] * bend + 0.35 * lean) @ rot_z(0.5 * twist)
-    chest = rot_y(BEND_SHARES[2] * bend + 0.25 * lean) @ rot_z(0.5 * twist)
+    prot = matmul(rot_z(yaw), rot_y(BEND_SHARES[0] * bend + 0.4 * lean))
+    spine = matmul(rot_y(BEND_SHARES[1] * bend + 0.35 * lean), rot_z(0.5 * twist))
+    chest = matmul(rot_y(BEND_SHARES[2] * bend + 0.25 * lean), rot_z(0.5 * twist))
     return ppos, prot, spine, chest
 
 
@@ -263,14 +266,15 @@ class _Assembly:
                                                          bend, squat, twist, lean)
         ppos[:, 2] += bob
         ppos += smooth_noise(rng, t_n, 3, fps, self.noise_pos, 1.0)
-        prot = (rot_z(yaw + yaw_osc) @ rot_y(BEND_SHARES[0] * bend + 0.4 * lean) @ rot_x(roll)
-                @ self.rnoise())
-        spine_loc = rot_y(BEND_SHARES[1] * bend + 0.35 * lean) @ rot_z(0.5 * twist
-                                                                       - 0.5 * yaw_osc)
-        self.spine_loc = spine_loc @ self.rnoise()
-        chest_loc = rot_y(BEND_SHARES[2] * bend + 0.25 * lean) @ rot_z(0.5 * twist
-                                                                       - 0.4 * yaw_osc)
-        self.chest_loc = chest_loc @ self.rnoise()
+        prot = matmul(matmul(matmul(rot_z(yaw + yaw_osc),
+                                    rot_y(BEND_SHARES[0] * bend + 0.4 * lean)), rot_x(roll)),
+                      self.rnoise())
+        spine_loc = matmul(rot_y(BEND_SHARES[1] * bend + 0.35 * lean),
+                           rot_z(0.5 * twist - 0.5 * yaw_osc))
+        self.spine_loc = matmul(spine_loc, self.rnoise())
+        chest_loc = matmul(rot_y(BEND_SHARES[2] * bend + 0.25 * lean),
+                           rot_z(0.5 * twist - 0.4 * yaw_osc))
+        self.chest_loc = matmul(chest_loc, self.rnoise())
         # legs: lower the pelvis wherever a foothold is out of reach
         feet = tl["feet"] + smooth_noise(rng, t_n, 6, fps, 0.15 * self.noise_pos,
                                          1.5).reshape(t_n, 2, 3)
@@ -328,15 +332,15 @@ class _Assembly:
         """Neck and head look at the gaze point."""
         sk, n_, glob, pos, fps = self.sk, self.sk.index, self.glob, self.pos, self.fps
         chest_g = glob[n_("chest")]
-        neck_pos = pos[n_("chest")] + chest_g @ sk.offsets[n_("neck")]
+        neck_pos = pos[n_("chest")] + apply(chest_g, sk.offsets[n_("neck")])
         v = np.einsum("tji,tj->ti", chest_g, self.tl["gaze"] - neck_pos)
         g_yaw = np.clip(np.arctan2(v[:, 1], v[:, 0]), -1.1, 1.1)
         g_pitch = np.clip(np.arctan2(-v[:, 2], np.hypot(v[:, 0], v[:, 1])), -0.4, 0.9)
         g_yaw, g_pitch = gaussian_smooth(g_yaw, 0.08 * fps), gaussian_smooth(g_pitch, 0.08 * fps)
         local = {
             n_("spine"): self.spine_loc, n_("chest"): self.chest_loc, **self.clav,
-            n_("neck"): rot_z(0.4 * g_yaw) @ rot_y(0.4 * g_pitch) @ self.rnoise(),
-            n_("head"): rot_z(0.6 * g_yaw) @ rot_y(0.6 * g_pitch) @ self.rnoise(),
+            n_("neck"): matmul(matmul(rot_z(0.4 * g_yaw), rot_y(0.4 * g_pitch)), self.rnoise()),
+            n_("head"): matmul(matmul(rot_z(0.6 * g_yaw), rot_y(0.6 * g_pitch)), self.rnoise()),
         }
         _fk_chain(sk, self.ppos, glob, pos, local, [n_("neck"), n_("head")])
 
@@ -419,7 +423,7 @@ class _Assembly:
         n0 = np.array([0.0, 1.0, 0.0])
         glob[n_(f"{hand}_thigh")] = aligning_rotation(u0, n0, u, nrm)
         glob[n_(f"{hand}_shin")] = aligning_rotation(f0, n0, f, nrm)
-        glob[n_(f"{hand}_foot")] = rot_z(fy) @ rot_y(fp)
+        glob[n_(f"{hand}_foot")] = matmul(rot_z(fy), rot_y(fp))
         glob[n_(f"{hand}_toe")] = glob[n_(f"{hand}_foot")]
         self.diag[f"{hand}_ankle_target"] = self.feet[:, k]
         self.diag[f"{hand}_ankle_miss"] = miss
@@ -430,5 +434,5 @@ class _Assembly:
         rotations = np.empty((self.t_n, sk.n_joints, 3, 3))
         rotations[:, 0] = glob[0]
         for j in range(1, sk.n_joints):
-            rotations[:, j] = np.swapaxes(glob[sk.parents[j]], -1, -2) @ glob[j]
+            rotations[:, j] = matmul(np.swapaxes(glob[sk.parents[j]], -1, -2), glob[j])
         return Clip(sk, self.fps, self.ppos, rotations)

@@ -1,6 +1,10 @@
 """Vectorised rotation-matrix helpers (numpy only) shared by the BVH code and the generator.
 
 All functions take and return arrays with arbitrary leading batch dimensions; angles are radians.
+Products go through :func:`matmul`, :func:`apply` and :func:`norm`, never BLAS: numpy's ``@``,
+``dot`` and a 1-D ``linalg.norm`` call OpenBLAS, whose kernel (chosen for the CPU at load time)
+rounds differently, so a seed would write other bytes on another machine (docs/design.md,
+"Reproducible bytes").
 Euler conventions follow BVH: ``euler_to_matrix(a, "ZYX") = Rz(a0) @ Ry(a1) @ Rx(a2)``, i.e. the
 channel order as written in the file, composed left to right (intrinsic rotations).
 """
@@ -10,6 +14,24 @@ from __future__ import annotations
 import numpy as np
 
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
+
+
+def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for (stacks of) matrices, broadcast like ``@``, summed in numpy's own loops
+    (``einsum`` without ``optimize`` calls no BLAS): the same bits on every CPU."""
+    return np.einsum("...ij,...jk->...ik", a, b)
+
+
+def apply(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``m @ v`` for matrices (..., n, k) and vectors (..., k), without BLAS (as :func:`matmul`)."""
+    return np.einsum("...ij,...j->...i", m, v)
+
+
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean length along the last axis, without BLAS (a 1-D ``np.linalg.norm`` is a BLAS
+    dot product); a 1-D vector gives a 0-d array."""
+    v = np.asarray(v, dtype=np.float64)
+    return np.sqrt(np.sum(v * v, axis=-1))
 
 
 def axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
@@ -49,7 +71,7 @@ def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
     angles = np.asarray(angles, dtype=np.float64)
     r = axis_rotation(_AXIS[order[0]], angles[..., 0])
     for n in (1, 2):
-        r = r @ axis_rotation(_AXIS[order[n]], angles[..., n])
+        r = matmul(r, axis_rotation(_AXIS[order[n]], angles[..., n]))
     return r
 
 
@@ -77,7 +99,7 @@ def matrix_to_euler(r: np.ndarray, order: str) -> np.ndarray:
 def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
     """Rodrigues: rotation vectors (..., 3) (axis times angle, radians) to matrices (..., 3, 3)."""
     v = np.asarray(v, dtype=np.float64)
-    theta = np.linalg.norm(v, axis=-1)
+    theta = norm(v)
     safe = np.where(theta < 1e-12, 1.0, theta)
     k = v / safe[..., None]
     kx, ky, kz = k[..., 0], k[..., 1], k[..., 2]
@@ -87,12 +109,12 @@ def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
          np.stack([-ky, kx, zero], -1)], -2)
     s = np.sin(theta)[..., None, None]
     c = (1.0 - np.cos(theta))[..., None, None]
-    return np.eye(3) + s * kmat + c * (kmat @ kmat)
+    return np.eye(3) + s * kmat + c * matmul(kmat, kmat)
 
 
 def normalize(v: np.ndarray, eps: float = 1e-12) -> np.ndarray:
     """Unit vectors along the last axis (zero vectors stay zero)."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = norm(v)[..., None]
     return v / np.maximum(n, eps)
 
 
@@ -108,4 +130,4 @@ def frame_from_axes(u: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 def aligning_rotation(u0: np.ndarray, w0: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
     """The rotation taking direction u0 to u and the plane (u0, w0) onto the plane (u, w)."""
-    return frame_from_axes(u, w) @ np.swapaxes(frame_from_axes(u0, w0), -1, -2)
+    return matmul(frame_from_axes(u, w), np.swapaxes(frame_from_axes(u0, w0), -1, -2))

@@ -39,6 +39,7 @@ from hrc_sim.mocap.actions import (  # noqa: F401  (PALM, Planner: re-exported)
     Planner,
     unit,
 )
+from hrc_sim.mocap.rotations import norm
 
 
 @dataclass
@@ -120,18 +121,18 @@ class PackagingPlan:
             df = float(np.clip(self.k.divergence_fraction + self.st.divergence
                                + self.rng.normal(0, 0.06), 0.05, 0.9))
             d = c_pre - start
-            normal = np.array([-d[1], d[0]]) / max(float(np.linalg.norm(d)), 1e-9)
+            normal = np.array([-d[1], d[0]]) / max(float(norm(d)), 1e-9)
             via = start + df * d + normal * self.st.bulge * self.rng.normal(1.0, 0.3) * min(
-                1.0, float(np.linalg.norm(d)) / 1.5)
+                1.0, float(norm(d)) / 1.5)
             pre_goal = goal - APPROACH * f_goal
-            room = float(np.linalg.norm(pre_goal - via))
+            room = float(norm(pre_goal - via))
             if room > 0.1:
                 route.append(via)
             if self.rng.random() < self.k.hesitation_prob * self.st.hesitation:
                 if wrong is not None and room > 0.5 and self.rng.random() < 1 / 3:
                     route.append(via + 0.3 * (wrong - via))
                 else:
-                    dips = ((float(np.linalg.norm(via - start)), 0.15,
+                    dips = ((float(norm(via - start)), 0.15,
                              float(self.rng.uniform(0.45, 0.65))),)
         route += [goal - APPROACH * f_goal, goal]
         self.p.walk(route, goal_yaw, speed, dips, gaze)

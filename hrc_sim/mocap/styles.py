@@ -6,11 +6,9 @@ random draws of the plan are the same), shows them by the same paths, and every 
 on the same frame. So a session of one style and its twin of another (same seed, same index)
 carry the same annotation.
 
-- ``"v1"``: the first motion, the default data set until issue 17 (bit for bit;
-  ``GENERATOR_VERSION`` 2); run folders without a ``motion`` key read as v1.
-- ``"v2"``: the default since issue 17, held to real mocap by ``benchmarks/realism.py``
-  (issue 17 §1; the section "Motion realism" of ``benchmarks/RESULTS.md`` gives both against
-  the real clips' ranges):
+- ``"v1"``: the first motion; run folders without a ``motion`` key read as v1.
+- ``"v2"``: the default, held to real mocap by ``benchmarks/realism.py`` (the section "Motion
+  realism" of ``benchmarks/RESULTS.md`` gives both against the real clips' ranges):
 
   - cadence from each partner's walk ratio (step length / cadence, nearly constant over speed
     in people) instead of a forced step count, with 10 % longer steps: 140 -> 99 steps/min in

@@ -23,6 +23,7 @@ import numpy as np
 
 from hrc_sim.mocap.clip import Clip
 from hrc_sim.mocap.rigs import RigError, match_rig
+from hrc_sim.mocap.rotations import apply, matmul
 from hrc_sim.mocap.skeleton import ROKOKO21, MocapError
 
 SUIT_FPS = 100.0
@@ -50,7 +51,7 @@ class Placement:
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Points (..., 3) of the room frame in the cell."""
-        out = np.asarray(points, dtype=np.float64) @ self.rotation.T
+        out = apply(self.rotation, np.asarray(points, dtype=np.float64))
         out[..., :2] += np.asarray(self.offset, dtype=np.float64)
         return out
 
@@ -76,7 +77,7 @@ def place_clip(clip: Clip, placement: Placement) -> Clip:
     """The same motion with its root moved into the cell (every joint follows by kinematics)."""
     rot = placement.rotation
     rotations = clip.rotations.copy()
-    rotations[:, 0] = rot @ rotations[:, 0]
+    rotations[:, 0] = matmul(rot, rotations[:, 0])
     return Clip(clip.skeleton, clip.fps, placement.apply(clip.root_pos), rotations, clip.source,
                 clip.source_line, dict(clip.meta))
 
@@ -114,7 +115,7 @@ def suit_frames(clip: Clip) -> np.ndarray:
             if k not in ends:
                 raise MocapError(f"{clip.source}: {rig.label} rig: joint {names[k]!r} has no "
                                  "End Site to stand in for the toe")
-            out[:, j] = pos[:, k] + glob[:, k] @ np.asarray(ends[k])
+            out[:, j] = pos[:, k] + apply(glob[:, k], np.asarray(ends[k], dtype=np.float64))
         else:
             out[:, j] = pos[:, k]
     return out
