@@ -22,12 +22,14 @@ VAE_CACHE_VERSION = 1
 def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: Any,
                    train_cfg: Any, seed: int, threads: int) -> Path:
     """Where the VAE pretrained on exactly these windows (and labels) with these settings,
-    seed, torch thread count and torch version is cached: ``$HRC_SIM_CACHE/vae/<hash>.pt``.
+    seed, torch thread count, version and CPU kernels (AVX2, AVX512, ...) is cached:
+    ``$HRC_SIM_CACHE/vae/<hash>.pt``.
 
     The key hashes the training windows' bytes themselves, so a changed data set, generator or
     window extraction cannot hit an entry made from other data. The thread count is part of
-    the key because it changes the order of float sums, hence the VAE's bits: without it the
-    same command would give different results depending on which run filled the cache.
+    the key because it changes the order of float sums, hence the VAE's bits, and so do the
+    kernels: without them the same command would give different results depending on which
+    run filled the cache.
     """
     import hashlib
 
@@ -38,6 +40,7 @@ def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: An
 
     h.update(json.dumps({"version": VAE_CACHE_VERSION, "seed": seed, "threads": threads,
                          "torch": torch.__version__,
+                         "kernels": torch.backends.cpu.get_cpu_capability(),
                          "model": asdict(model_cfg),
                          "train": asdict(train_cfg), "shape": list(windows.shape)},
                         sort_keys=True).encode())
