@@ -21,6 +21,7 @@ takes the box phase's wrong-item row (our extension: the paper's table has no su
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -30,6 +31,35 @@ PhaseKind = Literal["box", "bubble", "wrap"]
 PHASES: tuple[PhaseKind, ...] = ("box", "bubble", "wrap")
 POSITIONS: tuple[str, str] = ("L", "R")
 ITEMS: tuple[int, int] = (1, 2)
+
+
+FOLLOWS: dict[str, tuple[PhaseKind, ...]] = {
+    "box": ("bubble", "wrap"), "bubble": ("bubble", "wrap"), "wrap": ("box",)}
+"""The phase order: a session starts with a box; a box or a sheet is followed by another sheet
+or the wrap-up; a wrap by the next box (or the session's end)."""
+
+
+def phase_order_problem(kinds: Sequence[str], nexts: Sequence[str] | None = None
+                        ) -> tuple[int, str] | None:
+    """The first phase that breaks :data:`FOLLOWS`, as (index, problem), or None.
+
+    ``nexts`` (each phase's ``truth.next``, optional) must name the kind of the phase after a
+    box or bubble phase (``"wrap"`` after the last one, and for every wrap phase), as the
+    generator writes it.
+    """
+    for i, kind in enumerate(kinds):
+        if kind not in FOLLOWS:
+            return i, f"unknown phase kind {kind!r}"
+        if i == 0 and kind != "box":
+            return i, f"the first phase is {kind!r}; a session starts with a box"
+        if i > 0 and kind not in FOLLOWS[kinds[i - 1]]:
+            return i, (f"{kind} after {kinds[i - 1]}; the task model allows only "
+                       f"{' or '.join(FOLLOWS[kinds[i - 1]])} there")
+    for i, (kind, nxt) in enumerate(zip(kinds, nexts or (), strict=False)):
+        after = kinds[i + 1] if kind != "wrap" and i + 1 < len(kinds) else "wrap"
+        if nxt != after:
+            return i, f"truth.next is {nxt!r} but the phase after it makes it {after!r}"
+    return None
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import argparse
 import dataclasses
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from hrc_sim.cli import run_cli
@@ -37,7 +38,11 @@ def _config(args: argparse.Namespace) -> GeneratorConfig:
     return GeneratorConfig(**values)
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None,
+         reach: Callable[..., None] | None = None) -> int:
+    """Run a subcommand; ``reach(bvh, annotation, layout)`` checks that the hands reach what each
+    annotated phase needs before ``annotate`` writes it (the door passes playback's
+    :func:`~hrc_sim.playback.player.check_reach`, a layer above this package)."""
     parser = argparse.ArgumentParser(prog="python -m hrc_sim.mocap", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="cmd", required=True)
@@ -76,10 +81,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "generate" and args.sessions < 1:
         parser.error("--sessions must be at least 1")
     # MocapError (a ValueError) names the file and line; OSError too: one line, exit 2
-    return run_cli(lambda: _command(args), code=2)
+    return run_cli(lambda: _command(args, reach), code=2)
 
 
-def _command(args: argparse.Namespace) -> int:
+def _command(args: argparse.Namespace, reach: Callable[..., None] | None) -> int:
     if args.cmd == "generate":
         t0 = time.perf_counter()
         paths = generate_sessions(args.sessions, args.seed, args.out, _config(args),
@@ -87,7 +92,7 @@ def _command(args: argparse.Namespace) -> int:
         print(f"wrote {len(paths)} sessions to {args.out} in "
               f"{time.perf_counter() - t0:.1f} s")
     elif args.cmd == "annotate":
-        _annotate(args)
+        _annotate(args, reach)
     elif args.cmd == "default":
         from hrc_sim.mocap.dataset import default_dataset
         print(default_dataset(args.sessions, args.seed, _config(args)))
@@ -108,7 +113,7 @@ def _command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _annotate(args: argparse.Namespace) -> None:
+def _annotate(args: argparse.Namespace, reach: Callable[..., None] | None) -> None:
     import json
 
     from hrc_sim.atomic import write_text_atomic
@@ -116,7 +121,10 @@ def _annotate(args: argparse.Namespace) -> None:
     from hrc_sim.mocap.suit import Placement
 
     place = None if args.offset is None else Placement(tuple(args.offset), args.heading)
-    ann = annotate(args.bvh, args.events, load_layout(args.layout), place, args.partner)
+    layout = load_layout(args.layout)
+    ann = annotate(args.bvh, args.events, layout, place, args.partner)
+    if reach is not None:
+        reach(args.bvh, ann, layout)
     write_text_atomic(args.out, json.dumps(ann, indent=1) + "\n")
     kinds = [p["kind"] for p in ann["phases"]]
     pl = ann["placement"]
@@ -129,4 +137,8 @@ if __name__ == "__main__":
         from hrc_sim.playback.prepare import main as prepare
 
         sys.exit(prepare(sys.argv[2:]))
+    if sys.argv[1:2] == ["annotate"]:  # the hands' check of an annotation, from playback
+        from hrc_sim.playback.player import check_reach
+
+        sys.exit(main(reach=check_reach))
     sys.exit(main())

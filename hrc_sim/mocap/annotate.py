@@ -16,7 +16,8 @@ walking through the hand rests of :mod:`hrc_sim.mocap.stations` in time order:
   **bubble** event (the sheet laid into the box) at the first frame of that rest plus the lag;
 - a wrist resting at the tape roll while the tape is on its table (and no sheet is being
   carried to the box): the **wrap** event (the tape leaves its table) at the last frame of that
-  rest, less :data:`DEPARTURE_LEAD_S`; the next rest at the roll is the tape put back.
+  rest, less :data:`DEPARTURE_LEAD_S`; the next rest at the roll that starts after that rest
+  is the tape put back (the other hand resting at the roll meanwhile is part of the pick-up).
 
 The truth of each phase follows from the events: box type and position from the box event,
 ``next`` from the phase after it (a wrap phase's is ``wrap``), as the generator writes it.
@@ -41,6 +42,7 @@ from hrc_sim.mocap.bvh import read_bvh
 from hrc_sim.mocap.skeleton import MocapError
 from hrc_sim.mocap.stations import Rest, Station, estimate_placement, find_rests, stations
 from hrc_sim.mocap.suit import SUIT_FPS, Placement, resample, suit_frames
+from hrc_sim.task import phase_order_problem
 
 ARRIVAL_LAG_S = 0.03
 """A rest starts when the wrist slows below 0.04 m/s, about two frames before it stops."""
@@ -101,6 +103,7 @@ def detect_events(frames: np.ndarray, fps: float, layout: Layout = DEFAULT_LAYOU
     box: tuple[int, str] | None = None
     sheet_hand: str | None = None
     tape_on_table = True
+    picked_until = 0  # where the rest that picked the tape ends
     events: list[Event] = []
     for rest, st in station_rests(frames, fps, layout):
         if st.name.startswith("storage"):
@@ -119,8 +122,8 @@ def detect_events(frames: np.ndarray, fps: float, layout: Layout = DEFAULT_LAYOU
             continue  # a hand passing the roll while the other carries a sheet to the box
         elif st.name == "tape" and tape_on_table:
             events.append(Event("wrap", (rest.stop - 1) / fps - DEPARTURE_LEAD_S, *box))
-            tape_on_table = False
-        elif st.name == "tape":
+            tape_on_table, picked_until = False, rest.stop
+        elif st.name == "tape" and rest.start >= picked_until:
             tape_on_table = True
     return events
 
@@ -129,7 +132,8 @@ def phases_of(events: list[Event], source: str = "<events>") -> list[dict]:
     """The annotation's phases for events in time order.
 
     Raises:
-        MocapError: no event, the first is not a box, or the times do not increase.
+        MocapError: no event, the first is not a box, the times do not increase, or a phase
+            that the task model's order forbids (:func:`hrc_sim.task.phase_order_problem`).
     """
     if not events:
         raise MocapError(f"{source}: no packaging event found (no box put down at L or R)")
@@ -149,6 +153,11 @@ def phases_of(events: list[Event], source: str = "<events>") -> list[dict]:
                        "truth": {"box_type": ev.box_type, "position": ev.position,
                                  "next": nxt}})
         start = t
+    problem = phase_order_problem([p["kind"] for p in phases], [p["truth"]["next"] for p in phases])
+    if problem is not None:
+        i, what = problem
+        raise MocapError(f"{source}: phase {i} ({events[i].kind} at {events[i].time_s:.3f} s): "
+                         f"{what}")
     return phases
 
 

@@ -40,6 +40,36 @@ def _add_sheets(spec: mujoco.MjSpec, n: int) -> list[str]:
     return names
 
 
+def props_planner(clip: Clip, annotation: dict, layout: Layout = DEFAULT_LAYOUT,
+                  config: PlaybackConfig = PlaybackConfig()) -> CarryPlanner:
+    """The session's carry planner on the props-only scene (no robot, no person; as many
+    sheets as it has bubble phases): cheap, so a session whose hands never reach what a phase
+    needs fails before anything is retargeted."""
+    sheets: list[str] = []
+    n_sheets = max(1, _count_bubbles(annotation))
+    props = build_spec(SceneOptions(layout, False, lambda spec, _: sheets.extend(
+        _add_sheets(spec, n_sheets)))).compile()
+    return CarryPlanner(clip, annotation, props, sheets, layout, config)
+
+
+def check_reach(bvh_path: str | os.PathLike, annotation: dict,
+                layout: Layout = DEFAULT_LAYOUT) -> None:
+    """Refuse an annotation of ``bvh_path`` whose phases the hands cannot play: a box not
+    reached in its storage, a sheet or the tape never reached (the carry plan playback makes;
+    ``python -m hrc_sim.mocap annotate`` checks every annotation with it before writing it).
+
+    Raises:
+        PlaybackError: one line naming the file and the phase.
+    """
+    from hrc_sim.mocap import read_bvh
+    from hrc_sim.mocap.suit import Placement, place_clip
+
+    clip = read_bvh(bvh_path)
+    if "placement" in annotation:
+        clip = place_clip(clip, Placement.from_dict(annotation["placement"]))
+    props_planner(clip, annotation, layout).plan()
+
+
 class ScenePlayer:
     """A session played in the packaging scene (see the module docstring).
 
@@ -83,11 +113,9 @@ class ScenePlayer:
             raise PlaybackError(f"{bvh_path}: bad range start_s={start_s} stop_s={stop_s} for a "
                                 f"{clip.duration_s:.2f} s clip")
         n_sheets = max(1, _count_bubbles(self.annotation))
-        self.sheets: list[str] = []
         # plan the carries first, on the props alone (fails fast, before the retargeting)
-        props = build_spec(SceneOptions(layout, False, lambda spec, _: self.sheets.extend(
-            _add_sheets(spec, n_sheets)))).compile()
-        planner = CarryPlanner(clip, self.annotation, props, self.sheets, layout, config)
+        planner = props_planner(clip, self.annotation, layout, config)
+        self.sheets = list(planner.sheets)
         self.carries, self.handoffs = planner.plan()
         result = cached_retarget(bvh_path, clip, f0, f1, cache_dir=cache_dir)
         del clip  # not kept: see the clip property
