@@ -22,6 +22,18 @@ MODES = ("fast", "physics")
 FRAME_BOUND_M = 20.0  # joint positions lie inside the room (metres from the robot)
 
 
+def action_index(action: Any) -> int:
+    """``action`` as an index of the action space: an integer (Python, numpy, or a 0-d integer
+    array) in 0..5. A bool, a float (2.5 is not action 2) or an index out of range is refused
+    with a ValueError, not rounded into another action."""
+    value = action.item() if isinstance(action, np.ndarray) and action.ndim == 0 else action
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"action {action!r} is not an integer index of Discrete({N_ACTIONS})")
+    if not 0 <= value < N_ACTIONS:
+        raise ValueError(f"action {value} out of range 0..{N_ACTIONS - 1}")
+    return int(value)
+
+
 class PackagingEnv(gym.Env):
     """Decide when the robot should act, and how, while a person packages a box.
 
@@ -49,7 +61,8 @@ class PackagingEnv(gym.Env):
     - 5: ``lift``, lift the box
 
     Outside the box phase the box's position is known, so an item action's position part is
-    ignored there.
+    ignored there. An action is an integer (numpy integers and 0-d integer arrays too); a float
+    (2.5), a bool or an index outside 0..5 is refused with a ValueError.
 
     ## Observation Space
     ``Dict`` with two ``float32`` entries:
@@ -206,9 +219,7 @@ class PackagingEnv(gym.Env):
     def step(self, action: int) -> tuple[dict, float, bool, bool, dict]:
         if self._ep is None or self._done:
             raise RuntimeError("call reset() before step() (the episode has ended)")
-        action = int(action)
-        if not 0 <= action < N_ACTIONS:
-            raise ValueError(f"action {action} out of range 0..{N_ACTIONS - 1}")
+        action = action_index(action)
         ep = self._ep
         if action == WAIT and self._i + 1 < ep.n_decisions:
             self._i += 1

@@ -109,6 +109,25 @@ def test_bad_arguments():
         env.step(9)
 
 
+@pytest.mark.parametrize("bad", [2.5, 2.0, np.float32(1.0), np.array(2.5), True, np.bool_(False),
+                                 -1, 6, "2", np.array([2])])
+def test_step_refuses_what_is_not_an_action(env, bad):
+    """2.5 was taken as action 2: only integers of the action space are actions."""
+    env.reset(seed=0, options={"episode": 0})
+    with pytest.raises(ValueError, match="not an integer index|out of range"):
+        env.step(bad)
+    assert env.step(WAIT)[4]["decision"] == 1  # the refused step did not move the episode
+
+
+@pytest.mark.parametrize("action", [1, np.int64(1), np.uint8(1), np.array(1),
+                                    np.array(1, dtype=np.int32)])
+def test_step_takes_python_and_numpy_integers(env, action):
+    env.reset(seed=0, options={"episode": 0})
+    _, reward, terminated, _, info = env.step(action)
+    assert terminated and info["action"] == ACTION_NAMES[1]
+    assert reward == pytest.approx(env.episodes[0].rewards[0, 1])
+
+
 def test_vector_env():
     sessions = [_session(0), _session(1)]
     vec = gym.vector.SyncVectorEnv([
