@@ -59,23 +59,30 @@ def session_files(folder: Path) -> list[Path]:
     return files
 
 
-def load_sessions(data: str | Path | None = None, split: str = "train", sessions: int = 200,
-                  seed: int = 0, motion: str = DEFAULT_MOTION) -> list[Session]:
-    """Load the sessions of ``split`` (the default synthetic set when ``data`` is None, in
-    the generator's motion style ``motion``: :mod:`hrc_sim.mocap.styles`; for
-    ``split="novel"`` the novel partners' set, whatever ``sessions`` and ``seed``)."""
-    from hrc_sim.mocap import GeneratorConfig, default_dataset, load_session
+def data_folder(data: str | Path | None = None, split: str = "train", sessions: int = 200,
+                seed: int = 0, motion: str = DEFAULT_MOTION) -> Path:
+    """The folder :func:`load_sessions` reads: ``data``, or the synthetic set of these
+    parameters (the novel partners' set for ``split="novel"``), generated on first use."""
+    from hrc_sim.mocap import GeneratorConfig, default_dataset
     from hrc_sim.mocap.dataset import novel_dataset
 
     if split not in SPLITS:
         raise DataError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
     if data is not None:
-        folder = Path(data)
-    elif split == "novel":
-        folder = novel_dataset(motion=motion)
-    else:
-        folder = default_dataset(sessions=sessions, seed=seed,
-                                 config=GeneratorConfig(motion=motion))
+        return Path(data)
+    if split == "novel":
+        return novel_dataset(motion=motion)
+    return default_dataset(sessions=sessions, seed=seed, config=GeneratorConfig(motion=motion))
+
+
+def load_sessions(data: str | Path | None = None, split: str = "train", sessions: int = 200,
+                  seed: int = 0, motion: str = DEFAULT_MOTION) -> list[Session]:
+    """Load the sessions of ``split`` (the default synthetic set when ``data`` is None, in
+    the generator's motion style ``motion``: :mod:`hrc_sim.mocap.styles`; for
+    ``split="novel"`` the novel partners' set, whatever ``sessions`` and ``seed``)."""
+    from hrc_sim.mocap import load_session
+
+    folder = data_folder(data, split, sessions, seed, motion)
     files = session_files(folder)
     partners = {f: _partner_of(f.with_suffix(".json")) for f in files}
     wanted = split_partners(list(partners.values()), split)

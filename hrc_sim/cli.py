@@ -76,8 +76,9 @@ def condense_tyro_error(text: str) -> str:
 
 
 def parse_tyro(cls: Callable[..., T], argv: Sequence[str] | None, description: str | None,
-               ) -> T:
-    """``tyro.cli(cls, args=argv, description=description)`` with usage errors on one line.
+               default: T | None = None) -> T:
+    """``tyro.cli(cls, args=argv, description=description, default=default)`` with usage
+    errors on one line (``default``: an instance whose values the flags not given keep).
 
     Help (``--help``) prints as tyro renders it. A usage error prints ``error: <message>`` on
     stderr and raises ``SystemExit(2)``.
@@ -91,7 +92,7 @@ def parse_tyro(cls: Callable[..., T], argv: Sequence[str] | None, description: s
         os.environ["COLUMNS"] = "400"  # tyro wraps its panel to the terminal: keep lines whole
     try:
         with contextlib.redirect_stderr(buf):
-            return tyro.cli(cls, args=args, description=description)
+            return tyro.cli(cls, args=args, description=description, default=default)
     except SystemExit as exc:
         if exc.code not in (0, None):
             print(f"error: {condense_tyro_error(buf.getvalue())}", file=sys.stderr, flush=True)

@@ -131,3 +131,118 @@ def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_p
     skip = ("wall_s", "vae", "vae_s")
     assert {k: v for k, v in resumed.items() if k not in skip} == \
         {k: v for k, v in full.items() if k not in skip}
+
+
+def _tiny_argv(data: Path, out: Path) -> list[str]:
+    """conftest's tiny_run as flags of ``python -m hrc_sim.train``."""
+    return ["--data", str(data), "--reward", "fixed", "--iterations", "2",
+            "--updates-per-iteration", "3", "--batch-size", "16", "--episodes-per-iteration", "8",
+            "--vae-epochs", "1", "--vae-windows", "64", "--latent-dim", "4", "--lstm-hidden", "8",
+            "--curve-episodes", "4", "--threads", "1", "--no-progress", "--out", str(out)]
+
+
+def _interrupt_at(monkeypatch, iteration: int) -> None:
+    """Ctrl-C right after the checkpoint of ``iteration`` is written (undone by monkeypatch)."""
+    import agents
+
+    real = agents.save_checkpoint
+
+    def save_then_stop(obj, path):
+        real(obj, path)
+        if obj.get("kind") == "TrainRun" and obj["iteration"] == iteration:
+            monkeypatch.setattr(agents, "save_checkpoint", real)
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(agents, "save_checkpoint", save_then_stop)
+
+
+def _refusals(run: Path, tmp_path: Path, capsys) -> list[str]:
+    """What evaluate, baselines, adapt and render say of ``run`` (each must refuse it)."""
+    from hrc_sim.app import adapt, baselines, evaluate, render
+
+    codes = [evaluate.main(["--checkpoint", str(run), "--out", str(tmp_path / "e.json")]),
+             baselines.main([str(run)]),
+             adapt.main(["--checkpoint", str(run), "--partner", "p6", "--out",
+                         str(tmp_path / "adapt")])]
+    with pytest.raises(render.RenderError) as info:
+        render.setup(None, run, 0)
+    lines = capsys.readouterr().err.strip().splitlines() + [str(info.value)]
+    assert codes == [1, 1, 1] and len(lines) == 4, lines
+    assert not (tmp_path / "e.json").exists() and not (tmp_path / "adapt").exists()
+    return lines
+
+
+def test_an_interrupted_run_is_refused_until_resumed_from_its_own_settings(
+        tiny_run, tmp_path, monkeypatch, capsys) -> None:
+    """Ctrl-C leaves checkpoint.pt and vae.pt but no metrics.json: the commands that read a run
+    refuse it (unless --allow-unfinished); ``--resume --out RUN`` alone finishes it as the
+    uninterrupted run ends, and ``--iterations`` may be raised to train longer."""
+    from hrc_sim.app import evaluate
+    from hrc_sim.app.run import load_run_config
+    from hrc_sim.app.train import main
+
+    cut = tmp_path / "cut"
+    _interrupt_at(monkeypatch, 1)
+    assert main(_tiny_argv(Path(load_run_config(tiny_run)["data"]), cut)) == 130
+    err = capsys.readouterr().err.strip()
+    assert err == f"interrupted; resume with: python -m hrc_sim.train --resume --out {cut}"
+    assert (cut / "checkpoint.pt").is_file() and not (cut / "metrics.json").exists()
+    for line in _refusals(cut, tmp_path, capsys):
+        assert f"{cut}: an unfinished training run" in line and "--allow-unfinished" in line
+    assert evaluate.main(["--checkpoint", str(cut), "--allow-unfinished",
+                          "--out", str(tmp_path / "e.json")]) == 0
+
+    resume = ["--resume", "--out", str(cut), "--no-progress"]
+    assert main([*resume, "--seed", "5"]) == 1
+    assert main([*resume, "--iterations", "1"]) == 1
+    errs = capsys.readouterr().err.strip().splitlines()
+    assert "different settings: seed (saved 0, given 5)" in errs[-2]
+    assert "iterations (saved 2, given 1)" in errs[-1]
+    assert main(resume) == 0
+    skip = ("wall_s", "vae", "vae_s")
+    done, full = (json.loads((r / "metrics.json").read_text()) for r in (cut, tiny_run))
+    assert {k: v for k, v in done.items() if k not in skip} == \
+        {k: v for k, v in full.items() if k not in skip}
+
+    _interrupt_at(monkeypatch, 3)  # longer: unfinished again until iteration 4 is written
+    assert main([*resume, "--iterations", "4"]) == 130
+    assert not (cut / "metrics.json").exists()
+    assert main([*resume, "--iterations", "4"]) == 0
+    assert len(json.loads((cut / "metrics.json").read_text())["curve"]) == 4
+    assert load_run_config(cut)["iterations"] == 4
+
+
+@pytest.mark.parametrize("script, flag", [("adaptation", "--runs"), ("adaptation_tune", "--run"),
+                                          ("learner_diagnosis", "--vae-run"),
+                                          ("safety", "--run")])
+def test_benchmarks_refuse_an_unfinished_run(tiny_run, tmp_path, script, flag) -> None:
+    """A run folder without metrics.json (training interrupted) is refused in one line, before
+    any work, by the benchmark scripts that read a run."""
+    import shutil
+
+    run = tmp_path / "cut"
+    shutil.copytree(tiny_run, run)
+    (run / "metrics.json").unlink()
+    res = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{script}.py"), flag,
+                          str(run), "--out", str(tmp_path / "out")], capture_output=True,
+                         text=True, timeout=300, env=_env(tmp_path), cwd=ROOT)
+    err = res.stderr.strip()
+    assert res.returncode == 1 and "\n" not in err, err
+    assert err.startswith(f"error: {run}: an unfinished training run"), err
+    assert not (tmp_path / "out").exists()
+
+
+def test_safety_plays_a_run_on_its_own_data(tiny_run) -> None:
+    """``benchmarks/safety.py --run`` scored a run on the synthetic set whatever its data."""
+    import argparse
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        from safety import _data_of
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    from hrc_sim.app.run import env_kwargs, load_run_config
+
+    args = argparse.Namespace(run=tiny_run, sessions=200, allow_unfinished=False)
+    assert _data_of(args) == env_kwargs(load_run_config(tiny_run))
+    assert _data_of(argparse.Namespace(run=None, sessions=8)) == {"sessions": 8}

@@ -28,9 +28,10 @@ SUPERVISED_METHOD = "dropout"
 """The baseline that adapts: MC dropout, the best one in Fig. 6 (benchmarks/RESULTS.md)."""
 
 
-def checked_run(path: Path) -> Path:
+def checked_run(path: Path, allow_unfinished: bool = False) -> Path:
     """The run folder of ``--checkpoint``: a folder with a trained run, or a file of kind
-    ``TrainRun`` in one; a checkpoint of another kind is refused in one line."""
+    ``TrainRun`` in one; a checkpoint of another kind, or a run whose training did not finish
+    (unless ``allow_unfinished``), is refused in one line."""
     from hrc_sim.app.run import load_run_checkpoint, require_finished, run_folder
 
     path = Path(path)
@@ -38,12 +39,13 @@ def checked_run(path: Path) -> Path:
         raise ValueError(f"{path}: no such run folder or checkpoint")
     if path.is_file():
         load_run_checkpoint(path)  # CheckpointError: "... is a 'X', expected 'TrainRun'"
-    run = require_finished(run_folder(path))
+    run = require_finished(run_folder(path), allow_unfinished)
     load_run_checkpoint(run / "checkpoint.pt")
     return run
 
 
-def adapt(run: Path, partner: str, method: str, st: AdaptSettings) -> dict[str, Any]:
+def adapt(run: Path, partner: str, method: str, st: AdaptSettings,
+          allow_unfinished: bool = False) -> dict[str, Any]:
     """Adapt ``run`` to ``partner`` with ``method`` ("rl" or "supervised"); the JSON result."""
     import torch
 
@@ -55,7 +57,7 @@ def adapt(run: Path, partner: str, method: str, st: AdaptSettings) -> dict[str, 
 
     st.validate()
     t0, cpu0 = time.perf_counter(), time.process_time()
-    run = checked_run(run)
+    run = checked_run(run, allow_unfinished)
     saved = load_supervised(run, SUPERVISED_METHOD) if method == "supervised" else None
     torch.set_num_threads(1)  # tiny batches: one thread is fastest (see hrc_sim.app.train)
     data = prepare_partner(run, partner, st)
@@ -127,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--partner", required=True, help="p6, p7 (test) or p8..p11 (novel)")
     p.add_argument("--method", choices=("rl", "supervised"), default="rl")
     p.add_argument("--out", type=Path, required=True, help="folder for adaptation.json/.png")
+    p.add_argument("--allow-unfinished", action="store_true",
+                   help="accept a run whose training did not finish (no metrics.json)")
     defaults = AdaptSettings()
     for f in fields(AdaptSettings):
         p.add_argument(f"--{f.name.replace('_', '-')}", type=type(getattr(defaults, f.name)),
@@ -138,7 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     """Adapt a run to a partner and write the curve."""
     args = build_parser().parse_args(argv)
     st = AdaptSettings(**{f.name: getattr(args, f.name) for f in fields(AdaptSettings)})
-    return run_cli(lambda: _write(args, adapt(args.checkpoint, args.partner, args.method, st)))
+    return run_cli(lambda: _write(args, adapt(args.checkpoint, args.partner, args.method, st,
+                                              args.allow_unfinished)))
 
 
 def _write(args: argparse.Namespace, res: dict[str, Any]) -> int:

@@ -231,8 +231,8 @@ def _strip(row: dict[str, Any]) -> dict[str, Any]:
 
 
 def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any, Any] | None = None,
-                  seed: int | None = None, write: bool = True, save: bool = True
-                  ) -> dict[str, Any]:
+                  seed: int | None = None, write: bool = True, save: bool = True,
+                  allow_unfinished: bool = False) -> dict[str, Any]:
     """Train and evaluate the baselines on a training run's latents; see the module docstring.
 
     Args:
@@ -243,6 +243,7 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
         seed: seed of the classifiers and MC samples (default: the run's seed).
         write: write ``run/baselines.json`` (atomically).
         save: save each classifier as ``run/supervised_<method>.pt`` (atomically).
+        allow_unfinished: accept a run whose training did not finish (no metrics.json).
     """
     from hrc_sim.app.pipeline import (
         encode_episodes,
@@ -253,7 +254,7 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
 
     cfg = cfg or BaselineConfig()
     cfg.validate()
-    run = require_finished(Path(run))
+    run = require_finished(Path(run), allow_unfinished)
     rc = load_run_config(run)
     seed = int(rc["seed"]) if seed is None else seed
     t0 = time.perf_counter()
@@ -372,13 +373,16 @@ def main(argv: list[str] | None = None) -> int:
                         help="train the encoder with each classifier (from the run's vae.pt)")
     parser.add_argument("--encoder-lr", type=float, default=BaselineConfig.encoder_lr)
     parser.add_argument("--encoder-every", type=int, default=BaselineConfig.encoder_every)
+    parser.add_argument("--allow-unfinished", action="store_true",
+                        help="accept a run whose training did not finish (no metrics.json)")
     args = parser.parse_args(argv)
     torch.set_num_threads(max(1, args.threads))
     cfg = BaselineConfig(methods=tuple(args.methods), updates=args.updates,
                          n_samples=args.n_samples, end_to_end=args.end_to_end,
                          encoder_lr=args.encoder_lr, encoder_every=args.encoder_every)
     return run_cli(lambda: _report(args, run_baselines(args.run, cfg, seed=args.seed,
-                                                       write=not args.checkpoints_only)))
+                                                       write=not args.checkpoints_only,
+                                                       allow_unfinished=args.allow_unfinished)))
 
 
 def _report(args: argparse.Namespace, res: dict[str, Any]) -> int:

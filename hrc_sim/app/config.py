@@ -46,7 +46,8 @@ class TrainConfig:
     durations: Path | None = None
     """A durations.json for the timing rewards (default: the one shipped with the package)."""
     resume: bool = False
-    """Continue an interrupted run in --out from its last checkpoint."""
+    """Continue the run in --out from its last checkpoint, with its saved settings (a flag given
+    must match them, except --iterations, which may be raised to train longer)."""
     vae_epochs: int = 4
     """VAE pretraining epochs."""
     vae_windows: int = 6000
@@ -156,6 +157,12 @@ def config_json(cfg: TrainConfig) -> dict[str, Any]:
     """The settings as config.json holds them (paths as strings, tuples as lists), so that a
     saved config and a live one compare equal."""
     return json.loads(json.dumps(asdict(cfg), default=str))
+
+
+def config_from_json(saved: dict[str, Any]) -> TrainConfig:
+    """The :class:`TrainConfig` of a config.json dict (:func:`config_json`'s inverse)."""
+    paths = {k: None if saved[k] is None else Path(saved[k]) for k in ("out", "data", "durations")}
+    return TrainConfig(**{**saved, **paths, "explore_act": tuple(saved["explore_act"])})
 
 
 ADDED_LATER = {**{k: v for k, v in config_json(TrainConfig()).items()

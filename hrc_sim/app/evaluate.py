@@ -1,22 +1,31 @@
 """Evaluate a policy on the packaging task: mean time saved per phase, with its 95% interval.
 
 ``python -m hrc_sim.evaluate --policy reactive|random|oracle --episodes E --split test
-[--mode fast|physics] --out eval.json``, or ``--checkpoint runs/<name>`` for a trained learner.
-Writes ``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}}`` atomically; the
-scores themselves are :mod:`envs.evaluation`'s.
+[--mode fast|physics] --out eval.json``, or ``--checkpoint runs/<name>`` for a trained learner
+(or ``runs/<name>/supervised_<method>.pt`` for its saved supervised baseline). A checkpoint is
+scored on its run's own data and reward (the run's ``--data`` folder, or its synthetic set)
+unless data flags are given; then a note says that the data are not the run's. Writes
+``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}, "data": {...}}``
+atomically, ``data`` naming the folder or synthetic set scored on, its content fingerprint
+(:func:`hrc_sim.mocap.dataset.manifest_fingerprint`) and, for a checkpoint, whether they are
+the run's own (``run_data``); the scores are :mod:`envs.evaluation`'s.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
 from envs.evaluation import evaluate_episodes, pick_episodes
-from hrc_sim.app.run import require_trained, run_folder
+from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
 from hrc_sim.atomic import write_json_atomic
 from hrc_sim.cli import run_cli
 from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
+
+SYNTHETIC_DEFAULT = {"data": None, "sessions": 200, "seed": 0, "motion": DEFAULT_MOTION}
+"""The data of a reference policy when no data flag is given: the default synthetic set."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,22 +33,33 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m hrc_sim.evaluate", description=main.__doc__)
     who = parser.add_mutually_exclusive_group(required=True)
     who.add_argument("--policy", choices=("reactive", "random", "oracle"))
-    who.add_argument("--checkpoint", type=Path, help="a run folder runs/<name> (or its .pt)")
+    who.add_argument("--checkpoint", type=Path, help="a run folder runs/<name> (or its "
+                     "checkpoint.pt, or a supervised_<method>.pt of it)")
     parser.add_argument("--episodes", type=int, default=None, help="default: all of the split")
     parser.add_argument("--split", choices=("train", "test", "novel"), default="test",
                         help="novel: the novel partners p8..p11 (their own data set)")
     parser.add_argument("--mode", choices=("fast", "physics"), default="fast")
-    parser.add_argument("--reward", choices=("timing", "fixed"), default="timing")
+    parser.add_argument("--reward", choices=("timing", "fixed"), default=None,
+                        help="default: a checkpoint's run's, else timing")
     parser.add_argument("--data", type=Path, default=None,
                         help="a folder of .bvh/.json sessions or annotated recordings "
-                        "(default: the synthetic set)")
-    parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=DEFAULT_MOTION,
-                        help="motion style of the synthetic set (hrc_sim.mocap.styles)")
+                        "(default: a checkpoint's run's data, else the synthetic set)")
+    parser.add_argument("--sessions", type=int, default=None,
+                        help="size of the synthetic set (default: the run's, else 200)")
+    parser.add_argument("--data-seed", type=int, default=None,
+                        help="seed of the synthetic set (default: the run's, else 0)")
+    parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=None,
+                        help="motion style of the synthetic set (hrc_sim.mocap.styles; default: "
+                        f"the run's, else {DEFAULT_MOTION})")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--allow-unfinished", action="store_true",
+                        help="score a run whose training did not finish (no metrics.json)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
     if args.episodes is not None and args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    if args.sessions is not None and args.sessions < 1:
+        parser.error("--sessions must be >= 1")
     return run_cli(lambda: _write(args, run_evaluation(args)))
 
 
@@ -48,6 +68,99 @@ def _write(args: argparse.Namespace, result: dict[str, Any]) -> int:
     print(f"{result['policy']}: mean {result['mean_reward_s']:+.3f} s "
           f"± {result['ci95_s']:.3f} over {result['episodes']} episodes -> {args.out}")
     return 0
+
+
+def env_settings(args: argparse.Namespace, rc: dict[str, Any] | None) -> dict[str, Any]:
+    """The :class:`envs.packaging.PackagingEnv` data and reward arguments: those of the run
+    (``rc``, its config) or of the default synthetic set, replaced by the flags given.
+
+    ``--data DIR`` names a folder; ``--sessions``, ``--data-seed`` or ``--motion`` a synthetic
+    set, whose other parameters are the run's synthetic set's (or the default set's)."""
+    base = env_kwargs(rc) if rc is not None else {**SYNTHETIC_DEFAULT, "reward": "timing",
+                                                  "durations": None}
+    kw = dict(base)
+    if args.data is not None:
+        kw["data"] = str(args.data)
+    elif (args.sessions, args.data_seed, args.motion) != (None, None, None):
+        synth = base if base["data"] is None else SYNTHETIC_DEFAULT
+        kw.update(data=None,
+                  sessions=synth["sessions"] if args.sessions is None else args.sessions,
+                  seed=synth["seed"] if args.data_seed is None else args.data_seed,
+                  motion=synth["motion"] if args.motion is None else args.motion)
+    if args.reward is not None:
+        kw["reward"] = args.reward
+    return kw
+
+
+def describe_data(kw: dict[str, Any]) -> str:
+    """The data of env arguments ``kw`` in words."""
+    if kw["data"] is not None:
+        return f"the folder {kw['data']}"
+    return (f"the synthetic set of {kw['sessions']} sessions, seed {kw['seed']}, motion "
+            f"{kw['motion']}")
+
+
+def _data_id(kw: dict[str, Any]) -> tuple:
+    if kw["data"] is not None:
+        return ("folder", str(Path(kw["data"]).resolve()))
+    return ("synthetic", int(kw["sessions"]), int(kw["seed"]), kw["motion"])
+
+
+def data_record(kw: dict[str, Any], split: str) -> dict[str, Any]:
+    """What the evaluation JSON says about its data: a folder or the synthetic set's
+    parameters, the folder read, and its content fingerprint."""
+    from envs.data import data_folder
+    from hrc_sim.mocap.dataset import manifest_fingerprint
+
+    folder = data_folder(kw["data"], split, kw["sessions"], kw["seed"], kw["motion"])
+    if kw["data"] is not None:
+        source: dict[str, Any] = {"kind": "folder"}
+    elif split == "novel":
+        source = {"kind": "synthetic", "set": "novel partners", "motion": kw["motion"]}
+    else:
+        source = {"kind": "synthetic", "sessions": int(kw["sessions"]), "seed": int(kw["seed"]),
+                  "motion": kw["motion"]}
+    return {**source, "folder": str(folder.resolve()),
+            "fingerprint": manifest_fingerprint(folder)}
+
+
+def checked_checkpoint(path: Path, allow_unfinished: bool
+                       ) -> tuple[Path, dict[str, Any] | None]:
+    """The run of ``--checkpoint`` and, for a saved supervised baseline, its checkpoint dict
+    (None: the run's RL learner). Any other file is refused in one line naming it."""
+    from agents import load_checkpoint
+    from hrc_sim.app.supervised_run import SUPERVISED_KIND
+
+    if not path.exists():
+        raise ValueError(f"{path}: no such run folder or checkpoint")
+    run = require_finished(run_folder(path), allow_unfinished)
+    if path.is_dir() or path.resolve() == (run / CHECKPOINT).resolve():
+        return run, None
+    ck = load_checkpoint(path)
+    if ck.get("kind") != SUPERVISED_KIND:
+        raise ValueError(f"{path}: a {ck.get('kind')!r} checkpoint, not a policy to score; give "
+                         f"the run folder (its {CHECKPOINT}) or a supervised_<method>.pt of it")
+    return run, ck
+
+
+def checkpoint_policy(path: Path, run: Path, ck: dict[str, Any] | None, env: Any,
+                      rc: dict[str, Any]) -> tuple[Any, str, dict[str, Any]]:
+    """(episode policy, its name, what the JSON adds) of a :func:`checked_checkpoint`."""
+    if ck is None:
+        from hrc_sim.app.pipeline import LearnerPolicy
+
+        return LearnerPolicy(run, env), f"learner:{run}", {}
+    from hrc_sim.app.baselines import BaselinePolicy
+    from hrc_sim.app.pipeline import encode_episodes, episode_windows
+    from hrc_sim.app.run import load_run_vae
+    from hrc_sim.app.supervised_run import saved_baseline
+
+    saved = saved_baseline(path, ck)
+    latents = encode_episodes(load_run_vae(run), episode_windows(env))
+    # the MC-dropout samples of python -m hrc_sim.baselines: seeded with the run's seed
+    policy = BaselinePolicy(saved.net, saved.threshold, env, latents, saved.n_samples,
+                            saved.measure, seed=int(rc["seed"]))
+    return policy, f"supervised:{saved.method}:{run}", {"threshold": saved.threshold}
 
 
 def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
@@ -59,18 +172,21 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
         from hrc_sim.memory import pin_mmap_threshold
 
         pin_mmap_threshold()
-    reward, run = args.reward, None
+    run, ck, rc = None, None, None
     if args.checkpoint is not None:
-        if not args.checkpoint.exists():
-            raise ValueError(f"{args.checkpoint}: no such run folder or checkpoint")
-        run = require_trained(run_folder(args.checkpoint))
-    env = PackagingEnv(reward=reward, split=args.split,
-                       data=str(args.data) if args.data else None, mode="fast",
-                       motion=args.motion)
+        run, ck = checked_checkpoint(args.checkpoint, args.allow_unfinished)
+        rc = load_run_config(run)
+    kw = env_settings(args, rc)
+    data = data_record(kw, args.split)
+    if rc is not None:
+        data["run_data"] = _data_id(kw) == _data_id(env_kwargs(rc))
+        if not data["run_data"]:
+            print(f"note: scoring {run} on {describe_data(kw)}, not on the data it was trained "
+                  f"on ({describe_data(env_kwargs(rc))})", file=sys.stderr, flush=True)
+    env = PackagingEnv(split=args.split, mode="fast", **kw)
+    extra: dict[str, Any] = {}
     if run is not None:
-        from hrc_sim.app.pipeline import LearnerPolicy
-
-        policy, name = LearnerPolicy(run, env), f"learner:{run}"
+        policy, name, extra = checkpoint_policy(args.checkpoint, run, ck, env, rc)
     else:
         policy, name = POLICIES[args.policy], args.policy
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
@@ -80,8 +196,8 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
         out = evaluate_physics(env, policy, indices, seed=args.seed)
     else:
         out = evaluate_episodes(env, policy, indices, seed=args.seed)
-    return {"policy": name, "split": args.split, "mode": args.mode, "reward": env.reward_model.name,
-            **out}
+    return {"policy": name, **extra, "split": args.split, "mode": args.mode,
+            "reward": env.reward_model.name, "data": data, **out}
 
 
 if __name__ == "__main__":

@@ -56,7 +56,13 @@ from hrc_sim.app.overlay import (
     half_size,
     mark_contact,
 )
-from hrc_sim.app.run import env_kwargs, load_run_config, require_trained, run_folder
+from hrc_sim.app.run import (
+    env_kwargs,
+    load_run_config,
+    require_complete,
+    require_trained,
+    run_folder,
+)
 from hrc_sim.cli import USER_ERRORS, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.task import WAIT
@@ -374,11 +380,13 @@ def _session_folder(data: str | None, sessions: int, seed: int, motion: str, spl
 
 
 def setup(policy: str | None, checkpoint: Path | None, session: int, split: str = "test",
-          data: str | None = None) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
+          data: str | None = None, allow_unfinished: bool = False
+          ) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
     """(world, one-session env, episode policy, its name, readout) for the command.
 
     A checkpoint's run decides the data set and the reward (its ``config.json``); the
-    reference policies use ``data`` or the default synthetic set and the timing reward.
+    reference policies use ``data`` or the default synthetic set and the timing reward. A run
+    whose training did not finish is refused unless ``allow_unfinished``.
     """
     from envs.data import load_sessions
     from envs.packaging import PackagingEnv
@@ -390,6 +398,7 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     if checkpoint is not None:
         run = require_trained(run_folder(checkpoint), RenderError)
         kw = env_kwargs(load_run_config(run))
+        require_complete(run, allow_unfinished, RenderError)
         reward, sessions, data_seed = kw["reward"], int(kw["sessions"]), int(kw["seed"])
         data, durations, motion = data or kw["data"], kw["durations"], kw["motion"]
     folder = _session_folder(data, sessions, data_seed, motion, split)
@@ -439,6 +448,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
     p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
+    p.add_argument("--allow-unfinished", action="store_true",
+                   help="film a run whose training did not finish (no metrics.json)")
     p.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=SHADOWS,
                    help=f"the key light's shadows (default: {'on' if SHADOWS else 'off'}); "
                         "--no-shadows films about 2x faster through software GL, with a flatter "
@@ -467,7 +478,7 @@ def _film(args: argparse.Namespace) -> int:
     if args.session < 0:
         raise RenderError(f"--session must be >= 0, got {args.session}")
     world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
-                                              args.split, args.data)
+                                              args.split, args.data, args.allow_unfinished)
     video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
     gif = f" and {video.gif} ({video.gif.stat().st_size / 1e6:.2f} MB)" if video.gif else ""
     print(f"wrote {video.out}{gif}: {video.frames} frames {spec.width}x{spec.height} @ "

@@ -5,7 +5,8 @@ A run folder ``runs/<name>/`` holds ``config.json`` (the :class:`~hrc_sim.app.co
 as JSON, written first), ``vae.pt`` (the pretrained VAE), ``checkpoint.pt`` (the agent, replay
 and progress, kind ``"TrainRun"``, written atomically every iteration; for an ``--end-to-end``
 run also the fine-tuned VAE, its optimiser and the cached latents, under ``"encoder"``),
-``metrics.json`` (written last: a run with it is finished), ``learning_curve.png`` and
+``metrics.json`` (written last and removed when training restarts: a run with it is finished,
+one without it unfinished, :func:`require_complete`), ``learning_curve.png`` and
 ``tensorboard/``. Every command that
 reads a run (evaluate, render, baselines, sweep, the benchmarks) goes through this module, so a
 run is read one way.
@@ -50,11 +51,27 @@ def require_trained(run: Path, error: type[ValueError] = ValueError) -> Path:
     return Path(run)
 
 
-def require_finished(run: Path) -> Path:
-    """``run`` if it holds the config, VAE and checkpoint of a run, else a one-line ValueError."""
+def require_finished(run: Path, allow_unfinished: bool = False,
+                     error: type[ValueError] = ValueError) -> Path:
+    """``run`` if it holds the config (valid), VAE and checkpoint of a run whose training
+    finished (:func:`require_complete`), else ``error`` with one line naming the folder."""
     for name in (CONFIG, VAE, CHECKPOINT):
         if not (Path(run) / name).is_file():
-            raise ValueError(f"{run}: not a finished training run (no {name})")
+            raise error(f"{run}: not a finished training run (no {name})")
+    load_run_config(run)
+    return require_complete(run, allow_unfinished, error)
+
+
+def require_complete(run: Path, allow_unfinished: bool = False,
+                     error: type[ValueError] = ValueError) -> Path:
+    """``run`` unless its training did not finish: no ``metrics.json``, which ``train`` removes
+    when it (re)starts and writes last. An interrupted run keeps a checkpoint.pt and vae.pt
+    that load like a finished run's, so the commands that read a run refuse it, in one line
+    naming the command that finishes it, unless ``allow_unfinished``."""
+    if not allow_unfinished and not (Path(run) / METRICS).is_file():
+        raise error(f"{run}: an unfinished training run (no {METRICS}: interrupted or still "
+                    f"training); finish it with python -m hrc_sim.train --resume --out {run}, "
+                    "or pass --allow-unfinished")
     return Path(run)
 
 
@@ -93,9 +110,12 @@ def resume_state(cfg: TrainConfig) -> bool:
     stopped during VAE pretraining or its first iteration) starts that run from the beginning,
     reusing a finished vae.pt; ``--resume`` of a folder that does not exist is refused.
 
+    ``--iterations`` may be raised on resume, to train longer: the remaining iterations follow
+    the epsilon and learning-rate schedules of the new count.
+
     Raises:
         ValueError: nothing to resume, a run already there without ``--resume``, or ``--resume``
-            with settings that differ from the saved ones.
+            with settings that differ from the saved ones (fewer iterations too).
     """
     out = cfg.out
     ckpt = out / CHECKPOINT
@@ -111,10 +131,13 @@ def resume_state(cfg: TrainConfig) -> bool:
         return False  # stopped before config.json was written: nothing was done yet
     saved = load_run_config(out)
     mine = config_json(cfg)
-    differ = [k for k in saved if k not in RESUME_IGNORED and saved[k] != mine.get(k)]
+    differ = [k for k in saved if k not in RESUME_IGNORED and saved[k] != mine.get(k)
+              and not (k == "iterations" and mine[k] > saved[k])]
     if differ:
-        raise ValueError(f"{out / CONFIG}: --resume with different settings: "
-                         f"{', '.join(differ)}")
+        what = ", ".join(f"{k} (saved {saved[k]}, given {mine.get(k)})" for k in differ)
+        raise ValueError(f"{out / CONFIG}: --resume with different settings: {what}; leave "
+                         "them out to resume with the saved ones (only --iterations may be "
+                         "raised)")
     return ckpt.is_file()
 
 

@@ -54,14 +54,23 @@ def load_supervised(run: Path, method: str) -> SavedBaseline:
         ValueError: one line: no such file (and the command that makes it), or a file of
             another kind or shape.
     """
-    from agents import ClassifierConfig, SupervisedPolicyNet, load_checkpoint
-    from agents.errors import CheckpointError
-
     path = supervised_path(run, method)
     if not path.is_file():
         raise ValueError(f"{path}: no saved {method} baseline; make it with "
                          f"python -m hrc_sim.baselines {run} --methods {method} --checkpoints-only")
-    ck = load_checkpoint(path, SUPERVISED_KIND)
+    return saved_baseline(path)
+
+
+def saved_baseline(path: Path, ck: dict[str, Any] | None = None) -> SavedBaseline:
+    """The baseline saved in ``path`` (``ck``: its checkpoint dict, already read).
+
+    Raises:
+        ValueError: one line naming the file: unreadable, or of another kind or shape.
+    """
+    from agents import ClassifierConfig, SupervisedPolicyNet, load_checkpoint
+    from agents.errors import CheckpointError
+
+    ck = load_checkpoint(path, SUPERVISED_KIND) if ck is None else ck
     try:
         cfg = ClassifierConfig(**ck["net"]["config"])
         net = SupervisedPolicyNet(cfg)

@@ -5,7 +5,8 @@ cached on first use), the shipped physics-measured durations (``--reward timing`
 the VAE, trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences
 (the paper's §4.2), evaluates on the test partners against reactive, random and oracle, and
 writes ``runs/<name>/`` (:mod:`hrc_sim.app.run`): ``config.json``, ``metrics.json``, ``vae.pt``,
-``checkpoint.pt`` (written atomically every iteration; ``--resume`` continues from it),
+``checkpoint.pt`` (written atomically every iteration; ``--resume --out RUN`` continues from it
+with the run's saved settings, ``--iterations`` raised to train longer),
 ``learning_curve.png`` and TensorBoard event files.
 
 ``--end-to-end`` also trains the VAE's encoder by the Q-loss after its pretraining
@@ -18,13 +19,13 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hrc_sim.app.config import TrainConfig, config_json
+from hrc_sim.app.config import RESUME_IGNORED, TrainConfig, config_from_json, config_json
 from hrc_sim.app.run import (
     CHECKPOINT,
     CONFIG,
@@ -33,6 +34,7 @@ from hrc_sim.app.run import (
     TENSORBOARD,
     VAE,
     load_run_checkpoint,
+    load_run_config,
     resume_state,
     run_envs,
     save_run_checkpoint,
@@ -317,6 +319,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     torch.set_num_threads(cfg.threads)
     cfg.out.mkdir(parents=True, exist_ok=True)
+    (cfg.out / METRICS).unlink(missing_ok=True)  # unfinished until metrics.json is written again
     write_json_atomic(cfg.out / CONFIG, config_json(cfg))
     lat = encode_splits(cfg, train_env, test_env)
     # The Q-function's batches are tiny: one thread is fastest, and several threads on a busy
@@ -371,9 +374,34 @@ def plot_learning_curve(curve: list[dict[str, float]], path: Path,
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Parse the flags (one per :class:`TrainConfig` field) and train."""
+    """Parse the flags (one per :class:`TrainConfig` field) and train; ``--resume --out RUN``
+    takes the settings not given from the run's config.json."""
     cfg = parse_tyro(TrainConfig, argv, description=__doc__)
-    return run_cli(lambda: _report(cfg, train(cfg)))
+    return run_cli(lambda: _train_or_tell_how_to_resume(resumed_config(cfg, argv)))
+
+
+def resumed_config(cfg: TrainConfig, argv: list[str] | None) -> TrainConfig:
+    """``cfg`` as parsed again with the run's stored settings as the defaults when it resumes a
+    run folder with a config.json (so that ``--resume --out RUN`` alone continues RUN, and a
+    flag given still counts: :func:`~hrc_sim.app.run.resume_state` refuses one that differs);
+    the settings that may differ on resume keep this command's defaults."""
+    if not (cfg.resume and (cfg.out / CONFIG).is_file()):
+        return cfg
+    fresh = TrainConfig()
+    saved = replace(config_from_json(load_run_config(cfg.out)),
+                    **{k: getattr(fresh, k) for k in RESUME_IGNORED})
+    return parse_tyro(TrainConfig, argv, description=__doc__, default=saved)
+
+
+def _train_or_tell_how_to_resume(cfg: TrainConfig) -> int:
+    try:
+        return _report(cfg, train(cfg))
+    except KeyboardInterrupt:
+        if not (cfg.out / CONFIG).is_file():
+            raise
+        print(f"interrupted; resume with: python -m hrc_sim.train --resume --out {cfg.out}",
+              file=sys.stderr, flush=True)
+        return 130
 
 
 def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
