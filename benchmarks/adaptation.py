@@ -136,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--summary", action="store_true", help="only the table/figure/section")
     ap.add_argument("--fresh", action="store_true", help="forget earlier rows")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (one run each)")
+    ap.add_argument("--allow-unfinished", action="store_true",
+                    help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--add-cli", nargs=2, metavar=("ADAPTATION_JSON", "COMMAND"),
                     help="record one `python -m hrc_sim.adapt` result (and its command line)")
     args = ap.parse_args(argv)
@@ -151,6 +153,10 @@ def main(argv: list[str] | None = None) -> int:
             P.save_json(NAME, {"rows": []})
         if args.jobs < 1:
             raise ValueError(f"--jobs {args.jobs}: must be at least 1")
+        from hrc_sim.app.run import require_finished
+
+        for run in args.runs:  # an unfinished run is refused in one line
+            require_finished(Path(run), args.allow_unfinished)
         if args.jobs == 1:
             for run in args.runs:
                 measure(run, args.partners, args.methods, st)

@@ -103,17 +103,20 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from hrc_sim.app.adaptation import adapt_rl, train_specialist
-    from hrc_sim.app.run import load_run_agent
+    from hrc_sim.app.run import load_run_agent, require_finished
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", default="runs/paper/seed-0")
     ap.add_argument("--partners", nargs="+", default=["p8", "p10"])
     ap.add_argument("--variants", nargs="+", default=["base:"])
+    ap.add_argument("--allow-unfinished", action="store_true",
+                    help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/hrc_sim_adapt_cache"))
     ap.add_argument("--results", default=NAME,
                     help="the rows' file, results/RESULTS.json (default: the scheme's tuning; "
                          "a new file takes its specialists from it)")
     args = ap.parse_args(argv)
+    require_finished(Path(args.run), args.allow_unfinished)
     torch.set_num_threads(1)
     base = AdaptSettings()
     variants = [parse_variant(v) for v in args.variants]

@@ -130,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--vae-run", type=Path, default=Path("runs/paper/seed-0"),
                     help="a finished default run whose frozen VAE gives the latents")
+    ap.add_argument("--allow-unfinished", action="store_true",
+                    help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     ap.add_argument("--seeds", type=int, default=2, help="Q-learning seeds 0..N-1")
     ap.add_argument("--out", type=Path, default=Path("runs/diagnosis"))
@@ -141,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     overrides = parse_overrides(args.set)
     from hrc_sim.app.run import load_run_config, require_finished, run_envs
 
-    require_finished(args.vae_run)
+    require_finished(args.vae_run, args.allow_unfinished)
     envs = run_envs(load_run_config(args.vae_run))
     rows = []
     for variant in args.variants:

@@ -113,6 +113,19 @@ included), on the shared 2-core machine.
 """
 
 
+def _data_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The env's data: ``--sessions`` of the synthetic set, or ``--run``'s own data and reward
+    (a finished run's, unless ``--allow-unfinished``)."""
+    if args.run is None:
+        return {"sessions": args.sessions}
+    from hrc_sim.app.run import env_kwargs, load_run_config, require_finished
+
+    try:
+        return env_kwargs(load_run_config(require_finished(args.run, args.allow_unfinished)))
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
@@ -122,7 +135,10 @@ def main() -> None:
                         default=Path(__file__).parent / "results" / "safety.json")
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set (its test split is "
-                             "played; default: the 200 every figure uses)")
+                             "played; default: the 200 every figure uses); with --run, the "
+                             "run's own data are played")
+    parser.add_argument("--allow-unfinished", action="store_true",
+                        help="accept a --run whose training did not finish (no metrics.json)")
     parser.add_argument("--no-results-md", action="store_true",
                         help="leave RESULTS.md alone (a reduced check)")
     parser.add_argument("--section-only", action="store_true",
@@ -136,7 +152,7 @@ def main() -> None:
         return
     timer = _Timed()
     timer.install()
-    env = PackagingEnv(split="test", sessions=args.sessions)
+    env = PackagingEnv(split="test", **_data_of(args))
     env.referee = PhysicsReferee()
     policies: dict[str, Any] = {name: POLICIES[name] for name in ("reactive", "oracle", "random")}
     if args.run is not None:
