@@ -224,12 +224,12 @@ def test_benchmarks_refuse_an_unfinished_run(tiny_run, tmp_path, script, flag) -
     shutil.copytree(tiny_run, run)
     (run / "metrics.json").unlink()
     res = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{script}.py"), flag,
-                          str(run), "--out", str(tmp_path / "out")], capture_output=True,
-                         text=True, timeout=300, env=_env(tmp_path), cwd=ROOT)
+                          str(run)], capture_output=True, text=True, timeout=300,
+                         env=_env(tmp_path), cwd=tmp_path)  # default outputs: under tmp_path
     err = res.stderr.strip()
     assert res.returncode == 1 and "\n" not in err, err
     assert err.startswith(f"error: {run}: an unfinished training run"), err
-    assert not (tmp_path / "out").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cut"]  # nothing written
 
 
 def test_safety_plays_a_run_on_its_own_data(tiny_run) -> None:
