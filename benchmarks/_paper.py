@@ -2,9 +2,11 @@
 
 Every script reads its grid from ``benchmarks/sweeps/<name>.json`` (the paper's protocol: 5
 seeds, 100 iterations, 200 sessions), lets the flags shrink it, runs it with
-:func:`hrc_sim.app.sweep.run_sweep` (jobs shared between figures through ``runs/paper/``), and
-writes ``benchmarks/results/<name>.png``, ``<name>.json`` and its own section of
-``benchmarks/RESULTS.md`` between ``<!-- BEGIN name -->`` and ``<!-- END name -->``.
+:func:`hrc_sim.app.sweep.run_sweep` (jobs shared between figures through ``--out``, default
+``runs/paper/``), and writes ``<name>.png``, ``<name>.json`` and its own section of a
+RESULTS.md (between ``<!-- BEGIN name -->`` and ``<!-- END name -->``) into that folder, or,
+with ``--publish``, into ``benchmarks/results/`` and ``benchmarks/RESULTS.md``
+(:mod:`_outputs`).
 """
 
 from __future__ import annotations
@@ -13,19 +15,17 @@ import argparse
 import json
 import os
 import platform
-import re
 import time
 from pathlib import Path
 from typing import Any
 
+import _outputs as O
 import numpy as np
 
 from hrc_sim.app.sweep import Sweep, load_results, parse_sweep, run_sweep
-from hrc_sim.timing import write_json_atomic
 
-HERE = Path(__file__).resolve().parent
-RESULTS_MD = HERE / "RESULTS.md"
-RESULTS_DIR = HERE / "results"
+HERE = O.HERE
+RESULTS_DIR = O.RESULTS_DIR
 PAPER_RL_S = 3.4
 """Paper §4.2: the trained models eliminate 3.4 s of waiting per phase on average."""
 PAPER_BASELINE_S = 2.9
@@ -55,8 +55,8 @@ def t_ci95(x: np.ndarray) -> float:
     return float(T95.get(x.size - 1, 1.96) * x.std(ddof=1) / np.sqrt(x.size))
 
 
-def parser(name: str, doc: str) -> argparse.ArgumentParser:
-    """The flags every paper script has."""
+def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.ArgumentParser:
+    """The flags every paper script has (``--out``: the sweep's job folder, default ``out``)."""
     p = argparse.ArgumentParser(prog=f"python benchmarks/{name}.py", description=doc,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=None, help="use the first N seeds (paper: 5)")
@@ -67,12 +67,11 @@ def parser(name: str, doc: str) -> argparse.ArgumentParser:
                         "--set vae_windows=1000")
     p.add_argument("--reward", choices=("timing", "fixed"), default=None,
                    help="reward model of training (default: the sweep config's)")
-    p.add_argument("--out", type=Path, default=None, help="job folder (default runs/paper)")
     p.add_argument("--jobs", type=int, default=None, help="parallel local processes")
     p.add_argument("--executor", choices=("process", "ray"), default="process")
     p.add_argument("--address", default=None, help="Ray cluster address")
-    p.add_argument("--no-results-md", action="store_true",
-                   help="do not touch benchmarks/RESULTS.md (PNG and JSON only)")
+    O.add_arguments(p, name, default=out, what="the sweep's jobs, and this script's figure, "
+                    "JSON and RESULTS.md section unless --publish")
     return p
 
 
@@ -99,8 +98,7 @@ def build_sweep(name: str, args: argparse.Namespace, grid: dict | None = None) -
         raw["grid"] = grid
     for key in raw.get("grid", {}):
         raw["base"].pop(key, None)
-    if args.out is not None:
-        raw["out"] = str(args.out)
+    raw["out"] = str(args.out)
     return parse_sweep(raw, f"benchmarks/sweeps/{name}.json (with flags)")
 
 
@@ -161,48 +159,27 @@ def cost_line(metrics: list[dict]) -> str:
             f"({os.cpu_count()} CPUs, shared with other work); VAE of the runs: {vae}")
 
 
-def save_fig(fig, name: str) -> Path:
-    """Write ``results/<name>.png`` atomically."""
-    RESULTS_DIR.mkdir(exist_ok=True)
-    path = RESULTS_DIR / f"{name}.png"
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
-    return path
+def save_fig(dest: O.Outputs, fig, name: str) -> Path:
+    """Write ``<name>.png`` into ``dest`` atomically."""
+    return dest.save_fig(fig, f"{name}.png")
 
 
-def finish_plot(fig, ax, name: str, xlabel: str, ylabel: str, title: str,
+def finish_plot(dest: O.Outputs, fig, ax, name: str, xlabel: str, ylabel: str, title: str,
                 legend_loc: str = "lower right", legend_size: int = 8) -> Path:
-    """Label, grid, legend and title one-axes figures alike, then write ``results/<name>.png``."""
+    """Label, grid, legend and title one-axes figures alike, then write ``<name>.png``."""
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=legend_size, loc=legend_loc)
     ax.set_title(wrap(title), fontsize=7)
     fig.tight_layout()
-    return save_fig(fig, name)
+    return save_fig(dest, fig, name)
 
 
-def save_json(name: str, obj: dict) -> Path:
-    RESULTS_DIR.mkdir(exist_ok=True)
-    path = RESULTS_DIR / f"{name}.json"
-    write_json_atomic(path, {"generated": time.strftime("%Y-%m-%d %H:%M:%S"), **obj})
-    return path
-
-
-def write_section(name: str, markdown: str, path: Path = RESULTS_MD) -> None:
-    """Replace (or append) this script's section of RESULTS.md, leaving the others as they are."""
-    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
-    block = f"{begin}\n{markdown.strip()}\n{end}\n"
-    text = path.read_text() if path.is_file() else (
-        "# Benchmark results\n\nEach section is written by its script in `benchmarks/`; rerun "
-        "the script to refresh it. Sections say what was run and at what size.\n\n")
-    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
-    text = pattern.sub(lambda _: block, text) if pattern.search(text) else (
-        text.rstrip("\n") + "\n\n" + block)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+def save_json(dest: O.Outputs, name: str, obj: dict) -> Path:
+    """Write ``<name>.json`` into ``dest`` atomically, stamped with the time it was made."""
+    return dest.write_json(f"{name}.json", {"generated": time.strftime("%Y-%m-%d %H:%M:%S"),
+                                            **obj})
 
 
 def wrap(text: str, width: int = 110) -> str:

@@ -5,6 +5,7 @@ specialist trained from scratch as the reference.
     python benchmarks/adaptation.py --runs runs/paper/seed-0 --partners p8 p9   # fewer
     python benchmarks/adaptation.py --summary             # table, figure, RESULTS.md only
     python benchmarks/adaptation.py --jobs 2              # runs in 2 worker processes
+    python benchmarks/adaptation.py --publish             # the published rows, figure, section
 
 For every run (default: the 5 runs of the default learner, ``runs/paper/seed-0..4``) and
 partner (the test partners p6, p7 and the novel p8..p11): the partner's data are encoded once;
@@ -12,11 +13,12 @@ the run's DRQN adapts over 16 sessions (:func:`hrc_sim.app.adaptation.adapt_rl`)
 MC-dropout baseline adapts the same way (:func:`~hrc_sim.app.adaptation.adapt_supervised`;
 made by ``python -m hrc_sim.baselines RUN --methods dropout --checkpoints-only``; a run without
 it is reported without), and a specialist is trained from scratch on the same 16 sessions.
-Results go to ``results/adaptation.json`` after every (run, partner), so a stopped benchmark
-keeps what it measured and a rerun continues (a row measured on another motion style than its
-run's, or before rows named their style, i.e. on v1, is redone); ``--summary`` (also run at
-the end) writes ``results/adaptation.png`` and the ``adaptation`` section of RESULTS.md from
-what is there.
+Results go to ``adaptation.json`` in ``--out`` (``--publish``: ``benchmarks/results/``) after
+every (run, partner), so a stopped benchmark keeps what it measured and a rerun into the same
+folder continues (a row measured on another motion style than its run's, or before rows named
+their style, i.e. on v1, is redone); ``--summary`` (also run at the end) writes
+``adaptation.png`` and the ``adaptation`` section of that folder's RESULTS.md (``--publish``:
+benchmarks/RESULTS.md) from what is there.
 
 Targets: the zero-shot gap on novel partners shown; after 8 sessions RL recovers >= 50% of the
 gap between its zero-shot score and the specialist's (novel partners, mean over seeds); RL vs
@@ -33,6 +35,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 
 from hrc_sim.app.adaptation import AdaptSettings
@@ -43,8 +46,8 @@ PARTNERS = ["p6", "p7", "p8", "p9", "p10", "p11"]
 NOVEL = ("p8", "p9", "p10", "p11")
 
 
-def _load() -> dict:
-    path = P.RESULTS_DIR / f"{NAME}.json"
+def _load(dest: O.Outputs) -> dict:
+    path = dest.folder / f"{NAME}.json"
     return json.loads(path.read_text()) if path.is_file() else {"rows": []}
 
 
@@ -59,19 +62,20 @@ def _slim(res: dict) -> dict:
             "guard_fractions": res.get("guard_fractions", [])}
 
 
-def _save_row(row: dict, st: AdaptSettings) -> None:
+def _save_row(dest: O.Outputs, row: dict, st: AdaptSettings) -> None:
     """Add ``row`` to the results file; a lock file makes this safe from several workers."""
-    P.RESULTS_DIR.mkdir(parents=True, exist_ok=True)
-    with open(P.RESULTS_DIR / f".{NAME}.lock", "w") as lock:
+    with open(dest.path(f".{NAME}.lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        saved = _load()
+        saved = _load(dest)
         saved["rows"] = [r for r in saved["rows"]
                          if (r["run"], r["partner"]) != (row["run"], row["partner"])] + [row]
         saved["settings"] = asdict(st)
-        P.save_json(NAME, {k: v for k, v in saved.items() if k not in ("generated", "headline")})
+        P.save_json(dest, NAME, {k: v for k, v in saved.items()
+                                 if k not in ("generated", "headline")})
 
 
-def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings) -> None:
+def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
+            st: AdaptSettings) -> None:
     """Adapt one run to each partner by each method (and train its specialist) where the saved
     rows lack it; each row is saved as soon as it is complete."""
     import torch
@@ -86,7 +90,7 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
     motion = env_kwargs(load_run_config(Path(run)))["motion"]
-    rows = {r["partner"]: r for r in _load()["rows"]  # rows of other settings are redone
+    rows = {r["partner"]: r for r in _load(dest)["rows"]  # rows of other settings are redone
             if r["run"] == run and "settings" in r and r.get("motion", "v1") == motion
             and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
     # (a setting a row predates counts as its default: a new setting must default to what ran)
@@ -120,7 +124,7 @@ def measure(run: str, partners: list[str], methods: list[str], st: AdaptSettings
                 spec = train_specialist(load_run_agent(Path(run)).cfg, data, st)
                 row["specialist"] = {k: spec[k] for k in ("mean_reward_s", "ci95_s")}
             row[method].update(wall_s=time.perf_counter() - t1, cpu_s=time.process_time() - c1)
-        _save_row(row, st)
+        _save_row(dest, row, st)
         rl = row.get("rl", {}).get("curve", [{"partner": {"mean_reward_s": float("nan")}}])
         print(f"{run} {partner}: rl {rl[0]['partner']['mean_reward_s']:+.2f} -> "
               f"{rl[-1]['partner']['mean_reward_s']:+.2f}, specialist "
@@ -140,17 +144,20 @@ def main(argv: list[str] | None = None) -> int:
                     help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--add-cli", nargs=2, metavar=("ADAPTATION_JSON", "COMMAND"),
                     help="record one `python -m hrc_sim.adapt` result (and its command line)")
+    O.add_arguments(ap, NAME, what="the rows (adaptation.json), figure and RESULTS.md section; "
+                    "a rerun into the same folder continues")
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     if args.add_cli:
-        saved = _load()
+        saved = _load(dest)
         saved["cli"] = {**json.loads(Path(args.add_cli[0]).read_text()),
                         "command": args.add_cli[1]}
-        P.save_json(NAME, {k: v for k, v in saved.items() if k not in ("generated",)})
+        P.save_json(dest, NAME, {k: v for k, v in saved.items() if k not in ("generated",)})
         args.summary = True
     st = AdaptSettings()
     if not args.summary:
         if args.fresh:
-            P.save_json(NAME, {"rows": []})
+            P.save_json(dest, NAME, {"rows": []})
         if args.jobs < 1:
             raise ValueError(f"--jobs {args.jobs}: must be at least 1")
         from hrc_sim.app.run import require_finished
@@ -159,15 +166,16 @@ def main(argv: list[str] | None = None) -> int:
             require_finished(Path(run), args.allow_unfinished)
         if args.jobs == 1:
             for run in args.runs:
-                measure(run, args.partners, args.methods, st)
+                measure(dest, run, args.partners, args.methods, st)
         else:
             with ProcessPoolExecutor(args.jobs) as pool:
-                for done in [pool.submit(measure, run, args.partners, args.methods, st)
+                for done in [pool.submit(measure, dest, run, args.partners, args.methods, st)
                              for run in args.runs]:
                     done.result()
     from adaptation_report import report
 
-    report(_load(), NOVEL)
+    report(dest, _load(dest), NOVEL)
+    print(f"{NAME}: {dest.describe()}")
     return 0
 
 

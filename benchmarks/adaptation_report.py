@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -173,7 +174,7 @@ def _mean_ci(rs: list[dict], method: str, key: str, xs: list[int]) -> tuple[list
     return list(ys[0]), ci
 
 
-def plot(rows: list[dict], novel: tuple[str, ...]) -> None:
+def plot(dest: O.Outputs, rows: list[dict], novel: tuple[str, ...]) -> None:
     """Left: each partner's score as its sessions come (RL solid, supervised dotted, the
     specialist a cross at 16). Right: the training partners' score meanwhile (forgetting)."""
     plt = P.pyplot()
@@ -208,34 +209,36 @@ def plot(rows: list[dict], novel: tuple[str, ...]) -> None:
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     axes[0].set_ylabel("mean time saved per phase [s], 95% CI")
     fig.tight_layout()
-    P.save_fig(fig, "adaptation")
+    P.save_fig(dest, fig, "adaptation")
 
 
-def report(saved: dict, novel: tuple[str, ...]) -> None:
-    """Figure, headline numbers (into the JSON) and the RESULTS.md section."""
+def report(dest: O.Outputs, saved: dict, novel: tuple[str, ...]) -> None:
+    """Figure, headline numbers (into the JSON) and the RESULTS.md section, into ``dest``; the
+    tuning rows it quotes are the published ones (``adaptation_tune.py --publish``)."""
     rows = saved.get("rows", [])
     if not rows:
         print("no rows yet")
         return
-    plot(rows, novel)
+    plot(dest, rows, novel)
     h = headline(rows, novel)
     partners = sorted({r["partner"] for r in rows}, key=lambda p: int(p[1:]))
     runs = sorted({r["run"] for r in rows})
     table = partner_table(rows, partners)
     print(table)
     print(h)
-    P.save_json("adaptation", {**{k: v for k, v in saved.items() if k != "generated"},
-                               "headline": h})
+    P.save_json(dest, "adaptation", {**{k: v for k, v in saved.items() if k != "generated"},
+                                     "headline": h})
     tune_path = P.RESULTS_DIR / "adaptation_tune.json"
     tune = json.loads(tune_path.read_text()) if tune_path.is_file() else None
     distill = [json.loads(f.read_text()) for f in sorted(P.RESULTS_DIR.glob(f"{DISTILL}_s*.json"))]
     bench = P.RESULTS_DIR / f"{DISTILL}.json"
     versus = (distill_versus(rows, json.loads(bench.read_text())["rows"], partners)
               if bench.is_file() else "(the 5-run comparison was not made)")
-    P.write_section("adaptation", section(h, table, runs, partners, saved.get("settings", {}),
-                                          saved.get("cli"),
-                                          sum("supervised" in r for r in rows), tune,
-                                          versus + "\n\n" + distill_table(distill)))
+    dest.write_section("adaptation", section(h, table, runs, partners, saved.get("settings", {}),
+                                             saved.get("cli"),
+                                             sum("supervised" in r for r in rows), tune,
+                                             versus + "\n\n" + distill_table(distill),
+                                             dest.link("adaptation.png")))
 
 
 DISTILL = "adaptation_distill"
@@ -397,7 +400,8 @@ def _met(ok: bool) -> str:
 
 def section(h: dict, table: str, runs: list[str], partners: list[str], st: dict,
             cli: dict | None = None, sup_rows: int = 0, tune: dict | None = None,
-            distill: str = "(no distillation rows)") -> str:
+            distill: str = "(no distillation rows)", figure: str = "results/adaptation.png"
+            ) -> str:
     rec, rec_ci = h.get("recovery_at_8_of_means", float("nan")), h.get(
         "recovery_at_8_of_means_ci95", [float("nan")] * 2)
     by_run = h.get("recovery_at_8_over_runs")
@@ -471,7 +475,7 @@ if by_p else '–'}, {max(v[0] for v in by_p.values()) if by_p else float('nan')
   jobs running, so wall exceeds CPU). {_met(cpu is not None and cpu < 120)} on CPU
   time.{_cli(cli)}
 
-![Adaptation curves](results/adaptation.png)
+![Adaptation curves]({figure})
 
 ### How the scheme was chosen (`benchmarks/adaptation_tune.py`, runs/paper/seed-0 and seed-1)
 

@@ -8,10 +8,11 @@ Each variant is ``NAME:FIELD=VALUE,FIELD=VALUE`` (fields of
 partner data are encoded once per partner (kept in ``--cache``, a pickle per run and partner, so
 a second call reuses them) and every variant adapts the run's own DRQN from its checkpoint on
 the same data; the specialist (the reference of the recovery target) is trained once per
-partner. Rows go to ``results/adaptation_tune.json`` (appended, one per run x partner x
-variant) with the numbers the targets name: the partner's score after 0, 1, 2, 4, 8, 16
-sessions, the recovery of the gap to the specialist after 8, the training partners' drop at the
-end and at its worst along the curve, and the CPU time.
+partner. Rows go to ``adaptation_tune.json`` in ``--out`` (``--publish``:
+``benchmarks/results/``; appended, one per run x partner x variant) with the numbers the
+targets name: the partner's score after 0, 1, 2, 4, 8, 16 sessions, the recovery of the gap to
+the specialist after 8, the training partners' drop at the end and at its worst along the
+curve, and the CPU time.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import time
 from dataclasses import fields, replace
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 
 from hrc_sim.app.adaptation import AdaptSettings
@@ -113,14 +115,16 @@ def main(argv: list[str] | None = None) -> int:
                     help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/hrc_sim_adapt_cache"))
     ap.add_argument("--results", default=NAME,
-                    help="the rows' file, results/RESULTS.json (default: the scheme's tuning; "
-                         "a new file takes its specialists from it)")
+                    help="the rows' file, RESULTS.json in the output folder (default: the "
+                         "scheme's tuning; a new file takes its specialists from it)")
+    O.add_arguments(ap, NAME, what="the rows; a rerun into the same folder continues")
     args = ap.parse_args(argv)
     require_finished(Path(args.run), args.allow_unfinished)
+    dest = O.outputs(args)
     torch.set_num_threads(1)
     base = AdaptSettings()
     variants = [parse_variant(v) for v in args.variants]
-    path, tune = P.RESULTS_DIR / f"{args.results}.json", P.RESULTS_DIR / f"{NAME}.json"
+    path, tune = dest.folder / f"{args.results}.json", dest.folder / f"{NAME}.json"
     saved = json.loads(path.read_text()) if path.is_file() else {"rows": [], "specialist": {}}
     if path != tune and tune.is_file():  # the same settings and data: the same specialist
         saved["specialist"] = {**json.loads(tune.read_text())["specialist"],
@@ -153,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
             saved["rows"] = [r for r in saved["rows"]
                              if (r["run"], r["partner"], r["variant"]) != (args.run, partner, name)]
             saved["rows"].append(row)
-            P.save_json(args.results, {k: v for k, v in saved.items() if k != "generated"})
+            P.save_json(dest, args.results, {k: v for k, v in saved.items()
+                                             if k != "generated"})
             ps = row["partner_s"]
             print(f"{partner} {name:14s} partner " + " ".join(f"{ps[n]:+.2f}" for n in ps)
                   + f" | spec {spec_s:+.2f} rec8 "
@@ -162,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
                   f" dip1 {row['first_session_dip_s']:+.2f} | {row['cpu_s']:.0f} cpu-s"
                   + (f" | fractions {row['guard_fractions']}" if st.guard > 0 else ""),
                   flush=True)
+    print(f"{NAME}: {dest.describe()}")
     return 0
 
 

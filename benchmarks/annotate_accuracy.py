@@ -1,8 +1,8 @@
 """Annotating recordings where the truth is known: generated sessions re-exported under another
 rig, rest pose, frame rate and room frame, their annotations dropped, then annotated again.
 
-    python benchmarks/annotate_accuracy.py [--sessions 20] [--first 0] [--out DIR]
-                                           [--motion v1|v2] [--no-results-md]
+    python benchmarks/annotate_accuracy.py [--sessions 20] [--first 0] [--motion v1|v2]
+                                           [--keep] [--out DIR] [--publish]
 
 Session i of the default data set (its first ``--sessions``) is re-exported by
 :func:`hrc_sim.mocap.export.reexport` under the Mixamo (``mixamorig:`` names), Rokoko Newton,
@@ -12,11 +12,12 @@ frame shifted up to 3 m and turned by any heading (seeded per session). ``annota
 estimates the placement and detects the events, as ``python -m hrc_sim.mocap annotate REC.bvh
 --partner P --out REC.json`` does. Measured: the sessions whose phases come back identical
 (kinds, box type, position, next), the event times against the generator's, and the placement
-against the truth. ``--out DIR`` keeps the re-exported recordings with their annotations (a
-folder ``python -m hrc_sim.train --data DIR`` reads). ``--motion`` picks the data set's motion
-style (:mod:`hrc_sim.mocap.styles`; the annotator's thresholds were tuned on v1). Writes the
-``annotate`` section of benchmarks/RESULTS.md (``annotate_<style>`` for a style that is not the
-default).
+against the truth. ``--keep`` keeps the re-exported recordings with their annotations in
+``OUT/recordings`` (a folder ``python -m hrc_sim.train --data DIR`` reads). ``--motion`` picks
+the data set's motion style (:mod:`hrc_sim.mocap.styles`; the annotator's thresholds were tuned
+on v1). Writes ``annotate_accuracy.json`` (every session's row) and the ``annotate`` section
+(``annotate_<style>`` for a style that is not the default) of a RESULTS.md into ``--out``
+(``--publish``: the published ones).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 from hrc_sim.mocap.suit import Placement
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _paper import write_section  # noqa: E402
+import _outputs as O  # noqa: E402
 
 RIG_CYCLE = (("mixamo", "mixamorig:"), ("rokoko_newton", ""), ("xsens_mvn", ""),
              ("perception_neuron", ""))
@@ -153,20 +154,23 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sessions", type=int, default=20)
     parser.add_argument("--first", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=DEFAULT_MOTION,
                         help=f"motion style of the sessions (default {DEFAULT_MOTION})")
-    parser.add_argument("--no-results-md", action="store_true")
+    parser.add_argument("--keep", action="store_true",
+                        help="keep the re-exported recordings in OUT/recordings")
+    O.add_arguments(parser, "annotate_accuracy")
     args = parser.parse_args(argv)
+    dest = O.outputs(args)
     with tempfile.TemporaryDirectory() as tmp:
-        out = args.out or Path(tmp)
+        out = args.out / "recordings" if args.keep else Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
         res = run(args.sessions, args.first, out, args.motion)
     text = section(res, args.sessions, args.motion)
     print(text)
-    if not args.no_results_md:
-        write_section("annotate" if args.motion == DEFAULT_MOTION else f"annotate_{args.motion}",
-                      text)
+    dest.write_json("annotate_accuracy.json", {"motion": args.motion, **res})
+    dest.write_section("annotate" if args.motion == DEFAULT_MOTION else f"annotate_{args.motion}",
+                       text)
+    print(dest.describe())
     return 0 if all(r["same"] for r in res["rows"]) else 1
 
 

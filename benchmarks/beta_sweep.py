@@ -9,12 +9,13 @@ beta = 1 jobs are the default runs ``runs/paper/seed-N`` (shared with ``learning
 Per beta: final held-out time saved per phase, mean ± std over seeds, the 95% interval of the
 mean (Student t over seeds), the per-phase means, and the difference to beta = 1 paired by seed
 (same data, same seed) with its 95% interval: a beta counts as better only if that interval
-lies above 0. Writes ``results/beta_sweep.{png,json}`` and the ``beta_sweep`` section of
-RESULTS.md.
+lies above 0. Writes ``beta_sweep.{png,json}`` and the ``beta_sweep`` section of a RESULTS.md
+into ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -33,6 +34,7 @@ def ci95(x: np.ndarray) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     args = P.parser(NAME, __doc__).parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("beta", args)
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
@@ -87,17 +89,16 @@ def main(argv: list[str] | None = None) -> int:
     ax.axhline(float(np.mean([m["oracle_mean_reward_s"] for _, m in results])), ls="--", c="k",
                lw=1, label="oracle")
     ax.set_xticks(range(len(betas)), [f"{b:g}" for b in betas])
-    P.finish_plot(fig, ax, NAME, "beta (KL weight of the VAE)", "held-out time saved per phase [s]",
-                  f"beta sweep, {note}")
-    P.save_json(NAME, out)
-    if not args.no_results_md:
-        seeds_hdr = " | ".join(f"seed {s}" for s in sorted(by_beta[betas[0]]))
-        verdict = (f"beta = {', '.join(f'{b:g}' for b in better)} is better than beta = {ref:g} "
-                   "beyond seed noise (paired 95% interval above 0)." if better else
-                   f"No beta is better than beta = {ref:g} beyond seed noise (every paired "
-                   "95% interval of the difference reaches 0 or below): the default stays "
-                   f"beta = {ref:g}.")
-        P.write_section(NAME, f"""
+    P.finish_plot(dest, fig, ax, NAME, "beta (KL weight of the VAE)",
+                  "held-out time saved per phase [s]", f"beta sweep, {note}")
+    P.save_json(dest, NAME, out)
+    seeds_hdr = " | ".join(f"seed {s}" for s in sorted(by_beta[betas[0]]))
+    verdict = (f"beta = {', '.join(f'{b:g}' for b in better)} is better than beta = {ref:g} "
+               "beyond seed noise (paired 95% interval above 0)." if better else
+               f"No beta is better than beta = {ref:g} beyond seed noise (every paired "
+               "95% interval of the difference reaches 0 or below): the default stays "
+               f"beta = {ref:g}.")
+    dest.write_section(NAME, f"""
 ## beta sweep: the KL weight of the VAE (`benchmarks/beta_sweep.py`)
 
 Run: {note}; timing rewards, every other setting the default learner's; each beta pretrains its
@@ -116,10 +117,11 @@ Per seed, held-out (box phase):
 | --- | {' | '.join('---' for _ in by_beta[betas[0]])} |
 {chr(10).join(seed_rows)}
 
-{verdict} {out['cost']}. ![beta sweep](results/{NAME}.png)
+{verdict} {out['cost']}. ![beta sweep]({dest.link(NAME + '.png')})
 """)
     print(f"{NAME}: " + ", ".join(f"beta {b:g}: {out['betas'][str(b)]['mean_s']:+.2f} ± "
-                                  f"{out['betas'][str(b)]['std_s']:.2f}" for b in betas))
+                                  f"{out['betas'][str(b)]['std_s']:.2f}" for b in betas)
+          + f"; {dest.describe()}")
     return 0
 
 

@@ -3,15 +3,15 @@ seed once with the VAE's encoder frozen after pretraining and once fine-tuned by
 
     python benchmarks/end_to_end.py --jobs 1 --frozen runs/paper     # the paper's protocol
     python benchmarks/end_to_end.py --seeds 1 --iterations 4 --sessions 24 --out /tmp/e2e \\
-        --frozen /tmp/frozen --no-results-md                        # a reduced check
+        --frozen /tmp/frozen                                        # a reduced check
 
 The end-to-end jobs are ``benchmarks/sweeps/learning.json``'s default exploration scheme with
 ``end_to_end=true`` (plus any ``--set``), in ``--out`` (default ``runs/e2e``); the frozen runs
 are read from ``--frozen`` (default ``runs/paper``, the learning sweep's own folder: the same
-seeds and settings but the encoder; they must be finished there).
-Writes ``results/end_to_end.{png,json}``
-and the ``end_to_end`` section of RESULTS.md: per seed the held-out time saved of both, by
-phase, the paired difference, how far the encoder moved, and what the end-to-end parts cost.
+seeds and settings but the encoder; they must be finished there). Writes
+``end_to_end.{png,json}`` and the ``end_to_end`` section of a RESULTS.md into ``--out``
+(``--publish``: the published ones): per seed the held-out time saved of both, by phase, the
+paired difference, how far the encoder moved, and what the end-to-end parts cost.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -71,12 +72,11 @@ def _phase(m: dict, kind: str) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = P.parser(NAME, __doc__)
+    ap = P.parser(NAME, __doc__, out=Path("runs/e2e"))
     ap.add_argument("--frozen", type=Path, default=Path("runs/paper"),
                     help="folder of the frozen-encoder runs of the same seeds")
     args = ap.parse_args(argv)
-    if args.out is None:
-        args.out = Path("runs/e2e")
+    dest = O.outputs(args)
     if not any(s.startswith("end_to_end=") for s in args.set):
         args.set = [*args.set, "end_to_end=true"]
     # the default exploration scheme only (the learning sweep also has the uniform one)
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     P.band(ax, x, P.curves(e2e), "end to end (held-out)")
     ax.axhline(np.mean([m["oracle_mean_reward_s"] for m in e2e]), ls="--", c="k", lw=1,
                label="oracle")
-    P.finish_plot(fig, ax, NAME, "iteration", "time saved per phase [s]",
+    P.finish_plot(dest, fig, ax, NAME, "iteration", "time saved per phase [s]",
                   f"Frozen vs end-to-end encoder, {note}")
     costs = [m.get("end_to_end", {}) for m in e2e]
     per_seed = [{"seed": s, "frozen_s": f["heldout_mean_reward_s"],
@@ -113,15 +113,14 @@ def main(argv: list[str] | None = None) -> int:
            "e2e_mean_s": float(ee.mean()), "e2e_std_s": float(ee.std()),
            "diff_mean_s": float(diff.mean()), "diff_ci95_s": _ci(diff),
            "per_seed": per_seed, "cost": P.cost_line(e2e)}
-    P.save_json(NAME, out)
-    if not args.no_results_md:
-        _section(out, note)
+    P.save_json(dest, NAME, out)
+    _section(dest, out, note)
     print(f"{NAME}: frozen {fz.mean():+.2f} ± {fz.std():.2f} s, end to end {ee.mean():+.2f} ± "
-          f"{ee.std():.2f} s over {len(seeds)} seeds")
+          f"{ee.std():.2f} s over {len(seeds)} seeds; {dest.describe()}")
     return 0
 
 
-def _section(out: dict, note: str) -> None:
+def _section(dest: O.Outputs, out: dict, note: str) -> None:
     rows = []
     for p in out["per_seed"]:
         c, fb, eb = p["costs"], p["frozen_by_phase"], p["e2e_by_phase"]
@@ -134,7 +133,7 @@ def _section(out: dict, note: str) -> None:
             f"{c.get('encoder_update_s', 0):.0f} ({c.get('encoder_updates', 0):.0f}) | "
             f"{c.get('refresh_s', 0) + c.get('final_encode_s', 0):.0f} |")
     s = out["settings"] or {}
-    P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## End to end: the Q-loss also trains the encoder (`benchmarks/end_to_end.py`)
 
 Run: {note}; timing rewards; held-out partners. Each seed twice: the VAE's encoder frozen after

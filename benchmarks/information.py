@@ -6,22 +6,24 @@ is trained on the training partners' decisions and scored on the test partners' 
 binned by ``t_b`` (seconds before the event). Where accuracy is high the robot could act that
 early without risk; the curve shows how early the motion tells the answer.
 
-    python benchmarks/information.py [--sessions 200] [--out benchmarks/information.png]
+    python benchmarks/information.py [--sessions 200] [--out DIR] [--publish]
+
+Writes ``information.png`` and ``information.json`` (the curve) into ``--out``; ``--publish``
+writes the README's copies, ``benchmarks/information.{png,json}``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
+import _outputs as O
 import numpy as np
 import torch
 
 from envs.episodes import windows
 from envs.packaging import PackagingEnv
 from hrc_sim.task import correct_action
-from hrc_sim.timing import write_json_atomic
 
 BINS = np.arange(0.0, 8.01, 0.5)
 HISTORY_S = (1.0, 2.0, 4.0)
@@ -68,11 +70,13 @@ def fit(x: np.ndarray, y: np.ndarray, seed: int, epochs: int = 30) -> torch.nn.M
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sessions", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("benchmarks/information.png"))
+    O.add_arguments(parser, "information", what="information.png and information.json")
     args = parser.parse_args()
+    dest = O.outputs(args, published=O.HERE)
     torch.set_num_threads(2)
     train_env = PackagingEnv(reward="fixed", split="train", sessions=args.sessions)
     test_env = PackagingEnv(reward="fixed", split="test", sessions=args.sessions)
@@ -107,11 +111,10 @@ def main() -> None:
     ax.legend()
     ax.set_title("How early the motion tells the answer (test partners)")
     fig.tight_layout()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out)
-    write_json_atomic(args.out.with_suffix(".json"), curve)
+    dest.save_fig(fig, "information.png")
+    dest.write_json("information.json", curve)
     print(json.dumps(curve))
-    print(f"wrote {args.out}")
+    print(dest.describe())
 
 
 if __name__ == "__main__":

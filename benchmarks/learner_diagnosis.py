@@ -19,7 +19,8 @@ and the section name the overrides.
 
 Reports the held-out time saved per phase kind of the greedy policy and the box-type accuracy
 of the item its best proactive action fetches at the decision nearest t_b = 4 s. Writes
-``results/learner_diagnosis.json`` and the ``learner_diagnosis`` section of RESULTS.md.
+``learner_diagnosis.json`` and the ``learner_diagnosis`` section of a RESULTS.md beside the
+runs in ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import json
 import time
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -134,12 +136,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--variants", nargs="+", choices=VARIANTS, default=list(VARIANTS))
     ap.add_argument("--seeds", type=int, default=2, help="Q-learning seeds 0..N-1")
-    ap.add_argument("--out", type=Path, default=Path("runs/diagnosis"))
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a Q-learning setting of every variant (TrainConfig field, JSON value), "
                          "e.g. --set iterations=20")
-    ap.add_argument("--no-results-md", action="store_true")
+    O.add_arguments(ap, NAME, default=Path("runs/diagnosis"),
+                    what="the variants' runs, and the JSON and RESULTS.md section unless "
+                         "--publish")
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     overrides = parse_overrides(args.set)
     from hrc_sim.app.run import load_run_config, require_finished, run_envs
 
@@ -155,13 +159,13 @@ def main(argv: list[str] | None = None) -> int:
                   f"{ {k: round(v, 2) for k, v in r['by_phase_s'].items()} }, box type at "
                   f"t_b 4 s {100 * r['box_type_accuracy_t_b_4']:.0f}% "
                   f"[{r['wall_s']:.0f} s]", flush=True)
-    P.save_json(NAME, {"vae_run": str(args.vae_run), "overrides": overrides, "rows": rows})
-    if not args.no_results_md:
-        _section(rows, args.vae_run, overrides)
+    P.save_json(dest, NAME, {"vae_run": str(args.vae_run), "overrides": overrides, "rows": rows})
+    _section(dest, rows, args.vae_run, overrides)
+    print(f"{NAME}: {dest.describe()}")
     return 0
 
 
-def _section(rows: list[dict], vae_run: Path, overrides: dict) -> None:
+def _section(dest: O.Outputs, rows: list[dict], vae_run: Path, overrides: dict) -> None:
     lines = "\n".join(
         f"| {r['variant']} | {r['seed']} | {r['heldout_s']:+.2f} | "
         f"{r['by_phase_s']['box']:+.2f} | {r['by_phase_s']['bubble']:+.2f} | "
@@ -169,7 +173,7 @@ def _section(rows: list[dict], vae_run: Path, overrides: dict) -> None:
         for r in rows)
     settings = (f"default settings but {overrides} -- REDUCED" if overrides else
                 "default settings otherwise, 100 iterations")
-    P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## Controlled experiments on the Q-learner (`benchmarks/learner_diagnosis.py`)
 
 The trainer's own Q-learning loop ({settings}) on the frozen

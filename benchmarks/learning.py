@@ -11,12 +11,14 @@ default configuration and live in ``runs/paper`` beside the paper-figure runs (F
 (issue 13): the default (an exploratory decision acts with probability 0.05,
 ``explore_act=(0.05, 0.05)``) and uniformly random exploratory actions
 (``explore_act=(0.833, 0.833)``: 5 of the 6 actions act, textbook epsilon-greedy); the headline
-and the per-seed table are the default's. Writes ``results/learning.{png,json}`` and the
-``learning`` section of RESULTS.md.
+and the per-seed table are the default's. Writes ``learning.{png,json}`` and the ``learning``
+section of a RESULTS.md into ``--out`` (``--publish``: the published ones, the README's figure
+among them).
 """
 
 from __future__ import annotations
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -46,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only-default", action="store_true",
                     help="only the default exploration scheme (no uniform-exploration runs)")
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("learning", args, {"explore_act": [P.DEFAULT_SCHEME]}
                           if args.only_default else None)
     all_results = P.run(sweep, args)
@@ -68,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
         P.band(ax, x, P.curves([m for _, m in others]), "held-out, uniform random exploration")
     ax.axhline(oracle.mean(), ls="--", c="k", lw=1, label="oracle")
     ax.axhline(0, ls=":", c="grey", lw=1, label="reactive")
-    P.finish_plot(fig, ax, NAME, "iteration", "time saved per phase [s]",
+    P.finish_plot(dest, fig, ax, NAME, "iteration", "time saved per phase [s]",
                   f"Learning curve (greedy policy), {note}")
     out = {"protocol": note, "seeds": len(ms), "heldout_mean_s": float(final.mean()),
            "heldout_std_s": float(final.std()), "fraction_of_oracle_mean": float(frac.mean()),
@@ -79,11 +82,10 @@ def main(argv: list[str] | None = None) -> int:
            "cost": P.cost_line(ms)}
     schemes, scheme_rows = _scheme_rows(all_results)
     out["exploration_schemes"] = schemes
-    P.save_json(NAME, out)
+    P.save_json(dest, NAME, out)
     rows = "\n".join(f"| {p['seed']} | {p['heldout_s']:+.2f} ± {p['ci95_s']:.2f} | "
                      f"{p['wall_s']:.0f} |" for p in out["per_seed"])
-    if not args.no_results_md:
-        P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## The default learner over seeds (`benchmarks/learning.py`)
 
 Run: {note}; timing rewards. Held-out = the test partners (never trained on), greedy policy.
@@ -98,7 +100,7 @@ Mean ± std over seeds: **{final.mean():+.2f} ± {final.std():.2f} s**, i.e.
 decision, which the motion does not reveal that early (`benchmarks/information.py`), so it is an
 upper bound no policy reaching its decisions from the motion can attain. Paper: 3.4 s per phase
 (its rewards are the fixed table's larger caps). {out['cost']}; mean {walls.mean():.0f} s per
-run. ![learning](results/{NAME}.png)
+run. ![learning]({dest.link(NAME + '.png')})
 
 Exploration schemes (issue 13), everything else default: an exploratory decision (probability
 epsilon, 1 falling linearly to 0.05 over the first 30% of the iterations) acts with probability
@@ -110,7 +112,7 @@ one of the 6 actions (textbook epsilon-greedy). 95% CI of the mean: Student t ov
 {scheme_rows}
 """)
     print(f"{NAME}: {len(ms)} runs, held-out {final.mean():+.2f} ± {final.std():.2f} s "
-          f"({100 * frac.mean():.0f}% of oracle)")
+          f"({100 * frac.mean():.0f}% of oracle); {dest.describe()}")
     return 0
 
 

@@ -1,7 +1,7 @@
 """Skill measurement targets (issue 3, section 4): run the full measurement and check them.
 
-    python benchmarks/measure_skills.py [--trials 20] [--seed 0] [--jobs 1] [--out FILE]
-        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
+    python benchmarks/measure_skills.py [--trials 20] [--seed 0] [--jobs 1] [--out DIR]
+        [--publish] [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Targets:
 
@@ -12,7 +12,9 @@ Targets:
 - the full measurement (20 trials per variant) takes under 2 minutes of wall time on this 2-core
   machine; the simulation's real-time factor is reported.
 
-Exits with status 1 when a target is missed. ``--out`` also writes the durations file.
+Exits with status 1 when a target is missed. Writes the measured durations (the format of
+``hrc_sim/data/durations.json``) as ``measure_skills.json`` into ``--out`` (``--publish``:
+``benchmarks/results/``; the shipped durations file is never written here).
 ``--timestep``, ``--iterations`` and ``--solver`` measure on a scene with other MuJoCo options
 (benchmark only, see ``benchmarks/_physics_options.py``; default: the shipped scene): such a
 file is not the shipped durations, only something to compare with them.
@@ -22,8 +24,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+import _outputs as O
 from _physics_options import add_arguments, apply
 
 from hrc_sim.measure import format_durations, format_rewards, measure
@@ -41,9 +43,10 @@ def main() -> int:
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1)
-    parser.add_argument("--out", type=Path, default=None)
+    O.add_arguments(parser, "measure_skills", what="measure_skills.json (the durations)")
     add_arguments(parser)
     args = parser.parse_args()
+    dest = O.outputs(args)
     apply(args)
     result = measure(args.trials, args.seed, args.jobs, progress=False)
     table = result.table
@@ -86,9 +89,8 @@ def main() -> int:
     for r in runs:
         if not r.success:
             print(f"    failed {r.skill}: {r.reason}")
-    if args.out is not None:
-        table.save(args.out)
-        print(f"wrote {args.out}")
+    table.save(dest.path("measure_skills.json"))
+    print(dest.describe())
     return 1 if failed else 0
 
 

@@ -1,13 +1,15 @@
 """Motion benchmark: generation time of the default data set and realism figures, ours beside
 the real CMU clips (``../shared/mocap/cmu``).
 
-    python benchmarks/motion.py [--sessions 200] [--workers 2] [--out DIR]
+    python benchmarks/motion.py [--sessions 200] [--workers 2] [--keep] [--out DIR] [--publish]
 
 Prints: wall time to generate and write N sessions; per source (ours, each CMU clip) the
 walking-bout cruise speeds, foot skate while in contact, and joint-speed percentiles over
 walking frames (pelvis faster than 0.5 m/s, so standing time does not dilute ours). Metric
 definitions: :mod:`hrc_sim.mocap.metrics`. The CMU ``02_01`` and ``007_04`` files start with
-an added T-pose frame, dropped here (their README).
+an added T-pose frame, dropped here (their README). The figures also go to ``motion.json`` in
+``--out`` (``--publish``: ``benchmarks/results/``); ``--keep`` keeps the sessions in
+``OUT/sessions``.
 
 The retargeting figures (frames/s onto the humanoid) belong to ``retarget_benchmark`` below,
 to be filled in by the retargeting module's owner.
@@ -20,6 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import _outputs as O
 import numpy as np
 
 from hrc_sim.mocap import ROKOKO21, Clip, keypoints, mapping_for, read_bvh
@@ -75,10 +78,12 @@ def main() -> None:
     ap.add_argument("--sessions", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=None)
-    ap.add_argument("--out", type=Path, default=None, help="keep the sessions here")
+    ap.add_argument("--keep", action="store_true", help="keep the sessions in OUT/sessions")
+    O.add_arguments(ap, "motion", what="motion.json (and the sessions with --keep)")
     args = ap.parse_args()
+    dest = O.outputs(args)
     with tempfile.TemporaryDirectory() as tmp:
-        out = args.out or Path(tmp)
+        out = args.out / "sessions" if args.keep else Path(tmp)
         t0 = time.perf_counter()
         paths = generate_sessions(args.sessions, args.seed, out, GeneratorConfig(), args.workers)
         gen_s = time.perf_counter() - t0
@@ -116,6 +121,10 @@ def main() -> None:
     for k in keys:
         print(f"{k:20s}" + "".join(f"{rows[r][k]:10.3f}" for r in rows))
     retarget_benchmark()
+    dest.write_json("motion.json", {
+        "sessions": len(paths), "generate_s": gen_s, "read_s": load_s, "size_mb": size_mb,
+        "fk_10_min_clip_s": float(np.median(fk)), "figures": rows})
+    print(dest.describe())
 
 
 if __name__ == "__main__":

@@ -23,12 +23,13 @@ Per style: final held-out time saved per phase (greedy policy, test partners), m
 the Student-t 95% interval over seeds, per phase kind (box, bubble, wrap: ``heldout_by_phase``
 of each run's metrics, as ``phase_diagnosis.py`` reads them) and per seed; v2 - v1 paired by
 seed (same seed, same plans and events) with its 95% interval, overall and per phase; issue
-13's targets under each style. Writes ``results/motion_learning.{png,json}`` and the
-``motion_learning`` section of RESULTS.md.
+13's targets under each style. Writes ``motion_learning.{png,json}`` and the
+``motion_learning`` section of a RESULTS.md into ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -95,7 +96,8 @@ def beyond_noise(d: dict) -> str:
     return "higher" if lo > 0 else "lower" if hi < 0 else "within seed noise"
 
 
-def plot(by_style: dict[str, dict[int, dict]], summ: dict[str, dict], note: str) -> None:
+def plot(dest: O.Outputs, by_style: dict[str, dict[int, dict]], summ: dict[str, dict],
+         note: str) -> None:
     """Learning curves per style (left) and the final held-out result per phase (right)."""
     plt = P.pyplot()
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.6, 3.8))
@@ -125,11 +127,12 @@ def plot(by_style: dict[str, dict[int, dict]], summ: dict[str, dict], note: str)
     bx.legend(fontsize=7, loc="lower left")
     fig.suptitle(P.wrap(f"Default learner on motion v1 and v2, {note}"), fontsize=7)
     fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.save_fig(dest, fig, NAME)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = P.parser(NAME, __doc__).parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("motion", args)
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
@@ -149,16 +152,16 @@ def main(argv: list[str] | None = None) -> int:
            "targets": {"mean_s": TARGET_MEAN_S, "every_seed_s": TARGET_SEED_S,
                        "box_every_seed_s": TARGET_BOX_S},
            "cost": P.cost_line([m for _, m in results])}
-    plot(by_style, summ, note)
-    P.save_json(NAME, out)
-    if not args.no_results_md:
-        P.write_section(NAME, section(summ, diffs, note, args, folders))
+    plot(dest, by_style, summ, note)
+    P.save_json(dest, NAME, out)
+    dest.write_section(NAME, section(summ, diffs, note, args, folders, dest.link(f"{NAME}.png")))
     for s in styles:
         o = summ[s]
         print(f"{NAME}: {s}: {o['mean_s']:+.2f} ± {o['std_s']:.2f} s (box "
               f"{o['phase_mean_s']['box']:+.2f})"
               + (f", - {REFERENCE} {diffs[s]['all']['mean_s']:+.2f} ± "
                  f"{diffs[s]['all']['ci95_s']:.2f}" if s in diffs else ""))
+    print(f"{NAME}: {dest.describe()}")
     return 0
 
 
@@ -171,8 +174,9 @@ def _command(args) -> str:
 
 
 def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
-            folders: dict[str, list[str]]) -> str:
-    """The RESULTS.md section (``folders``: each style's run folders)."""
+            folders: dict[str, list[str]], figure: str) -> str:
+    """The RESULTS.md section (``folders``: each style's run folders; ``figure``: the link to
+    the figure)."""
     runs = "; ".join(f"{s}: " + ", ".join(f"`{f}`" for f in sorted(fs))
                      for s, fs in folders.items())
     mark = {True: "yes", False: "**no**"}
@@ -255,7 +259,7 @@ in every seed |
 {chr(10).join(target_rows)}
 
 {' '.join(verdicts)} Cost: {cost} {vae}; a v1 run read its seed's cached VAE, so its wall
-time is the Q-learning's alone. ![motion learning](results/{NAME}.png)
+time is the Q-learning's alone. ![motion learning]({figure})
 """
 
 

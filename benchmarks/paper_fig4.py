@@ -6,12 +6,13 @@
 
 Grid and seeds: ``benchmarks/sweeps/fig4.json`` (latent {8, 16, 32} x hidden {32, 64, 128}, 5
 seeds); ``--latent``/``--hidden`` pick a sub-grid. Curves: the greedy policy's mean reward per
-phase on the held-out partners after each iteration. Writes ``results/paper_fig4.{png,json}``
-and the ``paper_fig4`` section of RESULTS.md.
+phase on the held-out partners after each iteration. Writes ``paper_fig4.{png,json}`` and the
+``paper_fig4`` section of a RESULTS.md into ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -23,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--latent", type=int, nargs="+", default=[8, 16, 32])
     ap.add_argument("--hidden", type=int, nargs="+", default=[32, 64, 128])
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("fig4", args, {"latent_dim": args.latent, "lstm_hidden": args.hidden})
     results = P.run(sweep, args)
     full, note = P.reduced_note(sweep)
@@ -59,13 +61,12 @@ def main(argv: list[str] | None = None) -> int:
     axes[0][-1].legend(fontsize=8, loc="lower right")
     fig.suptitle(P.wrap(f"Fig. 4 ({'full' if full else 'reduced'}): {note}", 160), fontsize=8)
     fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.save_fig(dest, fig, NAME)
     all_m = [m for _, m in results]
     out["cost"] = P.cost_line(all_m)
     out["reward_model"] = all_m[0]["reward_model"]
-    P.save_json(NAME, out)
-    if not args.no_results_md:
-        P.write_section(NAME, f"""
+    P.save_json(dest, NAME, out)
+    dest.write_section(NAME, f"""
 ## Fig. 4: latent size x LSTM hidden size (`benchmarks/paper_fig4.py`)
 
 Run: {note}. Reward model: {out['reward_model']}. Final held-out mean time saved per phase
@@ -77,9 +78,9 @@ decision.
 {chr(10).join(table)}
 
 Paper: about 3.4 s saved per phase, little effect of the hidden size, a slight one of the latent
-size. {out['cost']}. ![fig4](results/{NAME}.png)
+size. {out['cost']}. ![fig4]({dest.link(NAME + '.png')})
 """)
-    print(f"{NAME}: {len(results)} runs -> {P.RESULTS_DIR / NAME}.png")
+    print(f"{NAME}: {len(results)} runs; {dest.describe()}")
     return 0
 
 

@@ -6,12 +6,14 @@
 Without the auxiliary loss (``aux_weight`` 0) the run is the default configuration, shared with
 Fig. 4's latent 16 x hidden 64 and Fig. 6's runs in ``runs/paper``. With it (``--aux-weight``,
 default 1.0) the VAE also classifies the annotated activity of each window
-(:data:`hrc_sim.app.train.ACTIVITIES`) from its latent mean. Writes
-``results/paper_fig5.{png,json}`` and the ``paper_fig5`` section of RESULTS.md.
+(:data:`hrc_sim.app.train.ACTIVITIES`) from its latent mean. Writes ``paper_fig5.{png,json}``
+and the ``paper_fig5`` section of a RESULTS.md into ``--out`` (``--publish``: the published
+ones).
 """
 
 from __future__ import annotations
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -22,6 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = P.parser(NAME, __doc__)
     ap.add_argument("--aux-weight", type=float, default=1.0)
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("fig5", args, {"aux_weight": [0.0, args.aux_weight]})
     results = P.run(sweep, args)
     _, note = P.reduced_note(sweep)
@@ -41,13 +44,12 @@ def main(argv: list[str] | None = None) -> int:
                     f"{final.std():.2f} |")
     ax.axhline(P.PAPER_RL_S, ls="--", c="k", lw=1, label="paper: 3.4 s")
     ax.axhline(0, ls=":", c="grey", lw=1)
-    P.finish_plot(fig, ax, NAME, "iteration", "held-out time saved per phase [s]",
+    P.finish_plot(dest, fig, ax, NAME, "iteration", "held-out time saved per phase [s]",
                   f"Fig. 5: {note}")
     out["cost"] = P.cost_line([m for _, m in results])
-    P.save_json(NAME, out)
+    P.save_json(dest, NAME, out)
     a, b = out["variants"]
-    if not args.no_results_md:
-        P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## Fig. 5: with and without the supervised auxiliary loss (`benchmarks/paper_fig5.py`)
 
 Run: {note}. Final held-out mean time saved per phase, mean ± std over seeds.
@@ -59,9 +61,9 @@ Run: {note}. Final held-out mean time saved per phase, mean ± std over seeds.
 Difference (auxiliary - unsupervised): {b['heldout_mean_s'] - a['heldout_mean_s']:+.2f} s.
 Paper: the auxiliary loss does not improve Q-learning (the unsupervised representation is rich
 enough). Our labels are the generator's annotations (6 activities: box type x position while
-carrying, bubble, wrap). {out['cost']}. ![fig5](results/{NAME}.png)
+carrying, bubble, wrap). {out['cost']}. ![fig5]({dest.link(NAME + '.png')})
 """)
-    print(f"{NAME}: {len(results)} runs -> {P.RESULTS_DIR / NAME}.png")
+    print(f"{NAME}: {len(results)} runs; {dest.describe()}")
     return 0
 
 

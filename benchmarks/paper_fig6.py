@@ -11,7 +11,8 @@ For each seed: the default RL run of ``benchmarks/sweeps/fig6.json`` (shared wit
 (bootstrapping, MC dropout, both; thresholds 0.05 to 0.95), written to the run's
 ``baselines.json`` (reused on a rerun with the same baseline settings). The figure: held-out mean
 reward per phase against the threshold, mean +- std over seeds, with RL's held-out mean. Writes
-``results/paper_fig6.{png,json}`` and the ``paper_fig6`` section of RESULTS.md.
+``paper_fig6.{png,json}`` and the ``paper_fig6`` section of a RESULTS.md into ``--out``
+(``--publish``: the published ones).
 
 Both exploration schemes of the RL runs (issue 13): the figure and the method table are the
 default scheme's (``explore_act=(0.05, 0.05)``); the baselines are also run on the runs of
@@ -21,9 +22,10 @@ not touch the VAE pretraining) and the section gives RL - best baseline under ea
 
 ``--end-to-end`` trains each baseline's encoder with it (from the run's pretrained ``vae.pt``;
 :mod:`hrc_sim.app.baselines`), written to ``baselines_e2e.json``, and writes
-``results/paper_fig6_e2e.{png,json}`` and the ``paper_fig6_e2e`` section, which also quotes the
-frozen baselines of ``results/paper_fig6.json``. Whether the RL runs are end to end is the
-sweep's setting (``--set end_to_end=true``); only the default exploration scheme's runs.
+``paper_fig6_e2e.{png,json}`` and the ``paper_fig6_e2e`` section, which also quotes the frozen
+baselines of ``paper_fig6.json`` (the one beside it, else the published one). Whether the RL
+runs are end to end is the sweep's setting (``--set end_to_end=true``); only the default
+exploration scheme's runs.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import json
 import sys
 from dataclasses import asdict
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -127,12 +130,12 @@ def _studies(sweep, results, bcfg: BaselineConfig) -> list[dict]:
     return studies
 
 
-def _section(note: str, bcfg: BaselineConfig, rows: list[str], rl: np.ndarray, best: str,
-             b: dict, n_seeds: int, out: dict, schemes: str = "") -> None:
+def _section(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[str], rl: np.ndarray,
+             best: str, b: dict, n_seeds: int, out: dict, schemes: str = "") -> None:
     """The RESULTS.md section."""
     if bcfg.end_to_end:
-        return _section_e2e(note, bcfg, rows, rl, best, b, n_seeds, out)
-    P.write_section(NAME, f"""
+        return _section_e2e(dest, note, bcfg, rows, rl, best, b, n_seeds, out)
+    dest.write_section(NAME, f"""
 ## Fig. 6: supervised baselines against the threshold (`benchmarks/paper_fig6.py`)
 
 Run: {note}; baselines: {bcfg.updates} Adam updates per classifier, {bcfg.n_heads} bootstrap
@@ -153,7 +156,7 @@ per-seed paired CIs over episodes in the JSON).
 Paper: RL 3.4 s; best baseline bootstrapping + dropout at threshold 0.3, about 2.9 s.
 Difference in setup: the paper trains the classifier end to end; ours reads the RL run's frozen
 VAE latents (only LSTM and dense layers trained, CPU budget). {out['cost']}; baselines per seed:
-{np.mean(out['baseline_wall_s']):.0f} s. ![fig6](results/{NAME}.png)
+{np.mean(out['baseline_wall_s']):.0f} s. ![fig6]({dest.link(NAME + '.png')})
 {schemes}""")
 
 
@@ -169,19 +172,21 @@ def _phases(methods: dict) -> str:
                      for m, v in methods.items())
 
 
-def _section_e2e(note: str, bcfg: BaselineConfig, rows: list[str], rl: np.ndarray, best: str,
-                 b: dict, n_seeds: int, out: dict) -> None:
-    """The RESULTS.md section of the end-to-end baselines, beside the frozen ones."""
-    frozen_path = P.RESULTS_DIR / f"{NAME}.json"
-    frozen = json.loads(frozen_path.read_text()) if frozen_path.is_file() else None
-    beside = ("no frozen-baseline results (results/paper_fig6.json) to compare with" if frozen
-              is None else "frozen-latent baselines (results/paper_fig6.json, "
+def _section_e2e(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[str],
+                  rl: np.ndarray, best: str, b: dict, n_seeds: int, out: dict) -> None:
+    """The RESULTS.md section of the end-to-end baselines, beside the frozen ones (the
+    ``paper_fig6.json`` of the same folder, else the published one)."""
+    frozen_path = next((p for p in (dest.folder / f"{NAME}.json", P.RESULTS_DIR / f"{NAME}.json")
+                        if p.is_file()), None)
+    frozen = json.loads(frozen_path.read_text()) if frozen_path is not None else None
+    beside = (f"no frozen-baseline results ({NAME}.json) to compare with" if frozen
+              is None else f"frozen-latent baselines ({frozen_path}, "
               f"{frozen['protocol']}): {_ranking(frozen['methods'])}; RL there "
               f"{frozen['rl_mean_s']:+.2f} s")
     idle = all(abs(v["by_phase_at_best_s"]["box"]) < 0.05 for v in out["methods"].values())
     box_note = (" No method acts before the barcode in the box phase at its best threshold, "
                 "where RL gains ~3 s." if idle else "")
-    P.write_section(f"{NAME}_e2e", f"""
+    dest.write_section(f"{NAME}_e2e", f"""
 ## Fig. 6 end to end: the baselines train their encoder too (`paper_fig6.py --end-to-end`)
 
 Run: {note}; baselines: {bcfg.updates} Adam updates per classifier (as the frozen ones), every
@@ -201,7 +206,7 @@ Ranking end to end: {_ranking(out['methods'])}. Beside them, the {beside}. Paper
 dropout best, at threshold 0.3, about 2.9 s. Per phase at each method's best threshold (box /
 bubble / wrap, seed means): {_phases(out['methods'])}.{box_note}
 {out['cost']}; baselines per seed:
-{np.mean(out['baseline_wall_s']):.0f} s. ![fig6 e2e](results/{NAME}_e2e.png)
+{np.mean(out['baseline_wall_s']):.0f} s. ![fig6 e2e]({dest.link(NAME + '_e2e.png')})
 """)
 
 
@@ -216,6 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only-default", action="store_true",
                     help="only the default exploration scheme's RL runs")
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     sweep = P.build_sweep("fig6", args, {"explore_act": [P.DEFAULT_SCHEME]}
                           if args.only_default or args.end_to_end else None)
     all_results = P.run(sweep, args)
@@ -280,7 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     ax.plot([P.PAPER_BASELINE_THRESHOLD], [P.PAPER_BASELINE_S], "k*", ms=10,
             label="paper best baseline (both, 0.3)")
     ax.axhline(0, ls=":", c="grey", lw=1)
-    P.finish_plot(fig, ax, name, "uncertainty threshold", "held-out mean reward per phase [s]",
+    P.finish_plot(dest, fig, ax, name, "uncertainty threshold",
+                  "held-out mean reward per phase [s]",
                   f"Fig. 6{' end to end' if bcfg.end_to_end else ''}: {note}",
                   legend_loc="lower left", legend_size=7)
     best = max(out["methods"], key=lambda m: out["methods"][m]["best_mean_s"])
@@ -289,20 +296,19 @@ def main(argv: list[str] | None = None) -> int:
     out["baseline_wall_s"] = [s["wall_s"] for s in studies]
     if bcfg.end_to_end:
         schemes: list[dict] = []
-        P.save_json(name, out)
+        P.save_json(dest, name, out)
     else:
         schemes = _margin_by_scheme(sweep, all_results, bcfg)
         out["exploration_schemes"] = schemes
-        P.save_json(NAME, out)
+        P.save_json(dest, NAME, out)
     b = out["methods"][best]
-    if not args.no_results_md:
-        _section(note, bcfg, rows, rl, best, b, len(studies), out,
-                 _scheme_table(schemes) if len(schemes) > 1 else "")
+    _section(dest, note, bcfg, rows, rl, best, b, len(studies), out,
+             _scheme_table(schemes) if len(schemes) > 1 else "")
     for o in schemes:
         print(f"{NAME}: explore_act {tuple(o['explore_act'])}: RL {o['rl_mean_s']:+.2f}, best "
               f"{o['best_method']} {o['best_mean_s']:+.2f}, margin {o['margin_mean_s']:+.2f} "
               f"± {o['margin_ci95_t_s']:.2f} (t)")
-    print(f"{name}: {len(studies)} seeds -> {P.RESULTS_DIR / name}.png")
+    print(f"{name}: {len(studies)} seeds; {dest.describe()}")
     return 0
 
 

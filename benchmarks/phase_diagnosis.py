@@ -19,7 +19,8 @@ own frozen VAE latents:
   ever, not of waiting and acting later), and at a box phase's first decision item 2 earns
   +0.3 s on average, so a net that fits the table exactly acts there, at chance.
 
-Writes ``results/phase_diagnosis.json`` and the ``phase_diagnosis`` section of RESULTS.md.
+Writes ``phase_diagnosis.json`` and the ``phase_diagnosis`` section of a RESULTS.md into
+``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import argparse
 import json
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -107,9 +109,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="Adam steps of the full-information fit (0 = skip it)")
     ap.add_argument("--label", default="the default configuration",
                     help="what the runs are, for the RESULTS.md section")
-    ap.add_argument("--no-results-md", action="store_true",
-                    help="do not touch benchmarks/RESULTS.md (JSON only)")
+    O.add_arguments(ap, NAME)
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     if args.fit_updates < 0:
         raise ValueError("--fit-updates must be >= 0")
     import torch
@@ -165,17 +167,17 @@ def main(argv: list[str] | None = None) -> int:
               f"{fit.get('heldout_type_accuracy')}")
     kinds = rows[0]["heldout_by_phase_s"]
     by_phase = {k: [r["heldout_by_phase_s"][k] for r in rows] for k in kinds}
-    P.save_json(NAME, {"runs": rows,
-                       "heldout_by_phase_mean_s": {k: float(np.mean(v))
-                                                   for k, v in by_phase.items()},
-                       "heldout_by_phase_std_s": {k: float(np.std(v))
-                                                  for k, v in by_phase.items()}})
-    if not args.no_results_md:
-        _section(rows, args.label)
+    P.save_json(dest, NAME, {"runs": rows,
+                             "heldout_by_phase_mean_s": {k: float(np.mean(v))
+                                                         for k, v in by_phase.items()},
+                             "heldout_by_phase_std_s": {k: float(np.std(v))
+                                                        for k, v in by_phase.items()}})
+    _section(dest, rows, args.label)
+    print(f"{NAME}: {dest.describe()}")
     return 0
 
 
-def _section(rows: list[dict], label: str) -> None:
+def _section(dest: O.Outputs, rows: list[dict], label: str) -> None:
     """The RESULTS.md section: per run, time saved by phase and the box-type readings."""
     def acc(d: dict | None, key: str = "4") -> str:
         return "-" if not d else f"{100 * d[key]:.0f}%"
@@ -191,7 +193,7 @@ def _section(rows: list[dict], label: str) -> None:
                      f"{acc(fit['heldout_type_accuracy'] if fit else None)} |")
     box = np.array([r["heldout_by_phase_s"].get("box", 0.0) for r in rows])
     table = "\n".join(lines)
-    P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## Where the learner loses time (`benchmarks/phase_diagnosis.py`)
 
 Runs: {label}. Held-out time saved per phase kind [s]; box-type accuracy at the decision

@@ -1,7 +1,7 @@
 """Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
 
     python benchmarks/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
-        [--out FILE.json]
+        [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
@@ -14,6 +14,8 @@ On a shared machine the wall clock counts other people's work too: ``real_time_f
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
 retargeting left out: the warm referee; issue 16 asks >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
+Writes ``physics_vs_fast.json`` (summary, trials, failures) into ``--out`` (``--publish``:
+``benchmarks/results/``).
 
 ``--timestep``, ``--iterations`` and ``--solver`` (see ``benchmarks/_physics_options.py``) run
 the referee on a scene with other MuJoCo options, to ask what a cheaper physics step would
@@ -26,15 +28,14 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
+import _outputs as O
 import numpy as np
 from _physics_options import add_arguments, apply
 
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsError, PhysicsReferee
 from hrc_sim.task import ACTION_NAMES, outcome
-from hrc_sim.timing import write_json_atomic
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0
@@ -49,10 +50,10 @@ def main() -> None:
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
-    parser.add_argument("--out", type=Path,
-                        default=Path(__file__).parent / "results" / "physics_vs_fast.json")
+    O.add_arguments(parser, "physics_vs_fast", what="physics_vs_fast.json")
     add_arguments(parser)
     args = parser.parse_args()
+    dest = O.outputs(args)
     options = apply(args)
     env = PackagingEnv(split="test", sessions=args.sessions)
     referee = PhysicsReferee()
@@ -105,7 +106,9 @@ def main() -> None:
     print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
           f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
           f"{'PASS' if ok else 'FAIL'}")
-    write_json_atomic(args.out, {"summary": summary, "trials": rows, "failures": failures})
+    dest.write_json("physics_vs_fast.json", {"summary": summary, "trials": rows,
+                                             "failures": failures})
+    print(dest.describe())
 
 
 if __name__ == "__main__":

@@ -1,14 +1,18 @@
 """Motion realism: the synthetic sessions measured against real mocap, the same way on both.
 
     python benchmarks/realism.py [--sessions 40] [--motion v1 v2] [--real DIR ...]
-                                 [--run RUN_DIR] [--no-results-md]
+                                 [--run RUN_DIR] [--out DIR] [--publish]
 
 Real clips: ``../shared/mocap/cmu`` (when present) plus every ``--real DIR`` (its ``*.bvh``; a
-folder without one is an error). Synthetic: for each motion style of ``--motion``
-(:mod:`hrc_sim.mocap.styles`; default both v1 and v2), the first ``--sessions`` sessions of the
-default data set in that style (``hrc_sim.mocap.default_dataset``: 200 sessions, seed 0, the
-generator's defaults; generated once and cached; where a style's 200-session set is not cached,
-only the first ``--sessions`` are generated), which take the eight partners in turn. Both
+folder without one is an error), on any rig of :data:`hrc_sim.mocap.rigs.RIGS` (the rigs the
+retargeter reads). A measure a clip cannot give (no walking bout, no step, no foot contact) is
+left out of that measure's real range and reported as absent, with the reason.
+
+Synthetic: for each motion style of ``--motion`` (:mod:`hrc_sim.mocap.styles`; default both v1
+and v2), the first ``--sessions`` sessions of the default data set in that style
+(``hrc_sim.mocap.default_dataset``: 200 sessions, seed 0, the generator's defaults; generated
+once and cached; where a style's 200-session set is not cached, only the first ``--sessions``
+are generated), which take the eight partners in turn. Both
 are mapped onto the 17 keypoints of ``hrc_sim.mocap.KEYPOINTS`` with the rig table
 (``mapping_for``) and measured by :mod:`hrc_sim.mocap.realism` (definitions and thresholds
 there and in the section). A leading T-pose frame (both wrists at shoulder height, far apart)
@@ -28,22 +32,22 @@ both use the same reference and the same sample sizes. Beside it: all synthetic 
 real windows, and the synthetic train partners against the test partners (the scale of a
 difference between people the learner has to bridge anyway).
 
-Writes ``benchmarks/results/realism.json`` (every per-clip and per-session figure),
-``benchmarks/results/realism.png`` and the ``realism`` section of ``benchmarks/RESULTS.md``.
+Writes ``realism.json`` (every per-clip and per-session figure), ``realism.png`` and the
+``realism`` section of a RESULTS.md into ``--out``; ``--publish`` writes the published ones
+(``benchmarks/results/realism.{json,png}`` and the section of ``benchmarks/RESULTS.md``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 import time
 from pathlib import Path
 
+import _outputs as O
 import numpy as np
 
-from hrc_sim.atomic import write_json_atomic, write_text_atomic
 from hrc_sim.mocap import (
     KEYPOINTS,
     ROKOKO21,
@@ -58,14 +62,13 @@ from hrc_sim.mocap import (
 )
 from hrc_sim.mocap import realism as R
 from hrc_sim.mocap.dataset import cache_root, dataset_key
-from hrc_sim.mocap.rigs import RIGS
+from hrc_sim.mocap.rigs import RigError, match_rig
 from hrc_sim.mocap.skeleton import rig_keypoints
 from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 
 HERE = Path(__file__).resolve().parent
 
 CMU = HERE.parents[1] / "shared" / "mocap" / "cmu"
-RESULTS_DIR = HERE / "results"
 WINDOW, WINDOW_STRIDE, FD_DRAWS = 25, 5, 5
 
 PLAIN_WALKS = ("006_01", "007_04", "02_01", "131_01")
@@ -107,17 +110,18 @@ def drop_tpose(kp: np.ndarray) -> int:
 
 
 def suit_frames(clip) -> np.ndarray:
-    """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any rig of the table."""
+    """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any rig of the table,
+    matched as :func:`~hrc_sim.mocap.rigs.match_rig` matches (namespace prefixes and case
+    ignored), as the keypoints and the retargeter are."""
     names = clip.skeleton.names
     if names == ROKOKO21.names:
         return clip.positions()
-    for rig in RIGS:
-        full = {**rig_keypoints(rig), **{j: getattr(rig, part) for j, part in
-                                         SUIT_FROM_RIG.items()}}
-        if set(full.values()) <= set(names):
-            pos = clip.positions()
-            return pos[:, [names.index(full[j]) for j in ROKOKO21.names]]
-    raise MocapError(f"{clip.source}: no rig of hrc_sim.mocap.rigs fits this skeleton")
+    try:
+        rig, theirs = match_rig(names, str(clip.source))
+    except RigError as exc:
+        raise MocapError(str(exc)) from None
+    full = {**rig_keypoints(rig), **{j: getattr(rig, part) for j, part in SUIT_FROM_RIG.items()}}
+    return clip.positions()[:, [names.index(theirs[full[j]]) for j in ROKOKO21.names]]
 
 
 def load_real(folders: list[Path]) -> list[dict]:
@@ -172,8 +176,10 @@ def _nanmedian(values) -> float:
 
 
 def per_clip_values(m: dict) -> dict[str, float]:
-    """The scalar figures of one measured clip (:func:`hrc_sim.mocap.realism.measure`)."""
-    st = m["steps"]
+    """The scalar figures of one measured clip (:func:`hrc_sim.mocap.realism.measure`); NaN
+    where the clip cannot give one (:func:`absent` says why)."""
+    st, nan = m["steps"], float("nan")
+    walks = m["walking_s"] > 0
     out = {
         "walk_speed_median": m["walking_speed"]["median"],
         "walk_speed_p95": m["walking_speed"]["p95"],
@@ -181,14 +187,39 @@ def per_clip_values(m: dict) -> dict[str, float]:
         "step_length": _nanmedian(s["step_length"] for s in st),
         "walk_ratio_mm": 1000 * _nanmedian(s["walk_ratio"] for s in st),
         "foot_sliding_cm_s": 100 * m["foot_sliding_walking"]["median"],
-        "foot_contact_share": m["foot_sliding_walking"]["contact_share"],
+        "foot_contact_share": m["foot_sliding_walking"]["contact_share"] if walks else nan,
         "trunk_pitch_deg": m["trunk_pitch_walking"],
         "trunk_pitch_swing_deg": m["trunk_pitch_swing_walking"],
     }
-    for part, row in m["derivatives_walking"].items():
-        out[f"{part}_speed_p99"] = row["speed_p99"]
-        out[f"{part}_acc_p95"] = row["acc_p95"]
-        out[f"{part}_jerk_p95"] = row["jerk_p95"]
+    for part in R.BODY_PARTS:  # every part, whether or not the clip walks
+        row = m["derivatives_walking"].get(part, {})
+        out[f"{part}_speed_p99"] = row.get("speed_p99", nan)
+        out[f"{part}_acc_p95"] = row.get("acc_p95", nan)
+        out[f"{part}_jerk_p95"] = row.get("jerk_p95", nan)
+    return out
+
+
+STEP_KEYS = ("cadence", "step_length", "walk_ratio_mm")
+
+
+def absent(m: dict) -> dict[str, str]:
+    """Why each figure of :func:`per_clip_values` that a measured clip cannot give is missing
+    (``{key: reason}``; the figures it gives are not listed)."""
+    out = {}
+    for key, value in per_clip_values(m).items():
+        if np.isfinite(value):
+            continue
+        if key.startswith("walk_speed"):
+            out[key] = f"the pelvis never moves faster than {R.MOVING_V:g} m/s"
+        elif m["walking_s"] == 0:
+            out[key] = (f"no walking bout (the pelvis faster than {R.WALK_V:g} m/s for "
+                        f"{R.BOUT_MIN_S:g} s or more)")
+        elif key in STEP_KEYS and not m["steps"]:
+            out[key] = "no step (two landings of opposite feet while walking)"
+        elif key == "foot_sliding_cm_s":
+            out[key] = "no foot contact while walking"
+        else:
+            out[key] = "no valid value on this clip"
     return out
 
 
@@ -225,8 +256,10 @@ def is_cmu(clip: dict) -> bool:
 
 
 def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:
-    """One row per measure: real range and its clips, synthetic median and p10-p90, inside."""
+    """One row per measure: real range and its clips, the clips it is absent from and why,
+    synthetic median and p10-p90, inside (None where either side has no value)."""
     rv = {c["name"]: per_clip_values(c["measures"]) for c in real}
+    why = {c["name"]: absent(c["measures"]) for c in real}
     sv = [per_clip_values(s["measures"]) for s in syn]
     reaches = [r for s in syn for r in s["measures"]["reaches"]]
     rows = []
@@ -238,24 +271,30 @@ def table(real: list[dict], syn: list[dict], fd: dict | None) -> list[dict]:
             per_session = [_nanmedian(r[key.removeprefix("reach_")] for r in s["measures"]
                                       ["reaches"]) for s in syn]
             value = float(np.median(vals)) if vals.size else float("nan")
+            gone: dict[str, str] = {}
         else:
             names = [c["name"] for c in real if source == "walks" or not is_cmu(c)
                      or c["name"] in PLAIN_WALKS]
             reals = [rv[n][key] for n in names if np.isfinite(rv[n][key])]
             lo, hi = (min(reals), max(reals)) if reals else (float("nan"), float("nan"))
             clips = ", ".join(n for n in names if np.isfinite(rv[n][key]))
+            gone = {n: why[n][key] for n in names if key in why[n]}
             per_session = [s[key] for s in sv]
             value = _nanmedian(per_session)
         fin = [x for x in per_session if np.isfinite(x)]
         spread = (float(np.percentile(fin, 10)), float(np.percentile(fin, 90))) if fin else \
             (float("nan"), float("nan"))
+        known = np.isfinite(value) and np.isfinite(lo)
         rows.append({"key": key, "label": label, "unit": unit, "real": (lo, hi), "clips": clips,
-                     "synthetic": value, "synthetic_p10_p90": spread,
-                     "inside": bool(lo <= value <= hi) if np.isfinite(value) else None})
+                     "absent": gone, "synthetic": value, "synthetic_p10_p90": spread,
+                     "inside": bool(lo <= value <= hi) if known else None})
     if fd is not None and "skipped" not in fd:
         rows.append({"key": "frechet_latent", "label": "Fréchet distance, VAE latents of "
                      "25-frame walking windows", "unit": "", "real": tuple(fd["real_range"]),
-                     "clips": ", ".join(fd["per_clip"]), "synthetic": fd["synthetic_median"],
+                     "clips": ", ".join(fd["per_clip"]),
+                     "absent": {c["name"]: "fewer than two 25-frame walking windows" for c in real
+                                if c["name"] not in fd["per_clip"]},
+                     "synthetic": fd["synthetic_median"],
                      "synthetic_p10_p90": tuple(fd["synthetic_range"]),
                      "inside": bool(fd["synthetic_median"] <= fd["real_range"][1])})
     return rows
@@ -381,18 +420,6 @@ def frechet_rows(run: Path | None, real: list[dict], syn: list[dict], seed: int 
 
 # --- output -------------------------------------------------------------------------------------
 
-def write_section(name: str, text: str, path: Path = HERE / "RESULTS.md") -> None:
-    """Replace (or append) the ``<!-- BEGIN name -->`` section of RESULTS.md, atomically; the
-    rest of the file is left as it is (the same markers as the other scripts' sections)."""
-    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
-    block = f"{begin}\n{text.strip()}\n{end}\n"
-    old = path.read_text() if path.is_file() else "# Benchmark results\n"
-    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
-    new = pattern.sub(lambda _: block, old) if pattern.search(old) else (
-        old.rstrip("\n") + "\n\n" + block)
-    write_text_atomic(path, new)
-
-
 def pyplot():
     import matplotlib
 
@@ -440,8 +467,26 @@ NOT_HELD = {
 """Why a measure of v2 stays outside the real range (for the section)."""
 
 
+def absent_note(real: list[dict], unmeasured: dict[str, str]) -> list[str]:
+    """The section's lines on the measures some real clips cannot give and on the clips that
+    give none (none of either: no lines)."""
+    labels = {key: label for key, label, _, _ in ROWS}
+    items = [f"- `{name}`: every measure: {why}." for name, why in unmeasured.items()]
+    for c in real:
+        by_reason: dict[str, list[str]] = {}
+        for key, why in absent(c["measures"]).items():
+            by_reason.setdefault(why, []).append(labels.get(key, key))
+        items += [f"- `{c['name']}`: {'; '.join(keys)}: {why}." for why, keys in by_reason.items()]
+    if not items:
+        return []
+    return ["", "Absent from the real ranges (measures a clip cannot give):", "", *items]
+
+
 def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dict],
-             seconds: float) -> str:
+             seconds: float, figure: str = "results/realism.png",
+             unmeasured: dict[str, str] | None = None) -> str:
+    """The RESULTS.md section (``figure``: the link to the figure; ``unmeasured``: the real
+    clips left out, and why)."""
     names = list(versions)
     first = versions[names[0]]
     syn, fd = first["syn"], first["fd"]
@@ -502,6 +547,7 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
     counts = ", ".join(f"{m}: {sum(1 for r in v['rows'] if r['inside'])} of {len(v['rows'])}"
                        for m, v in versions.items())
     lines.append(f"Inside the real (or literature) range: {counts}.")
+    lines += absent_note(real, unmeasured or {})
     if "v2" in versions:
         out = [r for r in versions["v2"]["rows"] if r["inside"] is False]
         if out:
@@ -546,7 +592,7 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
         "does not); the contact share depends on how level a clip's floor is (hence the 2 s "
         "floor). The VAE was trained on synthetic windows only, and the real-to-real Fréchet "
         "distances include the differences between rigs.",
-        "", "![realism](results/realism.png)"]
+        "", f"![realism]({figure})"]
     return "\n".join(wrap_paragraphs(lines))
 
 
@@ -568,9 +614,10 @@ def wrap_paragraphs(lines: list[str], width: int = 100) -> list[str]:
 COLORS = {"v1": "tab:orange", "v2": "tab:green"}
 
 
-def plot(real: list[dict], versions: dict[str, dict], path: Path) -> None:
-    """The figure: gait against speed, speed and sliding histograms, a contact trace, reach
-    profiles and every measure within its real range, one colour per motion style."""
+def plot(real: list[dict], versions: dict[str, dict], dest: O.Outputs) -> Path:
+    """The figure (``realism.png`` in ``dest``): gait against speed, speed and sliding
+    histograms, a contact trace, reach profiles and every measure within its real range, one
+    colour per motion style."""
     plt = pyplot()
     fig = plt.figure(figsize=(18, 8.5), layout="constrained")
     grid = fig.add_gridspec(2, 4, width_ratios=[1, 1, 1, 1.1])
@@ -598,8 +645,9 @@ def plot(real: list[dict], versions: dict[str, dict], path: Path) -> None:
     a = ax[0, 2]
     for group, color, label in groups:
         v = np.concatenate([R.pelvis_speed(c["motion"]) for c in group])
-        a.hist(v[v > R.MOVING_V], bins=np.linspace(0.2, 2.2, 41), density=True, alpha=0.4,
-               color=color, label=label)
+        if (v > R.MOVING_V).any():
+            a.hist(v[v > R.MOVING_V], bins=np.linspace(0.2, 2.2, 41), density=True, alpha=0.4,
+                   color=color, label=label)
     a.set_xlabel("pelvis speed on 0.1 s steps, above 0.2 m/s [m/s]")
     a.set_ylabel("density")
     a.legend(fontsize=7)
@@ -607,14 +655,18 @@ def plot(real: list[dict], versions: dict[str, dict], path: Path) -> None:
     bins = np.linspace(0, 40, 41)
     for group, color, label in groups:
         v = np.concatenate([contact_speeds(c["motion"]) for c in group]) * 100
-        a.hist(np.clip(v, 0, 40), bins=bins, density=True, alpha=0.4, color=color,
-               label=f"{label} (median {np.median(v):.1f} cm/s)")
+        if v.size:
+            a.hist(np.clip(v, 0, 40), bins=bins, density=True, alpha=0.4, color=color,
+                   label=f"{label} (median {np.median(v):.1f} cm/s)")
     a.set_xlabel("lowest foot point in contact: speed [cm/s], clipped at 40")
     a.set_ylabel("density")
     a.legend(fontsize=7)
     a = ax[1, 1]
     for group, color, label in groups:
-        c, (f0, f1) = longest_bout(group)
+        bout = longest_bout(group)
+        if bout is None:
+            continue
+        c, (f0, f1) = bout
         h, _ = R.lowest_foot_point(c["motion"], "l")
         t = np.arange(f1 - f0) / c["motion"].fps
         a.plot(t, 100 * h[f0:f1], color=color, label=f"{label} {c['name']}")
@@ -662,18 +714,16 @@ def plot(real: list[dict], versions: dict[str, dict], path: Path) -> None:
     fig.suptitle("Motion realism: synthetic sessions (" + ", ".join(
         f"{m} {COLORS.get(m, 'tab:gray')[4:]}" for m in versions)
         + ") against real CMU walks (blue)", fontsize=10)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    path = dest.save_fig(fig, "realism.png")
     plt.close(fig)
-    tmp.replace(path)
+    return path
 
 
-def longest_bout(group: list[dict]) -> tuple[dict, tuple[int, int]]:
-    """The clip of ``group`` with the longest walking bout, and that bout's frames."""
-    best = max(((c, b) for c in group for b in R.walking_bouts(c["motion"])),
-               key=lambda cb: cb[1][1] - cb[1][0])
-    return best
+def longest_bout(group: list[dict]) -> tuple[dict, tuple[int, int]] | None:
+    """The clip of ``group`` with the longest walking bout, and that bout's frames (None: no
+    clip of the group walks)."""
+    return max(((c, b) for c in group for b in R.walking_bouts(c["motion"])),
+               key=lambda cb: cb[1][1] - cb[1][0], default=None)
 
 
 def contact_speeds(m: R.Motion) -> np.ndarray:
@@ -698,19 +748,16 @@ def main() -> int:
     ap.add_argument("--run", type=Path, default=None,
                     help="training run folder whose vae.pt gives the latent space")
     ap.add_argument("--no-cmu", action="store_true", help="leave ../shared/mocap/cmu out")
-    ap.add_argument("--out", type=Path, default=RESULTS_DIR / "realism.json")
-    ap.add_argument("--plot", type=Path, default=RESULTS_DIR / "realism.png")
-    ap.add_argument("--no-results-md", action="store_true",
-                    help="do not touch benchmarks/RESULTS.md")
+    O.add_arguments(ap, "realism", what="realism.json, realism.png and the RESULTS.md section")
     args = ap.parse_args()
+    dest = O.outputs(args)
     if args.sessions < 1:
         ap.error("--sessions must be at least 1")
     t0 = time.perf_counter()
     folders = ([CMU] if CMU.is_dir() and not args.no_cmu else []) + list(args.real)
     if not folders:
         raise ValueError(f"no real clips: {CMU} is absent and no --real DIR was given")
-    real = load_real(folders)
-    measure_all(real)
+    real, unmeasured = measurable(load_real(folders))
     versions: dict[str, dict] = {}
     for m in dict.fromkeys(args.motion):
         data, syn = load_synthetic(args.sessions, m)
@@ -718,7 +765,7 @@ def main() -> int:
         fd = frechet_rows(args.run, real, syn)
         versions[m] = {"data": data, "syn": syn, "fd": fd, "rows": table(real, syn, fd)}
     seconds = time.perf_counter() - t0
-    plot(real, versions, args.plot)
+    plot(real, versions, dest)
     for c in real + [s for v in versions.values() for s in v["syn"]]:
         for r in c["measures"]["reaches"]:
             r.pop("profile", None)
@@ -741,15 +788,31 @@ def main() -> int:
                "REACH_STRAIGHT")},
            "literature": LITERATURE,
            "per_clip": {c["name"]: per_clip_values(c["measures"]) for c in real},
+           "absent": {c["name"]: absent(c["measures"]) for c in real},
+           "unmeasured": unmeasured,
            "real_measures": {c["name"]: c["measures"] for c in real}}
-    write_json_atomic(args.out, doc)
-    md = markdown(versions, args, real, seconds)
+    dest.write_json("realism.json", doc)
+    md = markdown(versions, args, real, seconds, dest.link("realism.png"), unmeasured)
     print(md)
-    if not args.no_results_md:
-        write_section("realism", md)
-    print(f"\nwrote {args.out}, {args.plot}"
-          + ("" if args.no_results_md else ", the realism section of benchmarks/RESULTS.md"))
+    dest.write_section("realism", md)
+    print(f"\nrealism.json, realism.png and the realism section {dest.describe()}")
     return 0
+
+
+def measurable(clips: list[dict]) -> tuple[list[dict], dict[str, str]]:
+    """The clips that can be measured (each measured in place, :func:`measure_all`) and why
+    each other one cannot (under 3 frames); an error when none can."""
+    kept, left = [], {}
+    for c in clips:
+        try:
+            measure_all([c])
+        except ValueError as exc:
+            left[c["name"]] = str(exc).removeprefix(f"{c['name']}: ")
+        else:
+            kept.append(c)
+    if not kept:
+        raise ValueError(f"no real clip can be measured: {left}")
+    return kept, left
 
 
 def measure_all(clips: list[dict]) -> None:

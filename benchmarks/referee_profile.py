@@ -1,7 +1,7 @@
 """Where the physics referee's CPU time goes, warm: physics step, safety monitor, IK, the rest.
 
     python benchmarks/referee_profile.py [--episodes 40,0,100] [--plays 2] [--sessions 200]
-        [--json OUT]
+        [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 For each test episode index given, its session's world is built and the reactive runs of all of
@@ -16,6 +16,7 @@ real-time factor by process CPU time (issue 16 §2 asks >= 40x warm on one core)
 
 cProfile is not used because its per-call overhead inflates the Python parts several times over.
 The wrappers cost about a microsecond per physics step (two clock reads per wrapped call).
+The figures go to ``referee_profile.json`` in ``--out`` (``--publish``: ``benchmarks/results/``).
 
 ``--timestep``, ``--iterations`` and ``--solver`` profile a scene with other MuJoCo options
 (benchmark only, see ``benchmarks/_physics_options.py``; default: the shipped scene).
@@ -26,9 +27,9 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
+import _outputs as O
 import mujoco
 import numpy as np
 from _physics_options import add_arguments, apply
@@ -36,7 +37,6 @@ from _physics_options import add_arguments, apply
 import hrc_sim.closed_loop.world as world_module
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsReferee
-from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import safety
 from hrc_sim.playback import player
 from hrc_sim.robot import planner
@@ -121,9 +121,10 @@ def main() -> None:
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
-    parser.add_argument("--json", type=Path, default=None)
+    O.add_arguments(parser, "referee_profile", what="referee_profile.json")
     add_arguments(parser)
     args = parser.parse_args()
+    dest = O.outputs(args)
     options = apply(args)
     res = profile([int(x) for x in args.episodes.split(",")], args.plays,
                   sessions=args.sessions)
@@ -133,8 +134,8 @@ def main() -> None:
     for k, v in res["cpu_ms_per_sim_s"].items():
         print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
     print(f"mj_step alone allows {res['mj_step_bound']:.0f}x")
-    if args.json is not None:
-        write_json_atomic(args.json, {**res, "physics_options": options})
+    dest.write_json("referee_profile.json", {**res, "physics_options": options})
+    print(dest.describe())
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
    ``--fps`` (30) and the same size, and prints both wall times and their ratio.
 
 ``python benchmarks/render_speed.py [--width 640 --height 480 --fps 30 --frames 60 --seed 3]``
-prints one line per number and ``--json OUT`` writes them too.
+prints one line per number and writes them as ``render_speed.json`` into ``--out``
+(``--publish``: ``benchmarks/results/``).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import _outputs as O
 import numpy as np
 
 import hrc_sim  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
@@ -35,7 +37,6 @@ from envs.data import load_sessions
 from envs.packaging import PackagingEnv
 from envs.policies import oracle
 from hrc_sim.app import render as R
-from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
 from hrc_sim.gl import check_rendering
 from hrc_sim.mocap import generate_session, write_session
@@ -162,8 +163,9 @@ def main() -> None:
     parser.add_argument("--fps", type=float, default=30.0)
     parser.add_argument("--frames", type=int, default=60)
     parser.add_argument("--seed", type=int, default=3)
-    parser.add_argument("--json", type=Path, default=None)
+    O.add_arguments(parser, "render_speed", what="render_speed.json")
     args = parser.parse_args()
+    dest = O.outputs(args)
     backend = check_rendering()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -214,8 +216,8 @@ def main() -> None:
               f"({res['rendered_frames']} frames) {res['rendered_wall_s']:.1f} s = "
               f"{res['ratio_rendered_to_unrendered']:.0f}x (rendering "
               f"{100 * res['render_share']:.0f}% of it)")
-    if args.json is not None:
-        write_json_atomic(args.json, res)
+    dest.write_json("render_speed.json", res)
+    print(dest.describe())
 
 
 if __name__ == "__main__":

@@ -12,6 +12,9 @@ is >= 1,000 frames/s per core with mean <= 1 cm and max <= 6 cm on the CMU clips
 mink), so one run prints the figures before and after.
 
     python benchmarks/retarget_speed.py [--bvh FILE ...] [--fk-frames 1000] [--before REV]
+                                        [--out DIR] [--publish]
+
+The rows also go to ``retarget_speed.json`` in ``--out`` (``--publish``: ``benchmarks/results/``).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 from types import ModuleType  # noqa: E402
 
+import _outputs as O  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
@@ -74,14 +78,15 @@ def retargeter_at(rev: str) -> ModuleType:
     return module
 
 
-def run(label: str, retargeter: ModuleType, clips: list, fk: np.ndarray) -> None:
-    """Print one line per clip and the total for one retargeter."""
+def run(label: str, retargeter: ModuleType, clips: list, fk: np.ndarray) -> list[dict]:
+    """Print one line per clip and the total for one retargeter; the rows, as printed."""
     print(f"{label}\n{'clip':<14} {'frames':>6} {'fps':>5} {'mean_cm':>7} {'max_cm':>7} "
           f"{'cpu_f/s':>8} {'wall_f/s':>8}")
     jobs = [(name, lambda c=c: retargeter.retarget_clip(c)) for name, c in clips]
     jobs.append(("humanoid-FK", lambda: retargeter.retarget(fk, KEYPOINTS, 100.0, scale=1.0)))
     frames = cpu = wall = 0.0
     worst_mean = worst_max = 0.0
+    rows = []
     for name, job in jobs:
         c0, w0 = time.process_time(), time.perf_counter()
         result = job()
@@ -93,8 +98,12 @@ def run(label: str, retargeter: ModuleType, clips: list, fk: np.ndarray) -> None
                                                                           result.max_err)
         print(f"{name:<14} {n:>6} {result.fps:>5.0f} {100 * result.mean_err:>7.2f} "
               f"{100 * result.max_err:>7.2f} {n / dc:>8.0f} {n / dw:>8.0f}")
+        rows.append({"clip": name, "frames": n, "fps": float(result.fps),
+                     "mean_err_cm": 100 * result.mean_err, "max_err_cm": 100 * result.max_err,
+                     "cpu_frames_per_s": n / dc, "wall_frames_per_s": n / dw})
     print(f"{'total':<14} {frames:>6.0f} {'':>5} {100 * worst_mean:>7.2f} {100 * worst_max:>7.2f} "
           f"{frames / cpu:>8.0f} {frames / wall:>8.0f}   (errors: the worst real clip)")
+    return rows
 
 
 def main() -> None:
@@ -104,17 +113,23 @@ def main() -> None:
     parser.add_argument("--fk-frames", type=int, default=1000)
     parser.add_argument("--before", default=None, metavar="REV",
                         help="also run the retargeter of this git revision")
+    O.add_arguments(parser, "retarget_speed", what="retarget_speed.json")
     args = parser.parse_args()
+    dest = O.outputs(args)
     from hrc_sim import retarget
     from hrc_sim.mocap import read_bvh
 
     files = args.bvh if args.bvh is not None else sorted(SHARED_CMU.glob("*.bvh"))
     clips = [(f.name, read_bvh(f)) for f in files]
     fk = fk_keypoints(args.fk_frames)
+    doc = {}
     if args.before:
-        run(f"before ({args.before})", retargeter_at(args.before), clips, fk)
+        doc[f"before {args.before}"] = run(f"before ({args.before})",
+                                           retargeter_at(args.before), clips, fk)
         print()
-    run("now", retarget, clips, fk)
+    doc["now"] = run("now", retarget, clips, fk)
+    dest.write_json("retarget_speed.json", doc)
+    print(dest.describe())
 
 
 if __name__ == "__main__":

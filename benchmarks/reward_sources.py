@@ -10,8 +10,9 @@ are the default runs shared with Figs. 4-6 in ``runs/paper``). Each trained poli
 over its Q-values) is scored on the test partners' episodes under both reward models: time saved
 per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and wrong-position
 rates; the physics referee (robot and humanoid in closed loop) plays the first
-:data:`PHYSICS_EPISODES` test episodes of each policy. Writes
-``results/reward_sources.{png,json}`` and the ``reward_sources`` section of RESULTS.md.
+:data:`PHYSICS_EPISODES` test episodes of each policy. Writes ``reward_sources.{png,json}``
+and the ``reward_sources`` section of a RESULTS.md into ``--out`` (``--publish``: the published
+ones).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import _outputs as O
 import _paper as P
 import numpy as np
 
@@ -58,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--durations", type=Path, default=None,
                     help="durations.json of the timing rewards (default: the shipped one)")
     args = ap.parse_args(argv)
+    dest = O.outputs(args)
     if args.reward is not None:
         raise ValueError("--reward makes no sense here: this benchmark trains with both")
     if args.durations is not None:
@@ -69,14 +72,13 @@ def main(argv: list[str] | None = None) -> int:
     summary = _summary(evals)
     gap = summary["timing"]["under_timing.mean_reward_s"][0] - \
         summary["fixed"]["under_timing.mean_reward_s"][0]
-    _plot(summary, note)
+    _plot(dest, summary, note)
     out = {"protocol": note, "timing_oracle_s": oracle, "runs": evals, "summary": summary,
            "timing_minus_fixed_s": gap, "physics_mode": "evaluated",
            "cost": P.cost_line([m for _, m in results])}
-    P.save_json(NAME, out)
-    if not args.no_results_md:
-        _section(summary, note, oracle, gap, n_phys, out["cost"])
-    print(f"{NAME}: timing - fixed = {gap:+.3f} s -> {P.RESULTS_DIR / NAME}.png")
+    P.save_json(dest, NAME, out)
+    _section(dest, summary, note, oracle, gap, n_phys, out["cost"])
+    print(f"{NAME}: timing - fixed = {gap:+.3f} s; {dest.describe()}")
     return 0
 
 
@@ -122,7 +124,7 @@ def _summary(evals: dict[str, list[dict]]) -> dict[str, dict[str, tuple[float, f
     return summary
 
 
-def _plot(summary: dict, note: str) -> None:
+def _plot(dest: O.Outputs, summary: dict, note: str) -> None:
     plt = P.pyplot()
     fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
     labels = ["trained: fixed table", "trained: timing"]
@@ -138,11 +140,11 @@ def _plot(summary: dict, note: str) -> None:
     fig.suptitle(P.wrap(f"Reward sources, evaluated under the timing rewards: {note}", 160),
                  fontsize=7)
     fig.tight_layout()
-    P.save_fig(fig, NAME)
+    P.save_fig(dest, fig, NAME)
 
 
-def _section(summary: dict, note: str, oracle: float, gap: float, n_phys: int,
-             cost: str) -> None:
+def _section(dest: O.Outputs, summary: dict, note: str, oracle: float, gap: float,
+             n_phys: int, cost: str) -> None:
     """The RESULTS.md section."""
 
     def cell(src: str, where: str, k: str, fmt: str = "+.2f") -> str:
@@ -165,7 +167,7 @@ def _section(summary: dict, note: str, oracle: float, gap: float, n_phys: int,
         *(f"| {src} | {cell(src, 'physics', 'mean_reward_s')} | "
           f"{cell(src, 'physics', 'fast_mean_reward_s')} |" for src in ("fixed", "timing")),
         ""])
-    P.write_section(NAME, f"""
+    dest.write_section(NAME, f"""
 ## Reward sources: fixed table vs timing rewards (`benchmarks/reward_sources.py`)
 
 Run: {note}. Both policies are greedy over their Q-values and scored on the same test-partner
@@ -183,7 +185,7 @@ time, less the reroute, and is counted apart.
 Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
 Physics mode: {phys}
 
-{cost}. ![reward sources](results/{NAME}.png)
+{cost}. ![reward sources]({dest.link(NAME + '.png')})
 """)
 
 

@@ -2,8 +2,7 @@
 closer to the person?
 
     python benchmarks/safety.py [--episodes 20] [--seed 0] [--run runs/NAME]
-                                [--sessions 200] [--out benchmarks/results/safety.json]
-                                [--no-results-md]
+                                [--sessions 200] [--out DIR] [--publish] [--section-only]
 
 The same ``--episodes`` test episodes (a seeded sample) are judged in physics
 (:func:`envs.evaluation.evaluate_physics`, one shared referee, so every reactive run is played
@@ -13,6 +12,9 @@ and paired with the reactive plan's runs of the same episodes: the mean change o
 separation and of the time below 0.5 m, contacts, and moments below the ISO/TS 15066 protective
 distance. The monitor's cost is measured too: the CPU seconds spent in
 :meth:`SafetyMonitor.update` against the referee's CPU seconds.
+
+Writes ``safety.json`` and the ``safety`` section of a RESULTS.md into ``--out``
+(``--publish``: ``benchmarks/results/safety.json`` and benchmarks/RESULTS.md).
 """
 
 from __future__ import annotations
@@ -30,11 +32,10 @@ from envs.evaluation import evaluate_physics, pick_episodes
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsReferee
 from envs.policies import POLICIES
-from hrc_sim.atomic import write_json_atomic
 from hrc_sim.closed_loop import safety as S
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _paper import write_section  # noqa: E402
+import _outputs as O  # noqa: E402
 
 
 class _Timed:
@@ -131,24 +132,23 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--run", type=Path, default=None, help="a trained run folder")
-    parser.add_argument("--out", type=Path,
-                        default=Path(__file__).parent / "results" / "safety.json")
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses); with --run, the "
                              "run's own data are played")
     parser.add_argument("--allow-unfinished", action="store_true",
                         help="accept a --run whose training did not finish (no metrics.json)")
-    parser.add_argument("--no-results-md", action="store_true",
-                        help="leave RESULTS.md alone (a reduced check)")
     parser.add_argument("--section-only", action="store_true",
-                        help="only rewrite the RESULTS.md section from --out")
+                        help="only rewrite the RESULTS.md section from the safety.json there")
+    O.add_arguments(parser, "safety", what="safety.json and the RESULTS.md section")
     args = parser.parse_args()
+    dest = O.outputs(args)
     command = (f"python benchmarks/safety.py --episodes {args.episodes} --seed {args.seed}"
                + (f" --sessions {args.sessions}" if args.sessions != 200 else "")
                + (f" --run {args.run}" if args.run else ""))
     if args.section_only:
-        write_section("safety", section(json.loads(args.out.read_text()), command))
+        doc = json.loads((dest.folder / "safety.json").read_text())
+        dest.write_section("safety", section(doc, command))
         return
     timer = _Timed()
     timer.install()
@@ -189,10 +189,10 @@ def main() -> None:
                             "reaction_time_s": S.REACTION_TIME_S,
                             "stop_decel_m_s2": S.STOP_DECEL, "intrusion_c_m": S.INTRUSION_C,
                             "z_d_m": S.SENSOR_UNCERTAINTY, "z_r_m": S.ROBOT_UNCERTAINTY}}
-    write_json_atomic(args.out, result)
-    if not args.no_results_md:
-        write_section("safety", section(result, command))
+    dest.write_json("safety.json", result)
+    dest.write_section("safety", section(result, command))
     print(json.dumps(overhead))
+    print(dest.describe())
 
 
 if __name__ == "__main__":

@@ -2,7 +2,7 @@
 
     python benchmarks/soak.py [--fast-episodes 100000] [--physics-episodes 1000]
                               [--workers 2] [--order sessions|uniform]
-                              [--sessions 200 | --data DIR] [--seed 0] [--out soak.json]
+                              [--sessions 200 | --data DIR] [--seed 0] [--out DIR] [--publish]
 
 Fast mode (precomputed episodes) and physics mode (the closed-loop referee of
 :mod:`envs.physics`) each play their episodes with a random policy: at every decision, wait with
@@ -30,7 +30,8 @@ after. "Flat" means the RSS at the end and at every sample after the warm-up is 
 ``--max-growth`` (default 10%) of the warm-up value (both are reported: the end alone would pass
 a worker whose RSS rose and fell back). Each worker pins glibc's mmap threshold first
 (:mod:`hrc_sim.memory`), as ``evaluate --mode physics`` does. Exit status 1 when any check
-fails, so the script can gate a release.
+fails, so the script can gate a release. The results go to ``soak.json`` in ``--out``
+(``--publish``: ``benchmarks/results/soak.json``).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import _outputs as O
 import mujoco
 import numpy as np
 
@@ -349,8 +351,9 @@ def main() -> int:
     parser.add_argument("--max-wall-s", type=float, default=None,
                         help="stop the physics soak after this many seconds and report the "
                              "episodes completed (also on SIGTERM/SIGINT)")
-    parser.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    O.add_arguments(parser, "soak", what="soak.json")
     args = parser.parse_args()
+    dest = O.outputs(args)
     signal.signal(signal.SIGTERM, _stop)
     results: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()}}
     ok = True
@@ -364,10 +367,8 @@ def main() -> int:
         results.update(physics_soak(args, kw))
         print(results["retarget_fill"]["summary"])
         ok &= _report("physics", results["physics"], args.max_growth)
-    if args.out is not None:
-        from hrc_sim.atomic import write_json_atomic
-
-        write_json_atomic(args.out, results)
+    dest.write_json("soak.json", results)
+    print(dest.describe())
     return 0 if ok else 1
 
 

@@ -14,7 +14,7 @@ are fitted on the training partners and scored on the test partners (p6, p7):
 
 A ridge fit (as ``benchmarks/phase_diagnosis.py``'s probe). Not a learning result: whether the
 DRQN learns the box phase on a style needs training runs on it. Prints a table and writes
-``--out`` (JSON).
+``style_probe.json`` into ``--out`` (``--publish``: ``benchmarks/results/``).
 """
 
 from __future__ import annotations
@@ -24,10 +24,10 @@ import sys
 import time
 from pathlib import Path
 
+import _outputs as O
 import numpy as np
 
 from envs.episodes import DECISION_FRAMES, Session, build_episodes
-from hrc_sim.atomic import write_json_atomic
 from hrc_sim.mocap import GeneratorConfig, generate_session
 from hrc_sim.mocap.partners import TEST_PARTNERS
 from hrc_sim.mocap.styles import MOTION_STYLES
@@ -86,8 +86,9 @@ def main() -> int:
     ap.add_argument("--vae", type=Path, required=True, help="a run's vae.pt")
     ap.add_argument("--sessions", type=int, default=100)
     ap.add_argument("--motion", nargs="+", choices=tuple(MOTION_STYLES), default=["v1", "v2"])
-    ap.add_argument("--out", type=Path, default=Path("benchmarks/results/style_probe.json"))
+    O.add_arguments(ap, "style_probe", what="style_probe.json")
     args = ap.parse_args()
+    dest = O.outputs(args)
     if args.sessions < 8:
         ap.error("--sessions must be at least 8 (one per partner, test partners included)")
     if not args.vae.is_file():
@@ -110,9 +111,10 @@ def main() -> int:
     for m, r in res.items():
         print(f"{m}: {r['box_episodes_train']} training and {r['box_episodes_test']} test box "
               "episodes")
-    write_json_atomic(args.out, {"command": " ".join(sys.argv), "vae": str(args.vae),
-                                 "sessions": args.sessions, "seconds": time.perf_counter() - t0,
-                                 "styles": res})
+    dest.write_json("style_probe.json", {"command": " ".join(sys.argv), "vae": str(args.vae),
+                                         "sessions": args.sessions,
+                                         "seconds": time.perf_counter() - t0, "styles": res})
+    print(dest.describe())
     return 0
 
 

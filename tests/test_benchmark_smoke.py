@@ -8,16 +8,18 @@ and its output is checked (keys, finite numbers in a plausible range, exit code)
 also answers ``--help`` (imports and argparse), in one process for all of them.
 
 Nothing is written outside pytest's temporary folders: ``HRC_SIM_CACHE`` points at a
-session-wide temporary cache (the scripts share its generated data sets), every output path is
-given, and the scripts that always write ``benchmarks/results/`` or ``benchmarks/RESULTS.md``
-(the ``_paper.py`` ones, whose folders are fixed to the script's own) run from a copy of
+session-wide temporary cache (the scripts share its generated data sets) and every script gets
+``--out`` in a temporary folder (or runs from one, for its default ``runs/benchmarks/<script>``).
+Every script run from the repository's ``benchmarks/`` runs without ``--publish``, and the
+tracked files under ``benchmarks/`` (and README.md) are checked to be untouched by it (git
+status and their bytes). ``--publish`` is run once, by ``learning.py`` from a copy of
 ``benchmarks/`` in a temporary folder, whose RESULTS.md copy is checked to change in the
-script's own section only. The repository's default outputs of each script are checked to be
-untouched. Scripts not run tiny are listed in :data:`NOT_RUN` with the reason.
+script's own section only. Scripts not run tiny are listed in :data:`NOT_RUN` with the reason.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -26,7 +28,7 @@ import shutil
 import subprocess
 import sys
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 
 import pytest
@@ -94,8 +96,8 @@ def bench_env(tmp_path_factory) -> dict[str, str]:
 
 @pytest.fixture(scope="session")
 def bench_copy(tmp_path_factory) -> Path:
-    """A copy of benchmarks/ (scripts, sweeps, RESULTS.md; no results) for the scripts whose
-    results folder and RESULTS.md are fixed to the script's own folder."""
+    """A copy of benchmarks/ (scripts, sweeps, RESULTS.md; no results) for the one run with
+    ``--publish``, whose published folder and RESULTS.md are the script's own folder's."""
     dest = tmp_path_factory.mktemp("bench_copy") / "benchmarks"
     dest.mkdir()
     for p in BENCH.glob("*.py"):
@@ -105,19 +107,31 @@ def bench_copy(tmp_path_factory) -> Path:
     return dest
 
 
-def run_script(env: dict, script: str, *args, folder: Path = BENCH,
-               timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python <folder>/<script>.py args`` from the repository root; exit code 0 asserted."""
-    res = subprocess.run([sys.executable, str(folder / f"{script}.py"), *map(str, args)],
-                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
-    assert res.returncode == 0, (f"{script}.py exited {res.returncode}\n--- stdout\n"
-                                 f"{res.stdout[-3000:]}\n--- stderr\n{res.stderr[-3000:]}")
-    return res
+def tracked(*paths: str) -> tuple[str, dict[str, str]]:
+    """``git status --porcelain`` of ``paths`` and the sha256 of every tracked file there."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args, "--", *paths], cwd=ROOT, capture_output=True,
+                              text=True, check=True).stdout
+
+    files = git("ls-files").split("\n")
+    return git("status", "--porcelain"), {
+        f: hashlib.sha256((ROOT / f).read_bytes()).hexdigest() for f in files
+        if f and (ROOT / f).is_file()}
+
+
+@contextmanager
+def tracked_untouched(*paths: str) -> Iterator[None]:
+    """Assert that the block leaves the tracked files under ``paths`` as they were."""
+    before = tracked(*paths)
+    yield
+    after = tracked(*paths)
+    changed = sorted(f for f in before[1] if after[1].get(f) != before[1][f])
+    assert after[0] == before[0] and not changed, f"a tracked file was written: {changed}"
 
 
 @contextmanager
 def untouched(*paths: Path) -> Iterator[None]:
-    """Assert that the repository's default outputs of a script are not written."""
+    """Assert that the user's own (untracked) run folders are not written."""
     def state(p: Path):
         if p.is_dir():
             return sorted((q.name, q.stat().st_mtime_ns) for q in p.iterdir())
@@ -129,10 +143,18 @@ def untouched(*paths: Path) -> Iterator[None]:
     assert not changed, f"the test wrote into the repository: {changed}"
 
 
-def results_of(name: str) -> list[Path]:
-    """The repository's ``benchmarks/results/<name>.{json,png}`` and RESULTS.md."""
-    return [BENCH / "results" / f"{name}.json", BENCH / "results" / f"{name}.png",
-            BENCH / "RESULTS.md"]
+def run_script(env: dict, script: str, *args, folder: Path = BENCH, cwd: Path = ROOT,
+               timeout: float = 300) -> subprocess.CompletedProcess:
+    """``python <folder>/<script>.py args`` from ``cwd`` (the repository root); exit code 0
+    asserted, and, for a script of the repository's ``benchmarks/``, that no tracked file of
+    ``benchmarks/`` changed (none runs with ``--publish`` here)."""
+    assert folder != BENCH or "--publish" not in args
+    with tracked_untouched("benchmarks") if folder == BENCH else nullcontext():
+        res = subprocess.run([sys.executable, str(folder / f"{script}.py"), *map(str, args)],
+                             cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert res.returncode == 0, (f"{script}.py exited {res.returncode}\n--- stdout\n"
+                                 f"{res.stdout[-3000:]}\n--- stderr\n{res.stderr[-3000:]}")
+    return res
 
 
 def sections(text: str) -> dict[str, str]:
@@ -204,6 +226,9 @@ def test_help(help_pages, script):
     else:
         assert page["code"] == 0 and "usage:" in page["stdout"]
         assert page["stdout"].count("\n") > 3  # the description and the flags
+        # where it writes, the same two flags everywhere (benchmarks/_outputs.py)
+        assert "--out DIR" in page["stdout"] and "--publish" in page["stdout"]
+        assert "(default: runs/" in " ".join(page["stdout"].split())
 
 
 # --- the paper figures' plumbing (_paper.py): learning.py, then Fig. 4 and 6 on its run -------
@@ -214,22 +239,31 @@ PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", 
 
 @pytest.fixture(scope="session")
 def paper_runs(bench_env, bench_copy, tmp_path_factory) -> dict:
-    """learning.py shrunk to one 2-iteration run (``--only-default``): its job folder (shared by
-    the Fig. 4 and Fig. 6 scripts, as runs/paper is) and its new RESULTS.md section."""
+    """learning.py shrunk to one 2-iteration run (``--only-default``), published (``--publish``)
+    from the copy of benchmarks/: its job folder (shared by the Fig. 4 and Fig. 6 scripts, as
+    runs/paper is) and its new section of the copy's RESULTS.md."""
     runs = tmp_path_factory.mktemp("paper") / "runs"
-    with untouched(*results_of("learning"), ROOT / "runs" / "paper" / "summary-learning.json"), \
+    with untouched(ROOT / "runs" / "paper" / "summary-learning.json"), \
             only_section_changes(bench_copy / "RESULTS.md", "learning") as section:
-        run_script(bench_env, "learning", *PAPER, "--only-default", "--out", runs,
+        run_script(bench_env, "learning", *PAPER, "--only-default", "--out", runs, "--publish",
                    folder=bench_copy)
     return {"runs": runs, "section": section["text"]}
 
 
+def section_of(folder: Path, name: str) -> str:
+    """Section ``name`` of ``folder/RESULTS.md`` (where a script writes it without --publish)."""
+    return sections((folder / "RESULTS.md").read_text())[name]
+
+
 def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(bench_env, bench_copy,
                                                                         paper_runs):
-    """The sweep, the metrics, the JSON, the PNG and the RESULTS.md section of learning.py."""
+    """The sweep, the metrics, the JSON, the PNG and the RESULTS.md section of learning.py,
+    published: into the copy's results/ and RESULTS.md, not beside the jobs."""
     runs = paper_runs["runs"]
     doc = json.loads((bench_copy / "results" / "learning.json").read_text())
     assert _is_png(bench_copy / "results" / "learning.png")
+    assert not any(runs.glob("learning.*")) and not (runs / "RESULTS.md").exists()
+    assert "![learning](results/learning.png)" in paper_runs["section"]
     assert "1 seed(s), 2 iterations, 8 sessions" in doc["protocol"] and "REDUCED" in doc["protocol"]
     assert doc["seeds"] == 1 and len(doc["per_seed"]) == 1
     held, oracle, rand = doc["heldout_mean_s"], doc["oracle_mean_s"], doc["random_mean_s"]
@@ -251,14 +285,12 @@ def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, p
     """Fig. 4's 1 x 1 grid (latent 4 x hidden 8, learning.py's job) trains nothing: the figure
     scripts share finished jobs through their folder."""
     learning = json.loads((bench_copy / "results" / "learning.json").read_text())
-    with untouched(*results_of("paper_fig4")), \
-            only_section_changes(bench_copy / "RESULTS.md", "paper_fig4") as section:
-        res = run_script(bench_env, "paper_fig4", *PAPER, "--latent", "4", "--hidden", "8",
-                         "--set", "explore_act=[0.05, 0.05]", "--out", paper_runs["runs"],
-                         folder=bench_copy)
+    runs = paper_runs["runs"]
+    res = run_script(bench_env, "paper_fig4", *PAPER, "--latent", "4", "--hidden", "8",
+                     "--set", "explore_act=[0.05, 0.05]", "--out", runs)
     assert "1 finished, 0 to run" in res.stdout + res.stderr
-    doc = json.loads((bench_copy / "results" / "paper_fig4.json").read_text())
-    assert _is_png(bench_copy / "results" / "paper_fig4.png")
+    doc = json.loads((runs / "paper_fig4.json").read_text())
+    assert _is_png(runs / "paper_fig4.png")
     assert doc["full_protocol"] is False and doc["reward_model"] == "timing"
     (cfg,) = doc["configs"]
     assert (cfg["latent_dim"], cfg["lstm_hidden"], cfg["seeds"]) == (4, 8, 1)
@@ -266,19 +298,19 @@ def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, p
     assert cfg["oracle_s"] == pytest.approx(learning["oracle_mean_s"])
     assert len(cfg["curve_mean"]) == 2 and cfg["curve_mean"][-1] == pytest.approx(
         cfg["heldout_mean_s"], abs=1e-5)
-    assert "| 4 | 8 | 1 |" in section["text"]
+    assert "| 4 | 8 | 1 |" in section_of(runs, "paper_fig4")
+    assert "![fig4](paper_fig4.png)" in section_of(runs, "paper_fig4")  # beside it
 
 
 def test_paper_fig6_trains_the_baselines_of_learnings_run(bench_env, bench_copy, paper_runs):
     """Fig. 6 on learning.py's run: the three supervised baselines (10 Adam steps each) at every
     threshold, against RL's held-out score."""
     learning = json.loads((bench_copy / "results" / "learning.json").read_text())
-    with untouched(*results_of("paper_fig6")), \
-            only_section_changes(bench_copy / "RESULTS.md", "paper_fig6") as section:
-        run_script(bench_env, "paper_fig6", *PAPER, "--only-default", "--baseline-updates",
-                   "10", "--n-samples", "3", "--out", paper_runs["runs"], folder=bench_copy)
-    doc = json.loads((bench_copy / "results" / "paper_fig6.json").read_text())
-    assert _is_png(bench_copy / "results" / "paper_fig6.png")
+    runs = paper_runs["runs"]
+    run_script(bench_env, "paper_fig6", *PAPER, "--only-default", "--baseline-updates", "10",
+               "--n-samples", "3", "--out", runs)
+    doc = json.loads((runs / "paper_fig6.json").read_text())
+    assert _is_png(runs / "paper_fig6.png")
     assert doc["baseline_config"]["updates"] == 10 and doc["frozen_encoder"] is True
     assert doc["rl_mean_s"] == pytest.approx(learning["heldout_mean_s"])
     thresholds = doc["baseline_config"]["thresholds"]
@@ -294,24 +326,23 @@ def test_paper_fig6_trains_the_baselines_of_learnings_run(bench_env, bench_copy,
     assert scheme["target_holds"] is False  # one seed: no interval, so the target cannot hold
     (job,) = (d for d in paper_runs["runs"].iterdir() if d.is_dir())
     assert (job / "baselines.json").is_file()  # kept in the run for a rerun
-    assert doc["best_method"] in section["text"]
+    assert doc["best_method"] in section_of(runs, "paper_fig6")
 
 
 # --- the diagnosis scripts on the shared tiny run --------------------------------------------
 
 def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
-        bench_env, bench_copy, tiny_run, tmp_path):
-    """Two variants (truth features, taken action only) of one seed, 2 iterations each."""
+        bench_env, tiny_run, tmp_path):
+    """Two variants (truth features, taken action only) of one seed, 2 iterations each; the
+    runs, the JSON and the section beside them in ``--out``."""
     out = tmp_path / "diagnosis"
-    with untouched(*results_of("learner_diagnosis"), ROOT / "runs" / "diagnosis"), \
-            only_section_changes(bench_copy / "RESULTS.md", "learner_diagnosis") as section:
+    with untouched(ROOT / "runs" / "diagnosis"):
         run_script(bench_env, "learner_diagnosis", "--vae-run", tiny_run, "--variants",
                    "truth-all", "latent-taken", "--seeds", "1", "--out", out,
                    "--set", "iterations=2", "--set", "updates_per_iteration=2",
                    "--set", "batch_size=16", "--set", "episodes_per_iteration=8",
-                   "--set", "curve_episodes=4", "--set", "lstm_hidden=8", "--set", "threads=1",
-                   folder=bench_copy)
-    doc = json.loads((bench_copy / "results" / "learner_diagnosis.json").read_text())
+                   "--set", "curve_episodes=4", "--set", "lstm_hidden=8", "--set", "threads=1")
+    doc = json.loads((out / "learner_diagnosis.json").read_text())
     assert doc["vae_run"] == str(tiny_run) and doc["overrides"]["iterations"] == 2
     assert [(r["variant"], r["seed"]) for r in doc["rows"]] == [("truth-all", 0),
                                                                 ("latent-taken", 0)]
@@ -321,23 +352,22 @@ def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
         assert all(_finite(v, -10, 10) for v in r["by_phase_s"].values())
         assert _finite(r["box_type_accuracy_t_b_4"], 0, 1)
         assert (out / f"{r['variant']}_seed-0" / "checkpoint.pt").is_file()
-    assert "REDUCED" in section["text"] and "| truth-all | 0 |" in section["text"]
+    section = section_of(out, "learner_diagnosis")
+    assert "REDUCED" in section and "| truth-all | 0 |" in section
 
-    bad = subprocess.run([sys.executable, str(bench_copy / "learner_diagnosis.py"), "--set",
+    bad = subprocess.run([sys.executable, str(BENCH / "learner_diagnosis.py"), "--set",
                           "seed=3", "--vae-run", str(tiny_run)], cwd=ROOT, env=bench_env,
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1 and bad.stderr.startswith("error: --set 'seed=3'")
     assert bad.stderr.count("\n") == 1
 
 
-def test_phase_diagnosis_reads_a_finished_run(bench_env, bench_copy, tiny_run):
+def test_phase_diagnosis_reads_a_finished_run(bench_env, tiny_run, tmp_path):
     """Probe, Q-net and a 5-step full-information fit on the tiny run; its held-out figures are
     the run's own metrics."""
-    with untouched(*results_of("phase_diagnosis")), \
-            only_section_changes(bench_copy / "RESULTS.md", "phase_diagnosis") as section:
-        run_script(bench_env, "phase_diagnosis", tiny_run, "--fit-updates", "5", "--label",
-                   "the tiny test run", folder=bench_copy)
-    doc = json.loads((bench_copy / "results" / "phase_diagnosis.json").read_text())
+    run_script(bench_env, "phase_diagnosis", tiny_run, "--fit-updates", "5", "--label",
+               "the tiny test run", "--out", tmp_path)
+    doc = json.loads((tmp_path / "phase_diagnosis.json").read_text())
     metrics = json.loads((tiny_run / "metrics.json").read_text())
     (row,) = doc["runs"]
     assert row["heldout_by_phase_s"] == pytest.approx(
@@ -351,15 +381,13 @@ def test_phase_diagnosis_reads_a_finished_run(bench_env, bench_copy, tiny_run):
     assert set(row["qnet_type_accuracy"]) == {"train", "test"}
     assert row["full_information_fit"]["updates"] == 5
     assert _finite(row["full_information_fit"]["heldout_box_reward_s"], -10, 10)
-    assert "Runs: the tiny test run." in section["text"]
+    assert "Runs: the tiny test run." in section_of(tmp_path, "phase_diagnosis")
 
 
 def test_style_probe_reads_the_box_type_from_a_vae(bench_env, tiny_run, tmp_path):
-    out = tmp_path / "style_probe.json"
-    with untouched(BENCH / "results" / "style_probe.json"):
-        run_script(bench_env, "style_probe", "--vae", tiny_run / "vae.pt", "--sessions", "8",
-                   "--motion", "v2", "--out", out)
-    doc = json.loads(out.read_text())
+    run_script(bench_env, "style_probe", "--vae", tiny_run / "vae.pt", "--sessions", "8",
+               "--motion", "v2", "--out", tmp_path)
+    doc = json.loads((tmp_path / "style_probe.json").read_text())
     assert doc["sessions"] == 8 and list(doc["styles"]) == ["v2"]
     v2 = doc["styles"]["v2"]
     assert v2["box_episodes_train"] > 0 and v2["box_episodes_test"] > 0
@@ -371,11 +399,10 @@ def test_style_probe_reads_the_box_type_from_a_vae(bench_env, tiny_run, tmp_path
 # --- data, motion and learning signals --------------------------------------------------------
 
 def test_information_curve(bench_env, tmp_path):
-    out = tmp_path / "information.png"
-    with untouched(BENCH / "information.json", BENCH / "information.png"):
-        run_script(bench_env, "information", "--sessions", "8", "--out", out)
-    assert _is_png(out)
-    curve = json.loads(out.with_suffix(".json").read_text())
+    with tracked_untouched("README.md"):  # its figure is benchmarks/information.png
+        run_script(bench_env, "information", "--sessions", "8", "--out", tmp_path)
+    assert _is_png(tmp_path / "information.png")
+    curve = json.loads((tmp_path / "information.json").read_text())
     assert curve["t_b_s"] == pytest.approx([0.25 + 0.5 * k for k in range(16)])
     values = [a for kind in ("box", "bubble", "wrap") for a in curve[kind]]
     assert len(values) == 48 and all(a is None or _finite(a, 0, 1) for a in values)
@@ -386,14 +413,11 @@ def test_realism_measures_synthetic_against_the_shipped_real_clips(bench_env, ti
                                                                      tmp_path):
     """8 v2 sessions against the five shipped CMU clips (not ../shared), Fréchet distance in the
     tiny run's VAE latent space."""
-    out, plot = tmp_path / "realism.json", tmp_path / "realism.png"
-    with untouched(BENCH / "results" / "realism.json", BENCH / "results" / "realism.png",
-                   BENCH / "RESULTS.md"):
-        run_script(bench_env, "realism", "--sessions", "8", "--motion", "v2", "--no-cmu",
-                   "--real", CMU_CLIPS, "--run", tiny_run, "--out", out, "--plot", plot,
-                   "--no-results-md")
-    assert _is_png(plot)
-    doc = json.loads(out.read_text())
+    run_script(bench_env, "realism", "--sessions", "8", "--motion", "v2", "--no-cmu",
+               "--real", CMU_CLIPS, "--run", tiny_run, "--out", tmp_path)
+    assert _is_png(tmp_path / "realism.png")
+    assert "Motion realism" in section_of(tmp_path, "realism")
+    doc = json.loads((tmp_path / "realism.json").read_text())
     clips = sorted(p.stem for p in CMU_CLIPS.glob("*.bvh"))
     assert sorted(doc["real_clips"]) == clips and sorted(doc["per_clip"]) == clips
     v2 = doc["versions"]["v2"]
@@ -410,23 +434,34 @@ def test_realism_measures_synthetic_against_the_shipped_real_clips(bench_env, ti
                                            "train_vs_test_partners"))
 
 
-def test_env_speed_fast_mode(bench_env):
-    res = run_script(bench_env, "env_speed", "--steps", "2000", "--sessions", "8", "--runs", "2")
+def test_env_speed_fast_mode(bench_env, tmp_path):
+    res = run_script(bench_env, "env_speed", "--steps", "2000", "--sessions", "8", "--runs", "2",
+                     "--out", tmp_path)
     m = re.search(r"fast mode: median ([\d,]+) steps/s over 2 runs \(min ([\d,]+), max "
                   r"([\d,]+)\); (\d+) episodes", res.stdout)
     assert m, res.stdout
     med, lo, hi = (float(g.replace(",", "")) for g in m.groups()[:3])
     assert 0 < lo <= med <= hi and int(m.group(4)) >= 8  # a few phases per session
+    doc = json.loads((tmp_path / "env_speed.json").read_text())
+    assert doc["fast_steps_per_s_median"] == pytest.approx(med, abs=0.5)
 
 
-def test_scene_speed(bench_env):
-    res = run_script(bench_env, "scene_speed", "--steps", "200", "--runs", "2")
+def test_scene_speed_writes_its_default_folder_and_no_tracked_file(bench_env, tmp_path):
+    """Run as a user runs it, without --out or --publish (from a working folder of its own):
+    the figures land in the default ``runs/benchmarks/scene_speed/`` there, and the repository's
+    tracked results, RESULTS.md and README are as they were."""
+    with tracked_untouched("benchmarks", "README.md"):
+        res = run_script(bench_env, "scene_speed", "--steps", "200", "--runs", "2", cwd=tmp_path)
     m = re.search(r"median ([\d,]+) mj_step/s over 2 runs of 200 steps .*real-time factor "
                   r"([\d.]+)x; nq=(\d+), ngeom=(\d+)", res.stdout)
     assert m, res.stdout
     rate, rtf = float(m.group(1).replace(",", "")), float(m.group(2))
     assert rtf == pytest.approx(rate * 0.002, abs=0.06)  # the scene's 2 ms step (1 decimal)
     assert int(m.group(3)) > 14 and int(m.group(4)) > 20  # the YuMi's joints and the props
+    doc = json.loads((tmp_path / "runs" / "benchmarks" / "scene_speed" / "scene_speed.json")
+                     .read_text())
+    assert doc["steps_per_s_median"] == pytest.approx(rate, abs=0.5) and doc["nq"] > 14
+    assert "written to runs/benchmarks/scene_speed (nothing published" in res.stdout
 
 
 # --- robot, retargeting, physics and rendering -----------------------------------------------
@@ -434,10 +469,9 @@ def test_scene_speed(bench_env):
 def test_measure_skills_meets_its_targets_on_one_trial(bench_env, tmp_path):
     """One trial per skill variant through the real planner and physics; the script exits 1
     when a target (IK tolerance, success, speed ratio, lower bounds) is missed."""
-    out = tmp_path / "durations.json"
-    res = run_script(bench_env, "measure_skills", "--trials", "1", "--out", out)
+    res = run_script(bench_env, "measure_skills", "--trials", "1", "--out", tmp_path)
     assert "[FAIL]" not in res.stdout and res.stdout.count("[PASS]") >= 4
-    doc = json.loads(out.read_text())
+    doc = json.loads((tmp_path / "measure_skills.json").read_text())  # the durations file
     assert doc["trials"] == 1 and len(doc["skills"]) >= 10
     for name, s in doc["skills"].items():
         assert s["successes"] == s["trials"] == 1, name
@@ -445,11 +479,11 @@ def test_measure_skills_meets_its_targets_on_one_trial(bench_env, tmp_path):
         assert _finite(s["max_speed_ratio"], 0.1, 1.05), name
 
 
-def test_retarget_speed_errors_on_a_real_clip(bench_env):
+def test_retarget_speed_errors_on_a_real_clip(bench_env, tmp_path):
     """The retargeter on one shipped CMU clip and a humanoid-FK motion: the issue's error
     targets (mean <= 1 cm, max <= 6 cm) hold."""
     res = run_script(bench_env, "retarget_speed", "--bvh", CMU_CLIPS / "006_01.bvh",
-                     "--fk-frames", "50")
+                     "--fk-frames", "50", "--out", tmp_path)
     rows = {ln.split()[0]: ln.split() for ln in res.stdout.splitlines()
             if ln.startswith(("006_01.bvh", "humanoid-FK"))}
     assert set(rows) == {"006_01.bvh", "humanoid-FK"}, res.stdout
@@ -460,10 +494,9 @@ def test_retarget_speed_errors_on_a_real_clip(bench_env):
 
 def test_soak_one_physics_episode_and_twenty_fast_ones(bench_env, tmp_path):
     """Fast and physics mode under the random policies: finite, no warning, memory sampled."""
-    out = tmp_path / "soak.json"
     run_script(bench_env, "soak", "--fast-episodes", "20", "--physics-episodes", "1",
-               "--workers", "1", "--sessions", "1", "--out", out)
-    doc = json.loads(out.read_text())
+               "--workers", "1", "--sessions", "1", "--out", tmp_path)
+    doc = json.loads((tmp_path / "soak.json").read_text())
     assert doc["fast"]["episodes"] == 20 and doc["fast"]["steps"] >= 20
     assert _finite(doc["fast"]["mean_reward_s"], -20, 20)
     phys = doc["physics"]
@@ -481,11 +514,13 @@ def test_soak_one_physics_episode_and_twenty_fast_ones(bench_env, tmp_path):
 
 def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
     """Two random proactive plays of an 8-session set's test split: the referee's saved time
-    agrees with the reward model within the benchmark's target, and the factors are reported."""
-    out = tmp_path / "pvf.json"
-    with untouched(*results_of("physics_vs_fast")):
+    agrees with the reward model within the benchmark's target, and the factors are reported.
+    Run without --out (from a working folder of its own), as issue 30 ran it when it overwrote
+    the published results/physics_vs_fast.json: the JSON lands in the default folder."""
+    with tracked_untouched("benchmarks", "README.md"):
         run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "2",
-                   "--out", out)
+                   cwd=tmp_path)
+    out = tmp_path / "runs" / "benchmarks" / "physics_vs_fast" / "physics_vs_fast.json"
     doc = json.loads(out.read_text())
     s = doc["summary"]
     assert s["episodes"] == 2 and s["failures"] == 0 and s["sessions"] == 8
@@ -503,10 +538,9 @@ def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
 
 def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
     """Warm plays of one test session: the parts add up to the CPU the plays took."""
-    out = tmp_path / "profile.json"
     run_script(bench_env, "referee_profile", "--sessions", "8", "--episodes", "0", "--plays",
-               "1", "--json", out)
-    doc = json.loads(out.read_text())
+               "1", "--out", tmp_path)
+    doc = json.loads((tmp_path / "referee_profile.json").read_text())
     parts = doc["cpu_ms_per_sim_s"]
     assert set(parts) == {"mj_step", "safety monitor", "IK planning", "person + props", "rest"}
     assert all(_finite(v, 0.0) for k, v in parts.items() if k != "rest")
@@ -519,15 +553,19 @@ def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
 
 def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     """Reactive, oracle and random on two episodes: the reactive plan paired with itself moves
-    nothing, the oracle saves time over it, the monitor's share is reported; RESULTS.md is left
-    alone under --no-results-md."""
+    nothing, the oracle saves time over it, the monitor's share is reported; the JSON and the
+    section go to --out (the published ones are not touched: run_script checks), and
+    --section-only rewrites the section from the JSON there."""
     from hrc_sim.closed_loop import safety as S
 
-    out = tmp_path / "safety.json"
-    with untouched(*results_of("safety")):
-        run_script(bench_env, "safety", "--sessions", "8", "--episodes", "2", "--no-results-md",
-                   "--out", out)
-    doc = json.loads(out.read_text())
+    run_script(bench_env, "safety", "--sessions", "8", "--episodes", "2", "--out", tmp_path)
+    doc = json.loads((tmp_path / "safety.json").read_text())
+    section = section_of(tmp_path, "safety")
+    assert "| reactive |" in section and "--episodes 2" in section
+    (tmp_path / "RESULTS.md").unlink()
+    run_script(bench_env, "safety", "--section-only", "--episodes", "2", "--sessions", "8",
+               "--out", tmp_path)
+    assert section_of(tmp_path, "safety") == section
     pol = doc["policies"]
     assert set(pol) == {"reactive", "oracle", "random"} and len(doc["episodes"]) == 2
     same = pol["reactive"]["vs_reactive"]
@@ -543,11 +581,12 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     assert doc["constants"]["human_speed_m_s"] == S.HUMAN_SPEED
 
 
-def test_playback_speed_reports_every_annotated_event(bench_env):
+def test_playback_speed_reports_every_annotated_event(bench_env, tmp_path):
     """One session played with and without YuMi, and a slice around each annotated event: both
     real-time factors printed, every event reported by the scene, the barcode and the sheet at
     their annotated times (within a suit frame or so), the tape once it has left its table."""
-    out = run_script(bench_env, "playback_speed", "--sessions", "1", "--seconds", "2").stdout
+    out = run_script(bench_env, "playback_speed", "--sessions", "1", "--seconds", "2",
+                     "--out", tmp_path).stdout
     rtf = re.findall(r"real-time factor (with|without) YuMi: ([\d.]+)", out)
     assert [w for w, _ in rtf] == ["with", "without"] and all(float(x) > 0 for _, x in rtf)
     events = {m[0]: (int(m[1]), float(m[2]), int(m[3])) for m in re.findall(
@@ -557,6 +596,8 @@ def test_playback_speed_reports_every_annotated_event(bench_env):
     assert all(n >= 1 and missing == 0 for n, _, missing in events.values())
     assert abs(events["barcode_read"][1]) <= 20 and abs(events["sheet_placed"][1]) <= 20
     assert 0 <= events["tape_picked"][1] <= 200
+    doc = json.loads((tmp_path / "playback_speed.json").read_text())
+    assert {e["kind"] for e in doc["events"]} == set(events)
 
 
 def test_render_speed_films_the_first_phase(bench_env, tmp_path):
@@ -567,10 +608,9 @@ def test_render_speed_films_the_first_phase(bench_env, tmp_path):
         check_rendering()
     except GLUnavailable as exc:
         pytest.skip(str(exc))
-    out = tmp_path / "render.json"
     run_script(bench_env, "render_speed", "--frames", "2", "--width", "64", "--height", "48",
-               "--fps", "2", "--json", out)
-    doc = json.loads(out.read_text())
+               "--fps", "2", "--out", tmp_path)
+    doc = json.loads((tmp_path / "render_speed.json").read_text())
     assert doc["backend"] == "egl" and doc["size"] == "64x48"
     for key in ("video_settings", "scene_settings", "pipeline", "trivial_scene",
                 "trivial_scene_floor_grid"):

@@ -1,11 +1,18 @@
 """The realism measures (hrc_sim.mocap.realism) give known values on constructed motion, and
-the figures of a real CMU walk; the benchmark refuses a folder without BVH in one line."""
+the figures of a real CMU walk; the benchmark refuses a folder without BVH in one line, reads a
+clip on every rig of the rig table, and reports what a clip that never walks cannot give."""
 
 from __future__ import annotations
 
+import importlib.util
+import json
+import math
+import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -13,11 +20,15 @@ import pytest
 from hrc_sim.mocap import ROKOKO21, Clip, Skeleton, keypoints, mapping_for, read_bvh, write_bvh
 from hrc_sim.mocap import realism as R
 from hrc_sim.mocap.gait import min_jerk
+from hrc_sim.mocap.rigs import LIMBS, RIGS, Rig
 from hrc_sim.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
 
 FPS = 100.0
 K = {n: i for i, n in enumerate(KEYPOINTS)}
 ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks"
+STANDING = ROOT / "tests" / "data" / "cmu_standing"
+"""One CMU clip (131_01's first 2.5 s, 3dsMax naming) in which the subject never walks."""
 
 
 def rest_pose() -> np.ndarray:
@@ -189,11 +200,14 @@ def test_real_cmu_walk_figures() -> None:
     assert 3.0 < out["derivatives_walking"]["legs"]["speed_p99"] < 5.0
 
 
-def run_benchmark(real: Path, tmp_path: Path) -> subprocess.CompletedProcess:
+def run_benchmark(real: Path, tmp_path: Path, *flags: str) -> subprocess.CompletedProcess:
+    """``benchmarks/realism.py`` on the clips of ``real`` only, writing into ``tmp_path/out``
+    (a data cache of its own under ``tmp_path``)."""
+    env = {**os.environ, "HRC_SIM_CACHE": str(tmp_path / "cache")}
     return subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "realism.py"), "--no-cmu", "--real",
-         str(real), "--out", str(tmp_path / "realism.json"), "--plot", str(tmp_path / "r.png"),
-         "--no-results-md"], capture_output=True, text=True, timeout=120)
+        [sys.executable, str(BENCH / "realism.py"), "--no-cmu", "--real", str(real),
+         "--out", str(tmp_path / "out"), *flags], capture_output=True, text=True, timeout=300,
+        env=env)
 
 
 def test_benchmark_refuses_a_folder_without_bvh(tmp_path: Path) -> None:
@@ -202,7 +216,7 @@ def test_benchmark_refuses_a_folder_without_bvh(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0
     assert f"{tmp_path}: no .bvh file" in proc.stderr
-    assert not (tmp_path / "realism.json").exists()
+    assert not (tmp_path / "out").exists()
 
 
 def test_benchmark_names_the_file_of_an_unknown_rig(tmp_path: Path) -> None:
@@ -213,4 +227,86 @@ def test_benchmark_names_the_file_of_an_unknown_rig(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0
     assert f"{tmp_path / 'odd.bvh'}: skeleton: no known keypoint mapping" in proc.stderr
-    assert not (tmp_path / "realism.json").exists()
+    assert not (tmp_path / "out").exists()
+
+
+def test_benchmark_reports_what_a_clip_that_never_walks_cannot_give(tmp_path: Path) -> None:
+    """Issue 30 §7: a folder holding one CMU clip in the ``Hips / LHipJoint / LeftHip /
+    LeftKnee`` naming in which the subject only stands and shifts stopped the benchmark with
+    ``KeyError: 'trunk_speed_p99'``. Now every walking measure is absent with its reason (no
+    real range, no verdict), the rest is measured, and the figure and section are written."""
+    proc = run_benchmark(STANDING, tmp_path, "--sessions", "2", "--motion", "v1")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = tmp_path / "out"
+    doc = json.loads((out / "realism.json").read_text())
+    gone = doc["absent"]["131_01_start"]
+    walking = ("cadence", "step_length", "foot_sliding_cm_s", "foot_contact_share",
+               "trunk_speed_p99", "arms_acc_p95", "legs_jerk_p95", "trunk_pitch_deg")
+    assert all(gone[k].startswith("no walking bout") for k in walking)
+    assert math.isfinite(doc["per_clip"]["131_01_start"]["walk_speed_median"])
+    assert "walk_speed_median" not in gone
+    rows = {r["key"]: r for r in doc["versions"]["v1"]["rows"]}
+    trunk = rows["trunk_speed_p99"]
+    assert trunk["absent"] == {"131_01_start": gone["trunk_speed_p99"]}
+    assert trunk["inside"] is None and not all(map(math.isfinite, trunk["real"]))
+    assert math.isfinite(trunk["synthetic"])  # the synthetic side is measured as ever
+    assert (out / "realism.png").read_bytes()[:4] == b"\x89PNG"
+    section = " ".join((out / "RESULTS.md").read_text().split())  # the prose is wrapped
+    assert "<!-- BEGIN realism -->" in section and "`131_01_start`" in section
+    assert "no walking bout" in section
+
+
+def renamed(clip: Clip, src: Rig, dst: Rig, prefix: str = "") -> Clip:
+    """``clip``, whose joints rig ``src`` names, with each mapped joint under rig ``dst``'s
+    name (the upper arm's parent as the clavicle) and every other joint under a neutral name."""
+    sk = clip.skeleton
+    names = [f"x{j}" for j in range(sk.n_joints)]
+
+    def put(theirs: str, ours: str) -> None:
+        if ours and ours not in names:  # a rig without toes names the foot twice
+            names[sk.index(theirs)] = ours
+
+    for part in ("root", "spine", "chest", "neck", "head"):
+        put(getattr(src, part), getattr(dst, part))
+    for side in "lr":
+        for part in LIMBS:
+            put(src.joint(side, part), dst.joint(side, part))
+        arm = sk.index(src.joint(side, "upper_arm"))
+        put(sk.names[sk.parents[arm]], dst.clavicle_joint(side) if dst.clavicle else "")
+    named = Skeleton(tuple(prefix + n for n in names), sk.parents, sk.offsets, sk.end_sites)
+    return Clip(named, clip.fps, clip.root_pos, clip.rotations)
+
+
+@pytest.fixture(scope="module")
+def bench() -> ModuleType:
+    """``benchmarks/realism.py`` as a module (its folder on the path, for ``_outputs``)."""
+    sys.path.insert(0, str(BENCH))
+    spec = importlib.util.spec_from_file_location("benchmark_realism", BENCH / "realism.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_benchmark_reads_a_clip_on_every_rig_of_the_table(bench, cmu_dir: Path,
+                                                          tmp_path: Path) -> None:
+    """CMU 02_01 under the joint names of each rig the retargeter reads (Mixamo's with its
+    ``mixamorig:`` prefix) maps onto the same keypoints and suit joints and gives every measure;
+    on Perception Neuron, which has no toe joint, the toe is the foot."""
+    shutil.copy(cmu_dir / "02_01.bvh", tmp_path)
+    src = read_bvh(cmu_dir / "02_01.bvh")
+    cmu = next(r for r in RIGS if r.key == "cmu_motionbuilder")
+    for rig in RIGS:
+        write_bvh(renamed(src, cmu, rig, "mixamorig:" if rig.key == "mixamo" else ""),
+                  tmp_path / f"as_{rig.key}.bvh")
+    clips, unmeasured = bench.measurable(bench.load_real([tmp_path]))
+    assert unmeasured == {}
+    by_name = {c["name"]: c for c in clips}
+    ref = by_name["02_01"]
+    for rig in RIGS:
+        c = by_name[f"as_{rig.key}"]
+        kp = [i for i, k in enumerate(KEYPOINTS) if rig.has_toes or not k.endswith("toe")]
+        suit = [i for i, j in enumerate(ROKOKO21.names) if rig.has_toes or not j.endswith("toe")]
+        np.testing.assert_allclose(c["kp"][:, kp], ref["kp"][:, kp], atol=1e-4, err_msg=rig.key)
+        np.testing.assert_allclose(c["suit"][:, suit], ref["suit"][:, suit], atol=1e-4,
+                                   err_msg=rig.key)
+        assert bench.absent(c["measures"]) == {}, rig.key

@@ -431,7 +431,7 @@ def measure(m: Motion) -> dict:
         "foot_sliding_all": foot_sliding(m),
         "foot_sliding_walking_clip_floor": foot_sliding(m, walk, floor_window_s=None)
         if walk.any() else {"median": nan, "p90": nan, "contact_share": 0.0},
-        "derivatives_walking": derivative_percentiles(m, walk) if walk.any() else {},
+        "derivatives_walking": derivative_percentiles(m, walk),  # NaN without a walk
         "trunk_pitch_walking": float(np.median(pitch[walk])) if walk.any() else nan,
         "trunk_pitch_swing_walking": float(np.percentile(pitch[walk], 95)
                                            - np.percentile(pitch[walk], 5)) if walk.any() else nan,
