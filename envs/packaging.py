@@ -34,6 +34,27 @@ def action_index(action: Any) -> int:
     return int(value)
 
 
+def observation_at(session: Session, ep: Episode, i: int) -> dict[str, np.ndarray]:
+    """The observation at decision ``i`` of episode ``ep`` (a phase of ``session``): what
+    :meth:`PackagingEnv.reset` and :meth:`PackagingEnv.step` return there."""
+    frames = session.frames
+    end = int(ep.decision_frames[i])
+    window = frames[end - DECISION_FRAMES:end]
+    if window.shape[0] < DECISION_FRAMES:  # a clip shorter than a window: repeat frame 0
+        pad = np.repeat(frames[:1], DECISION_FRAMES - window.shape[0], axis=0)
+        window = np.concatenate([pad, window])
+    return {"frames": np.array(window, dtype=np.float32), "bt": ep.bt[i].copy()}
+
+
+def info_at(ep: Episode, index: int, i: int) -> dict[str, Any]:
+    """The ``info`` of decision ``i`` of episode ``ep`` (``index`` in the env's episodes), as
+    :meth:`PackagingEnv.reset` and :meth:`PackagingEnv.step` return it before the last step."""
+    return {"t_b": float(ep.t_b[i]), "phase": ep.kind, "episode_index": int(index),
+            "truth": {"box_type": ep.truth.box_type, "position": ep.truth.position,
+                      "next": ep.truth.next},
+            "rewards_now": ep.rewards[i].copy(), "decision": int(i)}
+
+
 class PackagingEnv(gym.Env):
     """Decide when the robot should act, and how, while a person packages a box.
 
@@ -136,6 +157,9 @@ class PackagingEnv(gym.Env):
     - ``motion``: the generator's motion style of the synthetic set ("v1" or "v2",
       :mod:`hrc_sim.mocap.styles`; default its ``DEFAULT_MOTION``); ignored with ``data`` or
       ``session_list``.
+    - ``safety``: in ``mode="physics"``, ``"pfl"`` (the default: the safety layer of
+      :mod:`hrc_sim.closed_loop.guard` caps and holds the robot near the person) or ``"off"``
+      (the robot as planned).
 
     ## Version History
     - v0: first release (hrc_sim 0.1.0).
@@ -151,13 +175,13 @@ class PackagingEnv(gym.Env):
                  data: str | None = None, sessions: int = 200, seed: int = 0,
                  durations: str | None = None, mode: str = "fast",
                  session_list: list[Session] | None = None,
-                 motion: str = DEFAULT_MOTION) -> None:
+                 motion: str = DEFAULT_MOTION, safety: str = "pfl") -> None:
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}; expected one of {', '.join(MODES)}")
         if mode == "physics":
             from envs.physics import PhysicsReferee  # heavy: MuJoCo scene with robot and human
 
-            self.referee: Any = PhysicsReferee()
+            self.referee: Any = PhysicsReferee(safety=safety)
         else:
             self.referee = None
         self.mode = mode
@@ -184,22 +208,10 @@ class PackagingEnv(gym.Env):
         self._done = False
 
     def _obs(self) -> dict[str, np.ndarray]:
-        ep = self._ep
-        frames = self.sessions[ep.session].frames
-        end = int(ep.decision_frames[self._i])
-        window = frames[end - DECISION_FRAMES:end]
-        if window.shape[0] < DECISION_FRAMES:  # a clip shorter than a window: repeat frame 0
-            pad = np.repeat(frames[:1], DECISION_FRAMES - window.shape[0], axis=0)
-            window = np.concatenate([pad, window])
-        return {"frames": np.array(window, dtype=np.float32), "bt": ep.bt[self._i].copy()}
+        return observation_at(self.sessions[self._ep.session], self._ep, self._i)
 
     def _info(self) -> dict[str, Any]:
-        ep = self._ep
-        return {"t_b": float(ep.t_b[self._i]), "phase": ep.kind,
-                "episode_index": self._episode_index,
-                "truth": {"box_type": ep.truth.box_type, "position": ep.truth.position,
-                          "next": ep.truth.next},
-                "rewards_now": ep.rewards[self._i].copy(), "decision": self._i}
+        return info_at(self._ep, self._episode_index, self._i)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict, dict]:

@@ -33,7 +33,7 @@ def test_a_run_is_scored_on_its_own_data_and_reward(tiny_run, tmp_path, capsys) 
     assert code == 0 and "note:" not in err, err
     assert res["mean_reward_s"] == metrics["heldout_mean_reward_s"]
     assert res["episodes"] == metrics["heldout_episodes"] and res["reward"] == "fixed"
-    assert res["data"] == {"kind": "folder", "folder": str(data.resolve()),
+    assert res["protocol"]["data"] == {"kind": "folder", "folder": str(data.resolve()),
                            "fingerprint": manifest_fingerprint(data), "run_data": True}
 
 
@@ -47,8 +47,9 @@ def test_other_data_are_said_and_recorded(tiny_run, tmp_path, capsys) -> None:
     assert code == 0
     assert err.startswith(f"note: scoring {tiny_run} on the folder {copy}, not on the data it "
                           f"was trained on (the folder {data})"), err
-    assert res["data"]["folder"] == str(copy.resolve()) and res["data"]["run_data"] is False
-    assert res["data"]["fingerprint"] == manifest_fingerprint(data)  # the same sessions
+    recorded = res["protocol"]["data"]
+    assert recorded["folder"] == str(copy.resolve()) and recorded["run_data"] is False
+    assert recorded["fingerprint"] == manifest_fingerprint(data)  # the same sessions
 
 
 def test_a_synthetic_run_keeps_its_set_unless_flags_change_it(tiny_run) -> None:

@@ -2,11 +2,15 @@
 
 ``python -m hrc_sim.evaluate --policy reactive|random|oracle --episodes E --split test
 [--mode fast|physics] --out eval.json``, or ``--checkpoint runs/<name>`` for a trained learner
-(or ``runs/<name>/supervised_<method>.pt`` for its saved supervised baseline). A checkpoint is
+(or ``runs/<name>/supervised_<method>.pt`` for its saved supervised baseline), or
+``--policy-module PKG.MODULE:FACTORY`` (or ``path/to/file.py:FACTORY``, with ``--policy-arg``
+strings for the factory) for a user's own policy (:mod:`envs.user_policy`, loaded by
+:mod:`hrc_sim.app.policy_module`), played on the same episodes by the same code. A checkpoint is
 scored on its run's own data and reward (the run's ``--data`` folder, or its synthetic set)
 unless data flags are given; then a note says that the data are not the run's. Writes
-``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}, "data": {...}}``
-atomically, ``data`` naming the folder or synthetic set scored on, its content fingerprint
+``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}, "protocol": {...}}``
+atomically; ``protocol`` (:func:`hrc_sim.app.protocol.protocol_record`) says what was measured
+on, its ``data`` naming the folder or synthetic set scored on, its content fingerprint
 (:func:`hrc_sim.mocap.dataset.manifest_fingerprint`) and, for a checkpoint, whether they are
 the run's own (``run_data``); the scores are :mod:`envs.evaluation`'s.
 """
@@ -19,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from envs.evaluation import evaluate_episodes, pick_episodes
+from hrc_sim.app.protocol import protocol_record
 from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
 from hrc_sim.atomic import write_json_atomic
 from hrc_sim.cli import run_cli
@@ -35,6 +40,11 @@ def main(argv: list[str] | None = None) -> int:
     who.add_argument("--policy", choices=("reactive", "random", "oracle"))
     who.add_argument("--checkpoint", type=Path, help="a run folder runs/<name> (or its "
                      "checkpoint.pt, or a supervised_<method>.pt of it)")
+    who.add_argument("--policy-module", metavar="SPEC", help="your own policy: "
+                     "PKG.MODULE:FACTORY or path/to/file.py:FACTORY, FACTORY(*policy-args) "
+                     "returning an object with reset() and act(observation, info) -> action")
+    parser.add_argument("--policy-arg", action="append", default=[], metavar="TEXT",
+                        help="a string passed to --policy-module's factory (repeat for more)")
     parser.add_argument("--episodes", type=int, default=None, help="default: all of the split")
     parser.add_argument("--split", choices=("train", "test", "novel"), default="test",
                         help="novel: the novel partners p8..p11 (their own data set)")
@@ -56,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="score a run whose training did not finish (no metrics.json)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    if args.policy_arg and args.policy_module is None:
+        parser.error("--policy-arg needs --policy-module")
     if args.episodes is not None and args.episodes < 1:
         parser.error("--episodes must be >= 1")
     if args.sessions is not None and args.sessions < 1:
@@ -176,6 +188,11 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     if args.checkpoint is not None:
         run, ck = checked_checkpoint(args.checkpoint, args.allow_unfinished)
         rc = load_run_config(run)
+    user = None
+    if args.policy_module is not None:  # a bad spec is refused before the data are read
+        from hrc_sim.app.policy_module import load_policy
+
+        user = load_policy(args.policy_module, args.policy_arg)
     kw = env_settings(args, rc)
     data = data_record(kw, args.split)
     if rc is not None:
@@ -187,6 +204,11 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     extra: dict[str, Any] = {}
     if run is not None:
         policy, name, extra = checkpoint_policy(args.checkpoint, run, ck, env, rc)
+    elif user is not None:
+        from envs.user_policy import EpisodePolicyAdapter
+
+        policy, name = EpisodePolicyAdapter(user, env, args.policy_module), args.policy_module
+        extra = {"policy_args": list(args.policy_arg)}
     else:
         policy, name = POLICIES[args.policy], args.policy
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
@@ -197,7 +219,11 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     else:
         out = evaluate_episodes(env, policy, indices, seed=args.seed)
     return {"policy": name, **extra, "split": args.split, "mode": args.mode,
-            "reward": env.reward_model.name, "data": data, **out}
+            "reward": env.reward_model.name, **out,
+            "protocol": protocol_record(
+                data, args.split, len(indices), len(env.episodes), args.seed,
+                env.reward_model.name, args.mode,
+                safety=getattr(args, "safety", None) or "none")}  # --safety pfl|off, when added
 
 
 if __name__ == "__main__":
