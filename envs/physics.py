@@ -27,6 +27,7 @@ from typing import Any
 
 from envs.episodes import Episode, Session
 from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, PhaseRun, shared_skills
+from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.task import ACTION_NAMES, WAIT
 
 REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
@@ -66,13 +67,17 @@ class PhysicsReferee:
 
     Args:
         cache_dir: retarget cache folder (default :func:`hrc_sim.mocap.dataset.cache_root`).
+        safety: ``"pfl"`` (the safety layer, :mod:`hrc_sim.closed_loop.guard`) or ``"off"``.
 
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
         cpu_s: this process's CPU seconds in those runs (the factor an idle core would give).
     """
 
-    def __init__(self, cache_dir: str | None = None) -> None:
+    def __init__(self, cache_dir: str | None = None, safety: str = DEFAULT_SAFETY) -> None:
+        if safety not in SAFETY_MODES:
+            raise PhysicsError(f"safety {safety!r}: expected one of {', '.join(SAFETY_MODES)}")
+        self.safety = safety
         self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.mocap.dataset.cache_root())
         self.skills = shared_skills()
         self._worlds: OrderedDict[str, ClosedLoopWorld] = OrderedDict()
@@ -90,7 +95,8 @@ class PhysicsReferee:
         if key not in self._worlds:
             if not Path(key).is_file():
                 raise PhysicsError(f"{key}: session file not found")
-            self._worlds[key] = ClosedLoopWorld(key, skills=self.skills, cache_dir=self.cache_dir)
+            self._worlds[key] = ClosedLoopWorld(key, skills=self.skills, cache_dir=self.cache_dir,
+                                                safety=self.safety)
             while len(self._worlds) > KEEP_WORLDS:
                 _, old = self._worlds.popitem(last=False)
                 old.close()
@@ -147,6 +153,7 @@ class PhysicsReferee:
                 "reactive_completion_s": reactive.completion_s,
                 "activities": _activities(proactive),
                 "reactive_activities": _activities(reactive),
+                "holds": [[round(a, 4), round(b, 4)] for a, b in proactive.holds],
                 "sim_s": self.sim_s - sim0, "wall_s": self.wall_s - wall0,
                 "runs": (proactive, reactive)}
 

@@ -32,11 +32,12 @@ SAFETY_KEYS = ("min_separation_m", "below_0_5_s", "below_0_2_s", "contact_steps"
 
 
 def fixed_plays(folder: Path, cache: Path) -> list[dict]:
-    """Play the fixed episodes; one row per play (completion, activities, safety)."""
+    """Play the fixed episodes with the safety layer off; one row per play (completion,
+    activities, safety)."""
     write_session(generate_session(0, 3), folder, 0)
     sessions = load_sessions(data=folder, split="all")
     episodes = build_episodes(sessions, TimingReward.default())
-    referee = PhysicsReferee(cache_dir=str(cache))
+    referee = PhysicsReferee(cache_dir=str(cache), safety="off")  # the robot as planned
     rows = []
     try:
         for k, ep in enumerate(episodes):

@@ -113,7 +113,9 @@ def test_overlap_is_a_contact_and_far_is_not(two_geoms):
     assert fig.peak_contact_force_n == pytest.approx(5.0 * math.sqrt(150e3 / (1 / 4.4 + 1 / 24)),
                                                      rel=1e-6)
     summary = summarize_safety([fig.as_dict()])
-    assert summary["episodes_with_contact"] == 1 and summary["contacts"] == 1
+    assert summary["episodes_with_contact"] == 1 and summary["all_contacts"] == 1
+    # the box stood still: the person walked into it (not a contact while the robot moves)
+    assert summary["person_into_still_robot"] == 1 and summary["contacts"] == 0
 
 
 @pytest.fixture(scope="module")

@@ -57,6 +57,8 @@ class Tick:
         protective_m: ISO/TS 15066 protective separation distance at the TCP speed now (m;
             None while far).
         contact_force_n: normal force of a robot-person contact now (N; None: no contact).
+        guard: the safety layer's state (``free``, ``limited to v m/s for R``, ``holding for
+            the person``, ``backing away from the person``; None: the layer is off).
     """
 
     time_s: float
@@ -71,6 +73,7 @@ class Tick:
     separation_m: float | None = None
     protective_m: float | None = None
     contact_force_n: float | None = None
+    guard: str | None = None
 
 
 @dataclasses.dataclass
@@ -89,6 +92,7 @@ class PhaseRun:
         sim_s: simulated seconds.
         safety: separation and contact figures of the run
             (:class:`~hrc_sim.closed_loop.safety.SafetyFigures`).
+        holds: the safety layer's holds for the person while moving, (start, length) in s.
     """
 
     phase_index: int
@@ -102,3 +106,4 @@ class PhaseRun:
     activities: list[Activity]
     sim_s: float
     safety: SafetyFigures | None = None
+    holds: list[tuple[float, float]] = dataclasses.field(default_factory=list)

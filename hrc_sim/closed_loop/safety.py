@@ -47,31 +47,7 @@ with ``v_r`` the robot's measured TCP speed (the faster of the two arms; the sta
 the speed towards the person, the full speed is the conservative reading), braking at constant
 deceleration ``a_s``. The constants and where they come from are below.
 
-Sources checked (issue 16; the standard's own text was not readable through the search tool, so
-each constant says which secondary source confirms it, or that none did):
-
-- [MN17] J. A. Marvel, R. Norcross, "Implementing speed and separation monitoring in
-  collaborative robot workcells", Robotics and Computer-Integrated Manufacturing 44 (2017)
-  144-155 (NIST; https://pmc.ncbi.nlm.nih.gov/articles/PMC5117641): the SSM minimum protective
-  distance of ISO/TS 15066 at time t0, its terms as above.
-- [VEO] Veo Robotics, "How collaborative is your robot? A practical approach"
-  (https://wiredzine.com/how-collaborative-is-your-robot-a-practical-approach-veo-robotics/):
-  names S_h (the person's change in location), S_r, S_s, the intrusion distance C and the
-  uncertainty terms Z_d and Z_r of the PSD equation, and maps S_h onto ISO 13855's K x T.
-- [13855] ISO 13855's general equation ``S = K T + C`` (C the intrusion distance;
-  https://www.gt-engineering.it/en/technical-standards/en-iso-standards/en-iso-13855/
-  5-general-equations-for-the-calculation-of-the-overall-system-stopping-performance-and-minimum-distances/)
-  and, for an approach perpendicular to the detection zone, K = 2000 mm/s where S <= 500 mm and
-  1600 mm/s beyond (Banner SX5 manual's European formula,
-  https://manualshive.com/en/manual/banner/sx5/sx5_instruction-manual_3759267-30.html).
-- [A3-k] the spring constants of ISO/TS 15066 Annex A's body model
-  (https://inmotion-v2-preview.pages.dev/resources/cobot-safety/iso-ts-15066-body-region-force-limits/):
-  skull/forehead 150, face 75, neck (sides) 50, neck (front) 10, back/shoulders 35, chest 25,
-  belly 10 N/mm (the page's rows beyond the belly were not readable).
-- [A3-m] the effective masses of the same body model as a public implementation lists them
-  ("based on ISO/TS 15066 for 75 kg"; code search): chest 40, belly 40, pelvis 40, thighs 75,
-  lower legs 75, upper arms 3, forearms 2, hands 0.6, neck 1.2 kg, head and face together 8.8 kg
-  (4.4 kg each).
+Sources: docs/facts.md section 13 ([MN17], [VEO], [13855], [A3-k], [A3-m] below).
 """
 
 from __future__ import annotations
@@ -83,6 +59,7 @@ import mujoco
 import numpy as np
 
 from assets.yumi import ROOT_BODY, SIDES, TCP_SITES
+from hrc_sim.closed_loop.pfl import REGIONS, TRANSIENT_LIMIT_N, permissible_speed
 from hrc_sim.playback.person import person_geoms
 
 HUMAN_SPEED = 1.6
@@ -129,20 +106,10 @@ STILL_RAD_S = 1e-3
 (at YuMi's 0.56 m reach, under 6 um per suit frame): the step reuses the last distances."""
 STILL_M_S = 1e-3
 """m/s: a TCP slower than this is still (the reuse above needs both)."""
+STILL_CONTACT_M_S = 0.02
+"""m/s: a contact whose robot geom moves slower than this at its first step is the person's
+walking into a still robot (counted apart from contacts while the robot moves)."""
 
-REGIONS: dict[str, tuple[float, float]] = {
-    "skull": (4.4, 150.0), "neck": (1.2, 50.0), "back": (40.0, 35.0), "chest": (40.0, 25.0),
-    "abdomen": (40.0, 10.0), "pelvis": (40.0, 25.0), "upper_arm": (3.0, 30.0),
-    "lower_arm": (2.0, 40.0), "hand": (0.6, 75.0), "thigh": (75.0, 50.0),
-    "lower_leg": (75.0, 60.0)}
-"""Body region -> (effective mass m_H [kg], spring constant k [N/mm]) of ISO/TS 15066:2016
-Annex A's body model (Table A.3 as we read it; [A3-k] lists the spring constants as Table A.2's).
-Confirmed by the sources above: every effective mass ([A3-m]; the back's 40 kg is the torso's,
-not listed there) and the spring constants of skull 150, neck 50, back 35, chest 25 and abdomen
-10 ([A3-k]). Not confirmed (from memory of the standard's table): the spring constants of the
-pelvis 25, upper arm 30, lower arm 40, hand 75, thigh 50 and lower leg 60 N/mm. [A3-k] also gives
-the front of the neck (larynx) 10 N/mm; we use the sides' 50 for the whole neck (the higher
-force for the same speed)."""
 BODY_REGIONS: dict[str, str] = {
     "head": "skull", "lowerneck": "neck", "upperneck": "neck", "lclavicle": "back",
     "rclavicle": "back", "upperback": "back", "thorax": "chest", "lowerback": "abdomen",
@@ -233,6 +200,16 @@ class SafetyFigures:
         ssm_violation_s: time spent below it.
         max_tcp_speed_m_s: the fastest TCP speed seen while within :data:`HORIZON_M`.
         sim_s: the time checked.
+        still_contacts: contacts of the person into a still robot (the robot geom slower than
+            :data:`STILL_CONTACT_M_S` as they began); ``contacts - still_contacts`` happened
+            while the robot moved.
+        contacts_over_force_limit, contacts_over_speed_limit: contacts while the robot moved
+            whose peak Annex A force passed the region's transient limit, or whose robot geom
+            was faster than the region's permissible speed (:mod:`hrc_sim.closed_loop.pfl`).
+        peak_force_ratio: the largest peak force of a contact while moving over its region's
+            limit (0: none); ``still_peak_force_n`` the same force of the still contacts.
+        holds, hold_s: the safety layer's holds for the person and their seconds
+            (:mod:`hrc_sim.closed_loop.guard`; 0 without the layer).
     """
 
     min_separation_m: float
@@ -245,6 +222,13 @@ class SafetyFigures:
     ssm_violation_s: float
     max_tcp_speed_m_s: float
     sim_s: float
+    still_contacts: int = 0
+    contacts_over_force_limit: int = 0
+    contacts_over_speed_limit: int = 0
+    peak_force_ratio: float = 0.0
+    still_peak_force_n: float = 0.0
+    holds: int = 0
+    hold_s: float = 0.0
 
     def as_dict(self) -> dict[str, float | int]:
         return {k: (round(v, 5) if isinstance(v, float) else v)
@@ -276,6 +260,7 @@ class SafetyMonitor:
         self._region = {int(g): region_of(model.geom(int(g)).name or model.body(
             int(model.geom_bodyid[g])).name) for g in self.person}
         self._slot = {int(g): i for i, g in enumerate(self.person)}
+        self.robot_mass, self.region = self._robot_mass, self._region  # for the safety layer
         root = model.body(ROOT_BODY).id
         self._robot_dofs = _as_slice(np.flatnonzero(model.body_rootid[model.dof_bodyid] == root))
         self._has_dofs = bool(np.any(model.body_rootid[model.dof_bodyid] == root))
@@ -287,6 +272,7 @@ class SafetyMonitor:
     def reset(self) -> None:
         """Start a new run's figures (and a new broad phase)."""
         self._cands: list[tuple[int, int]] = []
+        self.bounds = np.full(len(self.robot) * len(self.person), HORIZON_M)
         self._frame_due = True
         self._p_pos: np.ndarray | None = None  # the person's geom centres at the last frame
         self._p_time = math.nan
@@ -305,6 +291,26 @@ class SafetyMonitor:
         self._peak = self._violation_s = self._vmax = self._sim = 0.0
         self._violating = False
         self._still = False
+        self._open: list | None = None  # the contact now: [still, force, F/F_max, v/v_max]
+        self._tally = [0, 0, 0, 0.0, 0.0]  # still, over force, over speed, ratio, still peak
+
+    @property
+    def candidates(self) -> list[tuple[int, int]]:
+        """The (robot geom, person geom) pairs closest since the last suit frame."""
+        return self._cands
+
+    @property
+    def frame_time(self) -> float:
+        """When the person's pose was last taken (the last suit frame, s)."""
+        return self._p_time
+
+    def person_speed(self, g_person: int) -> float:
+        """The speed of a person geom over its last two suit frames (m/s; 0 before)."""
+        if self._p_motion is None:
+            return 0.0
+        new, old, dt = self._p_motion
+        i = self._slot[g_person]
+        return float(np.linalg.norm(new[i] - old[i])) / dt
 
     def person_moved(self) -> None:
         """The person's pose was written: the next check starts with a broad phase."""
@@ -321,6 +327,7 @@ class SafetyMonitor:
         rob = d.geom_xpos[self.robot]
         sq = (rob * rob).sum(1)[:, None] + (pos * pos).sum(1) - 2.0 * (rob @ pos.T)
         flat = (np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq) - self._radii).ravel()
+        self.bounds = flat  # (robot x person) lower bounds of the pairs' distances, this frame
         self._frame_due = False
         order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
                  else np.arange(flat.size))
@@ -389,6 +396,7 @@ class SafetyMonitor:
             self._still = v < STILL_M_S
         if sep >= HORIZON_M:
             self.protective_m, self.in_contact, self._violating = None, False, False
+            self._end_contact()
             return
         if sep < self._min:
             self._min = sep
@@ -414,30 +422,70 @@ class SafetyMonitor:
             self._contacts += not self.in_contact
             self._peak = max(self._peak, force)
             self.contact_force_n, self.contact_region = force, region
+            self._note_contact(region, force, g_r)
+        elif self.in_contact:
+            self._end_contact()
         self.in_contact = touching
+
+    def _note_contact(self, region: str, force: float, g_robot: int) -> None:
+        """One contact step (``_vel`` holds the robot geom's velocity): its force and speed
+        over the limits of the region touched now."""
+        v = float(np.linalg.norm(self._vel[3:]))
+        f_ratio = force / TRANSIENT_LIMIT_N[region]
+        v_ratio = v / permissible_speed(region, self._robot_mass[g_robot])
+        c = self._open
+        if c is None:
+            self._open = [v < STILL_CONTACT_M_S, force, f_ratio, v_ratio]
+        else:
+            c[1], c[2], c[3] = max(c[1], force), max(c[2], f_ratio), max(c[3], v_ratio)
+
+    def _end_contact(self) -> None:
+        if self._open is not None:
+            self._tally = self._counted(self._open)
+            self._open = None
+
+    def _counted(self, c: list) -> list:
+        """The tally with contact ``c`` counted in (see :class:`SafetyFigures`)."""
+        still, over_f, over_v, ratio, still_peak = self._tally
+        is_still, force, f_ratio, v_ratio = c
+        if is_still:
+            return [still + 1, over_f, over_v, ratio, max(still_peak, force)]
+        return [still, over_f + (f_ratio > 1.0), over_v + (v_ratio > 1.0), max(ratio, f_ratio),
+                still_peak]
 
     def figures(self) -> SafetyFigures:
         """The run's figures so far."""
         return SafetyFigures(self._min, self._below[0], self._below[1], self._contact_steps,
                              self._contacts, self._peak, self._violations, self._violation_s,
-                             self._vmax, self._sim)
+                             self._vmax, self._sim,
+                             *(self._tally if self._open is None else self._counted(self._open)))
 
 
 def summarize_safety(figures: list[dict]) -> dict[str, float | int]:
     """Episode figures (:meth:`SafetyFigures.as_dict`) summed up: the smallest and the mean
-    minimum separation, mean times below the bands, episodes with a contact, all contacts and
-    the peak force, episodes below S_p and all violations."""
+    minimum separation, mean times below the bands, episodes with a contact, the contacts while
+    the robot moved (``contacts``) and those of the person into a still robot apart, those over
+    the force or speed limit, the peak force (and over the limit), episodes below S_p and all
+    violations, the layer's holds (count, ``hold_s`` in all)."""
     if not figures:
         return {"episodes": 0}
     col = {k: np.array([f[k] for f in figures], dtype=float) for k in figures[0]}
+    total = {k: int(v.sum()) for k, v in col.items()}
     return {"episodes": len(figures),
             "min_separation_m": float(col["min_separation_m"].min()),
             "mean_min_separation_m": float(col["min_separation_m"].mean()),
             "mean_below_0_5_s": float(col["below_0_5_s"].mean()),
             "mean_below_0_2_s": float(col["below_0_2_s"].mean()),
             "episodes_with_contact": int((col["contacts"] > 0).sum()),
-            "contacts": int(col["contacts"].sum()),
+            "contacts": total["contacts"] - total["still_contacts"],
+            "person_into_still_robot": total["still_contacts"],
+            "all_contacts": total["contacts"],
+            "contacts_over_force_limit": total["contacts_over_force_limit"],
+            "contacts_over_speed_limit": total["contacts_over_speed_limit"],
             "peak_contact_force_n": float(col["peak_contact_force_n"].max()),
+            "peak_force_ratio": float(col["peak_force_ratio"].max()),
+            "still_peak_force_n": float(col["still_peak_force_n"].max()),
+            "holds": total["holds"], "hold_s": float(col["hold_s"].sum()),
             "episodes_below_protective": int((col["ssm_violations"] > 0).sum()),
             "ssm_violations": int(col["ssm_violations"].sum()),
             "mean_ssm_violation_s": float(col["ssm_violation_s"].mean()),

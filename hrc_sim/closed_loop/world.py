@@ -13,6 +13,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from hrc_sim.closed_loop.guard import SafetyLayer
+from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES, SafetyConfig
 from hrc_sim.closed_loop.records import (
     EVENT_TIMEOUT_S,
     PHASE_EVENTS,
@@ -62,6 +64,9 @@ class ClosedLoopWorld:
         control_dt: control step (s; default one suit frame).
         sleep: MuJoCo island sleeping (props at rest cost nothing).
         cache_dir: retarget cache folder (see :mod:`hrc_sim.playback`).
+        safety: ``"pfl"``: the safety layer (:mod:`hrc_sim.closed_loop.guard`) governs the
+            robot's paths; ``"off"``: the paths as planned.
+        safety_config: the layer's clearances (default :class:`SafetyConfig`).
 
     Attributes:
         player: the session's :class:`ScenePlayer` (its ``model``/``data`` are the world's).
@@ -72,7 +77,11 @@ class ClosedLoopWorld:
 
     def __init__(self, bvh_path: str | os.PathLike, skills: SkillWorld | None = None,
                  layout: Layout = DEFAULT_LAYOUT, control_dt: float | None = None,
-                 sleep: bool = True, cache_dir: str | os.PathLike | None = None) -> None:
+                 sleep: bool = True, cache_dir: str | os.PathLike | None = None,
+                 safety: str = DEFAULT_SAFETY, safety_config: SafetyConfig | None = None,
+                 ) -> None:
+        if safety not in SAFETY_MODES:
+            raise ClosedLoopError(f"safety {safety!r}: expected one of {', '.join(SAFETY_MODES)}")
         self.path = Path(bvh_path)
         self.player = ScenePlayer(bvh_path, 0.0, None, with_robot=True, layout=layout,
                                   config=PlaybackConfig(control_dt=control_dt),
@@ -90,6 +99,8 @@ class ClosedLoopWorld:
         self.skills = base.acting_on(self.model, self.data,
                                      SceneExecutor(self.model, self.data, self._substep))
         self.safety = SafetyMonitor(self.model, self.data)
+        self.guard = SafetyLayer(self.safety, safety_config) if safety == "pfl" else None
+        self._attach(self.skills.executor)
         self._robot: RobotThread | None = None
         self._tick_end = 0.0
         self._phase = 0
@@ -161,6 +172,8 @@ class ClosedLoopWorld:
         self.close()
         self._rewind(start_s)
         self.safety.reset()
+        if self.guard is not None:
+            self.guard.reset()
         self._phase = phase_index
         self._start = float(start_s)
         self._activities, self._events = [], []
@@ -180,6 +193,13 @@ class ClosedLoopWorld:
         self.player.rewind(t0, play_handoffs=False)
         self._next_frame = t0
         self.skills.executor = SceneExecutor(self.model, self.data, self._substep)
+        self._attach(self.skills.executor)
+
+    def _attach(self, executor: SceneExecutor) -> None:
+        """Put the safety layer (if on) in charge of ``executor``'s paths."""
+        if self.guard is not None:
+            executor.governor = self.guard
+            self.guard.bind(executor)
 
     def close(self) -> None:
         """End a running robot program (its thread)."""
@@ -247,7 +267,8 @@ class ClosedLoopWorld:
         return Tick(self.time, self._phase, phase["kind"], self._action, self._skill, status,
                     self._event.kind if self._event else None, self.done, saved,
                     sm.separation_m if sm.separation_m < HORIZON_M else None, sm.protective_m,
-                    sm.contact_force_n if sm.in_contact else None)
+                    sm.contact_force_n if sm.in_contact else None,
+                    self.guard.state if self.guard is not None else None)
 
     def run(self, on_tick: Callable[[Tick], None] | None = None) -> PhaseRun:
         """Step until the robot's program ends; ``on_tick`` sees every control step.
@@ -269,12 +290,18 @@ class ClosedLoopWorld:
     def result(self) -> PhaseRun:
         """The run so far (``completion_s`` is NaN until done)."""
         phase = self.phases[self._phase]
+        figures = self.safety.figures()
+        if self.guard is not None:
+            self.guard.finish()
+            holds = self.guard.holds
+            figures = dataclasses.replace(figures, holds=len(holds),
+                                          hold_s=float(sum(h[1] for h in holds)))
         return PhaseRun(self._phase, phase["kind"], self._action, self._start, self._decision,
                         self._event.time_s if self._event else None,
                         self._event.kind if self._event else None,
                         self._completion if self._completion is not None else math.nan,
-                        list(self._activities), self.time - self._start,
-                        self.safety.figures())
+                        list(self._activities), self.time - self._start, figures,
+                        list(self.guard.holds) if self.guard is not None else [])
 
     # ------------------------------------------------------------------ acting
     @property
@@ -327,14 +354,16 @@ class ClosedLoopWorld:
             raise ClosedLoopError(f"{self.path}: phase {self._phase}: {script.name} failed at "
                                   f"t={self.time:.2f} s: {result.reason}")
 
-    def _await_event(self) -> None:
+    def _await_event(self, back_off: bool = False) -> None:
+        """Wait for the phase's event; ``back_off``: the arm may back away from the person
+        along its last path meanwhile (the safety layer; :meth:`Executor.dwell`)."""
         t0 = self.time
         limit = float(self.phases[self._phase]["event_s"]) + EVENT_TIMEOUT_S
         while self._event is None:
             if self.time > limit:
                 raise ClosedLoopError(f"{self.path}: phase {self._phase}: its event never came "
                                       f"(waited until t={self.time:.2f} s)")
-            self.skills.executor.step(5)
+            self.skills.executor.dwell(5, back_off)
         if self.time > t0:
             self._activities.append(Activity("robot", "wait", t0, self.time))
 
@@ -398,7 +427,10 @@ class ClosedLoopWorld:
         ctx = self._ctx(k, p, box)
         self._run(READY, ctx)
         hover = self.skills.plan_end(READY, ctx)
-        self._await_event()
+        self._await_event(back_off=True)
+        if not self.skills.executor.rejoin():
+            raise ClosedLoopError(f"{self.path}: phase {self._phase}: the arm did not settle "
+                                  f"back over {p} at t={self.time:.2f} s")
         self._fulfil(ctx, hover)
 
     def _lift(self) -> None:

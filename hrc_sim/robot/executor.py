@@ -19,6 +19,8 @@ all times are simulated time (``data.time``). The executor records the largest r
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Protocol
 
 import mujoco
 import numpy as np
@@ -118,6 +120,51 @@ def time_scale(path: np.ndarray, speed: float, ramp_s: float, dt: float,
     return q_ref, qd_ref
 
 
+@dataclass
+class Track:
+    """A time-scaled path the executor tracks under a :class:`Governor`.
+
+    Attributes:
+        q_ref, qd_ref, ctrl: the reference of :func:`time_scale` and its setpoints per step.
+        goal: the planned end (14,); ``sides``: the arms the path moves.
+        p: the reference index applied last (fractional under a governor; -1 before the start).
+        waiting: the robot waits at the path's end for the person's event (:meth:`Executor.dwell`).
+    """
+
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    ctrl: np.ndarray
+    goal: np.ndarray
+    sides: tuple[str, ...]
+    p: float = -1.0
+    sigma: float = 1.0
+    waiting: bool = False
+
+    @property
+    def end(self) -> int:
+        """The index of the path's last setpoint."""
+        return len(self.ctrl) - 1
+
+
+class Governor(Protocol):
+    """Sets the path rate of each physics step of a :class:`Track` (the safety layer,
+    :mod:`hrc_sim.closed_loop.guard`): 1 the planned rate, 0 hold, below 0 back along it."""
+
+    def begin(self, track: Track) -> None:
+        """A new path starts."""
+
+    def rate(self, executor: Executor, track: Track, p: float) -> float:
+        """The rate of the next step at reference index ``p``."""
+
+    def idle(self, track: Track) -> bool:
+        """Nothing to do while waiting at ``track``'s end (nobody near)."""
+
+
+def moving_sides(path: np.ndarray) -> tuple[str, ...]:
+    """The arms whose joints ``path`` (n, 14) moves."""
+    return tuple(s for s in SIDES if float(np.ptp(path[:, SIDE_SLICE[s]], axis=0).max()) > 1e-9)
+
+
 class Executor:
     """Drives YuMi in one ``MjData`` of the packaging scene.
 
@@ -148,6 +195,8 @@ class Executor:
         self.grip_mode = {s: "position" for s in SIDES}
         self.max_speed_ratio = 0.0
         self._inv_vmax = 1.0 / VMAX
+        self.governor: Governor | None = None  # the safety layer (None: paths as planned)
+        self.track: Track | None = None  # the last path followed under the governor
 
     # -- state ------------------------------------------------------------------------------
 
@@ -231,15 +280,68 @@ class Executor:
         q_ref, qd_ref = time_scale(path, speed, ramp_s, self.dt)
         ctrl = q_ref + self.feedforward * qd_ref
         d = self.data
-        for i in range(len(ctrl)):
-            d.ctrl[self.arm_act] = ctrl[i]
-            self.step()
-            if on_step is not None:
-                on_step()
+        if self.governor is not None and len(ctrl):
+            self.track = Track(q_ref, qd_ref, ctrl, path[-1].copy(), moving_sides(path))
+            self.governor.begin(self.track)
+            self._drive(self.track, None, on_step)
+        else:
+            for i in range(len(ctrl)):
+                d.ctrl[self.arm_act] = ctrl[i]
+                self.step()
+                if on_step is not None:
+                    on_step()
         if len(ctrl):
             d.ctrl[self.arm_act] = q_ref[-1]
         else:
             d.ctrl[self.arm_act] = path[-1]
+
+    def _drive(self, track: Track, steps: int | None,
+               on_step: Callable[[], None] | None = None) -> None:
+        """Step along ``track`` at the governor's rates: to its end (``steps`` None), or for
+        ``steps`` physics steps. At the planned rate (1) on whole indices the setpoints are
+        exactly :meth:`follow`'s, so a governor that never intervenes changes nothing."""
+        g, d, act, ff = self.governor, self.data, self.arm_act, self.feedforward
+        end, p, n = track.end, track.p, 0
+        while (p < end) if steps is None else (n < steps):
+            sigma = g.rate(self, track, p)
+            q = min(max(p + sigma, 0.0), float(end))
+            if sigma == 1.0 and q == int(q) and q != p:
+                d.ctrl[act] = track.ctrl[int(q)]
+            elif q != p or sigma != track.sigma:
+                k = int(q)
+                f, k1 = q - k, min(k + 1, end)
+                d.ctrl[act] = (track.q_ref[k] + f * (track.q_ref[k1] - track.q_ref[k])
+                               + ff * (sigma * (track.qd_ref[k] + f * (track.qd_ref[k1]
+                                                                      - track.qd_ref[k]))))
+            p, track.p, track.sigma = q, q, sigma
+            self.step()
+            n += 1
+            if on_step is not None:
+                on_step()
+
+    def dwell(self, n: int, back_off: bool = False) -> None:
+        """Hold still for ``n`` physics steps (waiting for the person's event). Under a
+        governor and with ``back_off``, the arm may back away along its last path while the
+        person is close, and come forward again once clear (see :meth:`rejoin`)."""
+        t = self.track
+        if self.governor is None or t is None or not back_off or self.governor.idle(t):
+            self.step(n)
+            return
+        t.waiting = True
+        self._drive(t, n)
+        t.waiting = False
+        if t.p >= t.end:
+            self.data.ctrl[self.arm_act] = t.q_ref[-1]
+
+    def rejoin(self) -> bool:
+        """Back to the end of the last path after :meth:`dwell` backed away, and settled there;
+        False if it did not settle."""
+        t = self.track
+        if self.governor is None or t is None or t.p >= t.end:
+            return True
+        self._drive(t, None)
+        self.data.ctrl[self.arm_act] = t.q_ref[-1]
+        return self.settle(t.goal, t.sides)
 
     def settle(self, end: np.ndarray, sides: Iterable[str], timeout: float = 1.5,
                supported: Callable[[], bool] | None = None) -> bool:

@@ -1,0 +1,199 @@
+"""The safety layer (hrc_sim.closed_loop.guard) in real MuJoCo scenes with real IK: YuMi's
+skills in the packaging scene with the humanoid posed at a skill's target, on its path, or far.
+
+A hand at the release point makes the place skill hold until the hand leaves; a hand or a head
+on the carry path is passed at most at its region's permissible speed (ISO/TS 15066 Annex A);
+nobody near, the layer changes nothing, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from hrc_sim.closed_loop.guard import SafetyLayer, payload_mass
+from hrc_sim.closed_loop.pfl import SafetyConfig, permissible_speed
+from hrc_sim.closed_loop.safety import SafetyMonitor
+from hrc_sim.closed_loop.stepping import SceneExecutor
+from hrc_sim.humanoid import humanoid_model
+from hrc_sim.layout import DEFAULT_LAYOUT
+from hrc_sim.playback.person import HUMAN_PREFIX, add_person
+from hrc_sim.robot.skills import SkillWorld
+from hrc_sim.robot.waypoints import PLACE, READY
+from hrc_sim.scene import SceneOptions, build_spec
+
+FAR = np.array([4.0, 3.0, 1.0])
+
+
+@pytest.fixture(scope="module")
+def skills() -> SkillWorld:
+    return SkillWorld()
+
+
+class Cell:
+    """The packaging scene with the humanoid as mocap bodies, the robot's skills acting on it,
+    the monitor after every step and (``safety``) the layer in charge of the paths."""
+
+    def __init__(self, skills: SkillWorld, safety: bool, config: SafetyConfig | None = None):
+        spec = build_spec(SceneOptions(DEFAULT_LAYOUT, True, lambda s, _f: add_person(s, None)))
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.monitor = SafetyMonitor(self.model, self.data)
+        self.world = skills.acting_on(self.model, self.data, None)
+        self.world.reset(box=(2, "L"))
+        self.safety, self.config = safety, config
+        self.watch: list = []  # called after every step
+        self._steps = 0
+        self.executor = SceneExecutor(self.model, self.data, self._substep)
+        self.layer = None
+        if safety:
+            self.layer = SafetyLayer(self.monitor, config)
+            self.executor.governor = self.layer
+            self.layer.bind(self.executor)
+        self.world.executor = self.executor
+        self.pose(FAR, "rhand")
+
+    def _substep(self) -> None:
+        """As the closed-loop world's: a broad phase at every suit frame (5 steps)."""
+        mujoco.mj_step(self.model, self.data)
+        self._steps += 1
+        if self._steps % 5 == 0:
+            self.monitor.person_moved()
+        self.monitor.update()
+        for fn in self.watch:
+            fn()
+
+    def pose(self, at: np.ndarray, body: str) -> None:
+        """The humanoid's rest pose moved so that ``body``'s origin lands at ``at``."""
+        h = humanoid_model(None)
+        hd = mujoco.MjData(h)
+        mujoco.mj_kinematics(h, hd)
+        ids = [self.model.body_mocapid[self.model.body(HUMAN_PREFIX + h.body(b).name).id]
+               for b in range(1, h.nbody)]
+        self.data.mocap_pos[ids] = hd.xpos[1:] - hd.xpos[h.body(body).id] + at
+        self.data.mocap_quat[ids] = hd.xquat[1:]
+        mujoco.mj_kinematics(self.model, self.data)
+        self.monitor.person_moved()
+
+    def ready_and_place(self) -> tuple:
+        ctx = self.world.context(2, "item2_0", "L", box_k=2)
+        ready = self.world.run(READY, ctx)
+        place = self.world.run(PLACE, ctx, start=self.world.plan_end(READY, ctx))
+        return ready, place
+
+    def tcp_at(self, script, ctx, move_index: int, fraction: float, start=None) -> np.ndarray:
+        """The TCP position at ``fraction`` of a planned move (forward kinematics)."""
+        seg = self.world.plan(script, ctx, start).segments[move_index]
+        q = seg.path[int(fraction * (len(seg.path) - 1))]
+        d = mujoco.MjData(self.model)
+        d.qpos[:] = self.data.qpos
+        d.qpos[self.executor.qadr] = q
+        mujoco.mj_kinematics(self.model, d)
+        return d.site_xpos[self.model.site("tcp_l").id].copy()
+
+
+def test_permissible_speed_by_hand():
+    # a hand (0.6 kg, 75 N/mm, 280 N transient) and m_R = 4.4 kg: mu = 0.528 kg
+    mu = 1.0 / (1.0 / 0.6 + 1.0 / 4.4)
+    assert permissible_speed("hand", 4.4) == pytest.approx(280.0 / math.sqrt(75e3 * mu))
+    assert permissible_speed("hand", 4.4) == pytest.approx(1.41, abs=0.01)
+    assert permissible_speed("chest", 4.4) == pytest.approx(0.89, abs=0.01)
+    cfg = SafetyConfig()
+    assert cfg.speed_cap(0.05, 1.0) == cfg.speed_margin
+    assert cfg.speed_cap(cfg.free_beyond_m(1.0), 1.0) == pytest.approx(cfg.top_speed_m_s)
+
+
+def test_nobody_near_changes_nothing_bit_for_bit(skills):
+    runs = []
+    for safety in (False, True):
+        cell = Cell(skills, safety)
+        ready, place = cell.ready_and_place()
+        assert ready.success and place.success, (ready.reason, place.reason)
+        runs.append((ready.duration_s, place.duration_s, cell.data.qpos.copy(),
+                     cell.data.qvel.copy()))
+        if cell.layer is not None:
+            assert cell.layer.holds == [] and cell.layer.state == "free"
+    (r0, p0, q0, v0), (r1, p1, q1, v1) = runs
+    assert (r0, p0) == (r1, p1)
+    assert np.array_equal(q0, q1) and np.array_equal(v0, v1)
+
+
+def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
+    durations = {}
+    for safety in (False, True):
+        cell = Cell(skills, safety)
+        ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+        assert cell.world.run(READY, ctx).success
+        hover = cell.world.plan_end(READY, ctx)
+        target = cell.tcp_at(PLACE, ctx, 0, 1.0, hover)  # where the item is let go
+        cell.pose(target, "rhand")
+        t_leave = float(cell.data.time) + 1.5
+        left = []
+
+        def leave(cell=cell, t_leave=t_leave, left=left) -> None:
+            if not left and cell.data.time >= t_leave:
+                cell.pose(FAR, "rhand")
+                left.append(True)
+
+        cell.watch.append(leave)
+        t0 = float(cell.data.time)
+        place = cell.world.run(PLACE, ctx, start=hover)
+        assert place.success, place.reason
+        durations[safety] = place.duration_s
+        if safety:
+            assert len(cell.layer.holds) == 1
+            start, length = cell.layer.holds[0]
+            assert start == pytest.approx(t0, abs=0.02)  # held before it moved off
+            assert length == pytest.approx(t_leave - start, abs=0.03)  # resumed as it left
+    # the skill ends as before, later by the hold (and the ramps out of and into it)
+    assert durations[True] - durations[False] == pytest.approx(1.5, abs=0.15)
+
+
+@pytest.mark.parametrize("body, region", [("rhand", "hand"), ("head", "skull")])
+def test_a_body_part_on_the_path_is_passed_within_its_permissible_speed(skills, body, region):
+    """The hold bound short, so that the robot goes on past the body part under the PFL cap."""
+    config = SafetyConfig(hold_max_s=0.2)
+    worst = {}
+    for safety in (False, True):
+        cell = Cell(skills, safety, config)
+        ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+        cell.pose(cell.tcp_at(READY, ctx, 4, 0.5), body)  # half way along the carry to hover
+        m_r = cell.monitor.robot_mass[cell.monitor.robot[0]] + payload_mass(cell.model)
+        seen = []
+        vel = np.zeros(6)
+
+        def watch(cell=cell, seen=seen, vel=vel, m_r=m_r) -> None:
+            """Within the clearance: the closest robot geom's speed over its region's limit."""
+            mon, m, d = cell.monitor, cell.model, cell.data
+            if mon.separation_m < config.pfl_clearance_m:
+                g_r, g_p = min(mon.candidates, key=lambda pair: mujoco.mj_geomDistance(
+                    m, d, pair[0], pair[1], 1.0, None))
+                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_GEOM, g_r, vel, 0)
+                seen.append((float(np.linalg.norm(vel[3:]))
+                             / permissible_speed(mon.region[g_p], m_r), mon.region[g_p]))
+
+        cell.watch.append(watch)
+        ready = cell.world.run(READY, ctx)
+        assert ready.success, ready.reason
+        assert any(r == region for _, r in seen), f"never within the clearance of the {region}"
+        worst[safety] = max(ratio for ratio, _ in seen)
+        if safety:
+            assert cell.monitor.figures().contacts_over_speed_limit == 0
+    assert worst[True] <= 1.0
+    assert worst[True] > 0.2  # it did go on, at a speed near the limit
+    if region == "skull":
+        assert worst[False] > 2.0  # without the layer it passes far faster
+
+
+def test_a_person_walking_into_a_still_robot_is_counted_apart(skills):
+    cell = Cell(skills, False)
+    gripper = cell.data.xpos[cell.model.body("gripper_r_base").id].copy()
+    for k in range(5):  # the hand comes in along x over five suit frames, the robot still
+        cell.pose(gripper + np.array([0.08 - 0.02 * k, 0.0, 0.0]), "rhand")
+        cell.executor.step(5)
+    fig = cell.monitor.figures()
+    assert fig.contacts >= 1 and fig.still_contacts == fig.contacts
+    assert fig.contacts_over_force_limit == 0 and fig.contacts_over_speed_limit == 0
