@@ -126,21 +126,29 @@ def session_fluency(plays: Sequence[tuple[Episode, dict[str, Any]]]) -> dict[str
             "policy": fluency(policy), "reactive": fluency(reactive)}
 
 
+REAL_TIME_FACTOR_COUNTS = (
+    "simulated s / wall s of every physics run this evaluation played: each episode's policy "
+    "run and, once per phase, its reactive run (the referee caches it), world builds included")
+"""What ``real_time_factor`` of :func:`evaluate_physics` counts (written beside it)."""
+
+
 def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
-                     seed: int = 0) -> dict[str, Any]:
+                     seed: int = 0, safety: str = "pfl") -> dict[str, Any]:
     """Play ``policy(episode, decision, rng) -> action`` on ``env``'s episodes, judged in physics.
 
     Returns the keys of :func:`evaluate_episodes` (from the physics rewards) plus
     ``fast_mean_reward_s``, ``fast_vs_physics_abs_err_mean_s`` (and its median, p90, max),
     ``fluency`` per session (policy and reactive plan side by side), ``real_time_factor``, and
-    ``safety``: the robot-person separation and contact figures
+    ``safety``: the safety layer's mode (``layer``: ``pfl`` or ``off``), the robot-person
+    separation and contact figures
     (:class:`hrc_sim.closed_loop.safety.SafetyFigures`) of every episode's policy run and of
     its reactive run, and both summarized (:func:`~hrc_sim.closed_loop.safety.summarize_safety`).
     """
     from envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
     from hrc_sim.closed_loop.safety import summarize_safety
 
-    referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee()
+    referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee(
+        safety=safety)
     rng = np.random.default_rng(seed)
     physics, fast, kinds, acted_at, safety = [], [], [], [], []
     by_session: dict[int, list[tuple[Episode, dict[str, Any]]]] = {}
@@ -172,8 +180,10 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     out["fluency"] = {env.sessions[s].name: session_fluency(plays)
                       for s, plays in sorted(by_session.items())}
     out["real_time_factor"] = referee.sim_s / max(wall, 1e-9)
+    out["real_time_factor_counts"] = REAL_TIME_FACTOR_COUNTS
     out["safety"] = {"summary": {"policy": summarize_safety([e["policy"] for e in safety]),
                                  "reactive": summarize_safety([e["reactive"] for e in safety])},
+                     "layer": referee.safety,
                      "episodes": safety}
     return out
 

@@ -27,6 +27,7 @@ from hrc_sim.app.protocol import protocol_record
 from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
 from hrc_sim.atomic import write_json_atomic
 from hrc_sim.cli import run_cli
+from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 
 SYNTHETIC_DEFAULT = {"data": None, "sessions": 200, "seed": 0, "motion": DEFAULT_MOTION}
@@ -49,6 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", choices=("train", "test", "novel"), default="test",
                         help="novel: the novel partners p8..p11 (their own data set)")
     parser.add_argument("--mode", choices=("fast", "physics"), default="fast")
+    parser.add_argument("--safety", choices=SAFETY_MODES, default=None,
+                        help="with --mode physics: pfl (default), the safety layer's ISO/TS 15066 "
+                        "power and force limiting and yielding; off, the robot as planned")
     parser.add_argument("--reward", choices=("timing", "fixed"), default=None,
                         help="default: a checkpoint's run's, else timing")
     parser.add_argument("--data", type=Path, default=None,
@@ -72,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--episodes must be >= 1")
     if args.sessions is not None and args.sessions < 1:
         parser.error("--sessions must be >= 1")
+    if args.safety is not None and args.mode != "physics":
+        parser.error("--safety needs --mode physics")
+    if args.mode == "physics" and args.safety is None:
+        args.safety = DEFAULT_SAFETY
     return run_cli(lambda: _write(args, run_evaluation(args)))
 
 
@@ -215,7 +223,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     if args.mode == "physics":
         from envs.evaluation import evaluate_physics
 
-        out = evaluate_physics(env, policy, indices, seed=args.seed)
+        out = evaluate_physics(env, policy, indices, seed=args.seed, safety=args.safety)
     else:
         out = evaluate_episodes(env, policy, indices, seed=args.seed)
     return {"policy": name, **extra, "split": args.split, "mode": args.mode,
@@ -223,7 +231,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
             "protocol": protocol_record(
                 data, args.split, len(indices), len(env.episodes), args.seed,
                 env.reward_model.name, args.mode,
-                safety=getattr(args, "safety", None) or "none")}  # --safety pfl|off, when added
+                safety=args.safety or "none")}
 
 
 if __name__ == "__main__":
