@@ -28,6 +28,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hrc_sim.cli import run_cli
+from hrc_sim.closed_loop.guard import SafetyLayer
+from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
+from hrc_sim.closed_loop.safety import SafetyMonitor
 from hrc_sim.robot.episodes import EpisodeSpec, episode_specs, run_episode
 from hrc_sim.robot.skills import SkillResult, SkillWorld
 from hrc_sim.timing import (
@@ -69,9 +72,14 @@ class Measurement:
 _WORLD: SkillWorld | None = None
 
 
-def _init_worker() -> None:
+def _init_worker(safety: str = DEFAULT_SAFETY) -> None:
+    """The worker's skill world; ``safety="pfl"``: the safety layer governs its paths (the
+    scene has no person, so the layer never intervenes: the durations stay as without it)."""
     global _WORLD
     _WORLD = SkillWorld()
+    if safety == "pfl":
+        _WORLD.governor = SafetyLayer(SafetyMonitor(_WORLD.model, _WORLD.data))
+        _WORLD.executor.use(_WORLD.governor)
 
 
 def _run(args: tuple[EpisodeSpec, int]) -> tuple[dict[str, SkillResult], float]:
@@ -81,22 +89,22 @@ def _run(args: tuple[EpisodeSpec, int]) -> tuple[dict[str, SkillResult], float]:
     return out, float(_WORLD.data.time)
 
 
-def _episodes(specs: Sequence[EpisodeSpec], seed: int, jobs: int,
+def _episodes(specs: Sequence[EpisodeSpec], seed: int, jobs: int, safety: str = DEFAULT_SAFETY,
               ) -> Iterator[tuple[dict[str, SkillResult], float]]:
     if jobs <= 1:
-        _init_worker()
+        _init_worker(safety)
         for spec in specs:
             yield _run((spec, seed))
         return
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
-    with ctx.Pool(jobs, initializer=_init_worker) as pool:
+    with ctx.Pool(jobs, initializer=_init_worker, initargs=(safety,)) as pool:
         yield from pool.imap(_run, [(s, seed) for s in specs], chunksize=2)
 
 
 def measure(trials: int = 20, seed: int = 0, jobs: int = 1, progress: bool = True,
-            ) -> Measurement:
+            safety: str = DEFAULT_SAFETY) -> Measurement:
     """Run all measurement episodes and summarise them per variant.
 
     Raises:
@@ -110,7 +118,7 @@ def measure(trials: int = 20, seed: int = 0, jobs: int = 1, progress: bool = Tru
     sim_s = 0.0
     bar = tqdm(total=len(specs), desc="measuring skills", unit="episode", disable=not progress,
                file=sys.stderr, leave=False)
-    for out, sim in _episodes(specs, seed, jobs):
+    for out, sim in _episodes(specs, seed, jobs, safety):
         for variant, result in out.items():
             results[variant].append(result)
         sim_s += sim
@@ -175,6 +183,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1,
                         help="worker processes (default 1; results do not depend on it)")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--safety", choices=SAFETY_MODES, default=DEFAULT_SAFETY,
+                        help="the safety layer on the skills (pfl, default; nobody is in this "
+                        "scene, so it never intervenes) or off")
     parser.add_argument("--show", type=Path, metavar="DURATIONS",
                         help="only print the tables of an existing durations file")
     args = parser.parse_args(argv)
@@ -197,7 +208,8 @@ def _show(path: Path) -> int:
 def _measure(args: argparse.Namespace) -> int:
     if args.out.is_dir():
         raise MeasureError(f"{args.out}: is a folder; --out takes the durations file to write")
-    result = measure(args.trials, args.seed, args.jobs, progress=not args.no_progress)
+    result = measure(args.trials, args.seed, args.jobs, progress=not args.no_progress,
+                     safety=args.safety)
     result.table.save(args.out)
     print(format_durations(result.table))
     print()

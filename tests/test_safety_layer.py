@@ -51,8 +51,7 @@ class Cell:
         self.layer = None
         if safety:
             self.layer = SafetyLayer(self.monitor, config)
-            self.executor.governor = self.layer
-            self.layer.bind(self.executor)
+            self.executor.use(self.layer)
         self.world.executor = self.executor
         self.pose(FAR, "rhand")
 

@@ -96,6 +96,8 @@ class Hud:
                 f"{t.phase_kind}{'  event: ' + t.event if t.event else ''}", white),
                (f"tree node: {t.node_status or '-'}  skill: {t.skill or '-'}", grey)]
         out.append(separation_line(t))
+        if t.guard is not None:
+            out.append(guard_line(t.guard))
         mine = [d for d in self.decisions if d.time_s >= self.phase_start_s]
         if mine:
             d = mine[-1]
@@ -128,6 +130,14 @@ def separation_line(t: Tick) -> tuple[str, tuple[int, int, int]]:
     sp = f"  S_p {t.protective_m:.2f} m" if t.protective_m is not None else ""
     return (f"separation {t.separation_m:.2f} m{sp}", (255, 170, 60) if below else
             (190, 190, 190))
+
+
+def guard_line(state: str) -> tuple[str, tuple[int, int, int]]:
+    """The safety layer's state (:mod:`hrc_sim.closed_loop.guard`): grey while free, yellow
+    while it limits the speed, orange while it holds or backs away for the person."""
+    colour = ((190, 190, 190) if state == "free" else (255, 220, 90)
+              if state.startswith("limited") else (255, 170, 60))
+    return (f"safety: {state}", colour)
 
 
 def mark_contact(frame: np.ndarray, width: int = 6) -> np.ndarray:

@@ -380,7 +380,7 @@ def _session_folder(data: str | None, sessions: int, seed: int, motion: str, spl
 
 
 def setup(policy: str | None, checkpoint: Path | None, session: int, split: str = "test",
-          data: str | None = None, allow_unfinished: bool = False
+          data: str | None = None, allow_unfinished: bool = False, safety: str = "pfl"
           ) -> tuple[ClosedLoopWorld, Any, Callable, str, ReadoutFn | None]:
     """(world, one-session env, episode policy, its name, readout) for the command.
 
@@ -411,7 +411,7 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     env = PackagingEnv(reward=reward, session_list=[chosen], durations=durations)
     from hrc_sim.closed_loop import ClosedLoopWorld
 
-    world = ClosedLoopWorld(bvh)
+    world = ClosedLoopWorld(bvh, safety=safety)  # safety: pfl (the layer) or off
     if run is not None:
         from hrc_sim.app.pipeline import LearnerPolicy
 
@@ -450,6 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
     p.add_argument("--allow-unfinished", action="store_true",
                    help="film a run whose training did not finish (no metrics.json)")
+    p.add_argument("--safety", choices=("pfl", "off"), default="pfl", help="the safety layer: "
+                   "pfl (default; its state in the overlay) or off (the robot as planned)")
     p.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=SHADOWS,
                    help=f"the key light's shadows (default: {'on' if SHADOWS else 'off'}); "
                         "--no-shadows films about 2x faster through software GL, with a flatter "
@@ -478,7 +480,8 @@ def _film(args: argparse.Namespace) -> int:
     if args.session < 0:
         raise RenderError(f"--session must be >= 0, got {args.session}")
     world, env, policy, name, readout = setup(args.policy, args.checkpoint, args.session,
-                                              args.split, args.data, args.allow_unfinished)
+                                              args.split, args.data, args.allow_unfinished,
+                                              args.safety)
     video = render_rollout(world, env, policy, args.out, spec, name, args.seed, readout)
     gif = f" and {video.gif} ({video.gif.stat().st_size / 1e6:.2f} MB)" if video.gif else ""
     print(f"wrote {video.out}{gif}: {video.frames} frames {spec.width}x{spec.height} @ "

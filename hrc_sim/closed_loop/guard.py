@@ -9,7 +9,8 @@ One job: choose the path rate of every physics step of the robot's tracked paths
   moves faster); the rate is cut so that it stays within the clearance profile
   (:meth:`~hrc_sim.closed_loop.pfl.SafetyConfig.speed_cap`) of the region's permissible speed
   less the person's own speed there. The cap applies at once.
-- **Yielding.** The tool's sphere (every gripper geom around the TCP) along the next
+- **Yielding.** The tool (each gripper geom's bounding sphere, and one of the largest item's
+  size about the TCP) along the next
   ``lookahead_s`` of the path, sampled by forward kinematics, against the person's geoms
   (capsules, spheres, ellipsoids by their largest axis): closer than ``yield_clearance_m`` and
   the robot holds (the rate ramps to 0), until the stretch is clear by the resume margin. A hold
@@ -33,7 +34,7 @@ import numpy as np
 
 from assets.yumi import SIDES, TCP_SITES
 from hrc_sim.closed_loop.pfl import SafetyConfig, permissible_speed
-from hrc_sim.closed_loop.safety import SafetyMonitor
+from hrc_sim.closed_loop.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.robot.executor import Executor, Track
 
 PFL_PAIRS = 8
@@ -55,16 +56,13 @@ def payload_mass(model: mujoco.MjModel) -> float:
     return max(masses)
 
 
-def tool_radius(model: mujoco.MjModel, side: str) -> float:
-    """The radius of the sphere about ``side``'s TCP holding every geom of its gripper (m), at
-    the model's default pose (the fingers open: the largest)."""
-    d = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, d)
-    tcp = d.site_xpos[model.site(TCP_SITES[side]).id]
+def tool_spheres(model: mujoco.MjModel, robot: np.ndarray, side: str) -> tuple[np.ndarray, float]:
+    """``side``'s gripper as spheres: its collision geoms (ids, each with its bounding radius)
+    and, about the TCP, the bounding radius of the largest item it may hold (m)."""
     bodies = [b for b in range(model.nbody) if model.body(b).name.startswith(f"gripper_{side}")]
-    geoms = np.flatnonzero(np.isin(model.geom_bodyid, bodies))
-    return float(max(np.linalg.norm(d.geom_xpos[g] - tcp) + model.geom_rbound[g]
-                     for g in geoms))
+    geoms = robot[np.isin(model.geom_bodyid[robot], bodies)]
+    items = [g for g in range(model.ngeom) if model.geom(g).name.startswith("item")]
+    return geoms, float(max(model.geom_rbound[items], default=0.0))
 
 
 class SafetyLayer:
@@ -95,11 +93,12 @@ class SafetyLayer:
             if self._m_r else cfg.top_speed_m_s
         self._v_max: dict[tuple[int, str], float] = {}
         self._tcp = {s: m.site(TCP_SITES[s]).id for s in SIDES}
-        self._tool = {s: tool_radius(m, s) for s in SIDES}
+        self._tool = {s: tool_spheres(m, monitor.robot, s) for s in SIDES}
+        reach = max(max([*m.geom_rbound[g], held]) for g, held in self._tool.values())
         self.free_m = cfg.free_beyond_m(slowest)
-        self.watch_m = max(self.free_m, cfg.backoff_clearance_m,
-                           cfg.yield_clearance_m + cfg.resume_margin_m
-                           + cfg.top_speed_m_s * cfg.lookahead_s + 2 * max(self._tool.values()))
+        self.watch_m = min(HORIZON_M, max(
+            self.free_m, cfg.backoff_clearance_m, cfg.yield_clearance_m + cfg.resume_margin_m
+            + cfg.top_speed_m_s * cfg.lookahead_s + 2 * reach))
         pg = monitor.person
         self._pg = pg
         kind = m.geom_type[pg]
@@ -215,18 +214,22 @@ class SafetyLayer:
         return self._seen[full]
 
     def _sample(self, track: Track, k: int) -> np.ndarray:
-        """(sides, 4): the TCP positions and tool radii at reference index ``k``."""
+        """(n, 4): the tool's spheres (centre, radius) of the moving arms at index ``k``."""
         if k not in self._points:
-            fk = self._fk
+            fk, m = self._fk, self.model
             fk.qpos[:] = self.data.qpos
             fk.qpos[self._qadr] = track.q_ref[k]
-            mujoco.mj_kinematics(self.model, fk)
-            self._points[k] = np.array([[*fk.site_xpos[self._tcp[s]], self._tool[s]]
-                                        for s in track.sides])
+            mujoco.mj_kinematics(m, fk)
+            rows = []
+            for s in track.sides:
+                geoms, held = self._tool[s]
+                rows += [[*fk.geom_xpos[g], m.geom_rbound[g]] for g in geoms]
+                rows.append([*fk.site_xpos[self._tcp[s]], held])
+            self._points[k] = np.array(rows)
         return self._points[k]
 
     def bind(self, executor: Executor) -> None:
-        """Take the executor's joint addresses (called when it is attached)."""
+        """Take the executor's joint addresses (:meth:`Executor.use` calls it)."""
         self._qadr, self._dadr = executor.qadr, executor.dadr
 
     def _person_distance(self, pts: np.ndarray) -> float:
@@ -238,7 +241,7 @@ class SafetyLayer:
         rel = pts[:, None, :3] - c[None]
         t = np.clip(np.einsum("ngk,gk->ng", rel, axis), -self._half, self._half)
         gap = np.linalg.norm(rel - t[..., None] * axis, axis=2) - self._radius
-        return float((gap - pts[:, 3:4]).min())
+        return float((gap - pts[:, 3:4]).min()) if gap.size else HORIZON_M
 
     # -- power and force limiting -----------------------------------------------------------
 

@@ -197,9 +197,7 @@ class ClosedLoopWorld:
 
     def _attach(self, executor: SceneExecutor) -> None:
         """Put the safety layer (if on) in charge of ``executor``'s paths."""
-        if self.guard is not None:
-            executor.governor = self.guard
-            self.guard.bind(executor)
+        executor.use(self.guard)
 
     def close(self) -> None:
         """End a running robot program (its thread)."""

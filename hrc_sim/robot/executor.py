@@ -150,6 +150,9 @@ class Governor(Protocol):
     """Sets the path rate of each physics step of a :class:`Track` (the safety layer,
     :mod:`hrc_sim.closed_loop.guard`): 1 the planned rate, 0 hold, below 0 back along it."""
 
+    def bind(self, executor: Executor) -> None:
+        """The governor is put in charge of ``executor`` (:meth:`Executor.use`)."""
+
     def begin(self, track: Track) -> None:
         """A new path starts."""
 
@@ -294,6 +297,12 @@ class Executor:
             d.ctrl[self.arm_act] = q_ref[-1]
         else:
             d.ctrl[self.arm_act] = path[-1]
+
+    def use(self, governor: Governor | None) -> None:
+        """Put ``governor`` in charge of the paths from now on (None: as planned)."""
+        self.governor = governor
+        if governor is not None:
+            governor.bind(self)
 
     def _drive(self, track: Track, steps: int | None,
                on_step: Callable[[], None] | None = None) -> None:

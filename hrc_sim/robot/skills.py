@@ -28,7 +28,7 @@ from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.robot import checks
 from hrc_sim.robot.contexts import ARM_FOR_ITEM, BoxPose, Context, ItemPose, SkillResult
 from hrc_sim.robot.errors import IKUnreachable
-from hrc_sim.robot.executor import Executor
+from hrc_sim.robot.executor import Executor, Governor
 from hrc_sim.robot.planner import HOME, Goal, Planner, Segment, TcpTarget, step_times
 from hrc_sim.robot.waypoints import (
     LIFT,
@@ -87,6 +87,7 @@ class SkillWorld:
         self._yaw0: dict[tuple[int, str], float] = {}
         self._slots = {name: self._nominal_pose(name) for name in self.item_names()}
         self.executor = Executor(self.model, self.data)
+        self.governor: Governor | None = None  # the safety layer on every reset's executor
         self.reset()
 
     # -- the world --------------------------------------------------------------------------
@@ -140,6 +141,7 @@ class SkillWorld:
             self._set_free(f"box{k}", (x + dx, y + dy, z), dyaw)
         mujoco.mj_forward(m, d)
         self.executor = Executor(m, d)
+        self.executor.use(self.governor)
         self.executor.step(int(round(SETTLE_BEFORE_TRIAL_S / m.opt.timestep)))
         self.executor.max_speed_ratio = 0.0
 
