@@ -552,8 +552,9 @@ def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
 
 
 def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
-    """Reactive, oracle and random on two episodes: the reactive plan paired with itself moves
-    nothing, the oracle saves time over it, the monitor's share is reported; the JSON and the
+    """Reactive, oracle and random on two episodes, the safety layer on and off: the reactive
+    plan paired with itself moves nothing, the oracle saves time over it without the layer, the
+    monitor's and the layer's shares are reported; the JSON and the
     section go to --out (the published ones are not touched: run_script checks), and
     --section-only rewrites the section from the JSON there."""
     from hrc_sim.closed_loop import safety as S
@@ -566,8 +567,12 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     run_script(bench_env, "safety", "--section-only", "--episodes", "2", "--sessions", "8",
                "--out", tmp_path)
     assert section_of(tmp_path, "safety") == section
-    pol = doc["policies"]
+    assert set(doc["layers"]) == {"pfl", "off"} and "| oracle | pfl |" in section
+    pol = doc["layers"]["off"]["policies"]
     assert set(pol) == {"reactive", "oracle", "random"} and len(doc["episodes"]) == 2
+    on = doc["layers"]["pfl"]["policies"]
+    assert on["reactive"]["vs_reactive"]["min_separation_change_m"] == 0.0
+    assert all(p["safety"]["contacts_over_speed_limit"] == 0 for p in on.values())
     same = pol["reactive"]["vs_reactive"]
     assert same["min_separation_change_m"] == 0.0 and same["below_0_5_change_s"] == 0.0
     assert pol["reactive"]["mean_reward_s"] == pytest.approx(0.0, abs=1e-9)
@@ -578,6 +583,7 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
         assert 0 <= s["episodes_with_contact"] <= 2 and s["peak_contact_force_n"] >= 0.0
     ov = doc["overhead"]
     assert 0.0 < ov["share"] < 1.0 and ov["updates"] > 1000 and _finite(ov["us_per_step"], 0.1)
+    assert 0.0 < ov["layer_share"] < ov["share"] + 0.5 and ov["layer_calls"] > 100
     assert doc["constants"]["human_speed_m_s"] == S.HUMAN_SPEED
 
 
