@@ -1,18 +1,20 @@
 """Where the physics referee's CPU time goes, warm: physics step, safety monitor, IK, the rest.
 
     python benchmarks/referee_profile.py [--episodes 40,0,100] [--plays 2] [--sessions 200]
-        [--out DIR] [--publish]
+        [--safety pfl|off] [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 For each test episode index given, its session's world is built and the reactive runs of all of
 its phases are played first (warm: scene built, reactive runs cached); then ``--plays`` random
 decisions and actions per phase are played and timed. Each part is wrapped in a
 ``time.thread_time`` counter, the CPU time of the thread that runs it (the robot's program runs
-in a worker thread): ``mj_step``, ``SafetyMonitor.update``, ``Planner.plan`` (mink IK) and
+in a worker thread): ``mj_step``, ``SafetyMonitor.update``, ``SafetyLayer.rate`` (the safety
+layer, ``--safety pfl``, the default), ``Planner.plan`` (mink IK) and
 ``ScenePlayer.kinematics`` (the person and the carried props, once per suit frame); the rest is
 the executor, the substep and the thread hand-overs. Printed per simulated second, with the
 real-time factor by process CPU time (issue 16 §2 asks >= 40x warm on one core): the
-``mj_step`` line alone bounds what any change outside the physics can reach.
+``mj_step`` line alone bounds what any change outside the physics can reach, and the ratio of the
+two (issue 32 §4: at least 40% with the layer on) compares machines.
 
 cProfile is not used because its per-call overhead inflates the Python parts several times over.
 The wrappers cost about a microsecond per physics step (two clock reads per wrapped call).
@@ -37,11 +39,11 @@ from _physics_options import add_arguments, apply
 import hrc_sim.closed_loop.world as world_module
 from envs.packaging import PackagingEnv
 from envs.physics import PhysicsReferee
-from hrc_sim.closed_loop import safety
+from hrc_sim.closed_loop import guard, safety
 from hrc_sim.playback import player
 from hrc_sim.robot import planner
 
-PARTS = ("mj_step", "safety monitor", "IK planning", "person + props")
+PARTS = ("mj_step", "safety monitor", "safety layer", "IK planning", "person + props")
 
 
 class _Counters:
@@ -76,17 +78,18 @@ def _instrument(c: _Counters) -> None:
 
     world_module.mujoco = _Mujoco()
     safety.SafetyMonitor.update = c.wrap("safety monitor", safety.SafetyMonitor.update)
+    guard.SafetyLayer.rate = c.wrap("safety layer", guard.SafetyLayer.rate)
     planner.Planner.plan = c.wrap("IK planning", planner.Planner.plan)
     player.ScenePlayer.kinematics = c.wrap("person + props", player.ScenePlayer.kinematics)
 
 
-def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200
-            ) -> dict[str, Any]:
+def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
+            layer: str = "pfl") -> dict[str, Any]:
     """Play the warm plays and return the CPU per part (see the module docstring)."""
     c = _Counters()
     _instrument(c)
     env = PackagingEnv(split="test", sessions=sessions)
-    referee = PhysicsReferee()
+    referee = PhysicsReferee(safety=layer)
     sim = cpu = 0.0
     try:
         for index in episodes:
@@ -110,7 +113,8 @@ def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200
     parts["rest"] = (cpu - sum(c.cpu.values())) / sim * 1e3
     return {"episodes": episodes, "plays_per_phase": plays, "sim_s": sim, "cpu_s": cpu,
             "real_time_factor_cpu": sim / cpu, "cpu_ms_per_sim_s": parts,
-            "mj_step_bound": 1e3 / parts["mj_step"]}
+            "mj_step_bound": 1e3 / parts["mj_step"],
+            "share_of_bound": sim / cpu / (1e3 / parts["mj_step"]), "safety": layer}
 
 
 def main() -> None:
@@ -122,18 +126,21 @@ def main() -> None:
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
     O.add_arguments(parser, "referee_profile", what="referee_profile.json")
+    parser.add_argument("--safety", choices=("pfl", "off"), default="pfl",
+                        help="the referee's safety layer (default pfl)")
     add_arguments(parser)
     args = parser.parse_args()
     dest = O.outputs(args)
     options = apply(args)
     res = profile([int(x) for x in args.episodes.split(",")], args.plays,
-                  sessions=args.sessions)
+                  sessions=args.sessions, layer=args.safety)
     total = sum(res["cpu_ms_per_sim_s"].values())
     print(f"{res['sim_s']:.1f} s simulated in {res['cpu_s']:.2f} CPU s: "
           f"{res['real_time_factor_cpu']:.1f}x real time by CPU (target >= 40)")
     for k, v in res["cpu_ms_per_sim_s"].items():
         print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
-    print(f"mj_step alone allows {res['mj_step_bound']:.0f}x")
+    print(f"mj_step alone allows {res['mj_step_bound']:.0f}x: the referee runs at "
+          f"{res['share_of_bound']:.0%} of it (safety {args.safety}; target >= 40%)")
     dest.write_json("referee_profile.json", {**res, "physics_options": options})
     print(dest.describe())
 

@@ -537,17 +537,22 @@ def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
 
 
 def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
-    """Warm plays of one test session: the parts add up to the CPU the plays took."""
+    """Warm plays of one test session (the safety layer on): the parts add up to the CPU the
+    plays took, the layer's among them, and the share of the mj_step bound is reported."""
     run_script(bench_env, "referee_profile", "--sessions", "8", "--episodes", "0", "--plays",
                "1", "--out", tmp_path)
     doc = json.loads((tmp_path / "referee_profile.json").read_text())
     parts = doc["cpu_ms_per_sim_s"]
-    assert set(parts) == {"mj_step", "safety monitor", "IK planning", "person + props", "rest"}
+    assert set(parts) == {"mj_step", "safety monitor", "safety layer", "IK planning",
+                          "person + props", "rest"}
     assert all(_finite(v, 0.0) for k, v in parts.items() if k != "rest")
     assert parts["mj_step"] > 1.0 and parts["safety monitor"] > 0.1
     assert sum(parts.values()) * doc["sim_s"] / 1e3 == pytest.approx(doc["cpu_s"], rel=1e-6)
     assert doc["real_time_factor_cpu"] == pytest.approx(doc["sim_s"] / doc["cpu_s"])
     assert doc["mj_step_bound"] == pytest.approx(1e3 / parts["mj_step"])
+    assert doc["safety"] == "pfl" and parts["safety layer"] > 0.0
+    assert doc["share_of_bound"] == pytest.approx(doc["real_time_factor_cpu"]
+                                                  / doc["mj_step_bound"])
     assert _finite(doc["sim_s"], 5.0) and doc["physics_options"] == {}
 
 
