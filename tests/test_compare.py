@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from hrc_sim.app.compare import main
+from hrc_sim.app.compare import CONTACTS, main
 from hrc_sim.app.evaluate import main as evaluate
 
 
@@ -35,6 +35,7 @@ def results(tmp_path_factory) -> dict[str, Path]:
     other["protocol"]["data"]["fingerprint"] = "0123456789abcdef"  # other sessions' bytes
     other["mode"] = other["protocol"]["mode"] = "physics"
     other["safety"] = {"summary": {"policy": {"episodes": 3, "contacts": 2,
+                                              "person_into_still_robot": 1,
                                               "episodes_with_contact": 1}}}
     out["other"] = tmp / "other.json"
     out["other"].write_text(json.dumps(other))
@@ -75,8 +76,8 @@ def test_allowed_mismatch_is_marked(results, tmp_path, capsys):
     out = capsys.readouterr().out
     assert code == 0 and fig.is_file()
     rows = [line for line in out.splitlines() if line.startswith("| ") and "---" not in line]
-    assert "contacts (episodes with one)" in rows[0]
-    assert rows[2].startswith("| elsewhere |") and "2 (1/3 episodes)" in rows[2]
+    assert CONTACTS in rows[0]
+    assert rows[2].startswith("| elsewhere |") and "| 2 + 1 (1/3) |" in rows[2]
     assert rows[2].endswith("| **≠ data.fingerprint**; **≠ mode** |"), rows[2]
     assert rows[1].endswith("| - | same |")
 

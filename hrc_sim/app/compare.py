@@ -24,6 +24,10 @@ from hrc_sim.atomic import atomic_path, check_writable, write_text_atomic
 from hrc_sim.cli import HelpParser, run_cli
 from hrc_sim.task import PHASES
 
+CONTACTS = "contacts: robot moving + into a still robot (episodes with one)"
+"""The physics column: the safety summary's ``contacts`` (while the robot moves) and
+``person_into_still_robot``, and the episodes with any contact of all episodes."""
+
 
 @dataclass(frozen=True)
 class Result:
@@ -93,8 +97,8 @@ def _contacts(result: Result) -> str:
     s = result.contacts()
     if not s:
         return "-"
-    return (f"{s.get('contacts', 0)} ({s.get('episodes_with_contact', 0)}/"
-            f"{s.get('episodes', 0)} episodes)")
+    return (f"{s.get('contacts', 0)} + {s.get('person_into_still_robot', 0)} "
+            f"({s.get('episodes_with_contact', 0)}/{s.get('episodes', 0)})")
 
 
 def table(results: Sequence[Result], marks: dict[Path, list[str]] | None = None) -> str:
@@ -102,7 +106,7 @@ def table(results: Sequence[Result], marks: dict[Path, list[str]] | None = None)
     marks = marks or {}
     physics = any(r.contacts() for r in results)
     head = ["result", "policy", "split", "mode", "all phases [s]", *PHASES, "episodes"]
-    head += ["contacts (episodes with one)"] * physics + ["protocol"]
+    head += [CONTACTS] * physics + ["protocol"]
     lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
     for r in results:
         d = r.doc
