@@ -37,6 +37,9 @@ from hrc_sim.closed_loop.pfl import SafetyConfig, permissible_speed
 from hrc_sim.closed_loop.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.robot.executor import Executor, Track
 
+FRAME_STEPS = 5
+"""Physics steps per suit frame (10 ms at 2 ms): the person moves once per frame, and the cap
+is taken once per frame."""
 PFL_PAIRS = 8
 """Person geoms whose nearest robot geom the PFL cap checks at every step (the closest by
 their sphere bounds at the last suit frame)."""
@@ -57,12 +60,20 @@ def payload_mass(model: mujoco.MjModel) -> float:
 
 
 def tool_spheres(model: mujoco.MjModel, robot: np.ndarray, side: str) -> tuple[np.ndarray, float]:
-    """``side``'s gripper as spheres: its collision geoms (ids, each with its bounding radius)
-    and, about the TCP, the bounding radius of the largest item it may hold (m)."""
-    bodies = [b for b in range(model.nbody) if model.body(b).name.startswith(f"gripper_{side}")]
-    geoms = robot[np.isin(model.geom_bodyid[robot], bodies)]
+    """``side``'s gripper as few spheres: its base's collision geoms (ids; each by its bounding
+    radius) and one about the TCP holding the fingers (open: the model's default pose) and the
+    largest item they may hold (its radius, m)."""
+    base = model.body(f"gripper_{side}_base").id
+    fingers = [b for b in range(model.nbody)
+               if model.body(b).name.startswith(f"gripper_{side}") and b != base]
+    d = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, d)
+    tcp = d.site_xpos[model.site(TCP_SITES[side]).id]
+    finger_geoms = robot[np.isin(model.geom_bodyid[robot], fingers)]
     items = [g for g in range(model.ngeom) if model.geom(g).name.startswith("item")]
-    return geoms, float(max(model.geom_rbound[items], default=0.0))
+    reach = [float(np.linalg.norm(d.geom_xpos[g] - tcp) + model.geom_rbound[g])
+             for g in finger_geoms]
+    return robot[model.geom_bodyid[robot] == base], max([*reach, *model.geom_rbound[items]])
 
 
 class SafetyLayer:
@@ -85,6 +96,8 @@ class SafetyLayer:
         self._fk = mujoco.MjData(m)
         dt = float(m.opt.timestep)
         self._ramp = dt / cfg.ramp_s
+        self._frame_steps = FRAME_STEPS
+        self._travel = cfg.top_speed_m_s * FRAME_STEPS * dt  # the most a frame brings it closer
         self._ahead = max(1, int(round(cfg.lookahead_s / dt)))
         payload = payload_mass(m)
         self._m_r = {g: mass + payload for g, mass in monitor.robot_mass.items()}
@@ -96,6 +109,10 @@ class SafetyLayer:
         self._tool = {s: tool_spheres(m, monitor.robot, s) for s in SIDES}
         reach = max(max([*m.geom_rbound[g], held]) for g, held in self._tool.values())
         self.free_m = cfg.free_beyond_m(slowest)
+        # per person geom: where its region's cap passes the top speed (and a frame's travel)
+        self._free_person = np.array([cfg.free_beyond_m(min(
+            permissible_speed(monitor.region[int(g)], mr) for mr in self._m_r.values()))
+            for g in monitor.person]) + cfg.top_speed_m_s * FRAME_STEPS * dt
         self.watch_m = min(HORIZON_M, max(
             self.free_m, cfg.backoff_clearance_m, cfg.yield_clearance_m + cfg.resume_margin_m
             + cfg.top_speed_m_s * cfg.lookahead_s + 2 * reach))
@@ -121,6 +138,10 @@ class SafetyLayer:
         self._sigma = 1.0
         self._pairs_at = math.nan
         self._near: list[tuple[int, int]] = []
+        self._cap_key: tuple | None = None
+        self._near_at = math.nan
+        self._near_geoms = np.zeros(0, dtype=int)
+        self._cap_now: tuple[float | None, str | None] = (None, None)
 
     # -- the executor's Governor -----------------------------------------------------------
 
@@ -150,7 +171,7 @@ class SafetyLayer:
             if want < 0 and not self._retreat_gains(track, p):
                 want = 0.0  # the way back does not get farther from the person: hold
         s = want if abs(want - s) <= self._ramp else s + math.copysign(self._ramp, want - s)
-        cap, limited = self._cap(executor, track, p, away=s < 0)
+        cap, limited = self._frame_cap(track, p, s < 0)
         if cap is not None and abs(s) > cap:
             s = math.copysign(cap, s)
         self._sigma = s
@@ -190,28 +211,47 @@ class SafetyLayer:
         clearance of the person (checked once per suit frame and sample)."""
         stride = self.cfg.check_stride
         lo = max(int(p), 0)
-        hi = min(track.end, lo + self._ahead)
-        idx = sorted({*range(lo - lo % stride, hi + 1, stride), hi})
         clear = self.cfg.yield_clearance_m + (self.cfg.resume_margin_m if self._since else 0.0)
-        return self._distance(track, idx, ("ahead", lo // stride)) < clear
+        key = (self.monitor.frame_time, "ahead", lo // stride)
+        if key not in self._seen:
+            hi = min(track.end, lo + self._ahead)
+            self._distance(track, sorted({*range(lo - lo % stride, hi + 1, stride), hi}), key,
+                           enough=clear + self.cfg.resume_margin_m)
+        return self._seen[key] < clear
 
     def _retreat_gains(self, track: Track, p: float) -> bool:
         """Going ``lookahead_s`` back along ``track`` takes the tool farther from the person."""
         at = max(int(p), 0)
         back = max(at - self._ahead, 0)
         key = at // self.cfg.check_stride
-        return self._distance(track, [back], ("back", key)) > self._distance(
-            track, [at], ("at", key))
+        now = self.monitor.frame_time
+        return self._distance(track, [back], (now, "back", key)) > self._distance(
+            track, [at], (now, "at", key))
 
-    def _distance(self, track: Track, idx: list[int], key: tuple) -> float:
-        """The tool's distance to the person over the samples ``idx`` (once per suit frame)."""
-        full = (self.monitor.frame_time, *key)
-        if full not in self._seen:
+    def _distance(self, track: Track, idx: list[int], key: tuple,
+                  enough: float = math.inf) -> float:
+        """The tool's distance to the person over the samples ``idx`` (cached under ``key``,
+        which holds the suit frame's time: the person moves once a frame), or a lower bound of
+        it where that bound is already ``enough``: the distance of the first sample's spheres
+        to the person's bounding spheres less how far the rest lie from them."""
+        if key not in self._seen:
             if len(self._seen) > 8:
                 self._seen.clear()
             pts = np.concatenate([self._sample(track, k) for k in idx])
-            self._seen[full] = self._person_distance(pts)
-        return self._seen[full]
+            first = self._sample(track, idx[0])
+            spread = float(np.sqrt(((pts[:, None, :3] - first[None, :, :3]) ** 2).sum(2))
+                           .min(axis=1).max()) if len(idx) > 1 else 0.0
+            bound = self._sphere_distance(first) - spread - float(pts[:, 3].max())
+            self._seen[key] = bound if bound >= enough else self._person_distance(pts)
+        return self._seen[key]
+
+    def _sphere_distance(self, pts: np.ndarray) -> float:
+        """The smallest distance from the centres ``pts`` (n, 4) to the person's geoms'
+        bounding spheres (a lower bound of the geoms' distance to the points)."""
+        pg = self._pg
+        c = self.data.geom_xpos[pg]
+        gap = np.sqrt(((pts[:, None, :3] - c[None]) ** 2).sum(2)) - self.model.geom_rbound[pg]
+        return float(gap.min()) if gap.size else HORIZON_M
 
     def _sample(self, track: Track, k: int) -> np.ndarray:
         """(n, 4): the tool's spheres (centre, radius) of the moving arms at index ``k``."""
@@ -235,12 +275,18 @@ class SafetyLayer:
     def _person_distance(self, pts: np.ndarray) -> float:
         """The smallest distance from the spheres ``pts`` (n, 4: centre, radius) to the
         person's geoms (m; negative inside)."""
-        d = self.data
-        c = d.geom_xpos[self._pg]
-        axis = d.geom_xmat[self._pg][:, 6:9]  # the local z axis: the capsule's
+        d, mon = self.data, self.monitor
+        if self._near_at != mon.frame_time:  # the person's geoms within reach of the robot
+            self._near_at = mon.frame_time
+            low = mon.bounds.reshape(len(mon.robot), len(mon.person)).min(axis=0)
+            self._near_geoms = np.flatnonzero(low < self.watch_m)
+        j = self._near_geoms
+        c = d.geom_xpos[self._pg[j]]
+        axis = d.geom_xmat[self._pg[j]][:, 6:9]  # the local z axis: the capsule's
         rel = pts[:, None, :3] - c[None]
-        t = np.clip(np.einsum("ngk,gk->ng", rel, axis), -self._half, self._half)
-        gap = np.linalg.norm(rel - t[..., None] * axis, axis=2) - self._radius
+        half = self._half[j]
+        t = np.clip(np.einsum("ngk,gk->ng", rel, axis), -half, half)
+        gap = np.linalg.norm(rel - t[..., None] * axis, axis=2) - self._radius[j]
         return float((gap - pts[:, 3:4]).min()) if gap.size else HORIZON_M
 
     # -- power and force limiting -----------------------------------------------------------
@@ -254,24 +300,34 @@ class SafetyLayer:
             bounds = mon.bounds.reshape(len(mon.robot), len(mon.person))
             rows = bounds.argmin(axis=0)
             low = bounds[rows, np.arange(len(mon.person))]
-            order = [j for j in np.argsort(low)[:PFL_PAIRS].tolist() if low[j] < self.free_m]
+            order = [j for j in np.argsort(low)[:PFL_PAIRS].tolist()
+                     if low[j] < self._free_person[j]]
             self._near = [(int(mon.robot[rows[j]]), int(mon.person[j])) for j in order]
         return self._near
 
-    def _cap(self, executor: Executor, track: Track, p: float, away: bool = False,
+    def _frame_cap(self, track: Track, p: float, away: bool) -> tuple[float | None, str | None]:
+        """:meth:`_cap`, taken once per suit frame (and path, and direction)."""
+        if self.monitor.separation_m >= self.free_m:
+            return None, None
+        key = (self.monitor.frame_time, id(track), away)
+        if self._cap_key != key:
+            self._cap_key, self._cap_now = key, self._cap(track, p, away)
+        return self._cap_now
+
+    def _cap(self, track: Track, p: float, away: bool = False,
              ) -> tuple[float | None, str | None]:
         """The largest path rate within the PFL caps of the nearest pairs (None: none binds),
-        with the state text of the binding one. Backing ``away``, the person's own speed is
-        not subtracted (moving with the person lowers the relative speed)."""
+        with the state text of the binding one, for the whole suit frame: each pair's distance
+        less what the robot can travel in a frame at its top speed, the planned joint speeds a
+        frame ahead. Backing ``away``, the person's own speed is not subtracted (moving with
+        the person lowers the relative speed)."""
         mon = self.monitor
-        if mon.separation_m >= self.free_m:
-            return None, None
         m, d, cfg = self.model, self.data, self.cfg
-        k = min(max(int(p), 0), track.end)
+        k = min(max(int(p) + self._frame_steps, 0), track.end)
         qd = track.qd_ref[k]
         best, text, speed = math.inf, None, {}
         for g_r, g_p in self._pairs():
-            dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, None)
+            dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, None) - self._travel
             if dist >= self.free_m:
                 continue
             region = mon.region[g_p]

@@ -81,7 +81,7 @@ class SafetyConfig:
     backoff_clearance_m: float = 0.20
     backoff_rate: float = 1.0
     ramp_s: float = 0.1
-    check_stride: int = 10
+    check_stride: int = 20
     speed_margin: float = 0.9
 
     def speed_cap(self, separation_m: float, v_max: float) -> float:
