@@ -1,4 +1,6 @@
-"""Physics mode: the closed-loop referee agrees with the fast timing model (real MuJoCo).
+"""Physics mode: the closed-loop referee agrees with the fast timing model (real MuJoCo), with
+the safety layer off (the timing model's durations are the skills' with nobody near; the layer
+holds the robot for the person, later than the model).
 
 One generated session; its first box phase is played with the right item and with a wrong item,
 both committed early (``t_b`` beyond the ready skill) and late (the event comes mid-skill, where
@@ -32,7 +34,7 @@ def setup(tmp_path_factory):
     model = TimingReward.default()
     episodes = build_episodes(sessions, model)
     ep = next(e for e in episodes if e.kind == "box")
-    referee = PhysicsReferee(cache_dir=str(tmp_path_factory.mktemp("cache")))
+    referee = PhysicsReferee(cache_dir=str(tmp_path_factory.mktemp("cache")), safety="off")
     yield sessions[ep.session], ep, model, referee
     referee.close()
 
@@ -81,7 +83,8 @@ def test_late_wrong_item_costs_its_unfinished_skill_too(setup):
 def test_tree_stepped_world_matches_the_referee(setup):
     session, ep, model, referee = setup
     right = correct_action(ep.kind, ep.truth)
-    world = ClosedLoopWorld(session.path, skills=referee.skills, cache_dir=referee.cache_dir)
+    world = ClosedLoopWorld(session.path, skills=referee.skills, cache_dir=referee.cache_dir,
+                            safety="off")
     asked = []
 
     def policy(obs) -> int:  # acts at the third decision
