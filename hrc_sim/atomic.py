@@ -8,10 +8,15 @@ a failed write (an exception from the serializer, a full disk) removes its tempo
 Why not plain ``tempfile.mkstemp``: it creates the file with mode 0600, so outputs would not be
 readable by the group the way any other file the user writes is; :func:`atomic_path` gives the
 file the mode ``open()`` would (0666 minus the umask) before renaming it.
+
+A command checks its outputs with :func:`check_writable` before it starts its work, so that a
+read-only or impossible ``--out`` is refused in one line naming the user's path, not found
+after minutes of work (a failed write names the user's path too, never the temporary file).
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
@@ -36,16 +41,59 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     temporary file is removed and ``path`` is left as it was.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    except OSError as exc:
+        raise _naming(exc, path) from None
     os.close(fd)
     tmp = Path(name)
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
+    except OSError as exc:
+        if exc.filename not in (str(tmp), tmp):
+            raise  # a library's own file, or a message of its own: as it is
+        raise _naming(exc, path) from None
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _naming(exc: OSError, path: Path) -> OSError:
+    """``exc`` as an error of ``path`` (the user's file), not of a temporary file."""
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(path))
+
+
+def check_writable(path: str | os.PathLike[str], folder: bool = False) -> Path:
+    """``path`` if a command can write it: a file (or with ``folder``, a folder) whose folder
+    exists and takes a new file, or can be made where the nearest existing folder above it
+    takes one. Checked by creating and removing a probe file there, so a read-only file
+    system, missing permission or a file in the way is found before any work.
+
+    Raises:
+        OSError: one line naming ``path`` and why it cannot be written.
+    """
+    path = Path(path)
+    if not folder and path.is_dir():
+        raise IsADirectoryError(errno.EISDIR, "Is a directory (expected a file name)", str(path))
+    if folder and path.exists() and not path.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, "Not a directory (a file is there)", str(path))
+    above = path if folder else path.parent
+    while not above.exists() and above != above.parent:
+        above = above.parent
+    if not above.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, f"Not a directory: {above} is a file",
+                                 str(path))
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-check.", dir=above)
+    except OSError as exc:
+        where = "" if above == (path if folder else path.parent) else f" (in {above})"
+        raise type(exc)(exc.errno, f"cannot be written{where}: {exc.strerror}",
+                        str(path)) from None
+    os.close(fd)
+    os.unlink(probe)
+    return path
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> None:

@@ -8,17 +8,23 @@ else (a bug) still raises with its traceback: hiding those would hide the bugs.
 
 :func:`parse_tyro` is ``tyro.cli`` with tyro's boxed usage-error panel condensed to the same
 one ``error:`` line (exit status 2, like argparse).
+
+Help and progress, the same for every command: :class:`HelpParser` (argparse) prints its help
+as plain text (:func:`plain` drops the docstrings' reStructuredText markup) and
+:func:`progress_bar` is the one tqdm bar of long work (stderr, with the time left; off for the
+work of :func:`run_cli` with ``progress=False``, a command's ``--no-progress``).
 """
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import io
 import os
 import re
 import sys
-from collections.abc import Callable, Sequence
-from typing import TypeVar
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, TypeVar
 
 T = TypeVar("T")
 
@@ -42,13 +48,15 @@ def report(exc: BaseException) -> None:
 
 
 def run_cli(body: Callable[[], int], code: int = 1,
-            errors: tuple[type[BaseException], ...] = USER_ERRORS) -> int:
+            errors: tuple[type[BaseException], ...] = USER_ERRORS, progress: bool = True) -> int:
     """Run a command's ``body``; a user error becomes one ``error:`` line and exit ``code``.
 
     ``KeyboardInterrupt`` (Ctrl-C) prints ``interrupted`` and returns 130, the shell's code.
+    ``progress=False`` (the command's ``--no-progress``) hides the progress bars of the work.
     """
     try:
-        return body()
+        with progress_shown(progress):
+            return body()
     except errors as exc:
         report(exc)
         return code
@@ -76,9 +84,10 @@ def condense_tyro_error(text: str) -> str:
 
 
 def parse_tyro(cls: Callable[..., T], argv: Sequence[str] | None, description: str | None,
-               default: T | None = None) -> T:
-    """``tyro.cli(cls, args=argv, description=description, default=default)`` with usage
-    errors on one line (``default``: an instance whose values the flags not given keep).
+               default: T | None = None, prog: str | None = None) -> T:
+    """``tyro.cli(cls, args=argv, prog=prog, description=plain(description), default=default)``
+    with usage errors on one line (``default``: an instance whose values the flags not given
+    keep; ``prog``: the command as the user types it, for the usage line).
 
     Help (``--help``) prints as tyro renders it. A usage error prints ``error: <message>`` on
     stderr and raises ``SystemExit(2)``.
@@ -92,7 +101,8 @@ def parse_tyro(cls: Callable[..., T], argv: Sequence[str] | None, description: s
         os.environ["COLUMNS"] = "400"  # tyro wraps its panel to the terminal: keep lines whole
     try:
         with contextlib.redirect_stderr(buf):
-            return tyro.cli(cls, args=args, description=description, default=default)
+            return tyro.cli(cls, args=args, prog=prog, description=plain(description),
+                            default=default)
     except SystemExit as exc:
         if exc.code not in (0, None):
             print(f"error: {condense_tyro_error(buf.getvalue())}", file=sys.stderr, flush=True)
@@ -105,3 +115,88 @@ def parse_tyro(cls: Callable[..., T], argv: Sequence[str] | None, description: s
         else:
             os.environ["COLUMNS"] = old_columns
         sys.stderr.write(buf.getvalue())  # tyro's warnings, if any, as tyro wrote them
+
+
+_ROLE = re.compile(r":(?:[a-z]+:)?[a-z]+:`(~?)([^`<]*?)(?:\s*<[^>]*>)?`")
+_LITERAL = re.compile(r"``(.+?)``", re.S)
+
+
+def plain(text: str | None) -> str | None:
+    """``text`` without reStructuredText markup, for help: ``:mod:`a.b``` -> ``a.b``,
+    ``:func:`~a.b.c``` -> ``c``, double backquotes dropped, a literal block's ``::`` -> ``:``."""
+    if text is None:
+        return None
+    text = _ROLE.sub(lambda m: m[2].rsplit(".", 1)[-1] if m[1] else m[2], text)
+    text = _LITERAL.sub(lambda m: m[1], text)
+    return re.sub(r"(\S)::$", r"\1:", text, flags=re.M)
+
+
+def field_help(cls: type) -> dict[str, str]:
+    """The attribute docstrings of a dataclass (the string under each field), as one-line plain
+    argparse help (``%`` escaped; a field name with an underscore written as its flag), by
+    field name: a command's flags documented where the fields are."""
+    import ast
+    import inspect
+    import textwrap
+
+    body = ast.parse(textwrap.dedent(inspect.getsource(cls))).body[0].body  # type: ignore
+    docs = {}
+    for field, doc in zip(body, body[1:], strict=False):
+        if (isinstance(field, ast.AnnAssign) and isinstance(field.target, ast.Name)
+                and isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant)
+                and isinstance(doc.value.value, str)):
+            docs[field.target.id] = " ".join((plain(doc.value.value) or "").split())
+    named = [n for n in docs if "_" in n]  # another field named in a docstring: its flag
+    if named:
+        flag = re.compile(r"\b(" + "|".join(named) + r")\b")
+        docs = {n: flag.sub(lambda m: "--" + m[1].replace("_", "-"), t) for n, t in docs.items()}
+    return {n: t.replace("%", "%%") for n, t in docs.items()}
+
+
+class HelpParser(argparse.ArgumentParser):
+    """An ``argparse.ArgumentParser`` whose help is plain text (:func:`plain`), so that a
+    command's docstring can serve as its description."""
+
+    def format_help(self) -> str:
+        return plain(super().format_help()) or ""
+
+
+_progress = {"on": True}
+
+
+@contextlib.contextmanager
+def progress_shown(enabled: bool) -> Iterator[None]:
+    """Within the block, bars show only if ``enabled`` (and not turned off already): a
+    function's own ``progress=False`` reaches the bars of the work it calls."""
+    before = _progress["on"]
+    _progress["on"] = before and bool(enabled)
+    try:
+        yield
+    finally:
+        _progress["on"] = before
+
+
+def advance(bar: Any) -> Callable[[int, int, dict[str, float]], None]:
+    """A progress function as the ``agents`` package calls it, ``(step, total, metrics)``,
+    that moves ``bar`` to ``step`` and shows the metrics beside it."""
+    done = [0]
+
+    def report(step: int, total: int, metrics: dict[str, float]) -> None:
+        bar.update(step - done[0])
+        done[0] = step
+        bar.set_postfix({k: f"{v:.3g}" for k, v in metrics.items()})
+
+    return report
+
+
+def progress_bar(total: int | None, desc: str, unit: str = "it", enabled: bool = True,
+                 delay: float = 1.0) -> Any:
+    """The tqdm bar of long work: on stderr, with the rate and the time left, gone when done.
+
+    Drawn once the work has lasted ``delay`` seconds (quick work stays quiet); hidden when
+    ``enabled`` is False or inside :func:`progress_shown` ``(False)``.
+    """
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, leave=False, file=sys.stderr,
+                delay=delay, dynamic_ncols=True, disable=not (enabled and _progress["on"]))
