@@ -23,13 +23,18 @@ import argparse
 import mujoco
 
 import hrc_sim.scene as scene
+from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
 
 SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
            "pgs": mujoco.mjtSolver.mjSOL_PGS}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The override flags (default: the shipped scene, unchanged)."""
+    """The override flags (default: the shipped scene, unchanged) and the safety layer's mode
+    (``--safety``: the referee's, the executor's)."""
+    parser.add_argument("--safety", choices=SAFETY_MODES, default=DEFAULT_SAFETY,
+                        help="the safety layer on the robot's skills: pfl (default) or off (the "
+                        "robot as planned; hrc_sim.closed_loop.guard)")
     g = parser.add_argument_group("physics options (benchmark only; default: the shipped scene)")
     g.add_argument("--timestep", type=float, default=None,
                    help="MuJoCo timestep [s] of every scene built (shipped: 0.002)")

@@ -48,7 +48,7 @@ def main() -> int:
     args = parser.parse_args()
     dest = O.outputs(args)
     apply(args)
-    result = measure(args.trials, args.seed, args.jobs, progress=False)
+    result = measure(args.trials, args.seed, args.jobs, progress=False, safety=args.safety)
     table = result.table
     print(format_durations(table))
     print()

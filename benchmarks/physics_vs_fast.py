@@ -56,7 +56,7 @@ def main() -> None:
     dest = O.outputs(args)
     options = apply(args)
     env = PackagingEnv(split="test", sessions=args.sessions)
-    referee = PhysicsReferee()
+    referee = PhysicsReferee(safety=args.safety)
     rng = np.random.default_rng(args.seed)
     order = rng.permutation(len(env.episodes))
     rows, failures = [], []
@@ -94,7 +94,8 @@ def main() -> None:
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
                "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
-               "sessions": args.sessions, "target_mean_err_s": TARGET_MEAN_ERR_S,
+               "sessions": args.sessions, "safety": args.safety,
+               "target_mean_err_s": TARGET_MEAN_ERR_S,
                "target_rtf": TARGET_RTF,
                "physics_options": options}
     print(json.dumps(summary, indent=1))

@@ -126,8 +126,6 @@ def main() -> None:
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
     O.add_arguments(parser, "referee_profile", what="referee_profile.json")
-    parser.add_argument("--safety", choices=("pfl", "off"), default="pfl",
-                        help="the referee's safety layer (default pfl)")
     add_arguments(parser)
     args = parser.parse_args()
     dest = O.outputs(args)

@@ -517,13 +517,14 @@ def test_soak_one_physics_episode_and_twenty_fast_ones(bench_env, tmp_path):
 
 
 def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
-    """Two random proactive plays of an 8-session set's test split: the referee's saved time
-    agrees with the reward model within the benchmark's target, and the factors are reported.
+    """Two random proactive plays of an 8-session set's test split, the safety layer off: the
+    referee's saved time agrees with the reward model (the skills' durations with nobody near)
+    within the benchmark's target, and the factors are reported.
     Run without --out (from a working folder of its own), as issue 30 ran it when it overwrote
     the published results/physics_vs_fast.json: the JSON lands in the default folder."""
     with tracked_untouched("benchmarks", "README.md"):
         run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "2",
-                   cwd=tmp_path)
+                   "--safety", "off", cwd=tmp_path)
     out = tmp_path / "runs" / "benchmarks" / "physics_vs_fast" / "physics_vs_fast.json"
     doc = json.loads(out.read_text())
     s = doc["summary"]
