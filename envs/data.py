@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from envs.episodes import Session
 from hrc_sim.atomic import atomic_path
+from hrc_sim.cli import progress_bar
 from hrc_sim.mocap.styles import DEFAULT_MOTION
 
 SPLITS = ("train", "test", "all", "novel")
@@ -47,15 +49,29 @@ def split_partners(partners: list[str], split: str) -> set[str]:
     return set(ordered[-n_test:]) if split == "test" else set(ordered[:-n_test])
 
 
+_TOLD: set[Path] = set()
+"""Folders whose skipped clips were reported already (once per process, not once per split)."""
+
+
 def session_files(folder: Path) -> list[Path]:
     """The ``.bvh`` files of a folder that have their ``.json`` annotation beside them (the
     generator's ``session_*.bvh``, or a lab's recordings annotated by ``python -m hrc_sim.mocap
-    annotate``)."""
+    annotate``). The clips without one are skipped, and a note on stderr says how many and
+    why (once per folder)."""
     if not folder.is_dir():
         raise DataError(f"{folder}: not a folder of sessions")
-    files = [p for p in sorted(folder.glob("*.bvh")) if p.with_suffix(".json").is_file()]
+    bvhs = sorted(folder.glob("*.bvh"))
+    files = [p for p in bvhs if p.with_suffix(".json").is_file()]
+    skipped = [p.name for p in bvhs if p not in files]
     if not files:
-        raise DataError(f"{folder}: no .bvh with a .json annotation beside it")
+        why = f" ({len(skipped)} .bvh without one)" if skipped else ""
+        raise DataError(f"{folder}: no .bvh with a .json annotation beside it{why}")
+    if skipped and folder.resolve() not in _TOLD:
+        _TOLD.add(folder.resolve())
+        names = ", ".join(skipped[:3]) + (", ..." if len(skipped) > 3 else "")
+        print(f"note: {folder}: skipped {len(skipped)} of {len(bvhs)} .bvh files without a "
+              f".json annotation beside them ({names}); annotate a recording with python -m "
+              "hrc_sim.mocap annotate", file=sys.stderr, flush=True)
     return files
 
 
@@ -86,15 +102,28 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
     files = session_files(folder)
     partners = {f: _partner_of(f.with_suffix(".json")) for f in files}
     wanted = split_partners(list(partners.values()), split)
+    chosen = [f for f in files if partners[f] in wanted]
+    if not chosen:
+        raise DataError(f"{folder}: no session of the {split!r} split"
+                        + (_too_few(sessions, split, motion)
+                           if data is None and split in ("train", "test") else ""))
     out = []
-    for f in files:
-        if partners[f] not in wanted:
-            continue
+    bar = progress_bar(len(chosen), f"reading {split} sessions", unit="session")
+    for f in chosen:
         frames, fps, phases = _cached_frames(f, load_session)
         out.append(Session(f.stem, partners[f], fps, frames, phases, str(f)))
-    if not out:
-        raise DataError(f"{folder}: no session of the {split!r} split")
+        bar.update(1)
+    bar.close()
     return out
+
+
+def _too_few(sessions: int, split: str, motion: str) -> str:
+    """Why the synthetic set of ``sessions`` has no session of ``split``: the size it needs."""
+    from hrc_sim.mocap import GeneratorConfig
+    from hrc_sim.mocap.dataset import min_sessions
+
+    need = min_sessions(split, GeneratorConfig(motion=motion))
+    return f"; the synthetic set needs --sessions {need} or more for one" if sessions < need else ""
 
 
 def frames_cache_dir() -> Path:

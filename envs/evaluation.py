@@ -21,6 +21,7 @@ import numpy as np
 
 from envs.episodes import Episode
 from envs.policies import POLICIES, run_episode
+from hrc_sim.cli import progress_bar
 from hrc_sim.task import ACTION_NAMES, PHASES, WAIT, outcome
 
 
@@ -143,6 +144,7 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     separation and contact figures
     (:class:`hrc_sim.closed_loop.safety.SafetyFigures`) of every episode's policy run and of
     its reactive run, and both summarized (:func:`~hrc_sim.closed_loop.safety.summarize_safety`).
+    A progress bar (:func:`hrc_sim.cli.progress_bar`) counts the episodes, seconds each.
     """
     from envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
     from hrc_sim.closed_loop.safety import summarize_safety
@@ -153,10 +155,12 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     physics, fast, kinds, acted_at, safety = [], [], [], [], []
     by_session: dict[int, list[tuple[Episode, dict[str, Any]]]] = {}
     t0 = time.perf_counter()
+    bar = progress_bar(len(indices), "physics episodes", unit="episode", delay=0.0)
     for idx in indices:
         ep = env.episodes[int(idx)]
         _, i, a = run_episode(ep, policy, rng)
         play = referee.play(ep, env.sessions[ep.session], i, a)
+        bar.update(1)
         physics.append(play["saved_s"])
         fast.append(play["fast_s"])
         kinds.append(ep.kind)
@@ -168,6 +172,7 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
         by_session.setdefault(ep.session, [])
         if all(e.phase_index != ep.phase_index for e, _ in by_session[ep.session]):
             by_session[ep.session].append((ep, play))
+    bar.close()
     wall = time.perf_counter() - t0
     out = summarize(physics, kinds)
     out["mean_t_b_when_acting_s"] = float(np.mean([t for t in acted_at if t > 0] or [0.0]))

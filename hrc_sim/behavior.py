@@ -14,7 +14,6 @@ The driver (an env, a renderer) writes the world's events into the blackboard (`
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -22,6 +21,7 @@ import numpy as np
 import py_trees
 from py_trees.common import Status
 
+from hrc_sim.cli import HelpParser
 from hrc_sim.task import ACTION_NAMES, WAIT
 
 STAGES = ("box", "after_box")
@@ -214,7 +214,7 @@ def describe_trees() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m hrc_sim.task --show``: print the behaviour trees and the action set."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.task", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.task", description=main.__doc__)
     parser.add_argument("--show", action="store_true", help="print both behaviour trees")
     args = parser.parse_args(argv)
     if not args.show:

@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable
+from hrc_sim.cli import HelpParser, progress_bar, run_cli
 from hrc_sim.closed_loop.guard import SafetyLayer
 from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.closed_loop.safety import SafetyMonitor
@@ -110,14 +110,11 @@ def measure(trials: int = 20, seed: int = 0, jobs: int = 1, progress: bool = Tru
     Raises:
         MeasureError: a variant had no successful trial (there would be no duration to write).
     """
-    from tqdm.auto import tqdm
-
     specs = episode_specs(trials)
     results: dict[str, list[SkillResult]] = {v: [] for v in SKILL_VARIANTS}
     t0 = time.perf_counter()
     sim_s = 0.0
-    bar = tqdm(total=len(specs), desc="measuring skills", unit="episode", disable=not progress,
-               file=sys.stderr, leave=False)
+    bar = progress_bar(len(specs), "measuring skills", "episode", progress, delay=0.0)
     for out, sim in _episodes(specs, seed, jobs, safety):
         for variant, result in out.items():
             results[variant].append(result)
@@ -175,7 +172,7 @@ def format_rewards(table: DurationTable) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Measure the skill durations and write the durations file."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.measure", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.measure", description=main.__doc__)
     parser.add_argument("--trials", type=int, default=20, help="trials per variant (default 20)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the jitter (default 0)")
     parser.add_argument("--out", type=Path, default=Path("durations.json"),
@@ -208,6 +205,7 @@ def _show(path: Path) -> int:
 def _measure(args: argparse.Namespace) -> int:
     if args.out.is_dir():
         raise MeasureError(f"{args.out}: is a folder; --out takes the durations file to write")
+    check_writable(args.out)
     result = measure(args.trials, args.seed, args.jobs, progress=not args.no_progress,
                      safety=args.safety)
     result.table.save(args.out)

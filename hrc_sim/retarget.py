@@ -46,8 +46,8 @@ from typing import Any
 
 import numpy as np
 
-from hrc_sim.atomic import atomic_path
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import atomic_path, check_writable
+from hrc_sim.cli import HelpParser, progress_bar, run_cli
 from hrc_sim.humanoid import KEYPOINTS, BodyShape, humanoid_model
 from hrc_sim.ik import TWIST_SEEDS, ClipSolver, IKConfig, initial_root, relaxed_pose
 from hrc_sim.mocap.rigs import RIGS, RigError, match_rig, retarget_keypoints
@@ -214,6 +214,7 @@ def retarget(
     fps: float,
     scale: float | None = None,
     config: IKConfig | None = None,
+    progress: bool = False,
 ) -> RetargetResult:
     """Solve humanoid configurations whose keypoint sites follow the given keypoints.
 
@@ -225,6 +226,8 @@ def retarget(
             (:meth:`BodyShape.fit`); a number scales dm_control's humanoid uniformly by it
             (``1.0``: the humanoid as dm_control ships it).
         config: solver settings.
+        progress: a progress bar of the frames (:func:`hrc_sim.cli.progress_bar`; off by
+            default: the worker processes of ``prepare`` retarget too).
 
     Returns:
         The motion (``qpos`` for ``humanoid_model(result.shape)``) and per-frame errors.
@@ -246,8 +249,10 @@ def retarget(
     n_frames = kp.shape[0]
     qpos = np.empty((n_frames, model.nq))
     errors = np.empty((n_frames, len(names)))
-    for t in range(n_frames):
-        qpos[t], errors[t] = solver.frame(t, kp[t])
+    with progress_bar(n_frames, "retargeting", "frame", progress) as bar:
+        for t in range(n_frames):
+            qpos[t], errors[t] = solver.frame(t, kp[t])
+            bar.update(1)
     return RetargetResult(qpos=qpos, errors=errors, fps=float(fps), names=names,
                           targets=kp, shape=shape)
 
@@ -275,16 +280,19 @@ def retarget_clip(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: ``python -m hrc_sim.retarget CLIP.bvh --out OUT.npz``."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.retarget", description=__doc__
-                                     .split("\n\n")[0])
-    parser.add_argument("clip", type=Path, help="a BVH file (any skeleton SOURCE_MAPPINGS knows)")
-    parser.add_argument("--out", type=Path, required=True, help="the .npz to write")
+    parser = HelpParser(prog="python -m hrc_sim.retarget", description=__doc__.split("\n\n")[0])
+    rigs = ", ".join(rig.label for rig in RIGS)
+    parser.add_argument("clip", type=Path, help=f"a BVH file of a known skeleton: {rigs} (a "
+                        "namespace prefix such as mixamorig: is fine)")
+    parser.add_argument("--out", type=Path, required=True,
+                        help="the .npz to write (checked before the work)")
     parser.add_argument("--scale", type=float, default=None,
                         help="uniform body scale instead of fitting every segment")
     parser.add_argument("--unit-scale", type=float, default=None,
                         help="metres per BVH unit (default: detected by the BVH reader)")
     parser.add_argument("--start", type=int, default=0, help="first frame to retarget")
     parser.add_argument("--stop", type=int, default=None, help="frame to stop before")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
 
     # RetargetError and the BVH reader's errors are ValueErrors: one line, exit 2
@@ -298,6 +306,7 @@ def _retarget_file(args: argparse.Namespace) -> int:
         raise RetargetError(f"{args.clip}: no such file")
     if not args.out.parent.is_dir():
         raise RetargetError(f"{args.out}: folder {args.out.parent} does not exist")
+    check_writable(args.out)
     clip = read_bvh(args.clip, scale=args.unit_scale)
     joint_names = list(clip.skeleton.names)
     kp, names = keypoints_from_joints(np.asarray(clip.positions()), joint_names,
@@ -306,7 +315,7 @@ def _retarget_file(args: argparse.Namespace) -> int:
     if len(kp) == 0:
         raise RetargetError(f"{args.clip}: --start {args.start} --stop {args.stop} selects no "
                             f"frame of its {clip.n_frames}")
-    result = retarget(kp, names, clip.fps, scale=args.scale)
+    result = retarget(kp, names, clip.fps, scale=args.scale, progress=not args.no_progress)
     result.save(args.out)
     print(result.summary())
     return 0

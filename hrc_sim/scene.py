@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 
 from assets.yumi import YUMI_XML
-from hrc_sim.atomic import atomic_path
-from hrc_sim.cli import USER_ERRORS, run_cli
+from hrc_sim.atomic import atomic_path, check_writable
+from hrc_sim.cli import USER_ERRORS, HelpParser, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 
@@ -276,7 +276,7 @@ def save_png(path: Path, image: np.ndarray) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Render the packaging cell to a PNG."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.scene", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.scene", description=main.__doc__)
     parser.add_argument("--render", type=Path, required=True, metavar="OUT.png")
     parser.add_argument("--camera", choices=CAMERAS, default="overview")
     parser.add_argument("--width", type=int, default=960)
@@ -290,6 +290,7 @@ def main(argv: list[str] | None = None) -> int:
 def _render_cli(args: argparse.Namespace) -> int:
     if args.render.suffix.lower() != ".png":
         raise ValueError(f"{args.render}: --render writes a PNG; give the file a .png name")
+    check_writable(args.render)
     check_rendering()
     model = load_model()
     data = mujoco.MjData(model)

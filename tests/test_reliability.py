@@ -15,6 +15,7 @@ import concurrent.futures as cf
 import dataclasses
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -334,9 +335,11 @@ def assert_one_line_error(res: subprocess.CompletedProcess, needles: tuple[str, 
     assert "Traceback" not in err, err[-1500:]
     errors = [line for line in err.splitlines() if "error:" in line]
     assert len(errors) == 1, err[-1500:]
-    # argparse puts its usage before the line; nothing else may come with it
+    # argparse puts its usage before the line, and work that lasted a second its progress bar
+    # (hrc_sim.cli.progress_bar); nothing else may come with it
     others = [line for line in err.splitlines()
-              if line.strip() and "error:" not in line and not line.startswith(("usage:", " "))]
+              if line.strip() and "error:" not in line and not line.startswith(("usage:", " "))
+              and not re.search(r": +\d+%\|", line)]
     assert not others, err[-1500:]
     for needle in needles:
         assert needle in errors[0], (needle, errors[0])

@@ -107,7 +107,7 @@ def test_prepare_reports_bad_input_in_one_line(sessions, tmp_path):
         (data / src.name).write_bytes(src.read_bytes())
     (data / "session_0009.bvh").write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
     cache = tmp_path / "cache"
-    run = _prepare("--data", str(data), "--jobs", "2", cache=cache)
+    run = _prepare("--data", str(data), "--jobs", "2", "--no-progress", cache=cache)
     assert run.returncode == 2
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "session_0009.bvh" in lines[0]

@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.app.adaptation import AdaptSettings
-from hrc_sim.atomic import save_figure_atomic, write_json_atomic
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable, save_figure_atomic, write_json_atomic
+from hrc_sim.cli import HelpParser, field_help, run_cli
 
 JSON_NAME = "adaptation.json"
 PNG_NAME = "adaptation.png"
@@ -45,8 +45,9 @@ def checked_run(path: Path, allow_unfinished: bool = False) -> Path:
 
 
 def adapt(run: Path, partner: str, method: str, st: AdaptSettings,
-          allow_unfinished: bool = False) -> dict[str, Any]:
-    """Adapt ``run`` to ``partner`` with ``method`` ("rl" or "supervised"); the JSON result."""
+          allow_unfinished: bool = False, out: Path | None = None) -> dict[str, Any]:
+    """Adapt ``run`` to ``partner`` with ``method`` ("rl" or "supervised"); the JSON result.
+    ``out``: the folder the result will be written to, checked before the work."""
     import torch
 
     from hrc_sim.app.adapt_data import prepare_partner
@@ -56,6 +57,8 @@ def adapt(run: Path, partner: str, method: str, st: AdaptSettings,
     from hrc_sim.mocap.partners import NOVEL_DESCRIPTIONS
 
     st.validate()
+    if out is not None:
+        check_writable(out, folder=True)
     t0, cpu0 = time.perf_counter(), time.process_time()
     run = checked_run(run, allow_unfinished)
     saved = load_supervised(run, SUPERVISED_METHOD) if method == "supervised" else None
@@ -124,17 +127,24 @@ def plot_adaptation(res: dict[str, Any], path: Path) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line: the required flags, then one flag per :class:`AdaptSettings` field."""
-    p = argparse.ArgumentParser(prog="python -m hrc_sim.adapt", description=__doc__.split("\n")[0])
+    p = HelpParser(prog="python -m hrc_sim.adapt", description=__doc__,
+                   formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--checkpoint", type=Path, required=True, help="a run folder runs/<name>")
     p.add_argument("--partner", required=True, help="p6, p7 (test) or p8..p11 (novel)")
-    p.add_argument("--method", choices=("rl", "supervised"), default="rl")
-    p.add_argument("--out", type=Path, required=True, help="folder for adaptation.json/.png")
+    p.add_argument("--method", choices=("rl", "supervised"), default="rl",
+                   help="rl: the run's DRQN learner; supervised: its saved MC-dropout baseline "
+                   "(python -m hrc_sim.baselines RUN)")
+    p.add_argument("--out", type=Path, required=True,
+                   help="folder for adaptation.json/.png (checked before the work)")
     p.add_argument("--allow-unfinished", action="store_true",
                    help="accept a run whose training did not finish (no metrics.json)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     defaults = AdaptSettings()
+    docs = field_help(AdaptSettings)
     for f in fields(AdaptSettings):
         p.add_argument(f"--{f.name.replace('_', '-')}", type=type(getattr(defaults, f.name)),
-                       default=getattr(defaults, f.name))
+                       default=getattr(defaults, f.name),
+                       help=f"{docs[f.name]} (default: %(default)s)")
     return p
 
 
@@ -143,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     st = AdaptSettings(**{f.name: getattr(args, f.name) for f in fields(AdaptSettings)})
     return run_cli(lambda: _write(args, adapt(args.checkpoint, args.partner, args.method, st,
-                                              args.allow_unfinished)))
+                                              args.allow_unfinished, args.out)),
+                   progress=not args.no_progress)
 
 
 def _write(args: argparse.Namespace, res: dict[str, Any]) -> int:

@@ -46,6 +46,7 @@ import numpy as np
 
 from envs.episodes import Episode
 from envs.evaluation import score_choices
+from hrc_sim.cli import progress_bar
 
 CURVE_POINTS = (0, 1, 2, 4, 8, 16)
 """Sessions after which the curve is reported (those up to ``--sessions``, and that one)."""
@@ -101,8 +102,8 @@ class AdaptSettings:
     guard_mode: str = "undo"
     """What the guard does to a session that forgets too much: ``undo`` drops its updates
     whole; ``scale`` steps the weights back along the line from the session's start to its end,
-    to the largest of the fractions :data:`GUARD_FRACTIONS` that is within ``guard`` (0: undone,
-    as ``undo``)."""
+    to the largest of the fractions 0.5, 0.25 (:data:`GUARD_FRACTIONS`) that is within
+    ``guard`` (0: undone, as ``undo``)."""
     distill: float = 0.0
     """RL only: weight of a distillation term holding the Q-values of the training partners'
     replayed steps to the unadapted network's (the mean squared difference over every action of
@@ -363,6 +364,7 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
         return guard_ref - guard_score() <= st.guard
 
     t0 = time.perf_counter()
+    bar = progress_bar(st.sessions, f"adapting to {data.partner}", unit="session", delay=0.0)
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
         seen_copies, old_copies = mixed_steps(seen, old_replay, st.share(k))
@@ -379,6 +381,8 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
             undone.append(k)
         fractions.append(fraction)
         score()
+        bar.update(1)
+    bar.close()
     return {**curve.summary(st.points()), "update_s": time.perf_counter() - t0,
             "undone_sessions": undone, "guard_fractions": fractions}
 
@@ -422,6 +426,7 @@ def adapt_supervised(saved: Any, data: PartnerData, st: AdaptSettings) -> dict[s
 
     score()
     t0 = time.perf_counter()
+    bar = progress_bar(st.sessions, f"adapting to {data.partner}", unit="session", delay=0.0)
     for k in range(1, st.sessions + 1):
         seen = _concat(data.adapt[:k])
         seen_copies, old_copies = mixed_steps(seen, data.old_replay, st.share(k))
@@ -431,6 +436,8 @@ def adapt_supervised(saved: Any, data: PartnerData, st: AdaptSettings) -> dict[s
         fit_classifier(saved.net, labelled, updates=st.updates, batch_size=st.batch_size,
                        lr=st.lr, seed=st.seed + k)
         score()
+        bar.update(1)
+    bar.close()
     return {**curve.summary(st.points()), "update_s": time.perf_counter() - t0}
 
 

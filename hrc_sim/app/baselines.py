@@ -61,8 +61,8 @@ from hrc_sim.app.run import (
     run_envs,
 )
 from hrc_sim.app.supervised_run import save_supervised
-from hrc_sim.atomic import write_json_atomic
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable, write_json_atomic
+from hrc_sim.cli import HelpParser, advance, progress_bar, run_cli
 from hrc_sim.task import N_ACTIONS, WAIT, correct_action
 
 METHODS = ("bootstrap", "dropout", "both")
@@ -129,11 +129,12 @@ class Predictions:
 def train_baseline(method: str, latents: Sequence[np.ndarray], bts: Sequence[np.ndarray],
                    episodes: Sequence[Episode], cfg: BaselineConfig, hidden: int,
                    seed: int = 0, tuner: Any = None,
-                   windows: Sequence[np.ndarray] | None = None
+                   windows: Sequence[np.ndarray] | None = None, bar: Any = None
                    ) -> tuple[SupervisedPolicyNet, list[float]]:
     """Fit one classifier on every decision of ``episodes`` labelled with the phase's right
     action; returns the net (eval mode) and its per-update losses. With ``tuner`` (an
-    :class:`agents.EncoderTuner`) and the episodes' ``windows`` the encoder is trained too."""
+    :class:`agents.EncoderTuner`) and the episodes' ``windows`` the encoder is trained too;
+    ``bar`` (a :func:`hrc_sim.cli.progress_bar`) counts the updates."""
     latent_dim, bt_dim = latents[0].shape[1], bts[0].shape[1]
     ccfg = ClassifierConfig.for_method(method, n_heads=cfg.n_heads, dropout=cfg.dropout,
                                        latent_dim=latent_dim, bt_dim=bt_dim,
@@ -144,7 +145,8 @@ def train_baseline(method: str, latents: Sequence[np.ndarray], bts: Sequence[np.
         data.add_episode(lat, bt, correct_action(ep.kind, ep.truth), source=k)
     losses = fit_classifier(net, data, updates=cfg.updates, batch_size=cfg.batch_size,
                             lr=cfg.lr, seed=seed, tuner=tuner, windows=windows,
-                            encoder_every=cfg.encoder_every)
+                            encoder_every=cfg.encoder_every,
+                            progress=False if bar is None else advance(bar))
     return net, losses
 
 
@@ -255,6 +257,8 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
     cfg = cfg or BaselineConfig()
     cfg.validate()
     run = require_finished(Path(run), allow_unfinished)
+    if write or save:
+        check_writable(run, folder=True)
     rc = load_run_config(run)
     seed = int(rc["seed"]) if seed is None else seed
     t0 = time.perf_counter()
@@ -282,10 +286,12 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
 
     # the seed offset is the method's place in METHODS: one method alone is the same classifier
     # (an end-to-end classifier is not saved: it reads its own encoder, not the run's latents)
-    methods = {method: study_method(method, METHODS.index(method), cfg, (train_lat, train_eps),
-                                    (test_lat, test_eps), rl, int(rc["lstm_hidden"]), seed,
-                                    run if save and encoder is None else None, encoder)
-               for method in cfg.methods}
+    with progress_bar(cfg.updates * len(cfg.methods), "baseline updates", unit="update") as bar:
+        methods = {method: study_method(method, METHODS.index(method), cfg,
+                                        (train_lat, train_eps), (test_lat, test_eps), rl,
+                                        int(rc["lstm_hidden"]), seed,
+                                        run if save and encoder is None else None, encoder, bar)
+                   for method in cfg.methods}
     best_method = max(methods, key=lambda m: methods[m]["best"]["mean_reward_s"])
     result = {
         "run": str(run), "reward_model": test_env.reward_model.name, "config": asdict(cfg),
@@ -304,12 +310,13 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
 def study_method(method: str, m_idx: int, cfg: BaselineConfig, train: tuple[list, list],
                  test: tuple[list, list], rl: dict[str, Any], hidden: int,
                  seed: int, save_in: Path | None = None,
-                 encoder: tuple[Any, list, list] | None = None) -> dict[str, Any]:
+                 encoder: tuple[Any, list, list] | None = None, bar: Any = None
+                 ) -> dict[str, Any]:
     """Train one method's classifier and sweep its threshold on both splits (latents,
     episodes); the test partners choose the best threshold, as in the paper. With ``save_in``
     (a run folder) the classifier is saved there with that threshold. ``encoder`` (pretrained
     VAE, train windows, test windows): train a copy of the encoder with it, and sweep on the
-    latents of the fine-tuned copy."""
+    latents of the fine-tuned copy. ``bar`` counts the classifier's updates."""
     import copy
 
     from agents import EncoderTuner
@@ -324,7 +331,7 @@ def study_method(method: str, m_idx: int, cfg: BaselineConfig, train: tuple[list
                              seed=seed + 10 * m_idx)
     net, losses = train_baseline(method, train_lat, [e.bt for e in train_eps], train_eps,
                                  cfg, hidden=hidden, seed=seed + 10 * m_idx, tuner=tuner,
-                                 windows=None if encoder is None else encoder[1])
+                                 windows=None if encoder is None else encoder[1], bar=bar)
     t_fit = time.perf_counter() - t1
     if tuner is not None:
         assert encoder is not None
@@ -360,21 +367,29 @@ def study_method(method: str, m_idx: int, cfg: BaselineConfig, train: tuple[list
 
 def main(argv: list[str] | None = None) -> int:
     """Train and evaluate the baselines on one training run."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.baselines", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.baselines", description=main.__doc__)
     parser.add_argument("run", type=Path, help="a training run folder runs/<name>")
-    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
-    parser.add_argument("--updates", type=int, default=BaselineConfig.updates)
-    parser.add_argument("--n-samples", type=int, default=BaselineConfig.n_samples)
+    parser.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS),
+                        help="the classifiers to train (default: all three)")
+    parser.add_argument("--updates", type=int, default=BaselineConfig.updates,
+                        help="Adam steps per classifier (default: %(default)s)")
+    parser.add_argument("--n-samples", type=int, default=BaselineConfig.n_samples,
+                        help="MC-dropout samples per decision (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=None, help="default: the run's seed")
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     parser.add_argument("--checkpoints-only", action="store_true",
                         help="save RUN/supervised_<method>.pt only; leave baselines.json alone")
     parser.add_argument("--end-to-end", action="store_true",
                         help="train the encoder with each classifier (from the run's vae.pt)")
-    parser.add_argument("--encoder-lr", type=float, default=BaselineConfig.encoder_lr)
-    parser.add_argument("--encoder-every", type=int, default=BaselineConfig.encoder_every)
+    parser.add_argument("--encoder-lr", type=float, default=BaselineConfig.encoder_lr,
+                        help="the encoder's learning rate under --end-to-end "
+                        "(default: %(default)s)")
+    parser.add_argument("--encoder-every", type=int, default=BaselineConfig.encoder_every,
+                        help="under --end-to-end, every k-th step trains the encoder "
+                        "(default: %(default)s)")
     parser.add_argument("--allow-unfinished", action="store_true",
                         help="accept a run whose training did not finish (no metrics.json)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
     torch.set_num_threads(max(1, args.threads))
     cfg = BaselineConfig(methods=tuple(args.methods), updates=args.updates,
@@ -382,7 +397,8 @@ def main(argv: list[str] | None = None) -> int:
                          encoder_lr=args.encoder_lr, encoder_every=args.encoder_every)
     return run_cli(lambda: _report(args, run_baselines(args.run, cfg, seed=args.seed,
                                                        write=not args.checkpoints_only,
-                                                       allow_unfinished=args.allow_unfinished)))
+                                                       allow_unfinished=args.allow_unfinished)),
+                   progress=not args.no_progress)
 
 
 def _report(args: argparse.Namespace, res: dict[str, Any]) -> int:

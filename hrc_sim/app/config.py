@@ -36,8 +36,8 @@ class TrainConfig:
     sessions: int = 200
     """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
     data: Path | None = None
-    """A folder of .bvh + .json (generated sessions, or recordings annotated by ``python -m
-    hrc_sim.mocap annotate``) to train on instead of the synthetic set."""
+    """A folder of .bvh + .json (generated sessions, or recordings annotated by python -m
+    hrc_sim.mocap annotate) to train on instead of the synthetic set."""
     data_seed: int = 0
     """Seed of the default synthetic data set."""
     motion: Literal["v1", "v2"] = DEFAULT_MOTION  # type: ignore[assignment]
@@ -56,7 +56,7 @@ class TrainConfig:
     """Weight of the KL term of the beta-VAE (paper eq. 1)."""
     aux_weight: float = 0.0
     """Weight of the VAE's supervised auxiliary activity-classification loss (paper Fig. 5);
-    0 = the plain unsupervised beta-VAE. Labels: see :func:`activity_label`."""
+    0 = the plain unsupervised beta-VAE. Labels: see hrc_sim.app.train.ACTIVITIES."""
     gamma: float = 0.99
     """Discount factor of the Q-target (paper eq. 2)."""
     lr: float = 1e-3
@@ -81,9 +81,9 @@ class TrainConfig:
     """Double DQN targets (the online net picks the next action, the target net values it)."""
     all_actions: bool = True
     """Train every action at every stored decision on what the simulator says it earns there
-    (the episode's reward table), not only the action taken; ``wait`` still bootstraps by
-    eq. 2 (see :mod:`agents.drqn`). A departure from the paper, measured: with the taken action
-    only (``--no-all-actions``) the box phase is learned in some seeds only (RESULTS.md)."""
+    (the episode's reward table), not only the action taken; wait still bootstraps by
+    eq. 2 (see agents/drqn.py). A departure from the paper, measured: with the taken action
+    only (--no-all-actions) the box phase is learned in some seeds only (RESULTS.md)."""
     q_loss: Literal["mse", "huber"] = "mse"
     """TD loss: squared error (paper eq. 2) or Huber."""
     target_sync: int = 10
@@ -92,29 +92,29 @@ class TrainConfig:
     decision per sync."""
     end_to_end: bool = False
     """After the VAE pretraining, let the Q-loss train the ST-GCN encoder too (the paper's
-    abstract and §1 claim end-to-end training; its §3.2 keeps the encoder fixed). Every
-    ``--encoder-every``-th minibatch update re-encodes its episodes' windows with the current
+    abstract and §1 claim end-to-end training; its §3.2 keeps the encoder fixed). Every k-th
+    minibatch update (k = --encoder-every) re-encodes its episodes' windows with the current
     encoder (latent means) and backpropagates the eq. 2 loss into it; the other updates, the
     epsilon-greedy collection and the learning curve read cached latents, re-encoded with the
-    fine-tuned encoder every ``--refresh-every`` iterations (and the replay's latents with
-    them). Regulariser: the encoder has its own Adam at ``--encoder-lr`` (a hundredth of
-    ``--lr``, decayed with it), its BatchNorm statistics stay the pretraining's, and optionally
-    ``--encoder-vae-weight`` times the VAE loss anchors it to the pretrained decoder. The
+    fine-tuned encoder every --refresh-every iterations (and the replay's latents with
+    them). Regulariser: the encoder has its own Adam at --encoder-lr (a hundredth of
+    --lr, decayed with it), its BatchNorm statistics stay the pretraining's, and optionally
+    --encoder-vae-weight times the VAE loss anchors it to the pretrained decoder. The
     fine-tuned VAE is saved in checkpoint.pt (vae.pt stays the pretrained one); evaluate and
     render use it."""
     encoder_lr: float = 1e-5
-    """Adam learning rate of the encoder under ``--end-to-end`` (falls with ``--lr-decay``).
+    """Adam learning rate of the encoder under --end-to-end (falls with --lr-decay).
     Adam moves every weight by about the rate per step, and the encoder's last dense layer sums
     4704 features: at 1e-4, 100 updates moved the latents (std ~1) by 2.0 on average; at 1e-5,
     60 updates by 0.1."""
     encoder_vae_weight: float = 0.0
-    """Under ``--end-to-end``: weight of the VAE's loss (eq. 1 on the minibatch's windows,
+    """Under --end-to-end: weight of the VAE's loss (eq. 1 on the minibatch's windows,
     through the pretrained, fixed decoder) added to the Q-loss on the encoder (0 = none)."""
     encoder_every: int = 10
-    """Under ``--end-to-end``: every k-th minibatch update goes through the encoder (1 = all;
+    """Under --end-to-end: every k-th minibatch update goes through the encoder (1 = all;
     each costs 0.2-0.5 s on a shared core, against ~5 ms for an update on cached latents)."""
     refresh_every: int = 25
-    """Under ``--end-to-end``: iterations between re-encodings of the cached latents (both
+    """Under --end-to-end: iterations between re-encodings of the cached latents (both
     splits, ~50k windows, 20-40 s on a shared core) with the fine-tuned encoder."""
     curve_episodes: int = 400
     """Training episodes (a fixed sample) on which the greedy policy is scored each iteration."""
@@ -151,6 +151,16 @@ class TrainConfig:
             raise ValueError("--encoder-lr must be > 0 and --encoder-vae-weight >= 0")
         if self.encoder_every < 1 or self.refresh_every < 1:
             raise ValueError("--encoder-every and --refresh-every must be >= 1")
+        if self.data is None:
+            from hrc_sim.mocap import GeneratorConfig, partners_for_split
+            from hrc_sim.mocap.dataset import min_sessions
+
+            need = min_sessions("test", GeneratorConfig(motion=self.motion))
+            if self.sessions < need:
+                raise ValueError(f"--sessions {self.sessions}: the synthetic set needs at least "
+                                 f"{need}, the first session of a test partner "
+                                 f"({', '.join(partners_for_split('test'))}); or train on "
+                                 "--data DIR")
 
 
 def config_json(cfg: TrainConfig) -> dict[str, Any]:

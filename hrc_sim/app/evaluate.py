@@ -25,8 +25,8 @@ from typing import Any
 from envs.evaluation import evaluate_episodes, pick_episodes
 from hrc_sim.app.protocol import protocol_record
 from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
-from hrc_sim.atomic import write_json_atomic
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable, write_json_atomic
+from hrc_sim.cli import HelpParser, run_cli
 from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 
@@ -36,9 +36,10 @@ SYNTHETIC_DEFAULT = {"data": None, "sessions": 200, "seed": 0, "motion": DEFAULT
 
 def main(argv: list[str] | None = None) -> int:
     """Evaluate a reference policy or a trained checkpoint."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.evaluate", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.evaluate", description=main.__doc__)
     who = parser.add_mutually_exclusive_group(required=True)
-    who.add_argument("--policy", choices=("reactive", "random", "oracle"))
+    who.add_argument("--policy", choices=("reactive", "random", "oracle"),
+                     help="a reference policy")
     who.add_argument("--checkpoint", type=Path, help="a run folder runs/<name> (or its "
                      "checkpoint.pt, or a supervised_<method>.pt of it)")
     who.add_argument("--policy-module", metavar="SPEC", help="your own policy: "
@@ -49,7 +50,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=None, help="default: all of the split")
     parser.add_argument("--split", choices=("train", "test", "novel"), default="test",
                         help="novel: the novel partners p8..p11 (their own data set)")
-    parser.add_argument("--mode", choices=("fast", "physics"), default="fast")
+    parser.add_argument("--mode", choices=("fast", "physics"), default="fast",
+                        help="fast: the precomputed rewards; physics: every episode played in "
+                        "MuJoCo (seconds each; a progress bar shows the time left)")
     parser.add_argument("--safety", choices=SAFETY_MODES, default=None,
                         help="with --mode physics: pfl (default), the safety layer's ISO/TS 15066 "
                         "power and force limiting and yielding; off, the robot as planned")
@@ -65,10 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=None,
                         help="motion style of the synthetic set (hrc_sim.mocap.styles; default: "
                         f"the run's, else {DEFAULT_MOTION})")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the episode sample and the random policy")
     parser.add_argument("--allow-unfinished", action="store_true",
                         help="score a run whose training did not finish (no metrics.json)")
-    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--out", type=Path, required=True, help="the JSON to write (checked "
+                        "before the work)")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bars")
     args = parser.parse_args(argv)
     if args.policy_arg and args.policy_module is None:
         parser.error("--policy-arg needs --policy-module")
@@ -80,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--safety needs --mode physics")
     if args.mode == "physics" and args.safety is None:
         args.safety = DEFAULT_SAFETY
-    return run_cli(lambda: _write(args, run_evaluation(args)))
+    return run_cli(lambda: _write(args, run_evaluation(args)), progress=not args.no_progress)
 
 
 def _write(args: argparse.Namespace, result: dict[str, Any]) -> int:
@@ -192,6 +198,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
         from hrc_sim.memory import pin_mmap_threshold
 
         pin_mmap_threshold()
+    check_writable(args.out)
     run, ck, rc = None, None, None
     if args.checkpoint is not None:
         run, ck = checked_checkpoint(args.checkpoint, args.allow_unfinished)

@@ -21,6 +21,7 @@ from agents import encode_windows
 from agents.sequences import pad_sequences
 from envs.episodes import Episode, windows
 from hrc_sim.app.run import load_run_agent, load_run_vae
+from hrc_sim.cli import progress_bar
 from hrc_sim.task import WAIT
 
 
@@ -32,10 +33,18 @@ def episode_windows(env, episodes: Sequence[Episode] | None = None) -> list[np.n
 
 
 def encode_episodes(vae, wins: Sequence[np.ndarray], batch_size: int = 1024) -> list[np.ndarray]:
-    """Latent means (D, latent) per episode, encoded in one batched pass."""
+    """Latent means (D, latent) per episode, encoded in one batched pass (the same batches
+    whatever the progress bar: it counts chunks of eight of them)."""
     if not wins:
         return []
-    lat = encode_windows(vae, np.concatenate(wins), batch_size=batch_size)
+    x = np.concatenate(wins)
+    step = 8 * batch_size
+    parts = []
+    with progress_bar(len(x), "encoding windows", unit="window") as bar:
+        for start in range(0, len(x), step):
+            parts.append(encode_windows(vae, x[start:start + step], batch_size=batch_size))
+            bar.update(len(parts[-1]))
+    lat = np.concatenate(parts)
     bounds = np.cumsum([0, *(len(w) for w in wins)])
     return [lat[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 

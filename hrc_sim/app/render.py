@@ -63,7 +63,8 @@ from hrc_sim.app.run import (
     require_trained,
     run_folder,
 )
-from hrc_sim.cli import USER_ERRORS, run_cli
+from hrc_sim.atomic import check_writable
+from hrc_sim.cli import USER_ERRORS, HelpParser, progress_bar, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.task import WAIT
 
@@ -319,6 +320,8 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
     session = env.sessions[0]
     hud = Hud(session.name, policy_name, len(world.phases))
     n_max = None if spec.seconds is None else max(1, round(spec.seconds * spec.fps))
+    session_s = len(session.frames) / session.fps
+    bar = progress_bar(n_max or max(1, round(session_s * spec.fps)), "filming", unit="frame")
     gif_every = max(1, math.ceil(spec.fps / GIF_MAX_FPS - 1e-9))
     gif_frames: list[np.ndarray] = []
     frames = 0
@@ -348,6 +351,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
                             gif_frames.append(draw_overlay(small, lines) if lines else small)
                         render_s += time.perf_counter() - r0
                         frames += 1
+                        bar.update(1)
                     return n_max is None or frames < n_max
 
                 outcomes = play_session(world, env, policy, hud, on_step, seed, readout)
@@ -362,6 +366,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
                 iio.imwrite(gif_tmp, np.stack(gif_frames), extension=".gif",
                             duration=1000.0 * gif_every / spec.fps, loop=0)
     finally:
+        bar.close()
         renderer.close()
     return RolloutVideo(out, gif_target, frames, hud.elapsed_s, time.perf_counter() - wall,
                         render_s, outcomes)
@@ -422,7 +427,7 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     return world, env, POLICIES[policy], str(policy), None
 
 
-class _Parser(argparse.ArgumentParser):
+class _Parser(HelpParser):
     """argparse whose usage errors are one line (``error: ...``, exit 2)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
@@ -450,6 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
     p.add_argument("--allow-unfinished", action="store_true",
                    help="film a run whose training did not finish (no metrics.json)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--safety", choices=("pfl", "off"), default="pfl", help="the safety layer: "
                    "pfl (default; its state in the overlay) or off (the robot as planned)")
     p.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=SHADOWS,
@@ -467,12 +473,17 @@ def load_gl() -> str:
 def main(argv: list[str] | None = None) -> int:
     """Film a policy playing a session closed loop in physics (MP4, optional GIF)."""
     args = build_parser().parse_args(argv)
-    return run_cli(lambda: _film(args), errors=(GLUnavailable, *USER_ERRORS))
+    return run_cli(lambda: _film(args), errors=(GLUnavailable, *USER_ERRORS),
+                   progress=not args.no_progress)
 
 
 def _film(args: argparse.Namespace) -> int:
     spec = VideoSpec(args.width, args.height, args.fps, args.camera, args.seconds, gif=args.gif,
                      shadows=args.shadows)
+    if args.out.suffix.lower() == ".mp4":  # the outputs first: before GL, ffmpeg or physics
+        check_writable(args.out)
+        if args.gif:
+            check_writable(gif_path(args.out))
     backend = load_gl()
     spec.check()
     if args.out.suffix.lower() != ".mp4":

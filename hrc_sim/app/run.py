@@ -34,8 +34,14 @@ BASELINES_E2E = "baselines_e2e.json"
 
 
 def run_folder(path: Path) -> Path:
-    """The run folder named by ``path``: the folder itself, or the folder of a file in it."""
+    """The run folder named by ``path``: the folder itself, or the folder of a file in it.
+
+    Raises:
+        ValueError: ``path`` does not exist (one line naming it, not its parent folder).
+    """
     path = Path(path)
+    if not path.exists():
+        raise ValueError(f"{path}: no such run folder or checkpoint")
     return path if path.is_dir() else path.parent
 
 

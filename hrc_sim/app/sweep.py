@@ -53,10 +53,34 @@ from typing import Any
 from hrc_sim.app.config import TrainConfig, config_json, with_added_settings
 from hrc_sim.app.processes import Stopped, run_in_processes, stop_on_signals
 from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS
-from hrc_sim.atomic import write_bytes_atomic, write_json_atomic
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable, write_bytes_atomic, write_json_atomic
+from hrc_sim.cli import HelpParser, progress_bar, run_cli
 
 TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
+CONFIG_FORMAT = """\
+The config file (JSON, or TOML with the same keys), e.g. benchmarks/sweeps/fig4.json:
+
+  {
+    "name": "fig4",
+    "out": "runs/paper",
+    "base": {"reward": "timing"},
+    "grid": {"latent_dim": [8, 16, 32], "lstm_hidden": [32, 64, 128]},
+    "seeds": [0, 1, 2, 3, 4]
+  }
+
+  name   the sweep's name, for out/summary-<name>.json (default: the file's stem)
+  out    the folder of the job folders, relative to the working directory
+         (default: runs/sweeps; --out overrides it)
+  base   training settings of every job: python -m hrc_sim.train's flags with
+         underscores (latent_dim for --latent-dim), in the flags' types
+  grid   settings to vary, each a non-empty list; the jobs are the cartesian
+         product of the lists, times the seeds
+  seeds  the seeds, each a job (default: [0])
+
+The sweep sets out, seed, resume and progress itself. A job's folder is named
+after its settings that differ from the defaults; a finished job is skipped on
+a rerun, an interrupted one resumed."""
+"""What ``python -m hrc_sim.sweep --help`` says of the config file (README, Sweeps, too)."""
 SWEEP_MANAGED = {"out", "seed", "resume", "progress"}
 """TrainConfig fields the sweep sets itself (not allowed in ``base`` or ``grid``)."""
 IGNORED_ON_MATCH = {"out", "resume", "progress", "threads", "vae_cache"}
@@ -352,9 +376,9 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
 
     A failing job does not stop the others: its record holds ``status: "failed"`` and the error.
     """
-    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     if executor not in ("process", "ray"):
         raise ValueError(f"unknown executor {executor!r}; expected process or ray")
+    check_writable(sweep.out, folder=True)
     sweep.out.mkdir(parents=True, exist_ok=True)
     cpus = os.cpu_count() or 1
     n_jobs = max(1, jobs or cpus)
@@ -368,6 +392,8 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
             records[job.name] = {"status": "done", "skipped": True, **_result(metrics)}
         else:
             todo.append((job, state))
+    bar = progress_bar(len(todo), "sweep jobs", unit="job", delay=0.0)
+    log = log or (lambda msg: bar.write(msg, file=sys.stderr))
     log(f"sweep {sweep.name}: {len(sweep.jobs)} jobs, {len(sweep.jobs) - len(todo)} finished, "
         f"{len(todo)} to run ({executor}) -> {sweep.out}")
     write_json_atomic(sweep.summary_path, _summary(sweep, records))
@@ -381,17 +407,21 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
             msg = f"{type(exc).__name__}: {exc}".splitlines()[0][:300]
             records[job.name] = {"status": "failed", "error": msg}
             log(f"  FAILED {job.name}: {msg}")
+        bar.update(1)
         write_json_atomic(sweep.summary_path, _summary(sweep, records))
 
-    if todo and executor == "process":
-        t0 = time.perf_counter()
-        calls = [(_run_local, (job, str(sweep.out / job.name), threads, state == "partial"))
-                 for job, state in todo]
-        # a stop (SIGTERM/SIGINT under main, Ctrl-C) ends every worker before it propagates
-        run_in_processes(calls, min(n_jobs, len(todo)),
-                         lambda i, result, exc: finished(todo[i][0], t0, result, exc))
-    elif todo:
-        _run_ray(sweep, todo, address, finished)
+    try:
+        if todo and executor == "process":
+            t0 = time.perf_counter()
+            calls = [(_run_local, (job, str(sweep.out / job.name), threads, state == "partial"))
+                     for job, state in todo]
+            # a stop (SIGTERM/SIGINT under main, Ctrl-C) ends every worker before it propagates
+            run_in_processes(calls, min(n_jobs, len(todo)),
+                             lambda i, result, exc: finished(todo[i][0], t0, result, exc))
+        elif todo:
+            _run_ray(sweep, todo, address, finished)
+    finally:
+        bar.close()
     summary = _summary(sweep, records)
     write_json_atomic(sweep.summary_path, summary)
     return summary
@@ -459,22 +489,24 @@ def _print_plan(sweep: Sweep) -> None:
 
 def main(argv: Iterable[str] | None = None) -> int:
     """Parse the flags, run the sweep, print one line per job."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.sweep",
-                                     description=__doc__.split("\n")[0])
-    parser.add_argument("config", type=Path, help="a .json or .toml sweep config")
+    parser = HelpParser(prog="python -m hrc_sim.sweep", description=__doc__.split("\n")[0],
+                        epilog=CONFIG_FORMAT, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("config", type=Path, help="a .json or .toml sweep config (below)")
     parser.add_argument("--jobs", type=int, default=None,
                         help="parallel local processes (default: the CPU count)")
-    parser.add_argument("--executor", choices=("process", "ray"), default="process")
+    parser.add_argument("--executor", choices=("process", "ray"), default="process",
+                        help="process: local worker processes; ray: a Ray cluster")
     parser.add_argument("--address", default=None,
                         help="Ray cluster address (ray executor; default: local)")
     parser.add_argument("--out", type=Path, default=None, help="override the config's out")
     parser.add_argument("--dry-run", action="store_true", help="list the jobs and their state")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(None if argv is None else list(argv))
     if args.jobs is not None and args.jobs < 1:
         parser.error("--jobs must be >= 1")
     if args.address is not None and args.executor != "ray":
         parser.error("--address needs --executor ray")
-    return run_cli(lambda: _sweep(args))
+    return run_cli(lambda: _sweep(args), progress=not args.no_progress)
 
 
 def _sweep(args: argparse.Namespace) -> int:

@@ -1,17 +1,16 @@
 """Train the paper's learner: ST-GCN beta-VAE, then recurrent Q-learning (DRQN) on its latents.
 
-``python -m hrc_sim.train`` with no arguments uses the default synthetic data set (generated and
-cached on first use), the shipped physics-measured durations (``--reward timing``), pretrains
-the VAE, trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences
-(the paper's §4.2), evaluates on the test partners against reactive, random and oracle, and
-writes ``runs/<name>/`` (:mod:`hrc_sim.app.run`): ``config.json``, ``metrics.json``, ``vae.pt``,
-``checkpoint.pt`` (written atomically every iteration; ``--resume --out RUN`` continues from it
-with the run's saved settings, ``--iterations`` raised to train longer),
-``learning_curve.png`` and TensorBoard event files.
+With no flags, python -m hrc_sim.train uses the default synthetic data set (generated and cached
+on first use), the shipped physics-measured durations (--reward timing), pretrains the VAE,
+trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences (the paper's
+section 4.2), evaluates on the test partners against reactive, random and oracle, and writes the
+run folder --out (hrc_sim/app/run.py): config.json, vae.pt, checkpoint.pt (written atomically
+every iteration; --resume --out RUN continues from it with the run's saved settings, --iterations
+raised to train longer), learning_curve.png, TensorBoard event files and, last, metrics.json (a
+run without it is unfinished).
 
-``--end-to-end`` also trains the VAE's encoder by the Q-loss after its pretraining
-(:mod:`hrc_sim.app.end_to_end`; the settings are documented in
-:class:`~hrc_sim.app.config.TrainConfig`).
+--end-to-end also trains the VAE's encoder by the Q-loss after its pretraining
+(hrc_sim/app/end_to_end.py; its settings are the --encoder-* and --refresh-every flags).
 """
 
 from __future__ import annotations
@@ -39,8 +38,8 @@ from hrc_sim.app.run import (
     run_envs,
     save_run_checkpoint,
 )
-from hrc_sim.atomic import save_figure_atomic, write_json_atomic
-from hrc_sim.cli import parse_tyro, run_cli
+from hrc_sim.atomic import check_writable, save_figure_atomic, write_json_atomic
+from hrc_sim.cli import parse_tyro, progress_bar, progress_shown, run_cli
 from hrc_sim.task import DECISION_FRAMES
 
 ACTIVITIES = ("box1_L", "box1_R", "box2_L", "box2_R", "bubble", "wrap")
@@ -89,12 +88,6 @@ class Learner:
     state: RunState
     tuner: Any = None
     """The encoder's :class:`agents.EncoderTuner` (``--end-to-end`` only)."""
-
-
-def _bar(total: int, desc: str, enabled: bool):
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, disable=not enabled, leave=False, file=sys.stderr)
 
 
 def pretrained_vae(cfg: TrainConfig, train_eps: list, train_win: list[np.ndarray]
@@ -235,7 +228,7 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list
     schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
                                max(cfg.epsilon_decay * cfg.iterations, 1e-9))
     writer = SummaryWriter(str(cfg.out / TENSORBOARD), purge_step=state.iteration)
-    bar = _bar(cfg.iterations, "q-learning", cfg.progress)
+    bar = progress_bar(cfg.iterations, "q-learning", "iteration", cfg.progress, delay=0.0)
     bar.update(state.iteration)
     t_loop = time.perf_counter()
     update = update_fn(cfg, learner, lat)
@@ -307,9 +300,15 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
 
 def train(cfg: TrainConfig) -> dict[str, Any]:
     """Run (or resume) training as configured; returns the metrics written to metrics.json."""
+    with progress_shown(cfg.progress):
+        return _train(cfg)
+
+
+def _train(cfg: TrainConfig) -> dict[str, Any]:
     # Bad settings, a bad run folder, bad data or durations fail first, before torch is even
     # imported and before anything is written into the run folder.
     cfg.validate()
+    check_writable(cfg.out, folder=True)
     t_start = time.perf_counter()
     from_checkpoint = resume_state(cfg)
     _announce_first_use(cfg)
@@ -338,16 +337,22 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
 
 def _announce_first_use(cfg: TrainConfig) -> None:
-    """One line on stderr when the default data set is not cached yet: generating it and
-    parsing its frames is silent and takes a few minutes on a laptop."""
+    """One line on stderr when the default data set is not cached yet, with the time that
+    generating it and parsing its frames takes for its size
+    (:func:`hrc_sim.mocap.dataset.first_use_s`); progress bars follow."""
     from hrc_sim.mocap import GeneratorConfig
-    from hrc_sim.mocap.dataset import cache_root, dataset_cached
+    from hrc_sim.mocap.dataset import cache_root, dataset_cached, first_use_s
 
     if cfg.data is None and cfg.progress and not dataset_cached(
             cfg.sessions, cfg.data_seed, GeneratorConfig(motion=cfg.motion)):
         print(f"first use: generating the default data set ({cfg.sessions} sessions, motion "
-              f"{cfg.motion}) and its frame cache under {cache_root()}; this takes a few minutes",
-              file=sys.stderr, flush=True)
+              f"{cfg.motion}) and its frame cache under {cache_root()}; about "
+              f"{_duration(first_use_s(cfg.sessions))}", file=sys.stderr, flush=True)
+
+
+def _duration(seconds: float) -> str:
+    """``seconds`` rounded for a person: "40 s", "3 min"."""
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
 def plot_learning_curve(curve: list[dict[str, float]], path: Path,
@@ -376,8 +381,13 @@ def plot_learning_curve(curve: list[dict[str, float]], path: Path,
 def main(argv: list[str] | None = None) -> int:
     """Parse the flags (one per :class:`TrainConfig` field) and train; ``--resume --out RUN``
     takes the settings not given from the run's config.json."""
-    cfg = parse_tyro(TrainConfig, argv, description=__doc__)
+    cfg = parse_tyro(TrainConfig, argv, description=__doc__, prog=_prog())
     return run_cli(lambda: _train_or_tell_how_to_resume(resumed_config(cfg, argv)))
+
+
+def _prog() -> str:
+    """The command as the user typed it: the console script ``hrc-train`` or the module."""
+    return "hrc-train" if Path(sys.argv[0]).name == "hrc-train" else "python -m hrc_sim.train"
 
 
 def resumed_config(cfg: TrainConfig, argv: list[str] | None) -> TrainConfig:
@@ -390,7 +400,7 @@ def resumed_config(cfg: TrainConfig, argv: list[str] | None) -> TrainConfig:
     fresh = TrainConfig()
     saved = replace(config_from_json(load_run_config(cfg.out)),
                     **{k: getattr(fresh, k) for k in RESUME_IGNORED})
-    return parse_tyro(TrainConfig, argv, description=__doc__, default=saved)
+    return parse_tyro(TrainConfig, argv, description=__doc__, default=saved, prog=_prog())
 
 
 def _train_or_tell_how_to_resume(cfg: TrainConfig) -> int:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hrc_sim.app.config import TrainConfig
+from hrc_sim.cli import advance, progress_bar
 
 VAE_CACHE_VERSION = 1
 """Bump when the VAE's architecture or pretraining changes, so that old cache entries miss."""
@@ -63,8 +64,10 @@ def cached_or_pretrained_vae(windows: np.ndarray, labels: np.ndarray | None, mod
             return load_vae(str(cached)), "cache"
         except ValueError:  # a damaged cache entry: pretrain again
             cached.unlink(missing_ok=True)
-    vae = pretrain_vae(windows, model_cfg, train_cfg, seed=cfg.seed, labels=labels,
-                       progress=cfg.progress)
+    with progress_bar(train_cfg.epochs, "pretraining the VAE", "epoch", cfg.progress,
+                      delay=0.0) as bar:
+        vae = pretrain_vae(windows, model_cfg, train_cfg, seed=cfg.seed, labels=labels,
+                           progress=advance(bar))
     if cached is not None:
         try:
             cached.parent.mkdir(parents=True, exist_ok=True)

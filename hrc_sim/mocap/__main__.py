@@ -1,4 +1,4 @@
-"""Command line: ``python -m hrc_sim.mocap {generate,default,info,prepare} ...``.
+"""Synthetic sessions, BVH files and annotations: ``python -m hrc_sim.mocap SUBCOMMAND``.
 
 - ``generate --sessions N --seed S --out DIR [--fps F] [--workers W] [--<config knob> V]``
   writes DIR/session_XXXX.bvh and .json (see :mod:`hrc_sim.mocap.generator`).
@@ -6,8 +6,8 @@
   (generating it the first time).
 - ``info FILE.bvh`` prints frames, rate, joints, unit scale and, for a session, its phases.
 - ``prepare [--data DIR] [--jobs N]`` retargets every session of DIR (default: the default
-  data set) once, in parallel, into the retarget cache (:mod:`hrc_sim.playback.prepare`, a
-  layer above this package: this module's ``__main__`` block hands over to it).
+  data set) once, in parallel, into the retarget cache, so that physics mode, rendering and
+  sweeps start warm.
 - ``annotate REC.bvh [--events EVENTS.csv] [--layout LAYOUT.json] [--offset X Y --heading DEG]
   [--partner ID] --out REC.json`` writes a recording's session annotation
   (:mod:`hrc_sim.mocap.annotate`).
@@ -22,7 +22,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from hrc_sim.cli import run_cli
+from hrc_sim.atomic import check_writable
+from hrc_sim.cli import HelpParser, run_cli
 from hrc_sim.mocap.bvh import read_bvh
 from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
 from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
@@ -39,18 +40,28 @@ def _config(args: argparse.Namespace) -> GeneratorConfig:
 
 
 def main(argv: list[str] | None = None,
-         reach: Callable[..., None] | None = None) -> int:
+         reach: Callable[..., None] | None = None,
+         prepare: Callable[[list[str]], int] | None = None) -> int:
     """Run a subcommand; ``reach(bvh, annotation, layout)`` checks that the hands reach what each
-    annotated phase needs before ``annotate`` writes it (the door passes playback's
-    :func:`~hrc_sim.playback.player.check_reach`, a layer above this package)."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.mocap", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    annotated phase needs before ``annotate`` writes it, and ``prepare(args)`` runs
+    ``prepare`` (the door passes playback's :func:`~hrc_sim.playback.player.check_reach` and
+    :func:`hrc_sim.playback.prepare.main`, a layer above this package)."""
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list[:1] == ["prepare"]:
+        if prepare is None:
+            print("error: prepare needs the retargeter: run python -m hrc_sim.mocap prepare",
+                  file=sys.stderr)
+            return 2
+        return prepare(args_list[1:])
+    parser = HelpParser(prog="python -m hrc_sim.mocap", description=__doc__,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="cmd", required=True)
     gen = sub.add_parser("generate", help="write synthetic packaging sessions")
     gen.add_argument("--sessions", type=int, required=True)
     gen.add_argument("--seed", type=int, default=0)
-    gen.add_argument("--out", type=Path, required=True)
+    gen.add_argument("--out", type=Path, required=True, help="the folder to write")
     gen.add_argument("--workers", type=int, default=None, help="processes (default: CPUs)")
+    gen.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     for f in _KNOBS:
         kind = float if f.type in ("float", float) else int
         gen.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=kind, default=None,
@@ -62,8 +73,11 @@ def main(argv: list[str] | None = None,
     dflt.add_argument("--seed", type=int, default=0)
     dflt.add_argument("--motion", choices=tuple(MOTION_STYLES), default=None,
                       help=f"the motion style (default {DEFAULT_MOTION})")
+    dflt.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     info = sub.add_parser("info", help="describe a BVH file")
     info.add_argument("bvh", type=Path)
+    sub.add_parser("prepare", add_help=False, help="fill the retarget cache of a data set "
+                   "(python -m hrc_sim.mocap prepare --help)")
     ann = sub.add_parser("annotate", help="write a recording's session annotation")
     ann.add_argument("bvh", type=Path)
     ann.add_argument("--events", type=Path, default=None, help="CSV: kind,event_s[,box_type,"
@@ -74,18 +88,20 @@ def main(argv: list[str] | None = None,
                      help="the recording's room frame in the cell: shift (m), after --heading")
     ann.add_argument("--heading", type=float, default=None, help="turn about z (degrees)")
     ann.add_argument("--partner", default=None, help="partner id (default: the file's stem)")
-    ann.add_argument("--out", type=Path, required=True)
-    args = parser.parse_args(argv)
+    ann.add_argument("--out", type=Path, required=True, help="the annotation JSON to write")
+    args = parser.parse_args(args_list)
     if args.cmd == "annotate" and (args.offset is None) != (args.heading is None):
         parser.error("--offset and --heading go together (or neither: estimated)")
     if args.cmd == "generate" and args.sessions < 1:
         parser.error("--sessions must be at least 1")
     # MocapError (a ValueError) names the file and line; OSError too: one line, exit 2
-    return run_cli(lambda: _command(args, reach), code=2)
+    return run_cli(lambda: _command(args, reach), code=2,
+                   progress=not getattr(args, "no_progress", False))
 
 
 def _command(args: argparse.Namespace, reach: Callable[..., None] | None) -> int:
     if args.cmd == "generate":
+        check_writable(args.out, folder=True)
         t0 = time.perf_counter()
         paths = generate_sessions(args.sessions, args.seed, args.out, _config(args),
                                   args.workers)
@@ -120,6 +136,7 @@ def _annotate(args: argparse.Namespace, reach: Callable[..., None] | None) -> No
     from hrc_sim.mocap.annotate import annotate, load_layout
     from hrc_sim.mocap.suit import Placement
 
+    check_writable(args.out)
     place = None if args.offset is None else Placement(tuple(args.offset), args.heading)
     layout = load_layout(args.layout)
     ann = annotate(args.bvh, args.events, layout, place, args.partner)
@@ -133,10 +150,12 @@ def _annotate(args: argparse.Namespace, reach: Callable[..., None] | None) -> No
 
 
 if __name__ == "__main__":
+    # prepare (hrc_sim.playback.prepare) and annotate's reach check (hrc_sim.playback.player)
+    # live a layer above this package: this door hands them over
     if sys.argv[1:2] == ["prepare"]:  # the door to the retarget cache (needs the retargeter)
         from hrc_sim.playback.prepare import main as prepare
 
-        sys.exit(prepare(sys.argv[2:]))
+        sys.exit(main(prepare=prepare))
     if sys.argv[1:2] == ["annotate"]:  # the hands' check of an annotation, from playback
         from hrc_sim.playback.player import check_reach
 

@@ -88,6 +88,35 @@ def dataset_cached(sessions: int = 200, seed: int = 0, config: GeneratorConfig |
     return (cache_root() / "sessions" / key / "manifest.json").is_file()
 
 
+GENERATE_S = 0.4
+"""Seconds to generate one session on one core (measured: 0.3-0.4 s on a shared 2-core box)."""
+PARSE_S = 0.3
+"""Seconds to parse one session's BVH into the frame cache (``envs.data``; 0.2-0.35 s)."""
+
+
+def first_use_s(sessions: int, workers: int | None = None) -> float:
+    """About how long the first use of a synthetic set of ``sessions`` takes: generating them
+    on ``workers`` processes (default: the CPUs) and parsing their frames in one."""
+    procs = max(1, min(sessions, workers or os.cpu_count() or 1))
+    return sessions * (GENERATE_S / procs + PARSE_S)
+
+
+def min_sessions(split: str, config: GeneratorConfig | None = None) -> int:
+    """The fewest sessions a synthetic set needs to hold a session of ``split`` (its partners
+    take turns in ``config.partners`` order: p6, the first test partner, makes session 7).
+
+    Raises:
+        ValueError: no partner of ``config`` belongs to ``split``.
+    """
+    partners = (config or GeneratorConfig()).partners
+    wanted = set(partners_for_split(split))
+    for i, pid in enumerate(partners):
+        if pid in wanted:
+            return i + 1
+    raise ValueError(f"no partner of the generator ({', '.join(partners)}) is in the {split!r} "
+                     "split")
+
+
 def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig | None = None,
                     cache_dir: str | os.PathLike | None = None, workers: int | None = None
                     ) -> Path:

@@ -29,10 +29,12 @@ import os
 from dataclasses import asdict, dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from hrc_sim.atomic import write_text_atomic
+from hrc_sim.cli import progress_bar
 from hrc_sim.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.mocap.bvh import write_bvh
 from hrc_sim.mocap.clip import Clip
@@ -196,14 +198,21 @@ def generate_sessions(n: int, seed: int, out_dir: str | os.PathLike,
                       ) -> list[Path]:
     """Generate and write sessions 0..n-1; returns the BVH paths in index order.
 
-    ``workers`` processes (default: the CPU count, at most n); 1 runs in this process.
+    ``workers`` processes (default: the CPU count, at most n); 1 runs in this process. A
+    progress bar (:func:`hrc_sim.cli.progress_bar`) counts the sessions written.
     """
     cfg = config or GeneratorConfig()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     jobs = [(i, seed, cfg, str(out)) for i in range(n)]
     workers = min(n, workers or os.cpu_count() or 1)
-    if workers <= 1:
-        return [Path(_job(j)) for j in jobs]
-    with get_context("fork" if os.name == "posix" else "spawn").Pool(workers) as pool:
-        return [Path(p) for p in pool.map(_job, jobs, chunksize=1)]
+    with progress_bar(n, "generating sessions", unit="session") as bar:
+        if workers <= 1:
+            return [_tick(bar, _job(j)) for j in jobs]
+        with get_context("fork" if os.name == "posix" else "spawn").Pool(workers) as pool:
+            return [_tick(bar, p) for p in pool.imap(_job, jobs, chunksize=1)]
+
+
+def _tick(bar: Any, bvh: str) -> Path:
+    bar.update(1)
+    return Path(bvh)

@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from hrc_sim.cli import run_cli
+from hrc_sim.cli import HelpParser, run_cli
 from hrc_sim.playback.player import ScenePlayer, annotated_events
 
 
 def main(argv: list[str] | None = None) -> int:
     """Play a session in the packaging scene and print its events beside the annotated ones."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.playback", description=main.__doc__)
+    parser = HelpParser(prog="python -m hrc_sim.playback", description=main.__doc__)
     parser.add_argument("session", type=Path, help="session_XXXX.bvh (its .json beside it)")
     parser.add_argument("--start", type=float, default=0.0, help="clip time to start at (s)")
     parser.add_argument("--seconds", type=float, default=None, help="how long to play (s)")

@@ -15,7 +15,6 @@ the file and a non-zero exit; what was finished stays cached (every file is writ
 
 from __future__ import annotations
 
-import argparse
 import multiprocessing
 import os
 import time
@@ -24,7 +23,7 @@ from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-from hrc_sim.cli import run_cli
+from hrc_sim.cli import HelpParser, progress_bar, run_cli
 from hrc_sim.playback.errors import PlaybackError
 from hrc_sim.playback.motion import cache_path, session_motion
 
@@ -73,14 +72,12 @@ def prepare_sessions(bvhs: Sequence[str | os.PathLike], jobs: int = 1,
     Raises:
         ValueError: the first bad session (its message names the file); the others stop.
     """
-    from tqdm import tqdm
-
     t0 = time.perf_counter()
     todo = [str(b) for b in bvhs if not cache_path(b, cache_dir=cache_dir).is_file()]
     cached = len(bvhs) - len(todo)
     frames, cpu = 0, 0.0
-    bar = tqdm(total=len(bvhs), initial=cached, unit="session", desc="retarget",
-               disable=None if progress else True, dynamic_ncols=True)  # None: TTY only
+    bar = progress_bar(len(bvhs), "retarget", "session", progress, delay=0.0)
+    bar.update(cached)
     cdir = None if cache_dir is None else str(cache_dir)
     try:
         if jobs <= 1 or len(todo) <= 1:
@@ -121,8 +118,8 @@ def _sessions(data: Path | None) -> list[Path]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI: ``python -m hrc_sim.mocap prepare [--data DIR] [--jobs N]``."""
-    parser = argparse.ArgumentParser(prog="python -m hrc_sim.mocap prepare",
-                                     description=__doc__.split("\n\n")[0])
+    parser = HelpParser(prog="python -m hrc_sim.mocap prepare",
+                        description=__doc__.split("\n\n")[0])
     parser.add_argument("--data", type=Path, default=None,
                         help="folder of session_*.bvh (default: the default data set)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
@@ -139,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     # a bad BVH (MocapError), an unknown skeleton (RetargetError), a missing folder
     # (PlaybackError) are ValueErrors; OSError too: one line, exit 2
-    return run_cli(command, code=2)
+    return run_cli(command, code=2, progress=not args.no_progress)
 
 
 __all__ = ["Prepared", "main", "prepare_sessions"]
