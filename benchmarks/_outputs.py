@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,11 @@ def _folder(text: str) -> Path:
 
 def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | None = None,
                   what: str = "this run's files (JSON, figures, RESULTS.md section)") -> None:
-    """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``."""
+    """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``; a
+    parser left with argparse's default ``prog`` (the script's bare file name) gets the
+    command as typed, ``python benchmarks/<script>.py``, for its usage line."""
+    if parser.prog == os.path.basename(sys.argv[0]) and sys.argv[0].endswith(".py"):
+        parser.prog = f"python {sys.argv[0]}"
     group = parser.add_argument_group("where the results go")
     group.add_argument("--out", type=_folder, metavar="DIR",
                        default=RUNS / name if default is None else default,

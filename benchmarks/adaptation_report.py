@@ -1,4 +1,10 @@
-"""The table, figure and RESULTS.md section of ``benchmarks/adaptation.py`` from its rows."""
+"""The table, figure and RESULTS.md section of ``benchmarks/adaptation.py`` from its rows.
+
+    python benchmarks/adaptation_report.py [--out DIR] [--publish]
+
+rewrites them from the rows (``adaptation.json``) in ``--out``, as ``python
+benchmarks/adaptation.py --summary`` does; ``adaptation.py`` calls :func:`report` itself.
+"""
 
 from __future__ import annotations
 
@@ -561,3 +567,28 @@ table), while the other partners lose ~0.05-0.15 s of their adapted score and fo
 more, and the updates cost ~1.7x the CPU as measured (then the online net ran its forward pass
 twice; it now shares the eq. 2 loss's, leaving the frozen net's). Not worth a default: the
 option stays, off. p10's forgetting remains the one target this scheme does not meet."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write the table, figure and section from the rows already measured."""
+    from hrc_sim.cli import HelpParser
+
+    ap = HelpParser(prog="python benchmarks/adaptation_report.py",
+                    description=__doc__.split("\n")[0] + " Reads the rows in --out (written by "
+                    "python benchmarks/adaptation.py) and measures nothing.")
+    O.add_arguments(ap, "adaptation", what="the rows (adaptation.json) to read, and the "
+                    "figure and RESULTS.md section to write")
+    args = ap.parse_args(argv)
+    rows = O.outputs(args).folder / "adaptation.json"
+    if not rows.is_file():
+        out = "" if args.publish else f" --out {args.out}"
+        raise ValueError(f"{rows}: no rows to report; measure them with python "
+                         f"benchmarks/adaptation.py{out}")
+    from adaptation import main as adaptation
+
+    return adaptation(["--summary", *(["--publish"] if args.publish else
+                                      ["--out", str(args.out)])])
+
+
+if __name__ == "__main__":
+    P.exit_with(main)

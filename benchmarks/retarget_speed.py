@@ -1,11 +1,13 @@
 """Retargeting speed (frames/s) and keypoint errors per clip, now and (optionally) before.
 
 Runs :func:`hrc_sim.retarget.retarget_clip` on every BVH given (default: the real CMU clips in
-``../shared/mocap/cmu``) and on a humanoid-FK motion (targets the humanoid can reach exactly),
-one process, one BLAS thread. Prints one line per clip and a total: frames per CPU second of
-this process (``cpu_f/s``: per core, the figure that does not depend on how loaded the machine
-is) and per wall second (``wall_f/s``), and the mean and max keypoint errors. The issue's target
-is >= 1,000 frames/s per core with mean <= 1 cm and max <= 6 cm on the CMU clips.
+``../shared/mocap/cmu``, ``$HRC_SHARED_DIR`` naming another ``../shared``; else the trimmed ones in
+``tests/data/cmu``; none at all is an error) and on a humanoid-FK motion (targets the humanoid
+can reach exactly), one process, one BLAS thread. Prints one line per clip and a total: frames
+per CPU second of this process (``cpu_f/s``: per core, the figure that does not depend on how
+loaded the machine is) and per wall second (``wall_f/s``), and the mean and max keypoint errors.
+The issue's target is >= 1,000 frames/s per core with mean <= 1 cm and max <= 6 cm on the CMU
+clips.
 
 ``--before REV`` runs the same clips through the retargeter of git revision ``REV`` as well (its
 ``hrc_sim/retarget.py`` loaded beside the current package; e.g. ``9deecc3``, the last one on
@@ -41,7 +43,20 @@ from hrc_sim.humanoid import KEYPOINTS, humanoid_model, keypoint_sites  # noqa: 
 from hrc_sim.ik import relaxed_pose  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED_CMU = ROOT.parent / "shared" / "mocap" / "cmu"
+SHARED_CMU = Path(os.environ.get("HRC_SHARED_DIR", ROOT.parent / "shared")) / "mocap" / "cmu"
+TESTS_CMU = ROOT / "tests" / "data" / "cmu"
+
+
+def default_clips() -> list[Path]:
+    """The BVH clips of ``SHARED_CMU``, else those of ``TESTS_CMU`` (empty: neither has one)."""
+    for folder in (SHARED_CMU, TESTS_CMU):
+        files = sorted(folder.glob("*.bvh"))
+        if files:
+            if folder != SHARED_CMU:
+                print(f"note: no clip in {SHARED_CMU}; timing the {len(files)} clips of "
+                      f"{folder}", file=sys.stderr)
+            return files
+    return []
 
 
 def fk_keypoints(n: int, seed: int = 0) -> np.ndarray:
@@ -109,7 +124,8 @@ def run(label: str, retargeter: ModuleType, clips: list, fk: np.ndarray) -> list
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--bvh", type=Path, nargs="*", default=None,
-                        help="BVH files (default: every clip in ../shared/mocap/cmu)")
+                        help="BVH files (default: every clip in ../shared/mocap/cmu, else in "
+                        "tests/data/cmu)")
     parser.add_argument("--fk-frames", type=int, default=1000)
     parser.add_argument("--before", default=None, metavar="REV",
                         help="also run the retargeter of this git revision")
@@ -119,7 +135,11 @@ def main() -> None:
     from hrc_sim import retarget
     from hrc_sim.mocap import read_bvh
 
-    files = args.bvh if args.bvh is not None else sorted(SHARED_CMU.glob("*.bvh"))
+    files = args.bvh if args.bvh is not None else default_clips()
+    if not files:
+        where = ("--bvh gave none" if args.bvh is not None
+                 else f"none in {SHARED_CMU} or {TESTS_CMU}")
+        raise SystemExit(f"error: no BVH clip to time ({where}); give --bvh FILE ...")
     clips = [(f.name, read_bvh(f)) for f in files]
     fk = fk_keypoints(args.fk_frames)
     doc = {}

@@ -41,6 +41,8 @@ NOT_RUN = {
     "adaptation": "adapts over 16 partner sessions (no flag shrinks AdaptSettings) on runs with "
                   "a saved baseline; needs partners with >= 16 + held-out sessions (the "
                   "200-session and novel data sets): minutes",
+    "adaptation_report": "rewrites adaptation.py's table, figure and section from its measured "
+                         "rows (tests/test_usability.py: its --help, its refusal without rows)",
     "adaptation_tune": "the partner data and specialist use the default 16 sessions whatever the "
                        "variants say; same data needs as adaptation.py",
     "annotate_accuracy": "reads the 200-session default data set (no flag for a smaller one): "
@@ -63,7 +65,7 @@ NOT_RUN = {
 }
 """Scripts not run tiny here, and why (each still answers ``--help`` below)."""
 
-MODULES = {"adaptation_report": "the table/figure half of adaptation.py (no command line)"}
+MODULES: dict[str, str] = {}
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
