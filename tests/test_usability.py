@@ -146,6 +146,14 @@ def test_train_checks_out_and_the_sessions_first(read_only, tmp_path, monkeypatc
     _one_error(capsys, code, "--sessions 2", "at least 7", "p6, p7")
 
 
+def test_evaluate_states_the_smallest_synthetic_set_first(tmp_path, monkeypatch, capsys):
+    from hrc_sim.app import evaluate
+
+    _no_work(monkeypatch, "hrc_sim.mocap.dataset.default_dataset")
+    code = evaluate.main(["--policy", "oracle", "--sessions", "3", "--out", str(tmp_path / "e")])
+    _one_error(capsys, code, "--sessions 3", "at least 7", "'test' split")
+
+
 def test_the_smallest_synthetic_set_of_each_split():
     from hrc_sim.mocap import GeneratorConfig
     from hrc_sim.mocap.dataset import min_sessions

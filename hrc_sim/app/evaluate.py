@@ -132,6 +132,20 @@ def _data_id(kw: dict[str, Any]) -> tuple:
     return ("synthetic", int(kw["sessions"]), int(kw["seed"]), kw["motion"])
 
 
+def check_synthetic_size(kw: dict[str, Any], split: str) -> None:
+    """Refuse, before generating it, a synthetic set too small to hold a session of ``split``
+    (its partners take turns: the test split's first session is the 7th)."""
+    if kw["data"] is not None or split not in ("train", "test"):
+        return
+    from hrc_sim.mocap import GeneratorConfig
+    from hrc_sim.mocap.dataset import min_sessions
+
+    need = min_sessions(split, GeneratorConfig(motion=kw["motion"]))
+    if kw["sessions"] < need:
+        raise ValueError(f"--sessions {kw['sessions']}: the synthetic set needs at least {need} "
+                         f"for a session of the {split!r} split")
+
+
 def data_record(kw: dict[str, Any], split: str) -> dict[str, Any]:
     """What the evaluation JSON says about its data: a folder or the synthetic set's
     parameters, the folder read, and its content fingerprint."""
@@ -209,6 +223,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
 
         user = load_policy(args.policy_module, args.policy_arg)
     kw = env_settings(args, rc)
+    check_synthetic_size(kw, args.split)
     data = data_record(kw, args.split)
     if rc is not None:
         data["run_data"] = _data_id(kw) == _data_id(env_kwargs(rc))
