@@ -139,7 +139,6 @@ class SafetyLayer:
         self._pairs_at = math.nan
         self._near: list[tuple[int, int]] = []
         self._cap_key: tuple | None = None
-        self._rate_key: tuple | None = None
         self._near_at = math.nan
         self._near_geoms = np.zeros(0, dtype=int)
         self._cap_now: tuple[float | None, str | None] = (None, None)
@@ -151,7 +150,6 @@ class SafetyLayer:
         self._points = {}
         self._seen = {}
         self._sigma = 1.0
-        self._rate_key = None
 
     def idle(self, track: Track) -> bool:
         """At the path's end and nobody within the watched distance."""
@@ -164,9 +162,6 @@ class SafetyLayer:
         if sep >= self.watch_m and self._since is None and self._sigma == 1.0:
             self.state = FREE
             return 1.0
-        key = (self.monitor.frame_time, id(track))
-        if key == self._rate_key:  # the rate settled within this suit frame: keep it
-            return self._sigma
         cfg, s = self.cfg, self._sigma
         held = self._held(track, p, sep)
         want = 1.0 if p < track.end else 0.0
@@ -179,9 +174,6 @@ class SafetyLayer:
         cap, limited = self._frame_cap(track, p, s < 0)
         if cap is not None and abs(s) > cap:
             s = math.copysign(cap, s)
-        if cap is not None and abs(want) > cap:
-            want = math.copysign(cap, want)
-        self._rate_key = key if s == want else None  # settled: the frame's other steps keep it
         self._sigma = s
         self.state = BACKING if s < 0 else HOLDING if held else limited or FREE
         return s
