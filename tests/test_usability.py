@@ -313,7 +313,8 @@ def bars(monkeypatch) -> _Bars:
     rec = _Bars()
     for module in ("hrc_sim.mocap.generator", "envs.data", "envs.evaluation",
                    "hrc_sim.app.pipeline", "hrc_sim.app.adaptation", "hrc_sim.app.baselines",
-                   "hrc_sim.app.sweep", "hrc_sim.app.render"):
+                   "hrc_sim.app.sweep", "hrc_sim.app.render", "hrc_sim.app.vae_cache",
+                   "hrc_sim.retarget"):
         monkeypatch.setattr(f"{module}.progress_bar", rec)
     return rec
 
@@ -327,6 +328,73 @@ def test_generating_and_reading_sessions_count_them(bars, tmp_path, monkeypatch)
     generate_sessions(2, 0, tmp_path / "s", cfg, workers=1)
     load_sessions(tmp_path / "s", "all")
     assert bars.made == [["generating sessions", 2, 2], ["reading all sessions", 2, 2]]
+
+
+def test_physics_evaluation_counts_its_episodes(bars, tmp_path, capsys):
+    from hrc_sim.app.evaluate import main
+    from hrc_sim.mocap import default_dataset
+    from hrc_sim.mocap.generator import GeneratorConfig
+
+    data = default_dataset(sessions=1, seed=0, cache_dir=tmp_path / "data", workers=1,
+                           config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
+                                                  bubble_prob=0.0, partners=("p6",)))
+    assert main(["--policy", "reactive", "--data", str(data), "--split", "test", "--mode",
+                 "physics", "--episodes", "2", "--out", str(tmp_path / "e.json")]) == 0
+    assert ["physics episodes", 2, 2] in bars.made
+
+
+def test_filming_counts_its_frames(bars, tmp_path):
+    from envs.data import load_sessions
+    from envs.packaging import PackagingEnv
+    from envs.policies import oracle
+    from hrc_sim.app import render
+    from hrc_sim.gl import GLUnavailable, check_rendering
+    from hrc_sim.mocap import generate_session, write_session
+
+    try:
+        check_rendering()
+    except GLUnavailable as exc:
+        pytest.skip(str(exc))
+    from hrc_sim.closed_loop import ClosedLoopWorld
+
+    bvh, _ = write_session(generate_session(0, 3), tmp_path, 0)
+    env = PackagingEnv(session_list=load_sessions(data=str(tmp_path), split="all"))
+    render.render_rollout(ClosedLoopWorld(bvh), env, oracle, tmp_path / "v.mp4",
+                          render.VideoSpec(64, 48, 4.0, seconds=1.0), "oracle")
+    assert ["filming", 4, 4] in bars.made
+
+
+def test_sweep_vae_pretraining_and_retargeting_count_their_steps(bars, tmp_path, monkeypatch):
+    import numpy as np
+
+    from agents import VAEConfig, VAETrainConfig
+    from hrc_sim import retarget
+    from hrc_sim.app import sweep
+    from hrc_sim.app.config import TrainConfig
+    from hrc_sim.app.vae_cache import cached_or_pretrained_vae
+    from hrc_sim.mocap import ROKOKO21
+
+    config = tmp_path / "s.json"
+    config.write_text(json.dumps({"name": "s", "out": str(tmp_path / "jobs"),
+                                  "grid": {"lstm_hidden": [8, 16]}}))
+
+    def run_in_processes(calls, jobs, on_done):  # every job done at once, nothing trained
+        for i in range(len(calls)):
+            on_done(i, {"heldout_mean_reward_s": 0.0, "wall_s": 1.0}, None)
+
+    monkeypatch.setattr(sweep, "run_in_processes", run_in_processes)
+    assert sweep.main([str(config)]) == 0
+    assert ["sweep jobs", 2, 2] in bars.made
+
+    windows = np.random.default_rng(0).normal(size=(16, 3, 25, 21)).astype(np.float32)
+    cached_or_pretrained_vae(windows, None, VAEConfig(parents=tuple(ROKOKO21.parents), center=0,
+                                                      window=25, latent_dim=2),
+                             VAETrainConfig(epochs=2, max_windows=16),
+                             TrainConfig(vae_cache=False, threads=1))
+    assert ["pretraining the VAE", 2, 2] in bars.made
+
+    assert retarget.main([str(CLIP), "--out", str(tmp_path / "x.npz")]) == 0
+    assert ["retargeting", 75, 75] in bars.made  # 006_01.bvh: 75 frames
 
 
 def test_first_use_says_how_long_from_the_size(monkeypatch, capsys):
