@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.atomic import atomic_path, write_json_atomic, write_text_atomic
+from hrc_sim.cli import plain
 
 HERE = Path(__file__).resolve().parent
 RESULTS_DIR = HERE / "results"
@@ -43,9 +44,12 @@ def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | No
                   what: str = "this run's files (JSON, figures, RESULTS.md section)") -> None:
     """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``; a
     parser left with argparse's default ``prog`` (the script's bare file name) gets the
-    command as typed, ``python benchmarks/<script>.py``, for its usage line."""
+    command as typed, ``python benchmarks/<script>.py``, for its usage line, and every
+    script's help is plain text (its docstring without reST markup, :func:`hrc_sim.cli.plain`)."""
     if parser.prog == os.path.basename(sys.argv[0]) and sys.argv[0].endswith(".py"):
         parser.prog = f"python {sys.argv[0]}"
+    formatted = parser.format_help
+    parser.format_help = lambda: plain(formatted()) or ""  # type: ignore[method-assign]
     group = parser.add_argument_group("where the results go")
     group.add_argument("--out", type=_folder, metavar="DIR",
                        default=RUNS / name if default is None else default,

@@ -231,6 +231,7 @@ def test_help(help_pages, script):
         assert page["code"] is None and page["stdout"] == ""  # imports cleanly, runs nothing
     else:
         assert page["code"] == 0 and "usage:" in page["stdout"]
+        assert not re.search(r":(mod|func|class|data|meth):|``", page["stdout"])  # plain text
         assert page["stdout"].count("\n") > 3  # the description and the flags
         # where it writes, the same two flags everywhere (benchmarks/_outputs.py)
         assert "--out DIR" in page["stdout"] and "--publish" in page["stdout"]
