@@ -169,7 +169,7 @@ def test_ignored_imports_are_doors():
     tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
     ignored = [i.split("#")[0].strip() for c in config["tool"]["importlinter"]["contracts"]
-               for i in c.get("ignore_imports", ())]
+               for i in c.get("ignored_imports", ())]
     assert ignored, "the contracts ignore no import: then this test has nothing to check"
     _, door = _graph()
     for expr in ignored:
