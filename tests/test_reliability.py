@@ -399,7 +399,7 @@ def test_measure_with_a_box_out_of_reach_reports_the_unreachable_waypoint(
     far = dataclasses.replace(DEFAULT_LAYOUT, box_positions={"L": (0.7, 0.11),
                                                              "R": (0.7, -0.11)})
 
-    def init() -> None:
+    def init(safety: str = "pfl") -> None:
         measure._WORLD = SkillWorld(far)
 
     _one_measure_episode(monkeypatch, init)
@@ -411,7 +411,7 @@ def test_measure_that_goes_unstable_stops_with_one_line(monkeypatch, tmp_path, c
     from hrc_sim import measure
     from hrc_sim.robot.skills import SkillWorld
 
-    def init() -> None:
+    def init(safety: str = "pfl") -> None:
         measure._WORLD = SkillWorld()
         measure._WORLD.model.opt.gravity[:] = (0.0, 0.0, -1e12)  # accelerations blow up
 
