@@ -40,7 +40,7 @@ import dataclasses
 import math
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -63,7 +63,7 @@ from hrc_sim.app.run import (
     require_trained,
     run_folder,
 )
-from hrc_sim.atomic import check_writable
+from hrc_sim.atomic import atomic_path, check_writable
 from hrc_sim.cli import USER_ERRORS, HelpParser, progress_bar, run_cli
 from hrc_sim.gl import GLUnavailable, check_rendering
 from hrc_sim.task import WAIT
@@ -290,18 +290,6 @@ class FrameRenderer:
         self.renderer.close()
 
 
-@contextlib.contextmanager
-def _temp_beside(path: Path, suffix: str) -> Iterator[Path]:
-    """A temporary path beside ``path`` renamed onto it when the block succeeds."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{suffix}")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def gif_path(out: Path) -> Path:
     """Where ``--gif`` writes: beside the MP4, same name, ``.gif``."""
     return out.with_suffix(".gif")
@@ -331,7 +319,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
     try:
         gif_target = gif_path(out) if spec.gif else None
         with contextlib.ExitStack() as stack:
-            tmp = stack.enter_context(_temp_beside(out, ".mp4"))
+            tmp = stack.enter_context(atomic_path(out, ".mp4"))
             writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=spec.fps,
                                         codec="libx264", pixelformat="yuv420p",
                                         macro_block_size=1, quality=7, ffmpeg_params=X264)
@@ -360,7 +348,7 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
             if frames == 0:
                 raise RenderError(f"{out}: the rollout produced no frame")
             if gif_target is not None:
-                gif_tmp = stack.enter_context(_temp_beside(gif_target, ".gif"))
+                gif_tmp = stack.enter_context(atomic_path(gif_target, ".gif"))
                 import imageio.v3 as iio
 
                 iio.imwrite(gif_tmp, np.stack(gif_frames), extension=".gif",
