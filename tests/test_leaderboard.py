@@ -51,3 +51,9 @@ def test_the_page_says_when_the_setting_is_reduced():
     args.physics_episodes = 4
     full, note = L.setting(args)
     assert not full and ", 4 in physics," in note and "REDUCED" in note
+
+
+def test_the_page_names_its_command_without_where_it_wrote():
+    assert L.command_line(["--seeds", "1", "--out", "x", "--publish", "--train-args",
+                           "--iterations 20"]) == ("python benchmarks/leaderboard.py --seeds 1 "
+                                                   "--train-args '--iterations 20'")

@@ -163,14 +163,18 @@ def figure(results: Sequence[Result], path: Path) -> None:
     ax.axhline(0, c="grey", lw=0.8)
     ax.set_xticks(np.arange(len(groups)), groups)
     ax.set_ylabel("time saved per phase [s] (95% CI)")
-    ax.legend(fontsize=7, ncol=2)
+    ax.legend(fontsize=7, ncol=4, loc="upper center", bbox_to_anchor=(0.5, -0.08))
     if physics:
         cx = axes[0, 1]
-        counts = [r.contacts().get("contacts", 0) for r in physics]
-        cx.bar(np.arange(len(physics)), counts, color="tab:red")
-        cx.set_xticks(np.arange(len(physics)), [r.label for r in physics], rotation=60,
-                      ha="right", fontsize=7)
-        cx.set_ylabel("contacts while the robot moves")
+        moving = np.array([r.contacts().get("contacts", 0) for r in physics])
+        still = np.array([r.contacts().get("person_into_still_robot", 0) for r in physics])
+        x = np.arange(len(physics))
+        cx.bar(x, moving, color="tab:red", label="robot moving")
+        cx.bar(x, still, bottom=moving, color="tab:orange", alpha=0.5,
+               label="person into a still robot")
+        cx.set_xticks(x, [r.label for r in physics], rotation=60, ha="right", fontsize=7)
+        cx.set_ylabel("contacts")
+        cx.legend(fontsize=7)
         cx.yaxis.get_major_locator().set_params(integer=True)
     fig.tight_layout()
     with atomic_path(path, suffix=".png") as tmp:
