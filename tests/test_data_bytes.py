@@ -20,24 +20,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hrc_sim.app.protocol import locked_versions
 from hrc_sim.mocap.dataset import dataset_key, fingerprint
 from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
 from hrc_sim.mocap.styles import V2
 
 ROOT = Path(__file__).resolve().parents[1]
-LOCK = ROOT / "requirements" / "lock-py311.txt"
-
-
-def _locked(package: str) -> str:
-    for line in LOCK.read_text().splitlines():
-        if line.startswith(f"{package}=="):
-            return line.split("==", 1)[1].split()[0]
-    raise AssertionError(f"{LOCK}: no pin for {package}")
-
-
+LOCKED_NUMPY = locked_versions()["numpy"]
 under_locked_numpy = pytest.mark.skipif(
-    np.__version__ != _locked("numpy"),
-    reason=f"bytes pinned under the lock's numpy {_locked('numpy')}, not {np.__version__}")
+    np.__version__ != LOCKED_NUMPY,
+    reason=f"bytes pinned under the lock's numpy {LOCKED_NUMPY}, not {np.__version__}")
 
 V1_SHA256 = {  # session -> sha256 of its .bvh and .json, motion v1, seed 0
     0: ("30845d80cf1a3ae0165dd92a83a283a2a2df5804cc3b0b1e10cff0b829531186",

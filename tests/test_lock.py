@@ -4,7 +4,6 @@ over what it installed)."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
@@ -12,18 +11,14 @@ from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 from packaging.version import Version
 
+from hrc_sim.app.protocol import LOCK, locked_versions
+
 tomllib = pytest.importorskip("tomllib")  # Python 3.11+, as the lock
 ROOT = Path(__file__).resolve().parents[1]
-LOCK = ROOT / "requirements" / "lock-py311.txt"
 
 
 def locked() -> dict[str, Version]:
-    pins = {}
-    for line in LOCK.read_text().splitlines():
-        m = re.match(r"^([A-Za-z0-9_.\-]+)==(\S+)", line)
-        if m:
-            pins[canonicalize_name(m.group(1))] = Version(m.group(2))
-    return pins
+    return {name: Version(v) for name, v in locked_versions(LOCK).items()}
 
 
 def declared() -> list[Requirement]:
