@@ -14,9 +14,9 @@ Modules:
 - :mod:`agents.checkpoint`, :mod:`agents.errors`, :mod:`agents.sequences`: plumbing.
 """
 
-from agents.aux_vae import AuxBetaVAE, load_vae
-from agents.checkpoint import load_checkpoint, save_checkpoint
-from agents.drqn import (
+from hrc_sim.agents.aux_vae import AuxBetaVAE, load_vae
+from hrc_sim.agents.checkpoint import load_checkpoint, save_checkpoint
+from hrc_sim.agents.drqn import (
     WAIT,
     DRQNAgent,
     DRQNConfig,
@@ -28,18 +28,24 @@ from agents.drqn import (
     make_observations,
     sequence_td_loss,
 )
-from agents.end_to_end import EncoderTuner, end_to_end_update
-from agents.errors import AgentsError, CheckpointError, GraphError, ShapeError
-from agents.graph import spatial_adjacency
-from agents.stgcn import BetaVAE, STGCNBlock, VAEConfig, count_parameters, window_from_frames
-from agents.supervised import (
+from hrc_sim.agents.end_to_end import EncoderTuner, end_to_end_update
+from hrc_sim.agents.errors import AgentsError, CheckpointError, GraphError, ShapeError
+from hrc_sim.agents.graph import spatial_adjacency
+from hrc_sim.agents.stgcn import (
+    BetaVAE,
+    STGCNBlock,
+    VAEConfig,
+    count_parameters,
+    window_from_frames,
+)
+from hrc_sim.agents.supervised import (
     ClassifierConfig,
     LabelledEpisodes,
     SupervisedPolicyNet,
     UncertaintyPolicy,
     predict_with_uncertainty,
 )
-from agents.training import (
+from hrc_sim.agents.training import (
     VAETrainConfig,
     encode_windows,
     fit_classifier,

@@ -15,9 +15,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.checkpoint import load_checkpoint
-from agents.errors import CheckpointError, ShapeError
-from agents.stgcn import BetaVAE, VAEConfig
+from hrc_sim.agents.checkpoint import load_checkpoint
+from hrc_sim.agents.errors import CheckpointError, ShapeError
+from hrc_sim.agents.stgcn import BetaVAE, VAEConfig
 
 
 class AuxBetaVAE(BetaVAE):

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.errors import CheckpointError
+from hrc_sim.agents.errors import CheckpointError
 
 FORMAT_VERSION = 1
 

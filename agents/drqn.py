@@ -39,15 +39,15 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.checkpoint import (
+from hrc_sim.agents.checkpoint import (
     FORMAT_VERSION,
     load_checkpoint,
     rng_state_from_plain,
     rng_state_to_plain,
     save_checkpoint,
 )
-from agents.errors import CheckpointError, ShapeError
-from agents.sequences import pad_sequences
+from hrc_sim.agents.errors import CheckpointError, ShapeError
+from hrc_sim.agents.sequences import pad_sequences
 
 WAIT = 0
 

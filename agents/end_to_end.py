@@ -25,9 +25,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from agents.drqn import DRQNAgent, EpisodeBatch
-from agents.errors import ShapeError
-from agents.stgcn import BetaVAE
+from hrc_sim.agents.drqn import DRQNAgent, EpisodeBatch
+from hrc_sim.agents.errors import ShapeError
+from hrc_sim.agents.stgcn import BetaVAE
 
 
 def batch_windows(windows: Sequence[np.ndarray], sources: Tensor, lengths: Tensor) -> Tensor:

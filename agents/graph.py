@@ -28,7 +28,7 @@ from typing import Literal
 
 import numpy as np
 
-from agents.errors import GraphError
+from hrc_sim.agents.errors import GraphError
 
 ROOT, CENTRIPETAL, CENTRIFUGAL = 0, 1, 2
 NUM_PARTITIONS = 3

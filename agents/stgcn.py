@@ -23,9 +23,9 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
-from agents.errors import CheckpointError, ShapeError
-from agents.graph import spatial_adjacency, validate_parents
+from hrc_sim.agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
+from hrc_sim.agents.errors import CheckpointError, ShapeError
+from hrc_sim.agents.graph import spatial_adjacency, validate_parents
 
 LOGVAR_CLAMP = 10.0  # |log sigma^2| bound: keeps exp() finite early in training
 

@@ -37,10 +37,10 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
-from agents.drqn import WAIT, make_observations
-from agents.errors import CheckpointError, ShapeError
-from agents.sequences import pad_sequences
+from hrc_sim.agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
+from hrc_sim.agents.drqn import WAIT, make_observations
+from hrc_sim.agents.errors import CheckpointError, ShapeError
+from hrc_sim.agents.sequences import pad_sequences
 
 Measure = Literal["entropy", "max_prob", "variance"]
 

@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.aux_vae import AuxBetaVAE
-from agents.drqn import DRQNAgent, EpisodeReplay
-from agents.end_to_end import EncoderTuner
-from agents.errors import ShapeError
-from agents.stgcn import BetaVAE, VAEConfig
-from agents.supervised import LabelledEpisodes, SupervisedPolicyNet, supervised_loss
+from hrc_sim.agents.aux_vae import AuxBetaVAE
+from hrc_sim.agents.drqn import DRQNAgent, EpisodeReplay
+from hrc_sim.agents.end_to_end import EncoderTuner
+from hrc_sim.agents.errors import ShapeError
+from hrc_sim.agents.stgcn import BetaVAE, VAEConfig
+from hrc_sim.agents.supervised import LabelledEpisodes, SupervisedPolicyNet, supervised_loss
 
 ProgressFn = Callable[[int, int, dict[str, float]], None]
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hrc_sim.atomic import atomic_path, write_json_atomic, write_text_atomic
-from hrc_sim.cli import plain
+from hrc_sim.util.atomic import atomic_path, write_json_atomic, write_text_atomic
+from hrc_sim.util.cli import plain
 
 HERE = Path(__file__).resolve().parent
 RESULTS_DIR = HERE / "results"
@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | No
     """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``; a
     parser left with argparse's default ``prog`` (the script's bare file name) gets the
     command as typed, ``python benchmarks/<script>.py``, for its usage line, and every
-    script's help is plain text (its docstring without reST markup, :func:`hrc_sim.cli.plain`)."""
+    script's help is plain text (its docstring without reST markup,
+    :func:`hrc_sim.util.cli.plain`)."""
     if parser.prog == os.path.basename(sys.argv[0]) and sys.argv[0].endswith(".py"):
         parser.prog = f"python {sys.argv[0]}"
     formatted = parser.format_help

@@ -1,10 +1,10 @@
 """Benchmark-only override of the physics scene's MuJoCo options (timestep, solver iterations).
 
-The shipped scene (:func:`hrc_sim.scene.build_spec`) steps at 2 ms with the implicitfast
+The shipped scene (:func:`hrc_sim.cell.scene.build_spec`) steps at 2 ms with the implicitfast
 integrator and MuJoCo's default Newton solver (100 iterations). To ask what a cheaper physics
 step would change, ``--timestep``/``--iterations``/``--solver`` set those options on every scene
 this process builds from then on (the referee's worlds, the planner's and the skill worlds'
-models), without touching a default: :func:`apply` wraps ``hrc_sim.scene._base_spec`` in this
+models), without touching a default: :func:`apply` wraps ``hrc_sim.cell.scene._base_spec`` in this
 process only. Everything downstream reads ``model.opt.timestep`` (the executor's trajectory
 sampling, the person's substeps, the safety monitor's time counts), so nothing else is patched.
 
@@ -22,8 +22,8 @@ import argparse
 
 import mujoco
 
-import hrc_sim.scene as scene
-from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
+import hrc_sim.cell.scene as scene
+from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES
 
 SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
            "pgs": mujoco.mjtSolver.mjSOL_PGS}
@@ -34,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     (``--safety``: the referee's, the executor's)."""
     parser.add_argument("--safety", choices=SAFETY_MODES, default=DEFAULT_SAFETY,
                         help="the safety layer on the robot's skills: pfl (default) or off (the "
-                        "robot as planned; hrc_sim.closed_loop.guard)")
+                        "robot as planned; hrc_sim.robot.guard)")
     g = parser.add_argument_group("physics options (benchmark only; default: the shipped scene)")
     g.add_argument("--timestep", type=float, default=None,
                    help="MuJoCo timestep [s] of every scene built (shipped: 0.002)")

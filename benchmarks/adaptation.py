@@ -80,11 +80,11 @@ def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
     rows lack it; each row is saved as soon as it is complete."""
     import torch
 
-    from envs.evaluation import reference_scores
     from hrc_sim.app.adapt_data import prepare_old, prepare_partner
     from hrc_sim.app.adaptation import adapt_rl, adapt_supervised, train_specialist
     from hrc_sim.app.run import env_kwargs, load_run_agent, load_run_config
     from hrc_sim.app.supervised_run import load_supervised, supervised_path
+    from hrc_sim.envs.evaluation import reference_scores
 
     torch.set_num_threads(1)
     have_sup = supervised_path(Path(run), "dropout").is_file()

@@ -46,7 +46,7 @@ def recovery(row: dict, n: int = 8, method: str = "rl") -> float:
 
 
 def partner_table(rows: list[dict], partners: list[str]) -> str:
-    from hrc_sim.mocap.partners import NOVEL_DESCRIPTIONS
+    from hrc_sim.human.mocap.partners import NOVEL_DESCRIPTIONS
 
     head = ("| partner | runs | RL after 0 / 1 / 2 / 4 / 8 / 16 sessions | supervised 0 / 8 / 16 "
             "| specialist | RL recovery at 8 | RL forgetting |\n| --- | --- | --- | --- | --- | "
@@ -571,7 +571,7 @@ option stays, off. p10's forgetting remains the one target this scheme does not 
 
 def main(argv: list[str] | None = None) -> int:
     """Write the table, figure and section from the rows already measured."""
-    from hrc_sim.cli import HelpParser
+    from hrc_sim.util.cli import HelpParser
 
     ap = HelpParser(prog="python benchmarks/adaptation_report.py",
                     description=__doc__.split("\n")[0] + " Reads the rows in --out (written by "

@@ -5,7 +5,7 @@ rig, rest pose, frame rate and room frame, their annotations dropped, then annot
                                            [--keep] [--out DIR] [--publish]
 
 Session i of the default data set (its first ``--sessions``) is re-exported by
-:func:`hrc_sim.mocap.export.reexport` under the Mixamo (``mixamorig:`` names), Rokoko Newton,
+:func:`hrc_sim.human.mocap.export.reexport` under the Mixamo (``mixamorig:`` names), Rokoko Newton,
 Xsens MVN or Perception Neuron rig in turn, at 60, 120, 90 or 50 fps (the four cycling
 independently of the rigs), every joint's rest frame turned by 25 degrees, and placed in a room
 frame shifted up to 3 m and turned by any heading (seeded per session). ``annotate`` then
@@ -14,7 +14,8 @@ estimates the placement and detects the events, as ``python -m hrc_sim.mocap ann
 (kinds, box type, position, next), the event times against the generator's, and the placement
 against the truth. ``--keep`` keeps the re-exported recordings with their annotations in
 ``OUT/recordings`` (a folder ``python -m hrc_sim.train --data DIR`` reads). ``--motion`` picks
-the data set's motion style (:mod:`hrc_sim.mocap.styles`; the annotator's thresholds were tuned
+the data set's motion style (:mod:`hrc_sim.human.mocap.styles`; the annotator's thresholds were
+tuned
 on v1). Writes ``annotate_accuracy.json`` (every session's row) and the ``annotate`` section
 (``annotate_<style>`` for a style that is not the default) of a RESULTS.md into ``--out``
 (``--publish``: the published ones).
@@ -31,14 +32,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hrc_sim.atomic import write_text_atomic
-from hrc_sim.mocap import GeneratorConfig, default_dataset, load_session, write_bvh
-from hrc_sim.mocap.annotate import annotate
-from hrc_sim.mocap.export import reexport
-from hrc_sim.mocap.rigs import RIGS
-from hrc_sim.mocap.skeleton import MocapError
-from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
-from hrc_sim.mocap.suit import Placement
+from hrc_sim.human.mocap import GeneratorConfig, default_dataset, load_session, write_bvh
+from hrc_sim.human.mocap.annotate import annotate
+from hrc_sim.human.mocap.export import reexport
+from hrc_sim.human.mocap.rigs import RIGS
+from hrc_sim.human.mocap.skeleton import MocapError
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
+from hrc_sim.human.mocap.suit import Placement
+from hrc_sim.util.atomic import write_text_atomic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _outputs as O  # noqa: E402

@@ -18,7 +18,7 @@ import _outputs as O
 import gymnasium as gym
 import numpy as np
 
-import envs  # noqa: F401
+from hrc_sim import envs  # noqa: F401
 
 
 def fast_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
@@ -39,9 +39,9 @@ def fast_steps_per_second(env: gym.Env, steps: int, seed: int) -> float:
 def real_time_factor(n_episodes: int, seed: int = 0) -> float:
     """Simulated / wall seconds of the referee over ``n_episodes`` test episodes, each with a
     random action at a random decision (reactive runs included; world builds included)."""
-    from envs.packaging import PackagingEnv
-    from envs.physics import PhysicsReferee
-    from hrc_sim.task import ACTION_NAMES
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.envs.physics import PhysicsReferee
+    from hrc_sim.work.task import ACTION_NAMES
 
     env = PackagingEnv(split="test")
     referee = PhysicsReferee()

@@ -21,9 +21,9 @@ import _outputs as O
 import numpy as np
 import torch
 
-from envs.episodes import windows
-from envs.packaging import PackagingEnv
-from hrc_sim.task import correct_action
+from hrc_sim.envs.episodes import windows
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.work.task import correct_action
 
 BINS = np.arange(0.0, 8.01, 0.5)
 HISTORY_S = (1.0, 2.0, 4.0)

@@ -42,8 +42,8 @@ import _outputs as O
 import numpy as np
 
 from hrc_sim.app.compare import Result, check_protocols, figure, mismatches, protocol_note, table
-from hrc_sim.atomic import write_json_atomic, write_text_atomic
-from hrc_sim.task import PHASES
+from hrc_sim.util.atomic import write_json_atomic, write_text_atomic
+from hrc_sim.work.task import PHASES
 
 NAME = "leaderboard"
 ROOT = Path(__file__).resolve().parents[1]

@@ -85,7 +85,6 @@ def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs,
     import torch
     from phase_diagnosis import qnet_type_accuracy
 
-    from envs.evaluation import summarize
     from hrc_sim.app.config import TrainConfig
     from hrc_sim.app.pipeline import (
         encode_episodes,
@@ -95,6 +94,7 @@ def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs,
     )
     from hrc_sim.app.run import load_run_vae
     from hrc_sim.app.train import Latents, new_learner, q_learning
+    from hrc_sim.envs.evaluation import summarize
 
     torch.set_num_threads(1)
     train_env, test_env = envs

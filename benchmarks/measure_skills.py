@@ -28,7 +28,7 @@ import sys
 import _outputs as O
 from _physics_options import add_arguments, apply
 
-from hrc_sim.measure import format_durations, format_rewards, measure
+from hrc_sim.robot.measure import format_durations, format_rewards, measure
 
 POS_TOL_M = 0.005
 ORI_TOL_DEG = 3.0

@@ -6,7 +6,7 @@ the real CMU clips (``../shared/mocap/cmu``).
 Prints: wall time to generate and write N sessions; per source (ours, each CMU clip) the
 walking-bout cruise speeds, foot skate while in contact, and joint-speed percentiles over
 walking frames (pelvis faster than 0.5 m/s, so standing time does not dilute ours). Metric
-definitions: :mod:`hrc_sim.mocap.metrics`. The CMU ``02_01`` and ``007_04`` files start with
+definitions: :mod:`hrc_sim.human.mocap.metrics`. The CMU ``02_01`` and ``007_04`` files start with
 an added T-pose frame, dropped here (their README). The figures also go to ``motion.json`` in
 ``--out`` (``--publish``: ``benchmarks/results/``); ``--keep`` keeps the sessions in
 ``OUT/sessions``.
@@ -25,12 +25,12 @@ from pathlib import Path
 import _outputs as O
 import numpy as np
 
-from hrc_sim.mocap import ROKOKO21, Clip, keypoints, mapping_for, read_bvh
-from hrc_sim.mocap.dataset import load_session
-from hrc_sim.mocap.gait import gaussian_smooth
-from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
-from hrc_sim.mocap.metrics import foot_skate, joint_speed_percentiles, walking_bouts
-from hrc_sim.mocap.skeleton import KEYPOINTS
+from hrc_sim.human.mocap import ROKOKO21, Clip, keypoints, mapping_for, read_bvh
+from hrc_sim.human.mocap.dataset import load_session
+from hrc_sim.human.mocap.gait import gaussian_smooth
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
+from hrc_sim.human.mocap.metrics import foot_skate, joint_speed_percentiles, walking_bouts
+from hrc_sim.human.mocap.skeleton import KEYPOINTS
 
 CMU = Path(__file__).resolve().parents[2] / "shared" / "mocap" / "cmu"
 T_POSE_FIRST = {"02_01.bvh", "007_04.bvh"}
@@ -69,8 +69,8 @@ def figures(kps: list[tuple[np.ndarray, float]]) -> dict[str, float]:
 
 
 def retarget_benchmark() -> None:
-    """Placeholder slot for the retargeting frames/s figure (owned by hrc_sim.retarget)."""
-    print("retarget frames/s: see the retargeting benchmark (not part of hrc_sim.mocap)")
+    """Placeholder slot for the retargeting frames/s figure (owned by hrc_sim.human.retarget)."""
+    print("retarget frames/s: see the retargeting benchmark (not part of hrc_sim.human.mocap)")
 
 
 def main() -> None:

@@ -3,7 +3,8 @@
     python benchmarks/motion_learning.py --jobs 1     # 5 v2 runs; the v1 runs are runs/paper/seed-N
     python benchmarks/motion_learning.py --seeds 1 --iterations 5 --sessions 24   # a reduced check
 
-Issue 17's v2 motion style (``hrc_sim/mocap/styles.py``) moves the body like real mocap with the
+Issue 17's v2 motion style (``hrc_sim/human/mocap/styles.py``) moves the body like real mocap with
+the
 same plans, phases and event times as v1, so a v2 session is its v1 twin's with other motion.
 Whether v2 can become the default is a learning question: does the default learner still save
 as much time, the box phase (whose answer the motion tells) included? The jobs are
@@ -33,7 +34,7 @@ import _outputs as O
 import _paper as P
 import numpy as np
 
-from hrc_sim.mocap.styles import DEFAULT_MOTION
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 
 NAME = "motion_learning"
 PHASES = ("box", "bubble", "wrap")

@@ -68,8 +68,8 @@ def full_information_fit(agent_cfg, lat_tr, eps_tr, lat_te, eps_te, updates: int
     held-out and training box-phase reward afterwards."""
     import torch
 
-    from agents.drqn import RecurrentQNet
-    from agents.sequences import pad_sequences
+    from hrc_sim.agents.drqn import RecurrentQNet
+    from hrc_sim.agents.sequences import pad_sequences
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
 
     torch.manual_seed(seed)
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         raise ValueError("--fit-updates must be >= 0")
     import torch
 
-    from agents import DRQNAgent
+    from hrc_sim.agents import DRQNAgent
     from hrc_sim.app.pipeline import encode_episodes, episode_windows
     from hrc_sim.app.run import (
         CHECKPOINT,

@@ -33,9 +33,9 @@ import _outputs as O
 import numpy as np
 from _physics_options import add_arguments, apply
 
-from envs.packaging import PackagingEnv
-from envs.physics import PhysicsError, PhysicsReferee
-from hrc_sim.task import ACTION_NAMES, outcome
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.physics import PhysicsError, PhysicsReferee
+from hrc_sim.work.task import ACTION_NAMES, outcome
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0

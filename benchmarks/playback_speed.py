@@ -1,4 +1,5 @@
-"""Playback speed and event timing of sessions played in the packaging scene (hrc_sim.playback).
+"""Playback speed and event timing of sessions played in the packaging scene
+(hrc_sim.human.playback).
 
 Generates ``--sessions`` synthetic sessions into a temporary folder, then
 
@@ -26,8 +27,8 @@ from pathlib import Path
 import _outputs as O
 import numpy as np
 
-from hrc_sim.mocap import generate_sessions
-from hrc_sim.playback import ScenePlayer, annotated_events
+from hrc_sim.human.mocap import generate_sessions
+from hrc_sim.human.playback import ScenePlayer, annotated_events
 
 
 def real_time_factor(bvh: Path, seconds: float, with_robot: bool, cache: Path) -> tuple[float,

@@ -4,17 +4,17 @@
                                  [--run RUN_DIR] [--out DIR] [--publish]
 
 Real clips: ``../shared/mocap/cmu`` (when present) plus every ``--real DIR`` (its ``*.bvh``; a
-folder without one is an error), on any rig of :data:`hrc_sim.mocap.rigs.RIGS` (the rigs the
+folder without one is an error), on any rig of :data:`hrc_sim.human.mocap.rigs.RIGS` (the rigs the
 retargeter reads). A measure a clip cannot give (no walking bout, no step, no foot contact) is
 left out of that measure's real range and reported as absent, with the reason.
 
-Synthetic: for each motion style of ``--motion`` (:mod:`hrc_sim.mocap.styles`; default both v1
+Synthetic: for each motion style of ``--motion`` (:mod:`hrc_sim.human.mocap.styles`; default both v1
 and v2), the first ``--sessions`` sessions of the default data set in that style
-(``hrc_sim.mocap.default_dataset``: 200 sessions, seed 0, the generator's defaults; generated
+(``hrc_sim.human.mocap.default_dataset``: 200 sessions, seed 0, the generator's defaults; generated
 once and cached; where a style's 200-session set is not cached, only the first ``--sessions``
 are generated), which take the eight partners in turn. Both
-are mapped onto the 17 keypoints of ``hrc_sim.mocap.KEYPOINTS`` with the rig table
-(``mapping_for``) and measured by :mod:`hrc_sim.mocap.realism` (definitions and thresholds
+are mapped onto the 17 keypoints of ``hrc_sim.human.mocap.KEYPOINTS`` with the rig table
+(``mapping_for``) and measured by :mod:`hrc_sim.human.mocap.realism` (definitions and thresholds
 there and in the section). A leading T-pose frame (both wrists at shoulder height, far apart)
 is dropped.
 
@@ -48,7 +48,7 @@ from pathlib import Path
 import _outputs as O
 import numpy as np
 
-from hrc_sim.mocap import (
+from hrc_sim.human.mocap import (
     KEYPOINTS,
     ROKOKO21,
     GeneratorConfig,
@@ -60,11 +60,11 @@ from hrc_sim.mocap import (
     read_bvh,
     session_files,
 )
-from hrc_sim.mocap import realism as R
-from hrc_sim.mocap.dataset import cache_root, dataset_key
-from hrc_sim.mocap.rigs import RigError, match_rig
-from hrc_sim.mocap.skeleton import rig_keypoints
-from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
+from hrc_sim.human.mocap import realism as R
+from hrc_sim.human.mocap.dataset import cache_root, dataset_key
+from hrc_sim.human.mocap.rigs import RigError, match_rig
+from hrc_sim.human.mocap.skeleton import rig_keypoints
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 
 HERE = Path(__file__).resolve().parent
 
@@ -87,7 +87,8 @@ there is no real reaching clip here."""
 
 SUIT_FROM_RIG = {"chest": "chest", "neck": "neck", "l_shoulder": "neck", "r_shoulder": "neck"}
 """For the VAE only: the four suit joints the 17 keypoints lack, from the rig table's trunk
-joints (:data:`hrc_sim.mocap.rigs.RIGS`). The CMU rigs have no clavicle joint with an offset, so
+joints (:data:`hrc_sim.human.mocap.rigs.RIGS`). The CMU rigs have no clavicle joint with an offset,
+so
 the clavicle roots take the base of the neck on every rig (ours sit 4 cm below it and 3 cm to
 the side)."""
 
@@ -111,7 +112,7 @@ def drop_tpose(kp: np.ndarray) -> int:
 
 def suit_frames(clip) -> np.ndarray:
     """(T, 21, 3) positions of the suit's joints (ROKOKO21 order) for any rig of the table,
-    matched as :func:`~hrc_sim.mocap.rigs.match_rig` matches (namespace prefixes and case
+    matched as :func:`~hrc_sim.human.mocap.rigs.match_rig` matches (namespace prefixes and case
     ignored), as the keypoints and the retargeter are."""
     names = clip.skeleton.names
     if names == ROKOKO21.names:
@@ -176,7 +177,7 @@ def _nanmedian(values) -> float:
 
 
 def per_clip_values(m: dict) -> dict[str, float]:
-    """The scalar figures of one measured clip (:func:`hrc_sim.mocap.realism.measure`); NaN
+    """The scalar figures of one measured clip (:func:`hrc_sim.human.mocap.realism.measure`); NaN
     where the clip cannot give one (:func:`absent` says why)."""
     st, nan = m["steps"], float("nan")
     walks = m["walking_s"] > 0
@@ -361,7 +362,7 @@ def frechet_rows(run: Path | None, real: list[dict], syn: list[dict], seed: int 
         raise ValueError(f"{run}: no vae.pt in this run folder")
     import torch
 
-    from agents import encode_windows, load_vae
+    from hrc_sim.agents import encode_windows, load_vae
 
     torch.set_num_threads(1)
     vae = load_vae(str(vae_path))
@@ -498,7 +499,7 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
         f"`python benchmarks/realism.py --sessions {n} --motion {' '.join(names)}"
         + (f" --run {args.run}" if args.run else "") + "`"
         + f" ({seconds:.0f} s on the shared machine). Synthetic: the first {n} sessions of the "
-        "default data set in each motion style (`hrc_sim.mocap.styles`; seed 0, generator "
+        "default data set in each motion style (`hrc_sim.human.mocap.styles`; seed 0, generator "
         f"defaults, all eight partners; the default data set's motion is {DEFAULT_MOTION}; v2 "
         "is the style held to these figures, v1 the first one, with the same plans and phase "
         "events). Real: "
@@ -507,7 +508,7 @@ def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dic
         "since `006_02` dribbles a ball). Both mapped onto the 17 keypoints, resampled to "
         "100 Hz and low-passed alike (gaussian, 20 ms); gait, sliding, derivative and trunk "
         "measures over walking frames only (pelvis faster than 0.5 m/s for 1 s or more). "
-        "Definitions: `hrc_sim/mocap/realism.py`.",
+        "Definitions: `hrc_sim/human/mocap/realism.py`.",
         "",
         "- **Foot sliding**: per foot, the lowest of its ankle and toe joints in each frame; "
         "contact = within 2 cm of that foot's lowest height within 2 s around the frame (the "

@@ -37,11 +37,10 @@ import numpy as np
 from _physics_options import add_arguments, apply
 
 import hrc_sim.closed_loop.world as world_module
-from envs.packaging import PackagingEnv
-from envs.physics import PhysicsReferee
-from hrc_sim.closed_loop import guard, safety
-from hrc_sim.playback import player
-from hrc_sim.robot import planner
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.physics import PhysicsReferee
+from hrc_sim.human.playback import player
+from hrc_sim.robot import guard, planner, safety
 
 PARTS = ("mj_step", "safety monitor", "safety layer", "IK planning", "person + props")
 

@@ -10,7 +10,7 @@ Generates one synthetic session into a temporary folder and builds its closed-lo
    films it;
    and the same video settings on a trivial scene (a plane and a box) at the same size, the
    software-GL floor the pipeline is compared with (target: within 1.5x of its rate), also with
-   its plane drawn on the cell floor's coarser grid (``hrc_sim.scene.FLOOR_GRID_M``). Each rate
+   its plane drawn on the cell floor's coarser grid (``hrc_sim.cell.scene.FLOOR_GRID_M``). Each rate
    comes with the CPU ms per frame (llvmpipe's raster threads and, for the pipeline, the ffmpeg
    encoder included), the figure that a shared machine does not blur;
 2. plays the first phase (one episode) under the oracle unrendered, then the same span filmed at
@@ -33,14 +33,14 @@ import _outputs as O
 import numpy as np
 
 import hrc_sim  # noqa: F401  (sets MUJOCO_GL before mujoco is imported)
-from envs.data import load_sessions
-from envs.packaging import PackagingEnv
-from envs.policies import oracle
 from hrc_sim.app import render as R
+from hrc_sim.cell.scene import FLOOR_GRID_M
 from hrc_sim.closed_loop import ClosedLoopWorld, TreeController
-from hrc_sim.gl import check_rendering
-from hrc_sim.mocap import generate_session, write_session
-from hrc_sim.scene import FLOOR_GRID_M
+from hrc_sim.envs.data import load_sessions
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.policies import oracle
+from hrc_sim.human.mocap import generate_session, write_session
+from hrc_sim.util.gl import check_rendering
 
 TARGET_TRIVIAL_RATIO = 1.5  # the pipeline within 1.5x of the trivial scene's rate (issue 16)
 
@@ -123,7 +123,7 @@ def trivial_fps(width: int, height: int, frames: int,
     settings (the renderer's floor here)."""
     import mujoco
 
-    from hrc_sim.scene import _look_at  # the packaging scene's overview camera, same view
+    from hrc_sim.cell.scene import _look_at  # the packaging scene's overview camera, same view
 
     xyaxes = " ".join(f"{v:.6f}" for v in _look_at((2.7, -2.2, 2.2), (1.0, 0.0, 0.7)))
     model = mujoco.MjModel.from_xml_string(TRIVIAL_SCENE.format(xyaxes=xyaxes, grid=grid))

@@ -1,6 +1,6 @@
 """Retargeting speed (frames/s) and keypoint errors per clip, now and (optionally) before.
 
-Runs :func:`hrc_sim.retarget.retarget_clip` on every BVH given (default: the real CMU clips in
+Runs :func:`hrc_sim.human.retarget.retarget_clip` on every BVH given (default: the real CMU clips in
 ``../shared/mocap/cmu``, ``$HRC_SHARED_DIR`` naming another ``../shared``; else the trimmed ones in
 ``tests/data/cmu``; none at all is an error) and on a humanoid-FK motion (targets the humanoid
 can reach exactly), one process, one BLAS thread. Prints one line per clip and a total: frames
@@ -10,7 +10,7 @@ The issue's target is >= 1,000 frames/s per core with mean <= 1 cm and max <= 6 
 clips.
 
 ``--before REV`` runs the same clips through the retargeter of git revision ``REV`` as well (its
-``hrc_sim/retarget.py`` loaded beside the current package; e.g. ``9deecc3``, the last one on
+``hrc_sim/human/retarget.py`` loaded beside the current package; e.g. ``9deecc3``, the last one on
 mink), so one run prints the figures before and after.
 
     python benchmarks/retarget_speed.py [--bvh FILE ...] [--fk-frames 1000] [--before REV]
@@ -39,8 +39,8 @@ import _outputs as O  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from hrc_sim.humanoid import KEYPOINTS, humanoid_model, keypoint_sites  # noqa: E402
-from hrc_sim.ik import relaxed_pose  # noqa: E402
+from hrc_sim.human.humanoid import KEYPOINTS, humanoid_model, keypoint_sites  # noqa: E402
+from hrc_sim.human.ik import relaxed_pose  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_CMU = Path(os.environ.get("HRC_SHARED_DIR", ROOT.parent / "shared")) / "mocap" / "cmu"
@@ -81,8 +81,8 @@ def fk_keypoints(n: int, seed: int = 0) -> np.ndarray:
 
 
 def retargeter_at(rev: str) -> ModuleType:
-    """``hrc_sim/retarget.py`` of git revision ``rev``, imported as its own module."""
-    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:hrc_sim/retarget.py"],
+    """``hrc_sim/human/retarget.py`` of git revision ``rev``, imported as its own module."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:hrc_sim/human/retarget.py"],
                          capture_output=True, text=True, check=True).stdout
     path = Path(tempfile.mkdtemp()) / f"retarget_{rev}.py"
     path.write_text(src)
@@ -132,8 +132,8 @@ def main() -> None:
     O.add_arguments(parser, "retarget_speed", what="retarget_speed.json")
     args = parser.parse_args()
     dest = O.outputs(args)
-    from hrc_sim import retarget
-    from hrc_sim.mocap import read_bvh
+    from hrc_sim.human import retarget
+    from hrc_sim.human.mocap import read_bvh
 
     files = args.bvh if args.bvh is not None else default_clips()
     if not files:

@@ -24,8 +24,8 @@ import _outputs as O
 import _paper as P
 import numpy as np
 
-from envs.evaluation import score_choices
 from hrc_sim.app.run import CONFIG, env_kwargs, load_run_agent, load_run_vae
+from hrc_sim.envs.evaluation import score_choices
 
 NAME = "reward_sources"
 PHYSICS_EPISODES = 20
@@ -84,9 +84,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
     """Every run's greedy choices scored under both reward models and in physics."""
-    from envs.evaluation import evaluate_physics
-    from envs.packaging import PackagingEnv
     from hrc_sim.app.pipeline import LearnerPolicy
+    from hrc_sim.envs.evaluation import evaluate_physics
+    from hrc_sim.envs.packaging import PackagingEnv
 
     rc = json.loads((sweep.out / results[0][0].name / CONFIG).read_text())
     kw = {**env_kwargs(rc), "reward": "timing"}

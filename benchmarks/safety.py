@@ -4,7 +4,7 @@ does acting early bring the robot closer to the person, and what does the layer 
     python benchmarks/safety.py [--episodes 20] [--seed 0] [--run runs/NAME] [--safety pfl,off]
                                 [--sessions 200] [--out DIR] [--publish] [--section-only]
 
-Each ``--safety`` mode (default both: ``pfl``, the layer of :mod:`hrc_sim.closed_loop.guard`,
+Each ``--safety`` mode (default both: ``pfl``, the layer of :mod:`hrc_sim.robot.guard`,
 and ``off``) plays every policy on the same episodes with its own referee. Per policy and mode:
 the contacts while the robot moves and those of the person into a still robot, the contacts over
 the force or speed limit of their region, the peak force over the region's limit, the layer's
@@ -13,7 +13,7 @@ holds (count, seconds), the time saved and Hoffman's H-IDLE (the person's idle s
 The same ``--episodes`` test episodes (a seeded sample) are judged in physics
 (:func:`envs.evaluation.evaluate_physics`, one shared referee, so every reactive run is played
 once) under the reactive, oracle and random policies and, with ``--run``, a trained learner. For
-each policy the safety figures (:mod:`hrc_sim.closed_loop.safety`) of its runs are summarized,
+each policy the safety figures (:mod:`hrc_sim.robot.safety`) of its runs are summarized,
 and paired with the reactive plan's runs of the same episodes: the mean change of the minimum
 separation and of the time below 0.5 m, contacts, and moments below the ISO/TS 15066 protective
 distance. The monitor's cost is measured too: the CPU seconds spent in
@@ -35,12 +35,12 @@ from typing import Any
 
 import numpy as np
 
-from envs.evaluation import evaluate_physics, pick_episodes
-from envs.packaging import PackagingEnv
-from envs.physics import PhysicsReferee
-from envs.policies import POLICIES
-from hrc_sim.closed_loop import guard as G
-from hrc_sim.closed_loop import safety as S
+from hrc_sim.envs.evaluation import evaluate_physics, pick_episodes
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.physics import PhysicsReferee
+from hrc_sim.envs.policies import POLICIES
+from hrc_sim.robot import guard as G
+from hrc_sim.robot import safety as S
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import _outputs as O  # noqa: E402
@@ -119,7 +119,7 @@ def section(result: dict[str, Any], command: str) -> str:
     return f"""## Robot-person contact, the safety layer on and off (`benchmarks/safety.py`)
 
 `{command}`: the same {n} test episodes judged in physics under each policy, with the safety
-layer (`pfl`: `hrc_sim.closed_loop.guard`, ISO/TS 15066 power and force limiting and yielding,
+layer (`pfl`: `hrc_sim.robot.guard`, ISO/TS 15066 power and force limiting and yielding,
 docs/facts.md section 13) and without (`off`). Contacts while the robot moves and those of the
 person walking into a still robot (the robot geom under 0.02 m/s as they touch) are counted
 apart; a contact is over the force limit when its Annex A transient force passes its region's

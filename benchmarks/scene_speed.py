@@ -16,7 +16,7 @@ import time
 import _outputs as O
 import mujoco
 
-from hrc_sim.scene import home_qpos, load_model
+from hrc_sim.cell.scene import home_qpos, load_model
 
 
 def steps_per_second(model: mujoco.MjModel, steps: int) -> float:

@@ -13,7 +13,8 @@ warning (the C library's warning callback, which otherwise only prints) is count
 zero.
 
 Physics mode runs over every session of the data set (split ``all``): first the retarget cache
-is filled (:func:`hrc_sim.playback.prepare.prepare_sessions`, ``--workers`` processes; reported
+is filled (:func:`hrc_sim.human.playback.prepare.prepare_sessions`, ``--workers`` processes;
+reported
 apart as ``retarget_fill``: cold when it had to retarget, else a check of the hashes), then
 ``--workers`` processes play the episodes. ``--order sessions`` (default) draws the episodes
 session by session (each session gets ``episodes / sessions`` of them, phases and decisions at
@@ -29,7 +30,7 @@ built, after the first 10% of its episodes (warm-up: caches and scenes warm) and
 after. "Flat" means the RSS at the end and at every sample after the warm-up is within
 ``--max-growth`` (default 10%) of the warm-up value (both are reported: the end alone would pass
 a worker whose RSS rose and fell back). Each worker pins glibc's mmap threshold first
-(:mod:`hrc_sim.memory`), as ``evaluate --mode physics`` does. Exit status 1 when any check
+(:mod:`hrc_sim.util.memory`), as ``evaluate --mode physics`` does. Exit status 1 when any check
 fails, so the script can gate a release. The results go to ``soak.json`` in ``--out``
 (``--publish``: ``benchmarks/results/soak.json``).
 """
@@ -53,9 +54,9 @@ import _outputs as O
 import mujoco
 import numpy as np
 
-import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
-from envs.packaging import PackagingEnv
-from hrc_sim.memory import pin_mmap_threshold
+from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.util.memory import pin_mmap_threshold
 
 
 def memory_mb() -> dict[str, float]:
@@ -188,7 +189,7 @@ def physics_worker(args: tuple[dict, int | list[int], int, str, str | None]) -> 
     """One worker process of the physics soak; with a progress file it rewrites that file
     (atomically) after every episode."""
     kw, episodes, seed, label, progress_file = args
-    pin_mmap_threshold()  # as `evaluate --mode physics` does; see hrc_sim.memory
+    pin_mmap_threshold()  # as `evaluate --mode physics` does; see hrc_sim.util.memory
     env = PackagingEnv(mode="physics", **kw)
     referee = env.referee
 
@@ -197,7 +198,7 @@ def physics_worker(args: tuple[dict, int | list[int], int, str, str | None]) -> 
                 "referee_cpu_s": round(referee.cpu_s, 1)}
 
     def progress(r: dict[str, Any]) -> None:
-        from hrc_sim.atomic import write_json_atomic
+        from hrc_sim.util.atomic import write_json_atomic
 
         write_json_atomic(Path(progress_file), with_referee(r))
 
@@ -245,7 +246,7 @@ def physics_soak(args: argparse.Namespace, kw: dict) -> dict[str, Any]:
     SIGINT/Ctrl-C, or ``--max-wall-s`` reached) the workers are terminated and the episodes
     they completed are reported, marked ``partial``.
     """
-    from hrc_sim.playback.prepare import prepare_sessions
+    from hrc_sim.human.playback.prepare import prepare_sessions
 
     probe = PackagingEnv(mode="fast", **kw)
     bvhs = [s.path for s in probe.sessions]

@@ -2,7 +2,8 @@
 
     python benchmarks/style_probe.py --vae RUN/vae.pt [--sessions 100] [--motion v1 v2]
 
-For each motion style (:mod:`hrc_sim.mocap.styles`), sessions 0..N-1 of seed 0 are generated in
+For each motion style (:mod:`hrc_sim.human.mocap.styles`), sessions 0..N-1 of seed 0 are generated
+in
 memory (the same plans and events in every style), cut into the env's box episodes, and at the
 decision nearest ``t_b`` seconds before the box event two linear probes of the box type (1 or 2)
 are fitted on the training partners and scored on the test partners (p6, p7):
@@ -27,11 +28,11 @@ from pathlib import Path
 import _outputs as O
 import numpy as np
 
-from envs.episodes import DECISION_FRAMES, Session, build_episodes
-from hrc_sim.mocap import GeneratorConfig, generate_session
-from hrc_sim.mocap.partners import TEST_PARTNERS
-from hrc_sim.mocap.styles import MOTION_STYLES
-from hrc_sim.timing import make_reward_model
+from hrc_sim.envs.episodes import DECISION_FRAMES, Session, build_episodes
+from hrc_sim.human.mocap import GeneratorConfig, generate_session
+from hrc_sim.human.mocap.partners import TEST_PARTNERS
+from hrc_sim.human.mocap.styles import MOTION_STYLES
+from hrc_sim.work.timing import make_reward_model
 
 T_B = (6.0, 4.0, 3.0, 2.0, 1.0)
 
@@ -58,7 +59,7 @@ def ridge_accuracy(x: np.ndarray, y: np.ndarray, xt: np.ndarray, yt: np.ndarray,
 
 def probe(sessions: list[Session], vae, t_bs: tuple[float, ...]) -> dict:
     """Box-type probe accuracies on the test partners at each t_b (latent and raw window)."""
-    from agents import encode_windows
+    from hrc_sim.agents import encode_windows
 
     eps = [e for e in build_episodes(sessions, make_reward_model("timing")) if e.kind == "box"]
     test = np.array([sessions[e.session].partner in TEST_PARTNERS for e in eps])
@@ -95,7 +96,7 @@ def main() -> int:
         raise ValueError(f"{args.vae}: no such VAE file")
     import torch
 
-    from agents import load_vae
+    from hrc_sim.agents import load_vae
 
     torch.set_num_threads(1)
     vae = load_vae(str(args.vae))

@@ -3,4 +3,4 @@
 from gymnasium.envs.registration import register, registry
 
 if "hrc_sim/Packaging-v0" not in registry:
-    register(id="hrc_sim/Packaging-v0", entry_point="envs.packaging:PackagingEnv")
+    register(id="hrc_sim/Packaging-v0", entry_point="hrc_sim.envs.packaging:PackagingEnv")

@@ -1,9 +1,9 @@
 """Sessions for the env: the default synthetic data set, or a folder of BVH + annotation files.
 
 Split by partner so that test partners are never trained on: the generator's partners have a
-fixed split (:func:`hrc_sim.mocap.partners_for_split`); for a folder of other partners, the
+fixed split (:func:`hrc_sim.human.mocap.partners_for_split`); for a folder of other partners, the
 sorted partner ids' last quarter (at least one) is the test split. The split "novel" is the
-novel partners' own data set (:func:`hrc_sim.mocap.dataset.novel_dataset`; in a folder of
+novel partners' own data set (:func:`hrc_sim.human.mocap.dataset.novel_dataset`; in a folder of
 sessions, the sessions of those partner ids).
 """
 
@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from envs.episodes import Session
-from hrc_sim.atomic import atomic_path
-from hrc_sim.cli import progress_bar
-from hrc_sim.mocap.styles import DEFAULT_MOTION
+from hrc_sim.envs.episodes import Session
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION
+from hrc_sim.util.atomic import atomic_path
+from hrc_sim.util.cli import progress_bar
 
 SPLITS = ("train", "test", "all", "novel")
 
@@ -37,7 +37,7 @@ def _partner_of(json_path: Path) -> str:
 
 def split_partners(partners: list[str], split: str) -> set[str]:
     """The partner ids that belong to ``split``."""
-    from hrc_sim.mocap import partners_for_split
+    from hrc_sim.human.mocap import partners_for_split
 
     if split == "all":
         return set(partners)
@@ -71,7 +71,7 @@ def session_files(folder: Path) -> list[Path]:
         names = ", ".join(skipped[:3]) + (", ..." if len(skipped) > 3 else "")
         print(f"note: {folder}: skipped {len(skipped)} of {len(bvhs)} .bvh files without a "
               f".json annotation beside them ({names}); annotate a recording with python -m "
-              "hrc_sim.mocap annotate", file=sys.stderr, flush=True)
+              "hrc_sim.human.mocap annotate", file=sys.stderr, flush=True)
     return files
 
 
@@ -79,8 +79,8 @@ def data_folder(data: str | Path | None = None, split: str = "train", sessions: 
                 seed: int = 0, motion: str = DEFAULT_MOTION) -> Path:
     """The folder :func:`load_sessions` reads: ``data``, or the synthetic set of these
     parameters (the novel partners' set for ``split="novel"``), generated on first use."""
-    from hrc_sim.mocap import GeneratorConfig, default_dataset
-    from hrc_sim.mocap.dataset import novel_dataset
+    from hrc_sim.human.mocap import GeneratorConfig, default_dataset
+    from hrc_sim.human.mocap.dataset import novel_dataset
 
     if split not in SPLITS:
         raise DataError(f"unknown split {split!r}; expected one of {', '.join(SPLITS)}")
@@ -94,9 +94,9 @@ def data_folder(data: str | Path | None = None, split: str = "train", sessions: 
 def load_sessions(data: str | Path | None = None, split: str = "train", sessions: int = 200,
                   seed: int = 0, motion: str = DEFAULT_MOTION) -> list[Session]:
     """Load the sessions of ``split`` (the default synthetic set when ``data`` is None, in
-    the generator's motion style ``motion``: :mod:`hrc_sim.mocap.styles`; for
+    the generator's motion style ``motion``: :mod:`hrc_sim.human.mocap.styles`; for
     ``split="novel"`` the novel partners' set, whatever ``sessions`` and ``seed``)."""
-    from hrc_sim.mocap import load_session
+    from hrc_sim.human.mocap import load_session
 
     folder = data_folder(data, split, sessions, seed, motion)
     files = session_files(folder)
@@ -119,8 +119,8 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
 
 def _too_few(sessions: int, split: str, motion: str) -> str:
     """Why the synthetic set of ``sessions`` has no session of ``split``: the size it needs."""
-    from hrc_sim.mocap import GeneratorConfig
-    from hrc_sim.mocap.dataset import min_sessions
+    from hrc_sim.human.mocap import GeneratorConfig
+    from hrc_sim.human.mocap.dataset import min_sessions
 
     need = min_sessions(split, GeneratorConfig(motion=motion))
     return f"; the synthetic set needs --sessions {need} or more for one" if sessions < need else ""
@@ -128,7 +128,7 @@ def _too_few(sessions: int, split: str, motion: str) -> str:
 
 def frames_cache_dir() -> Path:
     """Where suit frames parsed from BVH are cached (``$HRC_SIM_CACHE/frames``)."""
-    from hrc_sim.mocap.dataset import cache_root
+    from hrc_sim.human.mocap.dataset import cache_root
 
     return cache_root() / "frames"
 
@@ -137,14 +137,15 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
     """Suit frames (T, 21, 3) float32 in the cell at 100 fps, their fps, and the phases.
 
     A recording of another rig, rate or room frame is brought to the suit's joints, the cell
-    and 100 fps (:mod:`hrc_sim.mocap.suit`); a generated session passes unchanged. Parsing a BVH
+    and 100 fps (:mod:`hrc_sim.human.mocap.suit`); a generated session passes unchanged. Parsing a
+    BVH
     and its forward kinematics cost about a second per session, so the result is cached under a
     hash of the BVH's and the annotation's bytes and the numpy version that computes the frames
     (a changed file, or another numpy, reads it again). The annotation is validated against the
     clip on the first read.
     """
-    from hrc_sim.mocap.dataset import validate_annotation
-    from hrc_sim.mocap.suit import SUIT_FPS, resample, suit_frames
+    from hrc_sim.human.mocap.dataset import validate_annotation
+    from hrc_sim.human.mocap.suit import SUIT_FPS, resample, suit_frames
 
     ann_path = bvh.with_suffix(".json")
     ann_text = ann_path.read_text()

@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from py_trees.common import Status
 
-from hrc_sim.behavior import BT_DIM, bt_state
-from hrc_sim.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
-from hrc_sim.task import decision_frames as decision_grid
-from hrc_sim.timing import RewardModel
+from hrc_sim.work.behavior import BT_DIM, bt_state
+from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
+from hrc_sim.work.task import decision_frames as decision_grid
+from hrc_sim.work.timing import RewardModel
 
 __all__ = ["DECISION_FRAMES", "Episode", "Session", "build_episodes", "windows"]
 

@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
-from envs.episodes import Episode
-from envs.policies import POLICIES, run_episode
-from hrc_sim.cli import progress_bar
-from hrc_sim.task import ACTION_NAMES, PHASES, WAIT, outcome
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.envs.policies import POLICIES, run_episode
+from hrc_sim.util.cli import progress_bar
+from hrc_sim.work.task import ACTION_NAMES, PHASES, WAIT, outcome
 
 
 def summarize(rewards: Sequence[float], kinds: Sequence[str]) -> dict[str, Any]:
@@ -142,12 +142,12 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     ``fluency`` per session (policy and reactive plan side by side), ``real_time_factor``, and
     ``safety``: the safety layer's mode (``layer``: ``pfl`` or ``off``), the robot-person
     separation and contact figures
-    (:class:`hrc_sim.closed_loop.safety.SafetyFigures`) of every episode's policy run and of
-    its reactive run, and both summarized (:func:`~hrc_sim.closed_loop.safety.summarize_safety`).
-    A progress bar (:func:`hrc_sim.cli.progress_bar`) counts the episodes, seconds each.
+    (:class:`hrc_sim.robot.safety.SafetyFigures`) of every episode's policy run and of
+    its reactive run, and both summarized (:func:`~hrc_sim.robot.safety.summarize_safety`).
+    A progress bar (:func:`hrc_sim.util.cli.progress_bar`) counts the episodes, seconds each.
     """
-    from envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
-    from hrc_sim.closed_loop.safety import summarize_safety
+    from hrc_sim.envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
+    from hrc_sim.robot.safety import summarize_safety
 
     referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee(
         safety=safety)

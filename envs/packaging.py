@@ -12,11 +12,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from envs.episodes import DECISION_FRAMES, Episode, Session, build_episodes
-from hrc_sim.behavior import BT_DIM
-from hrc_sim.mocap.styles import DEFAULT_MOTION
-from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT
-from hrc_sim.timing import RewardModel, make_reward_model
+from hrc_sim.envs.episodes import DECISION_FRAMES, Episode, Session, build_episodes
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION
+from hrc_sim.work.behavior import BT_DIM
+from hrc_sim.work.task import ACTION_NAMES, N_ACTIONS, WAIT
+from hrc_sim.work.timing import RewardModel, make_reward_model
 
 MODES = ("fast", "physics")
 FRAME_BOUND_M = 20.0  # joint positions lie inside the room (metres from the robot)
@@ -60,7 +60,7 @@ class PackagingEnv(gym.Env):
 
     ## Description
     A person packages a box at a table with a YuMi robot, phase by phase (see
-    :mod:`hrc_sim.task`): in the box phase the person picks a box of type k and places it at
+    :mod:`hrc_sim.work.task`): in the box phase the person picks a box of type k and places it at
     position p (the robot should bring item k to p), in a bubble phase puts an air-bubble sheet
     into the box (the robot should bring another item k), in the wrap phase picks up the tape
     (the robot should lift the box). The reactive behaviour tree starts the robot at each
@@ -92,7 +92,7 @@ class PackagingEnv(gym.Env):
       in metres, z up (J = 21 joints in the default data set). A window before the clip's first
       N frames repeats frame 0.
     - ``"bt"``: ``Box(0, 1, (10,))``, the behaviour tree's state
-      (:func:`hrc_sim.behavior.bt_state`): stage one-hot (waiting for a box, a box on the
+      (:func:`hrc_sim.work.behavior.bt_state`): stage one-hot (waiting for a box, a box on the
       table), the barcode's box type one-hot and position one-hot (zeros until read), the value
       node's status one-hot.
 
@@ -103,7 +103,7 @@ class PackagingEnv(gym.Env):
     step that ends the episode; every earlier (wait) step earns 0, and waiting until the event
     earns 0. The reward model is ``reward="timing"`` (the default: durations of YuMi's skills
     measured in physics) or ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of
-    3.5 to 4.5 s); see :mod:`hrc_sim.timing`. In ``mode="physics"`` the reward is what the
+    3.5 to 4.5 s); see :mod:`hrc_sim.work.timing`. In ``mode="physics"`` the reward is what the
     closed-loop MuJoCo referee measures instead.
 
     ## Starting State
@@ -140,12 +140,12 @@ class PackagingEnv(gym.Env):
     ## Arguments
     ```python
     import gymnasium as gym
-    import envs  # registers hrc_sim/Packaging-v0
+    from hrc_sim import envs  # registers hrc_sim/Packaging-v0
 
     env = gym.make("hrc_sim/Packaging-v0", reward="timing", split="train")
     ```
 
-    - ``reward``: ``"timing"``, ``"fixed"`` or a :class:`hrc_sim.timing.RewardModel`.
+    - ``reward``: ``"timing"``, ``"fixed"`` or a :class:`hrc_sim.work.timing.RewardModel`.
     - ``split``: ``"train"``, ``"test"`` or ``"all"`` (partners split apart).
     - ``data``: None for the default synthetic data set, generated and cached on first use, or
       a folder of ``session_*.bvh`` files with a ``.json`` annotation beside each.
@@ -155,10 +155,10 @@ class PackagingEnv(gym.Env):
       ``"physics"`` (every final action played in MuJoCo).
     - ``session_list``: ready :class:`envs.episodes.Session` objects instead of ``data``.
     - ``motion``: the generator's motion style of the synthetic set ("v1" or "v2",
-      :mod:`hrc_sim.mocap.styles`; default its ``DEFAULT_MOTION``); ignored with ``data`` or
+      :mod:`hrc_sim.human.mocap.styles`; default its ``DEFAULT_MOTION``); ignored with ``data`` or
       ``session_list``.
     - ``safety``: in ``mode="physics"``, ``"pfl"`` (the default: the safety layer of
-      :mod:`hrc_sim.closed_loop.guard` caps and holds the robot near the person) or ``"off"``
+      :mod:`hrc_sim.robot.guard` caps and holds the robot near the person) or ``"off"``
       (the robot as planned).
 
     ## Version History
@@ -179,7 +179,9 @@ class PackagingEnv(gym.Env):
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}; expected one of {', '.join(MODES)}")
         if mode == "physics":
-            from envs.physics import PhysicsReferee  # heavy: MuJoCo scene with robot and human
+            from hrc_sim.envs.physics import (
+                PhysicsReferee,  # heavy: MuJoCo scene with robot and human
+            )
 
             self.referee: Any = PhysicsReferee(safety=safety)
         else:
@@ -188,7 +190,7 @@ class PackagingEnv(gym.Env):
         self.reward_model = (make_reward_model(reward, durations) if isinstance(reward, str)
                              else reward)
         if session_list is None:
-            from envs.data import load_sessions
+            from hrc_sim.envs.data import load_sessions
 
             session_list = load_sessions(data=data, split=split, sessions=sessions, seed=seed,
                                          motion=motion)

@@ -25,10 +25,10 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
-from envs.episodes import Episode, Session
 from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, PhaseRun, shared_skills
-from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
-from hrc_sim.task import ACTION_NAMES, WAIT
+from hrc_sim.envs.episodes import Episode, Session
+from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES
+from hrc_sim.work.task import ACTION_NAMES, WAIT
 
 REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
 KEEP_WORLDS = 4  # sessions whose scenes stay built
@@ -66,8 +66,8 @@ class PhysicsReferee:
     """Plays episodes closed loop and measures the time saved (see the module docstring).
 
     Args:
-        cache_dir: retarget cache folder (default :func:`hrc_sim.mocap.dataset.cache_root`).
-        safety: ``"pfl"`` (the safety layer, :mod:`hrc_sim.closed_loop.guard`) or ``"off"``.
+        cache_dir: retarget cache folder (default :func:`hrc_sim.human.mocap.dataset.cache_root`).
+        safety: ``"pfl"`` (the safety layer, :mod:`hrc_sim.robot.guard`) or ``"off"``.
 
     Attributes:
         sim_s, wall_s: simulated and wall seconds of every run so far (the real-time factor).
@@ -78,7 +78,8 @@ class PhysicsReferee:
         if safety not in SAFETY_MODES:
             raise PhysicsError(f"safety {safety!r}: expected one of {', '.join(SAFETY_MODES)}")
         self.safety = safety
-        self.cache_dir = cache_dir  # retarget cache (None: hrc_sim.mocap.dataset.cache_root())
+        # retarget cache (None: hrc_sim.human.mocap.dataset.cache_root())
+        self.cache_dir = cache_dir
         self.skills = shared_skills()
         self._worlds: OrderedDict[str, ClosedLoopWorld] = OrderedDict()
         self._reactive: dict[tuple[str, int], PhaseRun] = {}

@@ -12,8 +12,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from envs.episodes import Episode
-from hrc_sim.task import N_ACTIONS, WAIT, correct_action
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.work.task import N_ACTIONS, WAIT, correct_action
 
 EpisodePolicy = Callable[[Episode, int, np.random.Generator], int]
 

@@ -25,8 +25,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from envs.episodes import Episode
-from envs.packaging import action_index, info_at, observation_at
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.envs.packaging import action_index, info_at, observation_at
 
 
 @runtime_checkable

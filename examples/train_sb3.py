@@ -14,7 +14,7 @@ from stable_baselines3 import DQN
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
-import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
+from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
 
 parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
 parser.add_argument("--steps", type=int, default=30_000, help="environment steps to train for")

@@ -49,7 +49,7 @@ def stop_training_after(monkeypatch: pytest.MonkeyPatch):
     """``stop(cfg, iteration)``: run ``train(cfg)`` and interrupt it (KeyboardInterrupt, as a
     user's Ctrl-C) right after the checkpoint of ``iteration`` is written, so that a test can
     resume the run from that checkpoint."""
-    import agents
+    from hrc_sim import agents
     from hrc_sim.app.train import train
 
     real = agents.save_checkpoint
@@ -77,8 +77,8 @@ def tiny_run(tmp_path_factory) -> Path:
     shared read-only (tests/test_adapt.py, tests/test_benchmark_smoke.py)."""
     from hrc_sim.app.baselines import BaselineConfig, run_baselines
     from hrc_sim.app.train import TrainConfig, train
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     data = default_dataset(sessions=6, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,

@@ -22,7 +22,7 @@ TINY = ["--sessions", "2", "--eval-sessions", "2", "--updates", "6", "--batch-si
 
 def _replayed_score(agent, data) -> float:
     """The guard's score: the greedy policy's mean reward on the replayed training episodes."""
-    from envs.evaluation import score_choices
+    from hrc_sim.envs.evaluation import score_choices
 
     return score_choices(data.old_replay.eps, choices_rl(agent, data.old_replay))["mean_reward_s"]
 
@@ -53,9 +53,9 @@ def test_rl_adaptation_updates_and_reports_the_curve(tiny_run, tmp_path, capsys)
 
 def test_zero_sessions_is_the_run_itself(tiny_run):
     """The curve's first point scores the unadapted run on the partner's held-out sessions."""
-    from envs.evaluation import score_choices
     from hrc_sim.app.adapt_data import prepare_partner
     from hrc_sim.app.adaptation import adapt_rl
+    from hrc_sim.envs.evaluation import score_choices
 
     st = AdaptSettings(sessions=1, eval_sessions=2, updates=4, batch_size=16, old_episodes=4,
                        old_eval_episodes=4)
@@ -177,7 +177,7 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
     assert moved[0.0] > 1e-3
     assert moved[1000.0] < 0.5 * moved[0.0]
 
-    from agents import EpisodeReplay
+    from hrc_sim.agents import EpisodeReplay
     from hrc_sim.app.adaptation import fill_replay
 
     agent = load_run_agent(tiny_run)
@@ -194,7 +194,7 @@ def test_the_anchor_holds_the_weights_near_the_run(tiny_run):
 
 def _old_q(agent, split) -> np.ndarray:
     """Every Q-value of the greedy network on the episodes of ``split`` (wait to the event)."""
-    from agents.drqn import make_observations
+    from hrc_sim.agents.drqn import make_observations
 
     out = []
     with torch.no_grad():
@@ -209,7 +209,7 @@ def test_distillation_holds_the_training_partners_q_values(tiny_run):
     keeps the training partners' Q-values near the run's (where the plain update moves them),
     while the partner's still move; its step returns the plain eq. 2 loss; it is refused with
     the anchor."""
-    from agents import EpisodeReplay
+    from hrc_sim.agents import EpisodeReplay
     from hrc_sim.app.adapt_data import prepare_partner
     from hrc_sim.app.adaptation import OLD_SOURCE, adapt_rl, fill_replay, regularised_update
 
@@ -284,7 +284,7 @@ def test_the_scaled_guard_steps_back_between_the_two_weights(tiny_run):
     step and the replayed training episodes end within the guard."""
     import copy
 
-    from agents import EpisodeReplay, fit_iteration
+    from hrc_sim.agents import EpisodeReplay, fit_iteration
     from hrc_sim.app.adapt import _moved_state
     from hrc_sim.app.adapt_data import prepare_partner
     from hrc_sim.app.adaptation import adapt_rl, fill_replay, interpolate_weights

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from agents import (
+from hrc_sim.agents import (
     AuxBetaVAE,
     BetaVAE,
     CheckpointError,
@@ -33,8 +33,8 @@ from agents import (
     spatial_adjacency,
     window_from_frames,
 )
-from agents.drqn import all_action_targets
-from agents.graph import normalized_graph
+from hrc_sim.agents.drqn import all_action_targets
+from hrc_sim.agents.graph import normalized_graph
 
 torch.set_num_threads(1)
 

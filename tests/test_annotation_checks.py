@@ -1,6 +1,6 @@
 """Every annotation is checked against the task model before it is used (issue 31 §1).
 
-The task model's phase order (:func:`hrc_sim.task.phase_order_problem`), the annotator that no
+The task model's phase order (:func:`hrc_sim.work.task.phase_order_problem`), the annotator that no
 longer takes the second hand at the tape roll for the tape put back (which invented a wrap ->
 wrap), ``python -m hrc_sim.mocap annotate`` refusing in one line an annotation that breaks the
 order or that the hands cannot play (playback's carry plan), and a ``--data`` folder refusing an
@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from envs.data import load_sessions
-from hrc_sim.mocap import annotate as A
-from hrc_sim.mocap import generate_session, write_bvh
-from hrc_sim.mocap.skeleton import MocapError
-from hrc_sim.mocap.stations import Rest
-from hrc_sim.task import phase_order_problem
+from hrc_sim.envs.data import load_sessions
+from hrc_sim.human.mocap import annotate as A
+from hrc_sim.human.mocap import generate_session, write_bvh
+from hrc_sim.human.mocap.skeleton import MocapError
+from hrc_sim.human.mocap.stations import Rest
+from hrc_sim.work.task import phase_order_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 

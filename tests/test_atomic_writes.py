@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 import torch
 
-import agents
-from hrc_sim import atomic
+from hrc_sim import agents
 from hrc_sim.app.train import plot_learning_curve
-from hrc_sim.humanoid import BodyShape
-from hrc_sim.mocap import write_bvh
-from hrc_sim.mocap.generator import generate_session, session_paths, write_session
-from hrc_sim.retarget import RetargetResult
-from hrc_sim.scene import save_png
-from hrc_sim.timing import DEFAULT_DURATIONS, DurationTable, write_json_atomic
+from hrc_sim.cell.scene import save_png
+from hrc_sim.human.humanoid import BodyShape
+from hrc_sim.human.mocap import write_bvh
+from hrc_sim.human.mocap.generator import generate_session, session_paths, write_session
+from hrc_sim.human.retarget import RetargetResult
+from hrc_sim.util import atomic
+from hrc_sim.work.timing import DEFAULT_DURATIONS, DurationTable, write_json_atomic
 
 torch.set_num_threads(1)
 OLD = b"the previous output, which must survive"
@@ -55,7 +55,7 @@ class _FullDisk:
 
 
 def _full_disk_open(monkeypatch) -> None:
-    """hrc_sim.atomic's writers get files that fill up after 100 bytes."""
+    """hrc_sim.util.atomic's writers get files that fill up after 100 bytes."""
     import builtins
 
     real = builtins.open
@@ -86,7 +86,7 @@ def test_generator_session_files(session, tmp_path, monkeypatch) -> None:
 
 def test_generator_json_after_a_good_bvh(session, tmp_path, monkeypatch) -> None:
     bvh, js = session_paths(tmp_path, 0)
-    import hrc_sim.mocap.generator as gen
+    import hrc_sim.human.mocap.generator as gen
 
     def boom(*_a, **_k):
         raise TypeError("annotation cannot be serialized")

@@ -11,8 +11,6 @@ import numpy as np
 import pytest
 import torch
 
-from envs.episodes import Episode
-from envs.evaluation import evaluate_episodes, score_choices
 from hrc_sim.app.baselines import (
     THRESHOLDS,
     BaselineConfig,
@@ -24,9 +22,11 @@ from hrc_sim.app.baselines import (
     threshold_choice,
     train_baseline,
 )
-from hrc_sim.behavior import BT_DIM
-from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, Truth, correct_action
-from hrc_sim.timing import FixedTableReward
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.envs.evaluation import evaluate_episodes, score_choices
+from hrc_sim.work.behavior import BT_DIM
+from hrc_sim.work.task import ACTION_NAMES, N_ACTIONS, WAIT, Truth, correct_action
+from hrc_sim.work.timing import FixedTableReward
 
 torch.set_num_threads(1)
 
@@ -128,8 +128,8 @@ def test_threshold_choice():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory) -> Path:
     from hrc_sim.app.train import TrainConfig, train
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     data = default_dataset(sessions=8, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
@@ -143,7 +143,7 @@ def tiny_run(tmp_path_factory) -> Path:
 
 
 def test_run_baselines_on_a_tiny_training_run(tiny_run):
-    from agents import AuxBetaVAE, load_vae
+    from hrc_sim.agents import AuxBetaVAE, load_vae
 
     assert isinstance(load_vae(str(tiny_run / "vae.pt")), AuxBetaVAE)  # Fig. 5's encoder
     cfg = BaselineConfig(methods=("bootstrap", "dropout"), updates=15, n_samples=3, dense=8,

@@ -570,7 +570,7 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     monitor's and the layer's shares are reported; the JSON and the
     section go to --out (the published ones are not touched: run_script checks), and
     --section-only rewrites the section from the JSON there."""
-    from hrc_sim.closed_loop import safety as S
+    from hrc_sim.robot import safety as S
 
     run_script(bench_env, "safety", "--sessions", "8", "--episodes", "2", "--out", tmp_path)
     doc = json.loads((tmp_path / "safety.json").read_text())
@@ -621,7 +621,7 @@ def test_playback_speed_reports_every_annotated_event(bench_env, tmp_path):
 
 def test_render_speed_films_the_first_phase(bench_env, tmp_path):
     """64 x 48 frames through EGL: every rate measured, the filmed phase's frame count."""
-    from hrc_sim.gl import GLUnavailable, check_rendering
+    from hrc_sim.util.gl import GLUnavailable, check_rendering
 
     try:
         check_rendering()

@@ -21,8 +21,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hrc_sim.mocap import Clip, MocapError, read_bvh, write_bvh
-from hrc_sim.mocap.generator import generate_session
+from hrc_sim.human.mocap import Clip, MocapError, read_bvh, write_bvh
+from hrc_sim.human.mocap.generator import generate_session
 
 FRAMES = 20
 SETTINGS = settings(max_examples=int(os.environ.get("HRC_FUZZ_EXAMPLES", "60")), deadline=None,

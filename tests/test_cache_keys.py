@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import torch
 
-from agents.stgcn import VAEConfig
-from agents.training import VAETrainConfig
-from envs.data import _cached_frames, frames_cache_dir
+from hrc_sim.agents.stgcn import VAEConfig
+from hrc_sim.agents.training import VAETrainConfig
 from hrc_sim.app.vae_cache import vae_cache_path
-from hrc_sim.mocap import load_session
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
-from hrc_sim.playback.motion import cache_path
+from hrc_sim.envs.data import _cached_frames, frames_cache_dir
+from hrc_sim.human.mocap import load_session
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.human.playback.motion import cache_path
 
 
 @pytest.fixture()

@@ -19,8 +19,8 @@ from hrc_sim.app.evaluate import main as evaluate
 @pytest.fixture(scope="module")
 def results(tmp_path_factory) -> dict[str, Path]:
     """reactive and oracle on two short sessions of the test partner p6."""
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     tmp = tmp_path_factory.mktemp("results")
     data = default_dataset(sessions=2, seed=0, cache_dir=tmp / "data", workers=1,

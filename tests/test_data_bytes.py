@@ -1,7 +1,7 @@
 """One data set on every CPU: the generator's bytes do not depend on the BLAS kernel, and under
 the lock they are pinned.
 
-The generator's products and smoothing avoid BLAS (:mod:`hrc_sim.mocap.rotations`), whose
+The generator's products and smoothing avoid BLAS (:mod:`hrc_sim.human.mocap.rotations`), whose
 kernel OpenBLAS picks for the CPU at load time; the kernels are forced here with
 ``OPENBLAS_CORETYPE`` in subprocesses. The pinned hashes depend on numpy alone (the generator
 imports nothing else that computes) and hold under the locked numpy; under another numpy they
@@ -21,9 +21,9 @@ import numpy as np
 import pytest
 
 from hrc_sim.app.protocol import locked_versions
-from hrc_sim.mocap.dataset import dataset_key, fingerprint
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
-from hrc_sim.mocap.styles import V2
+from hrc_sim.human.mocap.dataset import dataset_key, fingerprint
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.human.mocap.styles import V2
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCKED_NUMPY = locked_versions()["numpy"]
@@ -65,9 +65,9 @@ def test_sessions_keep_their_bytes(tmp_path: Path) -> None:
 _GENERATE = """
 import hashlib, sys
 from pathlib import Path
-from envs.data import _cached_frames
-from hrc_sim.mocap import load_session
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.envs.data import _cached_frames
+from hrc_sim.human.mocap import load_session
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session, write_session
 out = Path(sys.argv[1])
 for i in (0, 6):
     bvh, js = write_session(generate_session(i, 0, GeneratorConfig()), out, i)

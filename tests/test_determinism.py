@@ -15,7 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hrc_sim.mocap.generator import generate_sessions
+from hrc_sim.human.mocap.generator import generate_sessions
 from hrc_sim.robot.episodes import EpisodeSpec, run_episode
 from hrc_sim.robot.skills import SkillWorld
 

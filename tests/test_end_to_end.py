@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 import torch
 
-import agents
-from agents import (
+from hrc_sim import agents
+from hrc_sim.agents import (
     BetaVAE,
     DRQNAgent,
     DRQNConfig,
@@ -111,8 +111,8 @@ def test_replay_latents_are_replaced_by_source_and_survive_a_state_round_trip():
 
 @pytest.fixture(scope="module")
 def sessions(tmp_path_factory) -> Path:
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     return default_dataset(sessions=8, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,

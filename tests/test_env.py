@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
-from envs.episodes import DECISION_FRAMES, Session, build_episodes
-from envs.packaging import PackagingEnv
-from envs.policies import oracle, random_policy, reactive, run_episode
-from hrc_sim.task import ACTION_NAMES, WAIT, correct_action
-from hrc_sim.timing import FixedTableReward
+from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
+from hrc_sim.envs.episodes import DECISION_FRAMES, Session, build_episodes
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.policies import oracle, random_policy, reactive, run_episode
+from hrc_sim.work.task import ACTION_NAMES, WAIT, correct_action
+from hrc_sim.work.timing import FixedTableReward
 
 
 def _session(seed: int, partner: str = "p0") -> Session:

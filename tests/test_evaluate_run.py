@@ -16,7 +16,7 @@ from pathlib import Path
 from hrc_sim.app.baselines import BaselineConfig, run_baselines
 from hrc_sim.app.evaluate import env_settings, main
 from hrc_sim.app.run import load_run_config
-from hrc_sim.mocap.dataset import manifest_fingerprint
+from hrc_sim.human.mocap.dataset import manifest_fingerprint
 
 
 def _eval(capsys, *argv: str) -> tuple[int, dict | None, str]:

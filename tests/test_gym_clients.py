@@ -17,8 +17,8 @@ import pytest
 import torch
 from gymnasium import spaces
 
-import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
-from hrc_sim.task import ACTION_NAMES, WAIT
+from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
+from hrc_sim.work.task import ACTION_NAMES, WAIT
 
 ENV_ID = "hrc_sim/Packaging-v0"
 # Keys that Gymnasium's wrappers and vector envs, and the RL libraries' monitors, write themselves.
@@ -30,7 +30,7 @@ LIFT = ACTION_NAMES.index("lift")
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory) -> str:
-    from hrc_sim.mocap import default_dataset
+    from hrc_sim.human.mocap import default_dataset
 
     return str(default_dataset(sessions=4, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                                workers=1))

@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from hrc_sim.mocap.generator import generate_sessions
+from hrc_sim.human.mocap.generator import generate_sessions
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["--iterations", "4", "--updates-per-iteration", "4", "--batch-size", "32",
@@ -97,7 +97,7 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path: Path) -> Non
 
 def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_path, monkeypatch):
     """vae.pt finished but no checkpoint yet: ``--resume`` reuses the VAE, same result."""
-    import agents
+    from hrc_sim import agents
     from hrc_sim.app.train import TrainConfig, train
 
     torch.set_num_threads(1)
@@ -143,7 +143,7 @@ def _tiny_argv(data: Path, out: Path) -> list[str]:
 
 def _interrupt_at(monkeypatch, iteration: int) -> None:
     """Ctrl-C right after the checkpoint of ``iteration`` is written (undone by monkeypatch)."""
-    import agents
+    from hrc_sim import agents
 
     real = agents.save_checkpoint
 

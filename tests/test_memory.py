@@ -1,4 +1,4 @@
-"""hrc_sim.memory: the pinned mmap threshold keeps large blocks out of the heap (issue 16)."""
+"""hrc_sim.util.memory: the pinned mmap threshold keeps large blocks out of the heap (issue 16)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import sys
 
 import pytest
 
-from hrc_sim.memory import pin_mmap_threshold
+from hrc_sim.util.memory import pin_mmap_threshold
 
 PROBE = """
 import ctypes, sys
-from hrc_sim.memory import pin_mmap_threshold
+from hrc_sim.util.memory import pin_mmap_threshold
 libc = ctypes.CDLL("libc.so.6")
 class Info(ctypes.Structure):
     _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd",

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import (
+from hrc_sim.human.mocap import (
     KEYPOINTS,
     ROKOKO21,
     Clip,
@@ -18,7 +18,13 @@ from hrc_sim.mocap import (
     read_bvh,
     write_bvh,
 )
-from hrc_sim.mocap.rotations import euler_to_matrix, matrix_to_euler, rot_x, rot_z, rotvec_to_matrix
+from hrc_sim.human.mocap.rotations import (
+    euler_to_matrix,
+    matrix_to_euler,
+    rot_x,
+    rot_z,
+    rotvec_to_matrix,
+)
 
 CMU_FILES = ["006_01.bvh", "006_02.bvh", "007_04.bvh", "02_01.bvh", "131_01.bvh"]
 

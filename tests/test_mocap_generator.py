@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.layout import DEFAULT_LAYOUT as LAYOUT
-from hrc_sim.mocap import (
+from hrc_sim.app.mocap import main
+from hrc_sim.cell.layout import DEFAULT_LAYOUT as LAYOUT
+from hrc_sim.human.mocap import (
     KEYPOINTS,
     ROKOKO21,
     GeneratorConfig,
@@ -25,13 +26,12 @@ from hrc_sim.mocap import (
     session_files,
     write_session,
 )
-from hrc_sim.mocap.__main__ import main
-from hrc_sim.mocap.dataset import dataset_cached, dataset_key
-from hrc_sim.mocap.metrics import foot_skate, walking_bouts
-from hrc_sim.mocap.partners import PARTNERS, partner
-from hrc_sim.mocap.pose import BodyModel
-from hrc_sim.mocap.rotations import rot_z
-from hrc_sim.mocap.session import PALM, TAPE_GRIP, PackagingPlan, Planner
+from hrc_sim.human.mocap.dataset import dataset_cached, dataset_key
+from hrc_sim.human.mocap.metrics import foot_skate, walking_bouts
+from hrc_sim.human.mocap.partners import PARTNERS, partner
+from hrc_sim.human.mocap.pose import BodyModel
+from hrc_sim.human.mocap.rotations import rot_z
+from hrc_sim.human.mocap.session import PALM, TAPE_GRIP, PackagingPlan, Planner
 
 N = ROKOKO21.index
 

@@ -10,13 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import keypoints, mapping_for
-from hrc_sim.mocap import realism as R
-from hrc_sim.mocap.foot import FootShape, ankle_pose
-from hrc_sim.mocap.gait import walk_ratio_phase
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session
-from hrc_sim.mocap.pose import two_bone_ik
-from hrc_sim.mocap.styles import V2, motion_style
+from hrc_sim.human.mocap import keypoints, mapping_for
+from hrc_sim.human.mocap import realism as R
+from hrc_sim.human.mocap.foot import FootShape, ankle_pose
+from hrc_sim.human.mocap.gait import walk_ratio_phase
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session
+from hrc_sim.human.mocap.pose import two_bone_ik
+from hrc_sim.human.mocap.styles import V2, motion_style
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -111,9 +111,9 @@ def test_v2_knobs_are_the_documented_ones() -> None:
 
 
 def test_env_and_train_config_choose_the_style(tmp_path: Path, monkeypatch) -> None:
-    from envs.data import load_sessions
     from hrc_sim.app.config import TrainConfig, config_json
     from hrc_sim.app.run import env_kwargs
+    from hrc_sim.envs.data import load_sessions
 
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path))
     v2 = load_sessions(split="all", sessions=2, motion="v2")

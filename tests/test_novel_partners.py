@@ -10,17 +10,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from envs.data import DataError, load_sessions, split_partners
-from hrc_sim.mocap.dataset import NOVEL_SEED, dataset_key, novel_config
-from hrc_sim.mocap.generator import GeneratorConfig, generate_session, write_session
-from hrc_sim.mocap.partners import (
+from hrc_sim.envs.data import DataError, load_sessions, split_partners
+from hrc_sim.human.mocap.dataset import NOVEL_SEED, dataset_key, novel_config
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session, write_session
+from hrc_sim.human.mocap.partners import (
     NOVEL_DESCRIPTIONS,
     NOVEL_PARTNERS,
     PARTNERS,
     partner,
     partners_for_split,
 )
-from hrc_sim.mocap.styles import DEFAULT_MOTION
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 
 
 def test_novel_partners_lie_outside_the_training_range() -> None:
@@ -47,7 +47,7 @@ def test_novel_partners_lie_outside_the_training_range() -> None:
 def _storage_stance(session) -> tuple[float, float]:
     """(pelvis y off the storage middle when the first box leaves its place, the side of the
     chosen box: +1 or -1)."""
-    from hrc_sim.layout import DEFAULT_LAYOUT as lay
+    from hrc_sim.cell.layout import DEFAULT_LAYOUT as lay
 
     ph = session.annotation["phases"][0]
     k = ph["truth"]["box_type"]
@@ -80,7 +80,7 @@ def test_the_novel_set_follows_the_motion_style(monkeypatch: pytest.MonkeyPatch,
                                                 tmp_path: Path) -> None:
     """A v1 run's novel partners are generated in v1 (their own cache key), not in the
     default style: ``load_sessions(split="novel", motion=...)`` asks for that style."""
-    import hrc_sim.mocap.dataset as dataset
+    import hrc_sim.human.mocap.dataset as dataset
 
     assert novel_config("v1").motion == "v1" and novel_config().motion == DEFAULT_MOTION
     assert (dataset_key(100, NOVEL_SEED, novel_config("v1"))

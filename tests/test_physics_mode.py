@@ -4,7 +4,7 @@ holds the robot for the person, later than the model).
 
 One generated session; its first box phase is played with the right item and with a wrong item,
 both committed early (``t_b`` beyond the ready skill) and late (the event comes mid-skill, where
-the finish-then-fix form of :class:`hrc_sim.timing.TimingReward` departs from the paper's). The
+the finish-then-fix form of :class:`hrc_sim.work.timing.TimingReward` departs from the paper's). The
 closed-loop world stepped at control rate under the behaviour tree gives the same completion as
 the referee's one-go run.
 """
@@ -14,14 +14,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from envs.data import load_sessions
-from envs.episodes import build_episodes
-from envs.evaluation import session_fluency
-from envs.physics import PhysicsReferee
 from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, TreeController
-from hrc_sim.mocap import generate_session, write_session
-from hrc_sim.task import ACTION_NAMES, WAIT, correct_action
-from hrc_sim.timing import TimingReward
+from hrc_sim.envs.data import load_sessions
+from hrc_sim.envs.episodes import build_episodes
+from hrc_sim.envs.evaluation import session_fluency
+from hrc_sim.envs.physics import PhysicsReferee
+from hrc_sim.human.mocap import generate_session, write_session
+from hrc_sim.work.task import ACTION_NAMES, WAIT, correct_action
+from hrc_sim.work.timing import TimingReward
 
 TOL_S = 0.3
 

@@ -1,4 +1,4 @@
-"""Playback of a generated session in the packaging scene (hrc_sim.playback).
+"""Playback of a generated session in the packaging scene (hrc_sim.human.playback).
 
 One session is generated into a temporary folder and played in three short slices: the first box
 phase (pick, carry, place, barcode read), the first sheet (carried with one hand, laid into the
@@ -16,11 +16,11 @@ import mujoco
 import numpy as np
 import pytest
 
-import hrc_sim.playback as pb
-from hrc_sim.humanoid import KEYPOINTS
-from hrc_sim.layout import DEFAULT_LAYOUT
-from hrc_sim.mocap import generate_session, load_session, write_session
-from hrc_sim.playback import PlaybackError, ScenePlayer, suit_keypoints
+import hrc_sim.human.playback as pb
+from hrc_sim.cell.layout import DEFAULT_LAYOUT
+from hrc_sim.human.humanoid import KEYPOINTS
+from hrc_sim.human.mocap import generate_session, load_session, write_session
+from hrc_sim.human.playback import PlaybackError, ScenePlayer, suit_keypoints
 
 SEED, INDEX = 3, 0
 WRIST_TOL = 0.12  # retargeted wrists are up to ~10 cm off on some frames (known, elsewhere)
@@ -190,7 +190,7 @@ def test_tape_is_picked_up_with_the_hand(session, monkeypatch, capsys):
 
     # the CLI replays the same slice from the cache and prints the event beside the annotation
     monkeypatch.setenv("HRC_SIM_CACHE", str(cache))
-    monkeypatch.setattr("hrc_sim.playback.motion.retarget", _no_retarget)
+    monkeypatch.setattr("hrc_sim.human.playback.motion.retarget", _no_retarget)
     assert pb.main([str(bvh), "--start", str(start), "--seconds", f"{stop - start}"]) == 0
     out = capsys.readouterr().out
     assert "tape_picked" in out and f"annotated {wrap['event_s']:.3f} s" in out
@@ -205,7 +205,7 @@ def test_retarget_cache_is_keyed_by_content(session, tmp_path, monkeypatch):
     player = ScenePlayer(bvh, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
     files = list((tmp_path / "retarget").glob("*.npz"))
     assert len(files) == 1 and not list((tmp_path / "retarget").glob("*.tmp*"))
-    monkeypatch.setattr("hrc_sim.playback.motion.retarget", _no_retarget)
+    monkeypatch.setattr("hrc_sim.human.playback.motion.retarget", _no_retarget)
     again = ScenePlayer(bvh, 0.0, 0.3, with_robot=False, cache_dir=tmp_path)
     np.testing.assert_array_equal(again.human.qpos, player.human.qpos)
     # the same content under another name hits the same cache entry

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import generate_session, write_session
-from hrc_sim.playback import ScenePlayer
+from hrc_sim.human.mocap import generate_session, write_session
+from hrc_sim.human.playback import ScenePlayer
 
 INDEX, SEED = 8, 0
 

@@ -17,12 +17,12 @@ import pytest
 
 from hrc_sim.app.evaluate import main
 from hrc_sim.app.protocol import PINNED, locked_versions
-from hrc_sim.mocap.dataset import manifest_fingerprint
+from hrc_sim.human.mocap.dataset import manifest_fingerprint
 
 POLICIES = '''
 import numpy as np
 
-from hrc_sim.task import ACTION_NAMES, WAIT
+from hrc_sim.work.task import ACTION_NAMES, WAIT
 
 
 class Wait:
@@ -77,8 +77,8 @@ class NoAct:
 @pytest.fixture(scope="module")
 def data(tmp_path_factory) -> Path:
     """Two short sessions of the test partner p6."""
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     return default_dataset(sessions=2, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
@@ -130,8 +130,8 @@ def test_a_waiting_policy_file_is_the_reactive_robot_in_physics(data, policies, 
 
 
 def test_a_stateful_policy_is_reset_every_episode(data, policies, tmp_path, capsys):
-    from envs.packaging import PackagingEnv
-    from hrc_sim.task import ACTION_NAMES
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.work.task import ACTION_NAMES
 
     code, res, err = _eval(capsys, data, tmp_path / "e.json", "--policy-module",
                            f"{policies}:Counting", "--policy-arg", "2")
@@ -163,8 +163,8 @@ def test_the_protocol_block(data, tmp_path, capsys):
 @pytest.mark.parametrize("spec, problem", [
     ("no_such_pkg.policies:make", "no_such_pkg.policies:make: module no_such_pkg.policies "
                                   "not found"),
-    ("hrc_sim.task:make_policy", "hrc_sim.task:make_policy: no factory make_policy in "
-                                 "hrc_sim.task"),
+    ("hrc_sim.work.task:make_policy", "hrc_sim.work.task:make_policy: no factory make_policy in "
+                                 "hrc_sim.work.task"),
     ("{policies}:Nothing", "{policies}:Nothing: no factory Nothing in {policies}"),
     ("{policies}:NoAct", "{policies}:NoAct: the object (NoAct) lacks act()"),
     ("{policies}", "{policies}: expected PKG.MODULE:FACTORY or path/to/file.py:FACTORY"),

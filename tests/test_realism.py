@@ -1,4 +1,4 @@
-"""The realism measures (hrc_sim.mocap.realism) give known values on constructed motion, and
+"""The realism measures (hrc_sim.human.mocap.realism) give known values on constructed motion, and
 the figures of a real CMU walk; the benchmark refuses a folder without BVH in one line, reads a
 clip on every rig of the rig table, and reports what a clip that never walks cannot give."""
 
@@ -17,11 +17,19 @@ from types import ModuleType
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import ROKOKO21, Clip, Skeleton, keypoints, mapping_for, read_bvh, write_bvh
-from hrc_sim.mocap import realism as R
-from hrc_sim.mocap.gait import min_jerk
-from hrc_sim.mocap.rigs import LIMBS, RIGS, Rig
-from hrc_sim.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
+from hrc_sim.human.mocap import (
+    ROKOKO21,
+    Clip,
+    Skeleton,
+    keypoints,
+    mapping_for,
+    read_bvh,
+    write_bvh,
+)
+from hrc_sim.human.mocap import realism as R
+from hrc_sim.human.mocap.gait import min_jerk
+from hrc_sim.human.mocap.rigs import LIMBS, RIGS, Rig
+from hrc_sim.human.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
 
 FPS = 100.0
 K = {n: i for i, n in enumerate(KEYPOINTS)}

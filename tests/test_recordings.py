@@ -2,7 +2,7 @@
 ``python -m hrc_sim.mocap annotate``, and the env reading the annotated folder.
 
 End to end where the truth is known: generated sessions re-exported under another rig, rest
-pose, frame rate and room frame (:func:`hrc_sim.mocap.export.reexport`), their annotations
+pose, frame rate and room frame (:func:`hrc_sim.human.mocap.export.reexport`), their annotations
 dropped, annotated again. Three sessions here; 20 in ``benchmarks/annotate_accuracy.py``.
 """
 
@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from envs.data import load_sessions
-from hrc_sim.mocap import ROKOKO21, Clip, Skeleton, generate_session, read_bvh, write_bvh
-from hrc_sim.mocap.annotate import annotate
-from hrc_sim.mocap.export import reexport
-from hrc_sim.mocap.rigs import RIGS, match_rig
-from hrc_sim.mocap.skeleton import MocapError
-from hrc_sim.mocap.suit import Placement, resample, suit_frames
+from hrc_sim.envs.data import load_sessions
+from hrc_sim.human.mocap import ROKOKO21, Clip, Skeleton, generate_session, read_bvh, write_bvh
+from hrc_sim.human.mocap.annotate import annotate
+from hrc_sim.human.mocap.export import reexport
+from hrc_sim.human.mocap.rigs import RIGS, match_rig
+from hrc_sim.human.mocap.skeleton import MocapError
+from hrc_sim.human.mocap.suit import Placement, resample, suit_frames
 
 RIG = {r.key: r for r in RIGS}
 CASES = [  # session index, rig, namespace prefix, frame rate, placement

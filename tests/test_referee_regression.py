@@ -18,11 +18,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from envs.data import load_sessions
-from envs.episodes import build_episodes
-from envs.physics import PhysicsReferee
-from hrc_sim.mocap import generate_session, write_session
-from hrc_sim.timing import TimingReward
+from hrc_sim.envs.data import load_sessions
+from hrc_sim.envs.episodes import build_episodes
+from hrc_sim.envs.physics import PhysicsReferee
+from hrc_sim.human.mocap import generate_session, write_session
+from hrc_sim.work.timing import TimingReward
 
 ABS_TOL = 1e-6
 REL_TOL = 1e-3

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.mocap import write_bvh
-from hrc_sim.mocap.generator import generate_sessions
+from hrc_sim.human.mocap import write_bvh
+from hrc_sim.human.mocap.generator import generate_sessions
 
 ROOT = Path(__file__).resolve().parents[1]
 OLD = b"old output, must survive"
@@ -263,7 +263,7 @@ def _run_folders(d: Path) -> None:
 
 
 def _durations(d: Path) -> None:
-    from hrc_sim.timing import DEFAULT_DURATIONS
+    from hrc_sim.work.timing import DEFAULT_DURATIONS
 
     good = json.loads(DEFAULT_DURATIONS.read_text())
 
@@ -336,7 +336,7 @@ def assert_one_line_error(res: subprocess.CompletedProcess, needles: tuple[str, 
     errors = [line for line in err.splitlines() if "error:" in line]
     assert len(errors) == 1, err[-1500:]
     # argparse puts its usage before the line, and work that lasted a second its progress bar
-    # (hrc_sim.cli.progress_bar); nothing else may come with it
+    # (hrc_sim.util.cli.progress_bar); nothing else may come with it
     others = [line for line in err.splitlines()
               if line.strip() and "error:" not in line and not line.startswith(("usage:", " "))
               and not re.search(r": +\d+%\|", line)]
@@ -369,7 +369,7 @@ def test_a_run_stopped_before_its_first_checkpoint_left_no_metrics(work) -> None
 # -- failures that need the real simulation (in-process, through main) -------------------------
 
 def _one_measure_episode(monkeypatch, init) -> None:
-    from hrc_sim import measure
+    from hrc_sim.robot import measure
     from hrc_sim.robot.episodes import EpisodeSpec
 
     monkeypatch.setattr(measure, "episode_specs",
@@ -378,11 +378,11 @@ def _one_measure_episode(monkeypatch, init) -> None:
 
 
 def _measure_error(tmp_path, capsys) -> str:
-    from hrc_sim import measure
+    from hrc_sim.app import measure as measure_cmd
 
     out = tmp_path / "durations.json"
     out.write_bytes(OLD)
-    assert measure.main(["--trials", "1", "--out", str(out), "--no-progress"]) == 1
+    assert measure_cmd.main(["--trials", "1", "--out", str(out), "--no-progress"]) == 1
     assert out.read_bytes() == OLD
     assert not list(tmp_path.glob(".durations.json.*"))
     err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("error:")]
@@ -392,8 +392,8 @@ def _measure_error(tmp_path, capsys) -> str:
 
 def test_measure_with_a_box_out_of_reach_reports_the_unreachable_waypoint(
         monkeypatch, tmp_path, capsys) -> None:
-    from hrc_sim import measure
-    from hrc_sim.layout import DEFAULT_LAYOUT
+    from hrc_sim.cell.layout import DEFAULT_LAYOUT
+    from hrc_sim.robot import measure
     from hrc_sim.robot.skills import SkillWorld
 
     far = dataclasses.replace(DEFAULT_LAYOUT, box_positions={"L": (0.7, 0.11),
@@ -408,7 +408,7 @@ def test_measure_with_a_box_out_of_reach_reports_the_unreachable_waypoint(
 
 
 def test_measure_that_goes_unstable_stops_with_one_line(monkeypatch, tmp_path, capsys) -> None:
-    from hrc_sim import measure
+    from hrc_sim.robot import measure
     from hrc_sim.robot.skills import SkillWorld
 
     def init(safety: str = "pfl") -> None:
@@ -423,7 +423,7 @@ def test_measure_that_goes_unstable_stops_with_one_line(monkeypatch, tmp_path, c
 def test_check_stable_catches_what_mujoco_silently_resets() -> None:
     import mujoco
 
-    from hrc_sim.stability import SimulationUnstable, check_stable
+    from hrc_sim.util.stability import SimulationUnstable, check_stable
 
     model = mujoco.MjModel.from_xml_string(
         "<mujoco><worldbody><body><freejoint/><geom size='.1'/></body></worldbody></mujoco>")
@@ -438,8 +438,8 @@ def test_check_stable_catches_what_mujoco_silently_resets() -> None:
 
 
 def test_write_bvh_refuses_nan_and_keeps_the_old_file(tmp_path) -> None:
-    from hrc_sim.mocap import MocapError
-    from hrc_sim.mocap.generator import generate_session
+    from hrc_sim.human.mocap import MocapError
+    from hrc_sim.human.mocap.generator import generate_session
 
     clip = generate_session(0, seed=1).clip
     out = tmp_path / "x.bvh"

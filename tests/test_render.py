@@ -13,8 +13,8 @@ import pytest
 
 from hrc_sim.app import overlay as O
 from hrc_sim.app import render as R
-from hrc_sim.gl import GLUnavailable, check_rendering
-from hrc_sim.task import ACTION_NAMES, correct_action
+from hrc_sim.util.gl import GLUnavailable, check_rendering
+from hrc_sim.work.task import ACTION_NAMES, correct_action
 
 W, H, FPS, SECONDS = 160, 120, 10, 2.0
 
@@ -26,10 +26,10 @@ def rollout(tmp_path_factory):
         check_rendering()
     except GLUnavailable as exc:
         pytest.skip(str(exc))
-    from envs.data import load_sessions
-    from envs.packaging import PackagingEnv
     from hrc_sim.closed_loop import ClosedLoopWorld
-    from hrc_sim.mocap import generate_session, write_session
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.human.mocap import generate_session, write_session
 
     data = tmp_path_factory.mktemp("data")
     bvh, _ = write_session(generate_session(0, 3), data, 0)
@@ -40,7 +40,7 @@ def rollout(tmp_path_factory):
 @pytest.fixture(scope="module")
 def videos(rollout):
     """The same 2 s filmed with and without the overlay (and a GIF with the first)."""
-    from envs.policies import oracle
+    from hrc_sim.envs.policies import oracle
 
     world, env, _, out = rollout
     spec = R.VideoSpec(W, H, FPS, seconds=SECONDS, gif=True)
@@ -90,7 +90,7 @@ def test_overlay_text_is_drawn(videos):
 
 
 def test_oracle_decides_at_first_decision_and_overlay_says_so(rollout):
-    from envs.policies import oracle
+    from hrc_sim.envs.policies import oracle
 
     world, env, _, _ = rollout
     hud = R.Hud("s", "oracle", len(world.phases))

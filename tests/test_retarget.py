@@ -10,7 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim.humanoid import (
+from hrc_sim.app.retarget import main
+from hrc_sim.human.humanoid import (
     KEYPOINTS,
     SEGMENTS,
     BodyShape,
@@ -19,12 +20,11 @@ from hrc_sim.humanoid import (
     keypoint_sites,
     rest_keypoints,
 )
-from hrc_sim.retarget import (
+from hrc_sim.human.retarget import (
     RetargetError,
     RetargetResult,
     _posture,
     load_result,
-    main,
     retarget,
     retarget_clip,
 )
@@ -76,8 +76,9 @@ def _assert_valid_motion(result: RetargetResult) -> None:
 
 def _rokoko_walk(n: int = 60, fps: float = 100.0):
     """A hand-made ROKOKO21 clip: arms down, legs swinging, knees bending, walking at 1.2 m/s."""
-    mocap = pytest.importorskip("hrc_sim.mocap", reason="hrc_sim.mocap (BVH, Clip) is absent")
-    from hrc_sim.mocap.rotations import euler_to_matrix
+    mocap = pytest.importorskip("hrc_sim.human.mocap",
+                                reason="hrc_sim.human.mocap (BVH, Clip) is absent")
+    from hrc_sim.human.mocap.rotations import euler_to_matrix
 
     sk = mocap.ROKOKO21
     t = np.arange(n) / fps
@@ -196,7 +197,8 @@ CMU_CLIPS = [  # (file in tests/data/cmu, first frame, frames): frame 0 of 02_01
 @pytest.mark.parametrize(("name", "start", "frames"), CMU_CLIPS)
 def test_real_cmu_clip_meets_the_error_bounds(cmu_dir: Path, name: str, start: int,
                                               frames: int) -> None:
-    mocap = pytest.importorskip("hrc_sim.mocap", reason="hrc_sim.mocap (BVH reader) is absent")
+    mocap = pytest.importorskip("hrc_sim.human.mocap",
+                                reason="hrc_sim.human.mocap (BVH reader) is absent")
     clip = mocap.read_bvh(cmu_dir / name).slice(start, start + frames)
     result = retarget_clip(clip)
     assert result.qpos.shape[0] == frames and result.fps == pytest.approx(clip.fps)
@@ -207,7 +209,8 @@ def test_real_cmu_clip_meets_the_error_bounds(cmu_dir: Path, name: str, start: i
 
 
 def test_rokoko_clip_retargets_and_the_cli_writes_the_npz(tmp_path: Path) -> None:
-    mocap = pytest.importorskip("hrc_sim.mocap", reason="hrc_sim.mocap (BVH writer) is absent")
+    mocap = pytest.importorskip("hrc_sim.human.mocap",
+                                reason="hrc_sim.human.mocap (BVH writer) is absent")
     clip = _rokoko_walk()
     direct = retarget_clip(clip)
     assert direct.mean_err <= 0.03 and direct.max_err <= 0.08, direct.summary()
@@ -241,9 +244,10 @@ def test_synthetic_session_meets_the_error_bounds(tmp_path: Path) -> None:
     """A session from our generator (``python -m hrc_sim.mocap generate``): three 2 s slices."""
     import importlib.util
 
-    if importlib.util.find_spec("hrc_sim.mocap.__main__") is None:
-        pytest.skip("hrc_sim.mocap has no generator CLI yet (python -m hrc_sim.mocap generate)")
-    mocap = pytest.importorskip("hrc_sim.mocap")
+    if importlib.util.find_spec("hrc_sim.app.mocap") is None:
+        pytest.skip("hrc_sim.human.mocap has no generator CLI yet "
+                    "(python -m hrc_sim.mocap generate)")
+    mocap = pytest.importorskip("hrc_sim.human.mocap")
     proc = subprocess.run(
         [sys.executable, "-m", "hrc_sim.mocap", "generate", "--sessions", "1", "--seed", "3",
          "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True, timeout=300)
@@ -280,7 +284,7 @@ def test_bad_input_gives_one_line_errors(keypoints, names, fps, scale, message) 
 
 
 def test_cli_reports_a_missing_file_in_one_line(tmp_path: Path, capsys) -> None:
-    pytest.importorskip("hrc_sim.mocap", reason="hrc_sim.mocap (BVH reader) is absent")
+    pytest.importorskip("hrc_sim.human.mocap", reason="hrc_sim.human.mocap (BVH reader) is absent")
     out = tmp_path / "x.npz"
     assert main([str(tmp_path / "nope.bvh"), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip()

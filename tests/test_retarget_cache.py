@@ -13,12 +13,17 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim.humanoid import humanoid_model, keypoint_sites
-from hrc_sim.mocap import load_session
-from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
-from hrc_sim.mocap.suit import Placement
-from hrc_sim.playback.motion import cache_path, cached_retarget, session_motion, suit_keypoints
-from hrc_sim.retarget import retarget
+from hrc_sim.human.humanoid import humanoid_model, keypoint_sites
+from hrc_sim.human.mocap import load_session
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
+from hrc_sim.human.mocap.suit import Placement
+from hrc_sim.human.playback.motion import (
+    cache_path,
+    cached_retarget,
+    session_motion,
+    suit_keypoints,
+)
+from hrc_sim.human.retarget import retarget
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim import measure
+from hrc_sim.app import measure as measure_cmd
 from hrc_sim.robot import checks
 from hrc_sim.robot.episodes import EpisodeSpec, run_episode
 from hrc_sim.robot.errors import IKUnreachable
@@ -18,7 +18,7 @@ from hrc_sim.robot.executor import time_scale
 from hrc_sim.robot.planner import VMAX, TcpTarget, step_times
 from hrc_sim.robot.skills import BoxPose, SkillWorld
 from hrc_sim.robot.waypoints import LIFT, PLACE, READY, RETURN, UNLIFT
-from hrc_sim.timing import SKILL_VARIANTS, DurationTable
+from hrc_sim.work.timing import SKILL_VARIANTS, DurationTable
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +109,8 @@ def test_reference_respects_the_speed_limits():
 
 def test_measure_cli_writes_a_valid_file(tmp_path, capsys):
     out = tmp_path / "d.json"
-    assert measure.main(["--trials", "1", "--seed", "2", "--out", str(out), "--no-progress"]) == 0
+    assert measure_cmd.main(["--trials", "1", "--seed", "2", "--out", str(out),
+                            "--no-progress"]) == 0
     table = DurationTable.load(out)
     assert table.trials == 1 and table.seed == 2
     for v in SKILL_VARIANTS:
@@ -128,10 +129,10 @@ def test_measure_cli_writes_a_valid_file(tmp_path, capsys):
 def test_corrupt_durations_file_gives_one_line_error(tmp_path, capsys):
     bad = tmp_path / "bad.json"
     bad.write_text('{"schema": 1, "seed": 0, "trials": 1, "skills": {"lift": {}}')
-    assert measure.main(["--show", str(bad)]) == 1
+    assert measure_cmd.main(["--show", str(bad)]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(bad) in err and "JSON" in err
     bad.write_text(json.dumps({"schema": 1, "seed": 0, "trials": 1, "skills": {}}))
-    assert measure.main(["--show", str(bad)]) == 1
+    assert measure_cmd.main(["--show", str(bad)]) == 1
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "skills.ready_item1_L: missing" in err

@@ -1,4 +1,4 @@
-"""Robot-person separation and contact (hrc_sim.closed_loop.safety), checked by hand and in the
+"""Robot-person separation and contact (hrc_sim.robot.safety), checked by hand and in the
 real packaging scene.
 
 A two-geom model (a box standing for the robot, a sphere for the person) gives distances that
@@ -14,16 +14,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim.closed_loop.safety import (
+from hrc_sim.cell.layout import DEFAULT_LAYOUT
+from hrc_sim.cell.scene import SceneOptions, build_spec, home_qpos
+from hrc_sim.human.playback.person import HUMAN_PREFIX, add_person, person_geoms
+from hrc_sim.robot.safety import (
     HORIZON_M,
     SafetyMonitor,
     protective_distance,
     summarize_safety,
     transient_force,
 )
-from hrc_sim.layout import DEFAULT_LAYOUT
-from hrc_sim.playback.person import HUMAN_PREFIX, add_person, person_geoms
-from hrc_sim.scene import SceneOptions, build_spec, home_qpos
 
 BOX_HALF = (0.1, 0.2, 0.3)
 SPHERE_R = 0.05
@@ -131,7 +131,7 @@ def cell():
 
 def _pose_person(model, data, offset) -> None:
     """The humanoid's rest pose shifted so that its right hand lands at ``offset`` (m)."""
-    from hrc_sim.humanoid import humanoid_model
+    from hrc_sim.human.humanoid import humanoid_model
 
     h = humanoid_model(None)
     hd = mujoco.MjData(h)

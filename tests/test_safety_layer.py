@@ -1,4 +1,4 @@
-"""The safety layer (hrc_sim.closed_loop.guard) in real MuJoCo scenes with real IK: YuMi's
+"""The safety layer (hrc_sim.robot.guard) in real MuJoCo scenes with real IK: YuMi's
 skills in the packaging scene with the humanoid posed at a skill's target, on its path, or far.
 
 A hand at the release point makes the place skill hold until the hand leaves; a hand or a head
@@ -14,16 +14,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim.closed_loop.guard import SafetyLayer, payload_mass
-from hrc_sim.closed_loop.pfl import SafetyConfig, permissible_speed
-from hrc_sim.closed_loop.safety import SafetyMonitor
+from hrc_sim.cell.layout import DEFAULT_LAYOUT
+from hrc_sim.cell.scene import SceneOptions, build_spec
 from hrc_sim.closed_loop.stepping import SceneExecutor
-from hrc_sim.humanoid import humanoid_model
-from hrc_sim.layout import DEFAULT_LAYOUT
-from hrc_sim.playback.person import HUMAN_PREFIX, add_person
+from hrc_sim.human.humanoid import humanoid_model
+from hrc_sim.human.playback.person import HUMAN_PREFIX, add_person
+from hrc_sim.robot.guard import SafetyLayer, payload_mass
+from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
+from hrc_sim.robot.safety import SafetyMonitor
 from hrc_sim.robot.skills import SkillWorld
 from hrc_sim.robot.waypoints import PLACE, READY
-from hrc_sim.scene import SceneOptions, build_spec
 
 FAR = np.array([4.0, 3.0, 1.0])
 

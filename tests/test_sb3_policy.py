@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 import torch
 
-import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
-from envs.policies import run_episode
-from envs.user_policy import EpisodePolicyAdapter
+from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
 from hrc_sim.app.evaluate import main
 from hrc_sim.app.policy_module import load_policy
+from hrc_sim.envs.policies import run_episode
+from hrc_sim.envs.user_policy import EpisodePolicyAdapter
 
 ADAPTER = Path(__file__).resolve().parents[1] / "examples" / "sb3_policy.py"
 
@@ -39,8 +39,8 @@ def _sb3() -> Any:
 @pytest.fixture(scope="module")
 def data(tmp_path_factory) -> str:
     """Four short sessions: p0 trains, p6 is the test partner."""
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     return str(default_dataset(sessions=4, seed=0, cache_dir=tmp_path_factory.mktemp("data"),
                                config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,

@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hrc_sim.layout import DEFAULT_LAYOUT as LAY
-from hrc_sim.scene import home_qpos, load_model, render
+from hrc_sim.cell.layout import DEFAULT_LAYOUT as LAY
+from hrc_sim.cell.scene import home_qpos, load_model, render
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,8 @@ no import circle, and doors that are only doors.
 The import graph is read from the source with ``ast`` (every import, also those inside functions,
 which is where a circle hides), so these checks run without importing anything heavy.
 ``lint-imports`` (CI) checks the layer contracts of pyproject.toml; this test checks what the
-contracts cannot express.
+contracts cannot express, over ``hrc_sim/``, ``envs/``, ``agents/``, ``assets/`` and
+``benchmarks/``.
 """
 
 from __future__ import annotations
@@ -16,21 +17,33 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("hrc_sim", "envs", "agents", "assets")
-MAX_MODULE_LINES = 500  # in hrc_sim/ and envs/
-MAX_FUNCTION_LINES = 80  # in hrc_sim/, envs/ and agents/
+FOLDERS = {"hrc_sim": "hrc_sim", "envs": "hrc_sim.envs", "agents": "hrc_sim.agents",
+           "assets": "hrc_sim.assets", "benchmarks": "benchmarks"}
+"""Each folder of the repository and the module name it has once installed (envs/, agents/ and
+assets/ install inside the hrc_sim namespace through the links in hrc_sim/)."""
+MAX_MODULE_LINES = 500
+MAX_FUNCTION_LINES = 80
 MAX_FLOORS = 9
-ONE_NODE = ("agents", "assets")
+MAX_ROOT_MODULES = 6  # at the hrc_sim/ root, besides the doors
+ONE_NODE = ("hrc_sim.agents", "hrc_sim.assets")
 """Packages that count as one node of the floor graph (besides every subpackage of hrc_sim)."""
+
+
+def _files(folder: str) -> list[Path]:
+    """The .py files of ``folder``, not through a link (hrc_sim/envs is envs/)."""
+    base = ROOT / folder
+    return sorted(p for p in base.rglob("*.py")
+                  if not any(q.is_symlink() for q in p.relative_to(base).parents
+                             if str(q) != "." and (base / q).is_symlink()))
 
 
 def _modules() -> dict[str, Path]:
     out = {}
-    for pkg in PACKAGES:
-        for path in sorted((ROOT / pkg).rglob("*.py")):
-            parts = path.relative_to(ROOT).with_suffix("").parts
-            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-            out[name] = path
+    for folder, prefix in FOLDERS.items():
+        for path in _files(folder):
+            parts = path.relative_to(ROOT / folder).with_suffix("").parts
+            parts = parts[:-1] if parts[-1] == "__init__" else parts
+            out[".".join((prefix, *parts))] = path
     return out
 
 
@@ -46,6 +59,14 @@ def _imports(name: str, path: Path, modules: dict[str, Path]) -> tuple[set[str],
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
 
     def ours(target: str) -> str | None:
+        if name.startswith("benchmarks.") and target.split(".")[0] not in ("hrc_sim",
+                                                                          "benchmarks"):
+            folder = name.rpartition(".")[0]
+            for base in (folder, "benchmarks"):
+                if f"{base}.{target}".split(".")[0:len(base.split(".")) + 1] and \
+                        f"{base}.{target.split('.')[0]}" in modules:
+                    target = f"{base}.{target}"
+                    break
         while target and target not in modules:
             target = target.rpartition(".")[0]
         return target or None
@@ -81,10 +102,10 @@ def _graph() -> tuple[dict[str, set[str]], dict[str, set[str]]]:
 
 def _node(module: str) -> str:
     """The floor graph's node of a module (docs/design.md: subpackages count as one)."""
-    parts = module.split(".")
-    if parts[0] in ONE_NODE:
-        return parts[0]
-    return ".".join(parts[:2])
+    for one in ONE_NODE:
+        if module == one or module.startswith(one + "."):
+            return one
+    return ".".join(module.split(".")[:2])
 
 
 def _collapsed() -> dict[str, set[str]]:
@@ -144,55 +165,95 @@ def test_no_import_circle_between_packages_and_at_most_9_floors():
     top = max(fl.values())
     assert top <= MAX_FLOORS, (f"{top} floors (at most {MAX_FLOORS}): "
                                f"{sorted(fl.items(), key=lambda kv: kv[1])[-4:]}")
-    # the layers, by floor: the app over the env over the core
-    assert fl["hrc_sim.app"] > fl["envs.evaluation"] > fl["envs.physics"] > \
-        fl["hrc_sim.closed_loop"] > fl["hrc_sim.playback"]
+    # the layers, by floor: the app over the env over the loop over the robot over the person
+    assert fl["hrc_sim.app"] > fl["hrc_sim.envs"] > fl["hrc_sim.closed_loop"] > \
+        fl["hrc_sim.robot"] > fl["hrc_sim.human"] > fl["hrc_sim.util"]
 
 
 def test_the_layers_hold_in_the_graph():
-    """What the import-linter contracts say, checked on our own graph too (it also sees a
-    module-level import that lint-imports would miss in an unlisted module)."""
+    """What the import-linter contracts say, checked on our own graph too (it also sees the
+    benchmarks, which lint-imports does not)."""
     normal, _ = _graph()
+    core = ("hrc_sim.closed_loop", "hrc_sim.robot", "hrc_sim.human", "hrc_sim.work",
+            "hrc_sim.cell", "hrc_sim.util", "hrc_sim.assets")
     for m, targets in normal.items():
-        top = m.split(".")[0]
-        if top == "agents":
-            assert all(t.startswith("agents") for t in targets), (m, targets)
-        if top in ("envs", "assets") or (top == "hrc_sim" and not m.startswith("hrc_sim.app")):
-            assert not any(t.startswith(("agents", "hrc_sim.app")) for t in targets), (m, targets)
-        if top == "assets" or (top == "hrc_sim" and not m.startswith("hrc_sim.app")):
-            assert not any(t.startswith("envs") for t in targets), (m, targets)
+        if m.startswith("hrc_sim.agents"):
+            assert all(t.startswith("hrc_sim.agents") for t in targets), (m, targets)
+        if m.startswith((*core, "hrc_sim.envs")):
+            assert not any(t.startswith(("hrc_sim.agents", "hrc_sim.app")) for t in targets), \
+                (m, targets)
+        if m.startswith(core):
+            assert not any(t.startswith("hrc_sim.envs") for t in targets), (m, targets)
+        if m.startswith("hrc_sim."):
+            assert not any(t.startswith("benchmarks") for t in targets), (m, targets)
 
 
-def test_ignored_imports_are_doors():
-    """Every import that pyproject.toml's contracts ignore sits in an ``if __name__ ==
-    "__main__":`` block, and every door module holds nothing but its docstring and the door."""
+def test_no_ignored_import_in_the_contracts():
     tomllib = pytest.importorskip("tomllib")  # Python 3.11+
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    ignored = [i.split("#")[0].strip() for c in config["tool"]["importlinter"]["contracts"]
-               for i in c.get("ignored_imports", ())]
-    assert ignored, "the contracts ignore no import: then this test has nothing to check"
+    contracts = config["tool"]["importlinter"]["contracts"]
+    assert contracts
+    assert not [c["name"] for c in contracts if c.get("ignored_imports")
+                or c.get("ignore_imports")]
+
+
+def _root_modules() -> list[str]:
+    return sorted(p.stem for p in (ROOT / "hrc_sim").glob("*.py") if p.stem != "__init__")
+
+
+def _door_of(name: str) -> bool:
+    tree = ast.parse((ROOT / "hrc_sim" / f"{name}.py").read_text())
+    kinds = [type(n).__name__ for n in tree.body]
+    return kinds == ["Expr", "If"] and _is_door(tree.body[1])
+
+
+def test_the_root_holds_doors_and_few_modules():
+    """Each module at the hrc_sim/ root is a door (a docstring and an ``if __name__ ==
+    "__main__":`` block handing over to ``hrc_sim.app.<name>``) or one of a few others; each
+    door's command is in [project.scripts] as ``hrc-<name>``."""
+    tomllib = pytest.importorskip("tomllib")
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
     _, door = _graph()
-    for expr in ignored:
-        src, _, dst = (s.strip() for s in expr.partition("->"))
-        assert dst in door[src], f"{expr}: not an import in {src}'s __main__ block"
-    for name in ("train", "evaluate", "render", "sweep", "baselines", "adapt"):
-        tree = ast.parse((ROOT / "hrc_sim" / f"{name}.py").read_text())
-        kinds = [type(n).__name__ for n in tree.body]
-        assert kinds == ["Expr", "If"] and _is_door(tree.body[1]), (name, kinds)
-        assert door[f"hrc_sim.{name}"] == {f"hrc_sim.app.{name}"}
+    doors = [n for n in _root_modules() if _door_of(n)]
+    others = [n for n in _root_modules() if n not in doors]
+    assert len(others) <= MAX_ROOT_MODULES, others
+    assert {"train", "evaluate", "render", "measure", "mocap", "task"} <= set(doors)
+    for name in doors:
+        assert door[f"hrc_sim.{name}"] == {f"hrc_sim.app.{name}"}, name
+        assert scripts.get(f"hrc-{name}") == f"hrc_sim.app.{name}:main", name
+    for name, target in scripts.items():
+        module = target.partition(":")[0]
+        assert module in _modules(), (name, target)
 
 
-@pytest.mark.parametrize("folder", ["hrc_sim", "envs"])
+def test_no_door_inside_the_packages():
+    """Only the root's doors run as ``__main__``: no ``if __name__ == "__main__":`` block and no
+    ``__main__.py`` inside hrc_sim's packages (a command's code lives in hrc_sim.app)."""
+    found = []
+    for name, path in _modules().items():
+        if not name.startswith("hrc_sim.") or name.count(".") < 2 and path.parent == \
+                ROOT / "hrc_sim":
+            continue
+        if path.name == "__main__.py":
+            found.append(name)
+        tree = ast.parse(path.read_text())
+        if any(_is_door(n) for n in tree.body):
+            found.append(name)
+    tools = {"hrc_sim.assets.yumi.tools.decimate_meshes"}  # a maintainer's one-off, not shipped
+    assert sorted(set(found) - tools) == []
+
+
+@pytest.mark.parametrize("folder", list(FOLDERS))
 def test_no_module_over_500_lines(folder):
-    long = {str(p.relative_to(ROOT)): n for p in (ROOT / folder).rglob("*.py")
+    long = {str(p.relative_to(ROOT)): n for p in _files(folder)
             if (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES}
     assert not long, f"modules over {MAX_MODULE_LINES} lines: {long}"
 
 
-@pytest.mark.parametrize("folder", ["hrc_sim", "envs", "agents"])
+@pytest.mark.parametrize("folder", list(FOLDERS))
 def test_no_function_over_80_lines(folder):
     long = {}
-    for path in (ROOT / folder).rglob("*.py"):
+    for path in _files(folder):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 n = node.end_lineno - node.lineno + 1
@@ -203,11 +264,15 @@ def test_no_function_over_80_lines(folder):
 
 def test_the_checks_see_what_they_should():
     """The graph reader finds the edges a reader of the code sees (so the checks above can
-    fail): a function-level import, a relative import, and a door."""
+    fail): a function-level import, a relative import, a door and a benchmark's helper."""
     normal, door = _graph()
-    assert "envs.physics" in normal["envs.evaluation"]  # imported inside a function
+    assert "hrc_sim.envs.physics" in normal["hrc_sim.envs.evaluation"]  # inside a function
     assert "hrc_sim.closed_loop.records" in normal["hrc_sim.closed_loop.world"]
-    assert door["hrc_sim.task"] == {"hrc_sim.behavior"}
-    assert "hrc_sim.behavior" not in normal["hrc_sim.task"]
+    assert door["hrc_sim.task"] == {"hrc_sim.app.task"}
+    assert "hrc_sim.app.task" not in normal["hrc_sim.task"]
+    assert any(m.startswith("benchmarks.") for m in normal["benchmarks.safety"]
+               if not m.startswith("hrc_sim")) or any(
+        m.startswith("benchmarks.") for s, ts in normal.items() if s.startswith("benchmarks.")
+        for m in ts)
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert floors({"a": {"b"}, "b": {"c"}, "c": set()}) == {"a": 3, "b": 2, "c": 1}

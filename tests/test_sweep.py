@@ -10,8 +10,8 @@ import pytest
 import torch
 
 from hrc_sim.app.sweep import SweepConfigError, job_name, load_sweep, main, parse_sweep, run_sweep
-from hrc_sim.mocap import default_dataset
-from hrc_sim.mocap.generator import GeneratorConfig
+from hrc_sim.human.mocap import default_dataset
+from hrc_sim.human.mocap.generator import GeneratorConfig
 
 torch.set_num_threads(1)
 

@@ -21,8 +21,8 @@ import pytest
 import torch
 
 from hrc_sim.app.sweep import job_state, load_sweep, run_sweep
-from hrc_sim.mocap import default_dataset
-from hrc_sim.mocap.generator import GeneratorConfig
+from hrc_sim.human.mocap import default_dataset
+from hrc_sim.human.mocap.generator import GeneratorConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 ITERATIONS = 30

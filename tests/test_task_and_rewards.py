@@ -8,9 +8,9 @@ import math
 import pytest
 from py_trees.common import Status
 
-from hrc_sim.behavior import BT_DIM, PackagingTree, bt_state
-from hrc_sim.task import ACTION_NAMES, N_ACTIONS, WAIT, RowKey, Truth, correct_action, outcome
-from hrc_sim.timing import (
+from hrc_sim.work.behavior import BT_DIM, PackagingTree, bt_state
+from hrc_sim.work.task import ACTION_NAMES, N_ACTIONS, WAIT, RowKey, Truth, correct_action, outcome
+from hrc_sim.work.timing import (
     SKILL_VARIANTS,
     DurationsError,
     DurationTable,

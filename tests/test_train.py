@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 
-import agents
+from hrc_sim import agents
 from hrc_sim.app.train import TrainConfig, main, train
 
 torch.set_num_threads(1)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from hrc_sim.atomic import check_writable, write_json_atomic
+from hrc_sim.util.atomic import check_writable, write_json_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 CLIP = ROOT / "tests" / "data" / "cmu" / "006_01.bvh"
@@ -98,17 +98,17 @@ def test_a_failed_write_names_the_users_file_not_the_temporary_one(read_only):
 
 
 def test_measure_checks_out_first(read_only, monkeypatch, capsys):
-    from hrc_sim import measure
+    from hrc_sim.app import measure as measure_cmd
 
-    _no_work(monkeypatch, "hrc_sim.measure.measure")
-    code = measure.main(["--trials", "1", "--no-progress", "--out", str(read_only / "d.json")])
+    _no_work(monkeypatch, "hrc_sim.app.measure.measure")
+    code = measure_cmd.main(["--trials", "1", "--no-progress", "--out", str(read_only / "d.json")])
     _one_error(capsys, code, f"{read_only}/d.json", "cannot be written")
 
 
 def test_evaluate_checks_out_first(read_only, tmp_path, monkeypatch, capsys):
     from hrc_sim.app import evaluate
 
-    _no_work(monkeypatch, "envs.packaging.PackagingEnv")
+    _no_work(monkeypatch, "hrc_sim.envs.packaging.PackagingEnv")
     code = evaluate.main(["--policy", "oracle", "--data", str(tmp_path / "sessions"),
                           "--out", str(read_only / "e.json")])
     _one_error(capsys, code, f"{read_only}/e.json")
@@ -138,7 +138,7 @@ def test_train_checks_out_and_the_sessions_first(read_only, tmp_path, monkeypatc
     from hrc_sim.app import train
 
     _no_work(monkeypatch, "hrc_sim.app.train.run_envs")
-    _no_work(monkeypatch, "hrc_sim.mocap.dataset.default_dataset")
+    _no_work(monkeypatch, "hrc_sim.human.mocap.dataset.default_dataset")
     code = train.main(["--data", str(tmp_path), "--no-progress",
                        "--out", str(read_only / "run")])
     _one_error(capsys, code, f"{read_only}/run", "cannot be written")
@@ -149,14 +149,14 @@ def test_train_checks_out_and_the_sessions_first(read_only, tmp_path, monkeypatc
 def test_evaluate_states_the_smallest_synthetic_set_first(tmp_path, monkeypatch, capsys):
     from hrc_sim.app import evaluate
 
-    _no_work(monkeypatch, "hrc_sim.mocap.dataset.default_dataset")
+    _no_work(monkeypatch, "hrc_sim.human.mocap.dataset.default_dataset")
     code = evaluate.main(["--policy", "oracle", "--sessions", "3", "--out", str(tmp_path / "e")])
     _one_error(capsys, code, "--sessions 3", "at least 7", "'test' split")
 
 
 def test_the_smallest_synthetic_set_of_each_split():
-    from hrc_sim.mocap import GeneratorConfig
-    from hrc_sim.mocap.dataset import min_sessions
+    from hrc_sim.human.mocap import GeneratorConfig
+    from hrc_sim.human.mocap.dataset import min_sessions
 
     assert (min_sessions("train"), min_sessions("test")) == (1, 7)
     assert min_sessions("test", GeneratorConfig(partners=("p6",))) == 1
@@ -203,26 +203,26 @@ def test_sweep_checks_out_first(read_only, tmp_path, monkeypatch, capsys):
 
 
 def test_mocap_generate_and_annotate_check_out_first(read_only, monkeypatch, capsys):
-    from hrc_sim.mocap.__main__ import main
+    from hrc_sim.app.mocap import main
 
-    _no_work(monkeypatch, "hrc_sim.mocap.__main__.generate_sessions")
+    _no_work(monkeypatch, "hrc_sim.app.mocap.generate_sessions")
     code = main(["generate", "--sessions", "1", "--out", str(read_only / "gen")])
     _one_error(capsys, code, f"{read_only}/gen", "cannot be written")
-    _no_work(monkeypatch, "hrc_sim.mocap.annotate.annotate")
+    _no_work(monkeypatch, "hrc_sim.human.mocap.annotate.annotate")
     code = main(["annotate", str(CLIP), "--out", str(read_only / "a.json")])
     _one_error(capsys, code, f"{read_only}/a.json", "cannot be written")
 
 
 def test_retarget_checks_out_first(read_only, monkeypatch, capsys):
-    from hrc_sim import retarget
+    from hrc_sim.app import retarget as retarget_cmd
 
-    _no_work(monkeypatch, "hrc_sim.retarget.retarget")
-    code = retarget.main([str(CLIP), "--out", str(read_only / "x.npz")])
+    _no_work(monkeypatch, "hrc_sim.app.retarget.retarget")
+    code = retarget_cmd.main([str(CLIP), "--out", str(read_only / "x.npz")])
     _one_error(capsys, code, f"{read_only}/x.npz", "cannot be written")
 
 
 def test_clips_without_annotation_are_counted_and_named(tmp_path, capsys):
-    from envs import data
+    from hrc_sim.envs import data
 
     for name in ("a.bvh", "a.json", "b.bvh", "c.bvh"):
         (tmp_path / name).write_text("")
@@ -253,7 +253,7 @@ def test_retarget_speed_falls_back_to_the_shipped_clips_or_refuses(tmp_path):
 
 # ---------------------------------------------------------------- §4 progress on long work
 def test_progress_bar_shows_the_time_left_on_stderr_and_quiets(capsys):
-    from hrc_sim.cli import progress_bar, progress_shown, run_cli
+    from hrc_sim.util.cli import progress_bar, progress_shown, run_cli
 
     with progress_bar(3, "work", unit="step", delay=0.0) as bar:
         bar.update(1)
@@ -311,17 +311,17 @@ class _Bars:
 def bars(monkeypatch) -> _Bars:
     """Record the bars of the modules that draw them."""
     rec = _Bars()
-    for module in ("hrc_sim.mocap.generator", "envs.data", "envs.evaluation",
+    for module in ("hrc_sim.human.mocap.generator", "hrc_sim.envs.data", "hrc_sim.envs.evaluation",
                    "hrc_sim.app.pipeline", "hrc_sim.app.adaptation", "hrc_sim.app.baselines",
                    "hrc_sim.app.sweep", "hrc_sim.app.render", "hrc_sim.app.vae_cache",
-                   "hrc_sim.retarget"):
+                   "hrc_sim.human.retarget"):
         monkeypatch.setattr(f"{module}.progress_bar", rec)
     return rec
 
 
 def test_generating_and_reading_sessions_count_them(bars, tmp_path, monkeypatch):
-    from envs.data import load_sessions
-    from hrc_sim.mocap.generator import GeneratorConfig, generate_sessions
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
 
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
     cfg = GeneratorConfig(second_box_prob=0.0, max_bubbles=1, bubble_prob=0.0)
@@ -332,8 +332,8 @@ def test_generating_and_reading_sessions_count_them(bars, tmp_path, monkeypatch)
 
 def test_physics_evaluation_counts_its_episodes(bars, tmp_path, capsys):
     from hrc_sim.app.evaluate import main
-    from hrc_sim.mocap import default_dataset
-    from hrc_sim.mocap.generator import GeneratorConfig
+    from hrc_sim.human.mocap import default_dataset
+    from hrc_sim.human.mocap.generator import GeneratorConfig
 
     data = default_dataset(sessions=1, seed=0, cache_dir=tmp_path / "data", workers=1,
                            config=GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
@@ -344,12 +344,12 @@ def test_physics_evaluation_counts_its_episodes(bars, tmp_path, capsys):
 
 
 def test_filming_counts_its_frames(bars, tmp_path):
-    from envs.data import load_sessions
-    from envs.packaging import PackagingEnv
-    from envs.policies import oracle
     from hrc_sim.app import render
-    from hrc_sim.gl import GLUnavailable, check_rendering
-    from hrc_sim.mocap import generate_session, write_session
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.envs.policies import oracle
+    from hrc_sim.human.mocap import generate_session, write_session
+    from hrc_sim.util.gl import GLUnavailable, check_rendering
 
     try:
         check_rendering()
@@ -367,12 +367,12 @@ def test_filming_counts_its_frames(bars, tmp_path):
 def test_sweep_vae_pretraining_and_retargeting_count_their_steps(bars, tmp_path, monkeypatch):
     import numpy as np
 
-    from agents import VAEConfig, VAETrainConfig
-    from hrc_sim import retarget
+    from hrc_sim.agents import VAEConfig, VAETrainConfig
+    from hrc_sim.app import retarget as retarget_cmd
     from hrc_sim.app import sweep
     from hrc_sim.app.config import TrainConfig
     from hrc_sim.app.vae_cache import cached_or_pretrained_vae
-    from hrc_sim.mocap import ROKOKO21
+    from hrc_sim.human.mocap import ROKOKO21
 
     config = tmp_path / "s.json"
     config.write_text(json.dumps({"name": "s", "out": str(tmp_path / "jobs"),
@@ -393,14 +393,14 @@ def test_sweep_vae_pretraining_and_retargeting_count_their_steps(bars, tmp_path,
                              TrainConfig(vae_cache=False, threads=1))
     assert ["pretraining the VAE", 2, 2] in bars.made
 
-    assert retarget.main([str(CLIP), "--out", str(tmp_path / "x.npz")]) == 0
+    assert retarget_cmd.main([str(CLIP), "--out", str(tmp_path / "x.npz")]) == 0
     assert ["retargeting", 75, 75] in bars.made  # 006_01.bvh: 75 frames
 
 
 def test_first_use_says_how_long_from_the_size(monkeypatch, capsys):
     from hrc_sim.app.config import TrainConfig
     from hrc_sim.app.train import _announce_first_use
-    from hrc_sim.mocap import dataset
+    from hrc_sim.human.mocap import dataset
 
     monkeypatch.setattr(dataset, "dataset_cached", lambda *a, **k: False)
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
@@ -439,17 +439,12 @@ def _help(command: str, capsys) -> str:
     module = {"train": "hrc_sim.app.train", "evaluate": "hrc_sim.app.evaluate",
               "render": "hrc_sim.app.render", "sweep": "hrc_sim.app.sweep",
               "baselines": "hrc_sim.app.baselines", "adapt": "hrc_sim.app.adapt",
-              "measure": "hrc_sim.measure", "retarget": "hrc_sim.retarget",
-              "scene": "hrc_sim.scene", "playback": "hrc_sim.playback.cli",
-              "task": "hrc_sim.behavior", "mocap": "hrc_sim.mocap.__main__"}[name]
+              "measure": "hrc_sim.app.measure", "retarget": "hrc_sim.app.retarget",
+              "scene": "hrc_sim.app.scene", "playback": "hrc_sim.app.playback",
+              "task": "hrc_sim.app.task", "mocap": "hrc_sim.app.mocap"}[name]
     main = importlib.import_module(module).main
-    kwargs = {}
-    if sub == ["prepare"]:
-        from hrc_sim.playback.prepare import main as prepare
-
-        kwargs = {"prepare": prepare}
     with pytest.raises(SystemExit) as exc:
-        main([*sub, "--help"], **kwargs)
+        main([*sub, "--help"])
     assert exc.value.code in (0, None)
     return capsys.readouterr().out
 

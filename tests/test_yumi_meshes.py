@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from assets.yumi import HOME_KEYFRAME, MESH_DIR, SCENE_XML, YUMI_XML
+from hrc_sim.assets.yumi import HOME_KEYFRAME, MESH_DIR, SCENE_XML, YUMI_XML
 
 # Mesh asset -> (file, bounding box of the source STL in its URDF link frame, as FACTS §10 lists
 # it: min x y z, max x y z in m). The shipped files are the description's, links 1-6 decimated

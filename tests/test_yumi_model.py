@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from assets.yumi import (
+from hrc_sim.assets.yumi import (
     ARM_ACTUATORS,
     ARM_JOINTS,
     GRIPPER_ACTUATORS,

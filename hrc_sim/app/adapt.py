@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.app.adaptation import AdaptSettings
-from hrc_sim.atomic import check_writable, save_figure_atomic, write_json_atomic
-from hrc_sim.cli import HelpParser, field_help, run_cli
+from hrc_sim.util.atomic import check_writable, save_figure_atomic, write_json_atomic
+from hrc_sim.util.cli import HelpParser, field_help, run_cli
 
 JSON_NAME = "adaptation.json"
 PNG_NAME = "adaptation.png"
@@ -54,7 +54,7 @@ def adapt(run: Path, partner: str, method: str, st: AdaptSettings,
     from hrc_sim.app.adaptation import adapt_rl, adapt_supervised
     from hrc_sim.app.run import load_run_agent
     from hrc_sim.app.supervised_run import load_supervised
-    from hrc_sim.mocap.partners import NOVEL_DESCRIPTIONS
+    from hrc_sim.human.mocap.partners import NOVEL_DESCRIPTIONS
 
     st.validate()
     if out is not None:
@@ -168,7 +168,3 @@ def _write(args: argparse.Namespace, res: dict[str, Any]) -> int:
           f"{res['forgetting_s']['mean_s']:+.2f} s lower; {res['wall_s']['total']:.0f} s "
           f"-> {args.out / JSON_NAME}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -3,7 +3,7 @@ episodes, encoded once by the run's VAE (:class:`hrc_sim.app.adaptation.PartnerD
 
 Which partners a run can adapt to: its test partners (``p6``, ``p7`` of the default data set,
 or the test split of its ``--data`` folder) and, for a run on the default data set, the novel
-partners ``p8``..``p11`` (:data:`hrc_sim.mocap.partners.NOVEL_PARTNERS`, split "novel"). A
+partners ``p8``..``p11`` (:data:`hrc_sim.human.mocap.partners.NOVEL_PARTNERS`, split "novel"). A
 training partner is refused (the run has seen it).
 """
 
@@ -19,8 +19,8 @@ from hrc_sim.app.adaptation import AdaptSettings, PartnerData, Split
 
 
 def _env(kw: dict[str, Any], split: str, partner: str | None = None) -> Any:
-    from envs.data import load_sessions
-    from envs.packaging import PackagingEnv
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.envs.packaging import PackagingEnv
 
     sessions = load_sessions(data=kw["data"], split=split, sessions=kw["sessions"],
                              seed=kw["seed"], motion=kw["motion"])
@@ -35,8 +35,8 @@ def partner_split(kw: dict[str, Any], partner: str) -> str:
     Raises:
         ValueError: one line: a training partner, or an unknown one (naming the known ones).
     """
-    from envs.data import load_sessions
-    from hrc_sim.mocap.partners import NOVEL_DESCRIPTIONS, partners_for_split
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.human.mocap.partners import NOVEL_DESCRIPTIONS, partners_for_split
 
     if kw["data"] is None:
         test, novel = partners_for_split("test"), tuple(NOVEL_DESCRIPTIONS)

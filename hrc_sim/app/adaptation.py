@@ -44,9 +44,9 @@ from typing import Any
 
 import numpy as np
 
-from envs.episodes import Episode
-from envs.evaluation import score_choices
-from hrc_sim.cli import progress_bar
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.envs.evaluation import score_choices
+from hrc_sim.util.cli import progress_bar
 
 CURVE_POINTS = (0, 1, 2, 4, 8, 16)
 """Sessions after which the curve is reported (those up to ``--sessions``, and that one)."""
@@ -208,7 +208,7 @@ class Curve:
 
     def summary(self, points: Sequence[int]) -> dict[str, Any]:
         """The curve at ``points``, the gain on the partner and the forgetting (paired)."""
-        from envs.evaluation import paired_margin
+        from hrc_sim.envs.evaluation import paired_margin
 
         (p0, o0), (pk, ok) = self.rewards[0], self.rewards[-1]
         drop = paired_margin(o0, ok)
@@ -335,7 +335,7 @@ def _guard_split(old: Split, n: int) -> tuple[Split, Split]:
 
 def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """Adapt ``agent`` (a run's DRQN, updated in place) to the partner; see the module docs."""
-    from agents import EpisodeReplay, fit_iteration
+    from hrc_sim.agents import EpisodeReplay, fit_iteration
 
     agent.cfg.all_actions = True  # the sessions' tables are known (module docstring)
     for group in agent.optimizer.param_groups:
@@ -388,8 +388,8 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
 
 
 def _labelled(split: Split, copies: Sequence[int], n_heads: int, seed: int) -> Any:
-    from agents import LabelledEpisodes
-    from hrc_sim.task import correct_action
+    from hrc_sim.agents import LabelledEpisodes
+    from hrc_sim.work.task import correct_action
 
     data = None
     for lat, ep, c in zip(split.lat, split.eps, copies, strict=True):
@@ -414,7 +414,7 @@ def choices_supervised(saved: Any, split: Split, seed: int) -> list[tuple[int, i
 def adapt_supervised(saved: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """Fine-tune a saved baseline (:class:`hrc_sim.app.supervised_run.SavedBaseline`, in
     place) on the partner's labelled sessions with the same mix and budget as :func:`adapt_rl`."""
-    from agents import fit_classifier
+    from hrc_sim.agents import fit_classifier
 
     curve = Curve()
 
@@ -444,7 +444,7 @@ def adapt_supervised(saved: Any, data: PartnerData, st: AdaptSettings) -> dict[s
 def train_specialist(agent_cfg: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]:
     """A fresh DRQN (config ``agent_cfg``) trained from scratch on the partner's adaptation
     sessions only; its greedy score on the partner's held-out sessions."""
-    from agents import DRQNAgent, EpisodeReplay, fit_iteration
+    from hrc_sim.agents import DRQNAgent, EpisodeReplay, fit_iteration
 
     t0 = time.perf_counter()
     agent = DRQNAgent(type(agent_cfg)(**{**asdict(agent_cfg), "all_actions": True}),

@@ -21,7 +21,7 @@ episodes' windows with gradient, at ``--encoder-lr`` (:class:`agents.EncoderTune
 regulariser and rule as the RL learner's ``--end-to-end``), the other steps read the
 pretrained latents; the threshold sweeps then read both splits encoded by that method's
 fine-tuned encoder. The result goes to ``baselines_e2e.json``. Labels: the right action of the
-phase (:func:`hrc_sim.task.correct_action`) at every decision of it.
+phase (:func:`hrc_sim.work.task.correct_action`) at every decision of it.
 
 Policy: wait while the uncertainty is above the threshold, otherwise take the most probable
 proactive action (:class:`BaselinePolicy`, an episode policy ``(episode, i, rng) -> action`` for
@@ -42,15 +42,13 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents import (
+from hrc_sim.agents import (
     ClassifierConfig,
     LabelledEpisodes,
     SupervisedPolicyNet,
     fit_classifier,
     predict_with_uncertainty,
 )
-from envs.episodes import Episode
-from envs.evaluation import paired_margin, score_choices
 from hrc_sim.app.run import (
     BASELINES,
     BASELINES_E2E,
@@ -61,9 +59,11 @@ from hrc_sim.app.run import (
     run_envs,
 )
 from hrc_sim.app.supervised_run import save_supervised
-from hrc_sim.atomic import check_writable, write_json_atomic
-from hrc_sim.cli import HelpParser, advance, progress_bar, run_cli
-from hrc_sim.task import N_ACTIONS, WAIT, correct_action
+from hrc_sim.envs.episodes import Episode
+from hrc_sim.envs.evaluation import paired_margin, score_choices
+from hrc_sim.util.atomic import check_writable, write_json_atomic
+from hrc_sim.util.cli import HelpParser, advance, progress_bar, run_cli
+from hrc_sim.work.task import N_ACTIONS, WAIT, correct_action
 
 METHODS = ("bootstrap", "dropout", "both")
 THRESHOLDS = tuple(round(0.05 * k, 2) for k in range(1, 20))
@@ -134,7 +134,7 @@ def train_baseline(method: str, latents: Sequence[np.ndarray], bts: Sequence[np.
     """Fit one classifier on every decision of ``episodes`` labelled with the phase's right
     action; returns the net (eval mode) and its per-update losses. With ``tuner`` (an
     :class:`agents.EncoderTuner`) and the episodes' ``windows`` the encoder is trained too;
-    ``bar`` (a :func:`hrc_sim.cli.progress_bar`) counts the updates."""
+    ``bar`` (a :func:`hrc_sim.util.cli.progress_bar`) counts the updates."""
     latent_dim, bt_dim = latents[0].shape[1], bts[0].shape[1]
     ccfg = ClassifierConfig.for_method(method, n_heads=cfg.n_heads, dropout=cfg.dropout,
                                        latent_dim=latent_dim, bt_dim=bt_dim,
@@ -319,8 +319,8 @@ def study_method(method: str, m_idx: int, cfg: BaselineConfig, train: tuple[list
     latents of the fine-tuned copy. ``bar`` counts the classifier's updates."""
     import copy
 
-    from agents import EncoderTuner
-    from agents.end_to_end import parameter_change
+    from hrc_sim.agents import EncoderTuner
+    from hrc_sim.agents.end_to_end import parameter_change
     from hrc_sim.app.pipeline import encode_episodes
 
     (train_lat, train_eps), (test_lat, test_eps) = train, test
@@ -412,7 +412,3 @@ def _report(args: argparse.Namespace, res: dict[str, Any]) -> int:
     print(f"RL {res['rl']['mean_reward_s']:+.3f} s; RL - best baseline {mg['mean_s']:+.3f} s "
           f"± {mg['ci95_s']:.3f} -> {args.run / where}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

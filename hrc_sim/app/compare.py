@@ -20,9 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.app.protocol import COMPARED, NOTED, differences, field
-from hrc_sim.atomic import atomic_path, check_writable, write_text_atomic
-from hrc_sim.cli import HelpParser, run_cli
-from hrc_sim.task import PHASES
+from hrc_sim.util.atomic import atomic_path, check_writable, write_text_atomic
+from hrc_sim.util.cli import HelpParser, run_cli
+from hrc_sim.work.task import PHASES
 
 CONTACTS = "contacts: robot moving + into a still robot (episodes with one)"
 """The physics column: the safety summary's ``contacts`` (while the robot moves) and
@@ -222,7 +222,3 @@ def _run(args: argparse.Namespace) -> int:
         write_text_atomic(args.markdown, text + "\n")
     print(text)
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

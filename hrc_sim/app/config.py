@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from hrc_sim.mocap.styles import DEFAULT_MOTION
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 
 
 @dataclass
@@ -37,11 +37,11 @@ class TrainConfig:
     """Sessions of the default synthetic data set (paper: 200 recorded sessions)."""
     data: Path | None = None
     """A folder of .bvh + .json (generated sessions, or recordings annotated by python -m
-    hrc_sim.mocap annotate) to train on instead of the synthetic set."""
+    hrc_sim.human.mocap annotate) to train on instead of the synthetic set."""
     data_seed: int = 0
     """Seed of the default synthetic data set."""
     motion: Literal["v1", "v2"] = DEFAULT_MOTION  # type: ignore[assignment]
-    """Motion style of the synthetic data set (hrc_sim.mocap.styles): v2, the default, held to
+    """Motion style of the synthetic data set (hrc_sim.human.mocap.styles): v2, the default, held to
     real mocap (benchmarks/realism.py), or v1, the first style; the same plans and events."""
     durations: Path | None = None
     """A durations.json for the timing rewards (default: the one shipped with the package)."""
@@ -152,8 +152,8 @@ class TrainConfig:
         if self.encoder_every < 1 or self.refresh_every < 1:
             raise ValueError("--encoder-every and --refresh-every must be >= 1")
         if self.data is None:
-            from hrc_sim.mocap import GeneratorConfig, partners_for_split
-            from hrc_sim.mocap.dataset import min_sessions
+            from hrc_sim.human.mocap import GeneratorConfig, partners_for_split
+            from hrc_sim.human.mocap.dataset import min_sessions
 
             need = min_sessions("test", GeneratorConfig(motion=self.motion))
             if self.sessions < need:

@@ -34,7 +34,7 @@ ENCODE_BATCH = 256
 
 def new_tuner(cfg: TrainConfig, vae: Any) -> Any:
     """The encoder's tuner: Adam at ``encoder_lr`` on the run's (pretrained) VAE's encoder."""
-    from agents import EncoderTuner
+    from hrc_sim.agents import EncoderTuner
 
     tuner = EncoderTuner(vae, lr=cfg.encoder_lr, vae_weight=cfg.encoder_vae_weight,
                          seed=cfg.seed + 4)
@@ -100,7 +100,7 @@ def update_fn(cfg: TrainConfig, learner: Any, lat: Any) -> Callable[[Any], float
     goes through the encoder on every ``encoder_every``-th update."""
     if learner.tuner is None:
         return None
-    from agents import end_to_end_update
+    from hrc_sim.agents import end_to_end_update
 
     agent, tuner, costs = learner.agent, learner.tuner, learner.state.costs
 
@@ -122,7 +122,7 @@ def end_to_end_metrics(cfg: TrainConfig, learner: Any, lat: Any) -> dict[str, An
     score reads it) and report the costs and how far the encoder moved; {} for a frozen run."""
     if learner.tuner is None:
         return {}
-    from agents.end_to_end import parameter_change
+    from hrc_sim.agents.end_to_end import parameter_change
     from hrc_sim.app.pipeline import encode_episodes
 
     t0 = time.perf_counter()

@@ -11,7 +11,7 @@ unless data flags are given; then a note says that the data are not the run's. W
 ``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}, "protocol": {...}}``
 atomically; ``protocol`` (:func:`hrc_sim.app.protocol.protocol_record`) says what was measured
 on, its ``data`` naming the folder or synthetic set scored on, its content fingerprint
-(:func:`hrc_sim.mocap.dataset.manifest_fingerprint`) and, for a checkpoint, whether they are
+(:func:`hrc_sim.human.mocap.dataset.manifest_fingerprint`) and, for a checkpoint, whether they are
 the run's own (``run_data``); the scores are :mod:`envs.evaluation`'s.
 """
 
@@ -22,13 +22,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from envs.evaluation import evaluate_episodes, pick_episodes
 from hrc_sim.app.protocol import protocol_record
 from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
-from hrc_sim.atomic import check_writable, write_json_atomic
-from hrc_sim.cli import HelpParser, run_cli
-from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES
-from hrc_sim.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
+from hrc_sim.envs.evaluation import evaluate_episodes, pick_episodes
+from hrc_sim.human.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
+from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES
+from hrc_sim.util.atomic import check_writable, write_json_atomic
+from hrc_sim.util.cli import HelpParser, run_cli
 
 SYNTHETIC_DEFAULT = {"data": None, "sessions": 200, "seed": 0, "motion": DEFAULT_MOTION}
 """The data of a reference policy when no data flag is given: the default synthetic set."""
@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data-seed", type=int, default=None,
                         help="seed of the synthetic set (default: the run's, else 0)")
     parser.add_argument("--motion", choices=tuple(MOTION_STYLES), default=None,
-                        help="motion style of the synthetic set (hrc_sim.mocap.styles; default: "
+                        help="motion style of the synthetic set (hrc_sim.human.mocap.styles; "
+                        "default: "
                         f"the run's, else {DEFAULT_MOTION})")
     parser.add_argument("--seed", type=int, default=0,
                         help="seed of the episode sample and the random policy")
@@ -137,8 +138,8 @@ def check_synthetic_size(kw: dict[str, Any], split: str) -> None:
     (its partners take turns: the test split's first session is the 7th)."""
     if kw["data"] is not None or split not in ("train", "test"):
         return
-    from hrc_sim.mocap import GeneratorConfig
-    from hrc_sim.mocap.dataset import min_sessions
+    from hrc_sim.human.mocap import GeneratorConfig
+    from hrc_sim.human.mocap.dataset import min_sessions
 
     need = min_sessions(split, GeneratorConfig(motion=kw["motion"]))
     if kw["sessions"] < need:
@@ -149,8 +150,8 @@ def check_synthetic_size(kw: dict[str, Any], split: str) -> None:
 def data_record(kw: dict[str, Any], split: str) -> dict[str, Any]:
     """What the evaluation JSON says about its data: a folder or the synthetic set's
     parameters, the folder read, and its content fingerprint."""
-    from envs.data import data_folder
-    from hrc_sim.mocap.dataset import manifest_fingerprint
+    from hrc_sim.envs.data import data_folder
+    from hrc_sim.human.mocap.dataset import manifest_fingerprint
 
     folder = data_folder(kw["data"], split, kw["sessions"], kw["seed"], kw["motion"])
     if kw["data"] is not None:
@@ -168,7 +169,7 @@ def checked_checkpoint(path: Path, allow_unfinished: bool
                        ) -> tuple[Path, dict[str, Any] | None]:
     """The run of ``--checkpoint`` and, for a saved supervised baseline, its checkpoint dict
     (None: the run's RL learner). Any other file is refused in one line naming it."""
-    from agents import load_checkpoint
+    from hrc_sim.agents import load_checkpoint
     from hrc_sim.app.supervised_run import SUPERVISED_KIND
 
     if not path.exists():
@@ -205,11 +206,11 @@ def checkpoint_policy(path: Path, run: Path, ck: dict[str, Any] | None, env: Any
 
 def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     """The evaluation behind :func:`main` (fast mode plays precomputed episodes)."""
-    from envs.packaging import PackagingEnv
-    from envs.policies import POLICIES
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.envs.policies import POLICIES
 
-    if args.mode == "physics":  # a world per session, built and dropped: see hrc_sim.memory
-        from hrc_sim.memory import pin_mmap_threshold
+    if args.mode == "physics":  # a world per session, built and dropped: see hrc_sim.util.memory
+        from hrc_sim.util.memory import pin_mmap_threshold
 
         pin_mmap_threshold()
     check_writable(args.out)
@@ -235,7 +236,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
     if run is not None:
         policy, name, extra = checkpoint_policy(args.checkpoint, run, ck, env, rc)
     elif user is not None:
-        from envs.user_policy import EpisodePolicyAdapter
+        from hrc_sim.envs.user_policy import EpisodePolicyAdapter
 
         policy, name = EpisodePolicyAdapter(user, env, args.policy_module), args.policy_module
         extra = {"policy_args": list(args.policy_arg)}
@@ -243,7 +244,7 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
         policy, name = POLICIES[args.policy], args.policy
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
     if args.mode == "physics":
-        from envs.evaluation import evaluate_physics
+        from hrc_sim.envs.evaluation import evaluate_physics
 
         out = evaluate_physics(env, policy, indices, seed=args.seed, safety=args.safety)
     else:
@@ -254,7 +255,3 @@ def run_evaluation(args: argparse.Namespace) -> dict[str, Any]:
                 data, args.split, len(indices), len(env.episodes), args.seed,
                 env.reward_model.name, args.mode,
                 safety=args.safety or "none")}
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from hrc_sim.task import ACTION_NAMES, WAIT
+from hrc_sim.work.task import ACTION_NAMES, WAIT
 
 if TYPE_CHECKING:
     from hrc_sim.closed_loop import Tick
@@ -27,7 +27,7 @@ class Readout:
 
     Attributes:
         label: ``"Q"`` (Q-values, seconds) or ``"p"`` (class probabilities).
-        values: one value per action, in :data:`hrc_sim.task.ACTION_NAMES` order.
+        values: one value per action, in :data:`hrc_sim.work.task.ACTION_NAMES` order.
         uncertainty: the baseline's uncertainty in [0, 1] (None for Q-values).
     """
 
@@ -133,7 +133,7 @@ def separation_line(t: Tick) -> tuple[str, tuple[int, int, int]]:
 
 
 def guard_line(state: str) -> tuple[str, tuple[int, int, int]]:
-    """The safety layer's state (:mod:`hrc_sim.closed_loop.guard`): grey while free, yellow
+    """The safety layer's state (:mod:`hrc_sim.robot.guard`): grey while free, yellow
     while it limits the speed, orange while it holds or backs away for the person."""
     colour = ((190, 190, 190) if state == "free" else (255, 220, 90)
               if state.startswith("limited") else (255, 170, 60))

@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from agents import encode_windows
-from agents.sequences import pad_sequences
-from envs.episodes import Episode, windows
+from hrc_sim.agents import encode_windows
+from hrc_sim.agents.sequences import pad_sequences
 from hrc_sim.app.run import load_run_agent, load_run_vae
-from hrc_sim.cli import progress_bar
-from hrc_sim.task import WAIT
+from hrc_sim.envs.episodes import Episode, windows
+from hrc_sim.util.cli import progress_bar
+from hrc_sim.work.task import WAIT
 
 
 def episode_windows(env, episodes: Sequence[Episode] | None = None) -> list[np.ndarray]:

@@ -18,7 +18,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from envs.user_policy import Policy, check_policy
+from hrc_sim.envs.user_policy import Policy, check_policy
 
 
 def _one_line(exc: BaseException) -> str:

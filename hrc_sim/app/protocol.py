@@ -2,7 +2,7 @@
 
 :func:`protocol_record` gathers the package version, the data (``data``: the folder or the
 synthetic set's parameters and the sessions' content fingerprint,
-:func:`hrc_sim.mocap.dataset.manifest_fingerprint`), the split and the episodes, the reward
+:func:`hrc_sim.human.mocap.dataset.manifest_fingerprint`), the split and the episodes, the reward
 model and the mode, the safety layer's mode, and the versions of the packages that compute the
 figures (:data:`PINNED`) as installed and as locked in ``requirements/lock-py311.txt``. Two
 results are comparable when the fields of :data:`COMPARED` agree (``python -m hrc_sim.compare``

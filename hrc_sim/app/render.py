@@ -21,7 +21,7 @@ Each frame carries an overlay: the session, clock and phase, the tree's value-no
 the running skill, the last decision and the action chosen, the policy's values at it (Q-values
 of a trained run; class probabilities and uncertainty for a baseline via
 :func:`baseline_readout`; none for the reference policies), the robot-person separation with the
-ISO/TS 15066 protective distance (:mod:`hrc_sim.closed_loop.safety`), and the time saved so far.
+ISO/TS 15066 protective distance (:mod:`hrc_sim.robot.safety`), and the time saved so far.
 A frame in which the robot touches the person has a red border and says CONTACT with the force.
 
 Rendering stays off the physics loop: :class:`ClosedLoopWorld` steps at its control rate and a
@@ -63,10 +63,10 @@ from hrc_sim.app.run import (
     require_trained,
     run_folder,
 )
-from hrc_sim.atomic import atomic_path, check_writable
-from hrc_sim.cli import USER_ERRORS, HelpParser, progress_bar, run_cli
-from hrc_sim.gl import GLUnavailable, check_rendering
-from hrc_sim.task import WAIT
+from hrc_sim.util.atomic import atomic_path, check_writable
+from hrc_sim.util.cli import USER_ERRORS, HelpParser, progress_bar, run_cli
+from hrc_sim.util.gl import GLUnavailable, check_rendering
+from hrc_sim.work.task import WAIT
 
 # mujoco (and every module that imports it) is imported lazily: with MUJOCO_GL naming a backend
 # whose library is missing, ``import mujoco`` itself fails, and the command must say so in one
@@ -233,7 +233,7 @@ class VideoSpec:
                               f"(got {self.width}x{self.height})")
         if not 1 <= self.fps <= 100:
             raise RenderError(f"--fps must be 1..100 (the control rate), got {self.fps:g}")
-        from hrc_sim.scene import CAMERAS
+        from hrc_sim.cell.scene import CAMERAS
 
         if self.camera not in CAMERAS:
             raise RenderError(f"unknown camera {self.camera!r}; expected one of "
@@ -364,8 +364,8 @@ def render_rollout(world: ClosedLoopWorld, env: Any, policy: Callable, out: str 
 def _session_folder(data: str | None, sessions: int, seed: int, motion: str, split: str) -> Path:
     if data is not None:
         return Path(data)
-    from hrc_sim.mocap import GeneratorConfig, default_dataset
-    from hrc_sim.mocap.dataset import novel_dataset
+    from hrc_sim.human.mocap import GeneratorConfig, default_dataset
+    from hrc_sim.human.mocap.dataset import novel_dataset
 
     if split == "novel":
         return novel_dataset()
@@ -381,11 +381,11 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
     reference policies use ``data`` or the default synthetic set and the timing reward. A run
     whose training did not finish is refused unless ``allow_unfinished``.
     """
-    from envs.data import load_sessions
-    from envs.packaging import PackagingEnv
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.envs.packaging import PackagingEnv
 
     reward, sessions, data_seed, durations, run = "timing", 200, 0, None, None
-    from hrc_sim.mocap.styles import DEFAULT_MOTION
+    from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 
     motion = DEFAULT_MOTION
     if checkpoint is not None:
@@ -410,7 +410,7 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
 
         learner = LearnerPolicy(run, env)
         return world, env, learner, f"learner {run.name}", q_readout(learner)
-    from envs.policies import POLICIES
+    from hrc_sim.envs.policies import POLICIES
 
     return world, env, POLICIES[policy], str(policy), None
 
@@ -433,7 +433,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--data", default=None, help="a folder of session_*.bvh/.json (default: the "
                    "synthetic set; a checkpoint's own data set)")
     p.add_argument("--seconds", type=float, default=None, help="only the first S seconds")
-    p.add_argument("--camera", default="overview", help="a camera of hrc_sim.scene: "
+    p.add_argument("--camera", default="overview", help="a camera of hrc_sim.cell.scene: "
                    "overview (default) or robot")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
@@ -487,7 +487,3 @@ def _film(args: argparse.Namespace) -> int:
           f"{spec.fps:g} fps ({backend}), {video.sim_s:.1f} s simulated in {video.wall_s:.1f} s; "
           f"saved {video.saved_s:+.2f} s over {len(video.outcomes)} finished phases")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -159,7 +159,7 @@ def env_kwargs(rc: dict[str, Any]) -> dict[str, Any]:
 
 def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:
     """(train env, test env) of a run's config."""
-    from envs.packaging import PackagingEnv
+    from hrc_sim.envs.packaging import PackagingEnv
 
     kw = env_kwargs(rc)
     return PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw)
@@ -169,11 +169,11 @@ def load_run_vae(run: Path, fine_tuned: bool = True) -> Any:
     """The VAE whose latents the run's learner reads: for an ``--end-to-end`` run the one
     fine-tuned with it (saved in its checkpoint), else (or with ``fine_tuned=False``) the
     pretrained ``vae.pt``."""
-    from agents import load_vae
+    from hrc_sim.agents import load_vae
 
     if fine_tuned and (Path(run) / CONFIG).is_file() and load_run_config(run)["end_to_end"]:
-        from agents import BetaVAE
-        from agents.aux_vae import AuxBetaVAE
+        from hrc_sim.agents import BetaVAE
+        from hrc_sim.agents.aux_vae import AuxBetaVAE
 
         ckpt = Path(run) / CHECKPOINT
         saved = load_run_checkpoint(ckpt).get("encoder")
@@ -186,14 +186,14 @@ def load_run_vae(run: Path, fine_tuned: bool = True) -> Any:
 
 def load_run_checkpoint(path: Path) -> dict[str, Any]:
     """A training checkpoint (``run/checkpoint.pt`` or another file of kind ``TrainRun``)."""
-    from agents import load_checkpoint
+    from hrc_sim.agents import load_checkpoint
 
     return load_checkpoint(path, RUN_KIND)
 
 
 def load_run_agent(run: Path) -> Any:
     """The run's trained DRQN agent, from its checkpoint."""
-    from agents import DRQNAgent
+    from hrc_sim.agents import DRQNAgent
 
     ckpt = Path(run) / CHECKPOINT
     return DRQNAgent.from_state_dict(load_run_checkpoint(ckpt)["agent"], str(ckpt))
@@ -201,6 +201,6 @@ def load_run_agent(run: Path) -> Any:
 
 def save_run_checkpoint(state: dict[str, Any], run: Path) -> None:
     """Write the run's checkpoint atomically, tagged with :data:`RUN_KIND`."""
-    import agents
+    from hrc_sim import agents
 
     agents.save_checkpoint({"kind": RUN_KIND, **state}, Path(run) / CHECKPOINT)

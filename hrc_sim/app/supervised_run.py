@@ -38,7 +38,7 @@ def save_supervised(run: Path, method: str, net: Any, threshold: float, measure:
                     n_samples: int) -> Path:
     """Write the classifier ``net`` (an :class:`agents.SupervisedPolicyNet`) and its policy
     settings atomically to :func:`supervised_path`; returns the path."""
-    from agents import save_checkpoint
+    from hrc_sim.agents import save_checkpoint
 
     path = supervised_path(run, method)
     save_checkpoint({"kind": SUPERVISED_KIND, "method": method, "threshold": float(threshold),
@@ -67,8 +67,8 @@ def saved_baseline(path: Path, ck: dict[str, Any] | None = None) -> SavedBaselin
     Raises:
         ValueError: one line naming the file: unreadable, or of another kind or shape.
     """
-    from agents import ClassifierConfig, SupervisedPolicyNet, load_checkpoint
-    from agents.errors import CheckpointError
+    from hrc_sim.agents import ClassifierConfig, SupervisedPolicyNet, load_checkpoint
+    from hrc_sim.agents.errors import CheckpointError
 
     ck = load_checkpoint(path, SUPERVISED_KIND) if ck is None else ck
     try:

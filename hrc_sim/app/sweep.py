@@ -57,8 +57,8 @@ from hrc_sim.app.sweep_config import (  # noqa: F401  (the config's names, re-ex
     load_sweep,
     parse_sweep,
 )
-from hrc_sim.atomic import check_writable, write_bytes_atomic, write_json_atomic
-from hrc_sim.cli import HelpParser, progress_bar, run_cli
+from hrc_sim.util.atomic import check_writable, write_bytes_atomic, write_json_atomic
+from hrc_sim.util.cli import HelpParser, progress_bar, run_cli
 
 # -- running ------------------------------------------------------------------------------------
 
@@ -290,7 +290,3 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"{len(summary['jobs']) - len(failed)}/{len(summary['jobs'])} jobs finished -> "
           f"{sweep.summary_path}")
     return 1 if failed else 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

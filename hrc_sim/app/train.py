@@ -38,9 +38,9 @@ from hrc_sim.app.run import (
     run_envs,
     save_run_checkpoint,
 )
-from hrc_sim.atomic import check_writable, save_figure_atomic, write_json_atomic
-from hrc_sim.cli import parse_tyro, progress_bar, progress_shown, run_cli
-from hrc_sim.task import DECISION_FRAMES
+from hrc_sim.util.atomic import check_writable, save_figure_atomic, write_json_atomic
+from hrc_sim.util.cli import parse_tyro, progress_bar, progress_shown, run_cli
+from hrc_sim.work.task import DECISION_FRAMES
 
 ACTIVITIES = ("box1_L", "box1_R", "box2_L", "box2_R", "bubble", "wrap")
 """Activity classes of the auxiliary loss: the annotated phase, and in the box phase the box type
@@ -94,9 +94,9 @@ def pretrained_vae(cfg: TrainConfig, train_eps: list, train_win: list[np.ndarray
                    ) -> tuple[Any, str]:
     """The run's VAE (resumed from its folder, from the cache, or pretrained) and its source;
     a new one is saved as ``vae.pt``."""
-    from agents import VAEConfig, VAETrainConfig, load_vae
+    from hrc_sim.agents import VAEConfig, VAETrainConfig, load_vae
     from hrc_sim.app.vae_cache import cached_or_pretrained_vae
-    from hrc_sim.mocap import ROKOKO21
+    from hrc_sim.human.mocap import ROKOKO21
 
     vae_path = cfg.out / VAE
     if cfg.resume and vae_path.is_file():  # written atomically, after config.json: complete
@@ -135,10 +135,10 @@ def new_learner(cfg: TrainConfig, from_checkpoint: bool, lat: Latents) -> Learne
     """A fresh agent, replay and rollout RNG, or the ones of the run's checkpoint; under
     ``--end-to-end`` also the encoder's tuner (from the checkpoint: the fine-tuned encoder and
     the cached latents of ``lat`` as they were)."""
-    from agents import DRQNAgent, DRQNConfig, EpisodeReplay
-    from agents.checkpoint import rng_state_from_plain
-    from hrc_sim.behavior import BT_DIM
-    from hrc_sim.task import N_ACTIONS
+    from hrc_sim.agents import DRQNAgent, DRQNConfig, EpisodeReplay
+    from hrc_sim.agents.checkpoint import rng_state_from_plain
+    from hrc_sim.work.behavior import BT_DIM
+    from hrc_sim.work.task import N_ACTIONS
 
     agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
                                  hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr,
@@ -216,8 +216,8 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list
     """The DRQN iterations still to do (a checkpoint after each); returns the loop's start."""
     from torch.utils.tensorboard import SummaryWriter
 
-    from agents import EpsilonSchedule, fit_iteration
-    from agents.checkpoint import rng_state_to_plain
+    from hrc_sim.agents import EpsilonSchedule, fit_iteration
+    from hrc_sim.agents.checkpoint import rng_state_to_plain
     from hrc_sim.app.end_to_end import encoder_state, maybe_refresh, update_fn
 
     agent, state = learner.agent, learner.state
@@ -267,9 +267,9 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list
 def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env: Any,
                     test_env: Any, wall_total: float) -> dict[str, Any]:
     """metrics.json: the greedy learner on the test partners beside the reference policies."""
-    from envs.evaluation import reference_scores, summarize
     from hrc_sim.app.end_to_end import end_to_end_metrics
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
+    from hrc_sim.envs.evaluation import reference_scores, summarize
 
     test_eps = test_env.episodes
     e2e = end_to_end_metrics(cfg, learner, lat)  # re-encodes the test split first
@@ -339,9 +339,9 @@ def _train(cfg: TrainConfig) -> dict[str, Any]:
 def _announce_first_use(cfg: TrainConfig) -> None:
     """One line on stderr when the default data set is not cached yet, with the time that
     generating it and parsing its frames takes for its size
-    (:func:`hrc_sim.mocap.dataset.first_use_s`); progress bars follow."""
-    from hrc_sim.mocap import GeneratorConfig
-    from hrc_sim.mocap.dataset import cache_root, dataset_cached, first_use_s
+    (:func:`hrc_sim.human.mocap.dataset.first_use_s`); progress bars follow."""
+    from hrc_sim.human.mocap import GeneratorConfig
+    from hrc_sim.human.mocap.dataset import cache_root, dataset_cached, first_use_s
 
     if cfg.data is None and cfg.progress and not dataset_cached(
             cfg.sessions, cfg.data_seed, GeneratorConfig(motion=cfg.motion)):
@@ -420,7 +420,3 @@ def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
           f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0) in "
           f"{metrics['wall_s']:.0f} s -> {cfg.out}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

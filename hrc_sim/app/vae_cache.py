@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hrc_sim.app.config import TrainConfig
-from hrc_sim.cli import advance, progress_bar
+from hrc_sim.util.cli import advance, progress_bar
 
 VAE_CACHE_VERSION = 1
 """Bump when the VAE's architecture or pretraining changes, so that old cache entries miss."""
@@ -34,7 +34,7 @@ def vae_cache_path(windows: np.ndarray, labels: np.ndarray | None, model_cfg: An
     """
     import hashlib
 
-    from hrc_sim.mocap.dataset import cache_root
+    from hrc_sim.human.mocap.dataset import cache_root
 
     h = hashlib.blake2b(digest_size=16)
     import torch
@@ -55,7 +55,7 @@ def cached_or_pretrained_vae(windows: np.ndarray, labels: np.ndarray | None, mod
                               train_cfg: Any, cfg: TrainConfig) -> tuple[Any, str]:
     """The VAE from the cache (``--vae-cache``) or freshly pretrained (and then cached), with
     where it came from: "cache" or "pretrained"."""
-    from agents import load_vae, pretrain_vae
+    from hrc_sim.agents import load_vae, pretrain_vae
 
     cached = (vae_cache_path(windows, labels, model_cfg, train_cfg, cfg.seed, cfg.threads)
               if cfg.vae_cache else None)

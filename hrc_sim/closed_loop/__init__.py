@@ -1,6 +1,7 @@
 """The closed-loop cell: the person's recorded motion and YuMi's skills in one MuJoCo scene.
 
-One job: play one phase of a session with the humanoid (:class:`~hrc_sim.playback.ScenePlayer`)
+One job: play one phase of a session with the humanoid
+(:class:`~hrc_sim.human.playback.ScenePlayer`)
 and the robot executing its skills (:class:`~hrc_sim.robot.SkillWorld`'s planner and scripts)
 in the *same* ``MjData``, drive the robot by a decision schedule or by the behaviour tree, and
 log what each agent does and when, so that the time saved against the reactive plan and the
@@ -27,7 +28,7 @@ What the robot does (docs/design.md, "The physics referee"; the programs below)
     (the value-function node stays RUNNING until its action completes, and a running node is
     not preempted by the lower-priority reactive branch) and what a skill-based industrial
     program does (each skill is one atomic robot routine with its own grasp checks; aborting
-    mid-grasp leaves an item half-held). :class:`hrc_sim.timing.TimingReward` models exactly
+    mid-grasp leaves an item half-held). :class:`hrc_sim.work.timing.TimingReward` models exactly
     this, including the extra cost of a wrong action started shortly before the event.
 
     The phase is *complete* when the robot's program ends (the item placed and the arm home,
@@ -64,7 +65,7 @@ the robot's programs, and the :class:`Controller` interface of who decides),
 :mod:`~hrc_sim.closed_loop.stepping` (the lock-step robot thread and executor),
 :mod:`~hrc_sim.closed_loop.controller` (the behaviour tree as the controller),
 :mod:`~hrc_sim.closed_loop.records` (what a run reports), :mod:`~hrc_sim.closed_loop.fluency`
-(Hoffman's metrics over runs), :mod:`~hrc_sim.closed_loop.safety` (robot-person separation,
+(Hoffman's metrics over runs), :mod:`~hrc_sim.robot.safety` (robot-person separation,
 contacts and ISO/TS 15066 speed-and-separation monitoring, checked every physics step; a run's
 figures are ``PhaseRun.safety``).
 """

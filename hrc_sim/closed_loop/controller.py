@@ -11,13 +11,13 @@ from typing import Any
 import numpy as np
 from py_trees.common import Status
 
-from hrc_sim.behavior import PackagingTree
 from hrc_sim.closed_loop.world import ClosedLoopWorld, Controller
-from hrc_sim.task import DECISION_FRAMES
+from hrc_sim.work.behavior import PackagingTree
+from hrc_sim.work.task import DECISION_FRAMES
 
 
 class TreeSkills:
-    """The behaviour tree's :class:`~hrc_sim.behavior.SkillExecutor` in the closed loop."""
+    """The behaviour tree's :class:`~hrc_sim.work.behavior.SkillExecutor` in the closed loop."""
 
     def __init__(self, world: ClosedLoopWorld) -> None:
         self.world = world

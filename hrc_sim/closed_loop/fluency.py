@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hrc_sim.closed_loop.records import ClosedLoopError, PhaseRun
-from hrc_sim.task import DECISION_FRAMES, decision_frames
+from hrc_sim.work.task import DECISION_FRAMES, decision_frames
 
 
 def fluency(phases: list[tuple[float, PhaseRun]]) -> dict[str, float]:
@@ -52,7 +52,7 @@ def fluency(phases: list[tuple[float, PhaseRun]]) -> dict[str, float]:
 
 
 def decision_times(phase: dict, fps: float, frames: int = DECISION_FRAMES) -> np.ndarray:
-    """Clip times of a phase's decisions (the grid of :func:`hrc_sim.task.decision_frames`, as
+    """Clip times of a phase's decisions (the grid of :func:`hrc_sim.work.task.decision_frames`, as
     :func:`envs.episodes.build_episodes` makes them)."""
     return decision_frames(float(phase["start_s"]), float(phase["event_s"]), fps,
                            every=frames) / fps

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from hrc_sim.closed_loop.safety import SafetyFigures
+from hrc_sim.robot.safety import SafetyFigures
 
 PHASE_EVENTS = {"box": ("barcode_read",), "bubble": ("sheet_placed", "tape_picked"),
                 "wrap": ("sheet_placed", "tape_picked")}
@@ -91,7 +91,7 @@ class PhaseRun:
         activities: the robot's intervals (skills and waits) in time order.
         sim_s: simulated seconds.
         safety: separation and contact figures of the run
-            (:class:`~hrc_sim.closed_loop.safety.SafetyFigures`).
+            (:class:`~hrc_sim.robot.safety.SafetyFigures`).
         holds: the safety layer's holds for the person while moving, (start, length) in s.
     """
 

@@ -12,7 +12,7 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from assets.yumi import GRIPPER_MAX_SPEED
+from hrc_sim.assets.yumi import GRIPPER_MAX_SPEED
 from hrc_sim.robot.executor import Executor
 
 

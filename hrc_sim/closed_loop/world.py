@@ -13,8 +13,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from hrc_sim.closed_loop.guard import SafetyLayer
-from hrc_sim.closed_loop.pfl import DEFAULT_SAFETY, SAFETY_MODES, SafetyConfig
+from hrc_sim.cell.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.closed_loop.records import (
     EVENT_TIMEOUT_S,
     PHASE_EVENTS,
@@ -25,14 +24,15 @@ from hrc_sim.closed_loop.records import (
     PhaseRun,
     Tick,
 )
-from hrc_sim.closed_loop.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.closed_loop.stepping import RobotThread, SceneExecutor
-from hrc_sim.layout import DEFAULT_LAYOUT, Layout
-from hrc_sim.playback import PlaybackConfig, PlaybackEvent, ScenePlayer
+from hrc_sim.human.playback import PlaybackConfig, PlaybackEvent, ScenePlayer
 from hrc_sim.robot import Context, SkillWorld
 from hrc_sim.robot.contexts import BoxPose
+from hrc_sim.robot.guard import SafetyLayer
+from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES, SafetyConfig
+from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.robot.waypoints import LIFT, PLACE, READY, REROUTE, RETURN, UNLIFT, Script
-from hrc_sim.task import ACTION_NAMES, ACTIONS, DECISION_FRAMES, WAIT
+from hrc_sim.work.task import ACTION_NAMES, ACTIONS, DECISION_FRAMES, WAIT
 
 
 def shared_skills(layout: Layout = DEFAULT_LAYOUT) -> SkillWorld:
@@ -63,8 +63,8 @@ class ClosedLoopWorld:
         layout: the cell.
         control_dt: control step (s; default one suit frame).
         sleep: MuJoCo island sleeping (props at rest cost nothing).
-        cache_dir: retarget cache folder (see :mod:`hrc_sim.playback`).
-        safety: ``"pfl"``: the safety layer (:mod:`hrc_sim.closed_loop.guard`) governs the
+        cache_dir: retarget cache folder (see :mod:`hrc_sim.human.playback`).
+        safety: ``"pfl"``: the safety layer (:mod:`hrc_sim.robot.guard`) governs the
             robot's paths; ``"off"``: the paths as planned.
         safety_config: the layer's clearances (default :class:`SafetyConfig`).
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from hrc_sim.layout import Layout
+from hrc_sim.cell.layout import Layout
 
 REST_SPEED = 0.01  # m/s: slower than this counts as at rest
 LIFT_MIN = 0.05  # m: the box floor this far above the table counts as lifted

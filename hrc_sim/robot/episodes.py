@@ -27,8 +27,8 @@ import numpy as np
 
 from hrc_sim.robot.skills import SkillResult, SkillWorld
 from hrc_sim.robot.waypoints import LIFT, PLACE, READY, REROUTE, RETURN, UNLIFT
-from hrc_sim.task import ITEMS, POSITIONS
-from hrc_sim.timing import place_variant, ready_variant, reroute_variant, return_variant
+from hrc_sim.work.task import ITEMS, POSITIONS
+from hrc_sim.work.timing import place_variant, ready_variant, reroute_variant, return_variant
 
 EpisodeKind = Literal["pick_place", "pick_reroute_return", "lift_unlift"]
 KINDS: tuple[EpisodeKind, ...] = ("pick_place", "pick_reroute_return", "lift_unlift")

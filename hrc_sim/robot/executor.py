@@ -25,7 +25,7 @@ from typing import Protocol
 import mujoco
 import numpy as np
 
-from assets.yumi import (
+from hrc_sim.assets.yumi import (
     ARM_ACTUATORS,
     GRIPPER_ACTUATORS,
     GRIPPER_JOINTS,
@@ -35,7 +35,7 @@ from assets.yumi import (
     TCP_SITES,
 )
 from hrc_sim.robot.planner import ARM_ORDER, SIDE_SLICE, VMAX, step_times
-from hrc_sim.stability import check_stable
+from hrc_sim.util.stability import check_stable
 
 SETTLE_JOINT_TOL = 0.005  # rad: every joint this close to its planned end: the arm has arrived
 SETTLE_SPEED = 0.05  # rad/s, every arm joint slower than this: the arm has stopped
@@ -148,7 +148,7 @@ class Track:
 
 class Governor(Protocol):
     """Sets the path rate of each physics step of a :class:`Track` (the safety layer,
-    :mod:`hrc_sim.closed_loop.guard`): 1 the planned rate, 0 hold, below 0 back along it."""
+    :mod:`hrc_sim.robot.guard`): 1 the planned rate, 0 hold, below 0 back along it."""
 
     def bind(self, executor: Executor) -> None:
         """The governor is put in charge of ``executor`` (:meth:`Executor.use`)."""
@@ -172,7 +172,7 @@ class Executor:
     """Drives YuMi in one ``MjData`` of the packaging scene.
 
     Args:
-        model: the compiled scene (``hrc_sim.scene.load_model``).
+        model: the compiled scene (``hrc_sim.cell.scene.load_model``).
         data: its data; the executor steps it.
     """
 

@@ -1,6 +1,6 @@
 """Joint paths for YuMi's arms from TCP waypoints, solved with mink's differential IK.
 
-The planner works on a *planning model*: the packaging cell of :mod:`hrc_sim.scene` with every
+The planner works on a *planning model*: the packaging cell of :mod:`hrc_sim.cell.scene` with every
 free joint removed, so that items and boxes are static obstacles, and the boxes moved to where the
 skill expects them (``set_box``). Each IK step solves one mink QP:
 
@@ -30,7 +30,7 @@ import mink
 import mujoco
 import numpy as np
 
-from assets.yumi import (
+from hrc_sim.assets.yumi import (
     ARM_JOINTS,
     GRIPPER_JOINTS,
     HOME_KEYFRAME,
@@ -40,9 +40,9 @@ from assets.yumi import (
     VELOCITY_LIMITS,
     YUMI_XML,
 )
-from hrc_sim.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.cell.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.cell.scene import SceneOptions, build_spec
 from hrc_sim.robot.errors import IKUnreachable
-from hrc_sim.scene import SceneOptions, build_spec
 
 ARM_ORDER: tuple[str, ...] = ARM_JOINTS["r"] + ARM_JOINTS["l"]
 SIDE_SLICE: dict[str, slice] = {"r": slice(0, 7), "l": slice(7, 14)}

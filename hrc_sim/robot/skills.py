@@ -2,7 +2,8 @@
 
 Which arm does what: the right arm (``r``, on -y) serves bin 1 and the left arm (``l``) bin 2;
 each carries its items to either box position (the far one is within reach, see
-:mod:`hrc_sim.layout`). The box lift uses both arms, each pinching the side wall on its own side
+:mod:`hrc_sim.cell.layout`). The box lift uses both arms, each pinching the side wall on its own
+side
 at the rim. Grasps close the jaw along the item's narrow axis; the gripper points down.
 
 A :class:`SkillWorld` holds one physics scene, its :class:`~hrc_sim.robot.executor.Executor` and a
@@ -23,8 +24,9 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from assets.yumi import GRIPPER_MAX_SPEED, GRIPPER_TRAVEL, HOME_KEYFRAME, SIDES
-from hrc_sim.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.assets.yumi import GRIPPER_MAX_SPEED, GRIPPER_TRAVEL, HOME_KEYFRAME, SIDES
+from hrc_sim.cell.layout import DEFAULT_LAYOUT, Layout
+from hrc_sim.cell.scene import SceneOptions, load_model
 from hrc_sim.robot import checks
 from hrc_sim.robot.contexts import ARM_FOR_ITEM, BoxPose, Context, ItemPose, SkillResult
 from hrc_sim.robot.errors import IKUnreachable
@@ -42,7 +44,6 @@ from hrc_sim.robot.waypoints import (
     Script,
     Wait,
 )
-from hrc_sim.scene import SceneOptions, load_model
 
 TIP_CLEARANCE = 0.006  # m: fingertips this far above the floor under a grasped item
 DROP_CLEARANCE = 0.005  # m: an item is let go this far above the floor it is put on

@@ -1,5 +1,0 @@
-"""The error of :mod:`hrc_sim.playback`."""
-
-
-class PlaybackError(ValueError):
-    """A session that cannot be played (bad slice, a missing object, hands that never reach)."""

@@ -1,0 +1,358 @@
+"""The safety layer in the skill executor: ISO/TS 15066 power and force limiting and yielding.
+
+One job: choose the path rate of every physics step of the robot's tracked paths (the
+:class:`hrc_sim.robot.executor.Governor` of the closed-loop executor), from what the
+:class:`~hrc_sim.robot.safety.SafetyMonitor` measured after the last step:
+
+- **PFL.** Near a body region the robot's speed at the nearest geom, at the path's planned
+  rate, is found from the geom's Jacobian (``|J_p qd| + |J_r qd| r_bound``: no point of the geom
+  moves faster); the rate is cut so that it stays within the clearance profile
+  (:meth:`~hrc_sim.robot.pfl.SafetyConfig.speed_cap`) of the region's permissible speed
+  less the person's own speed there. The cap applies at once.
+- **Yielding.** The tool (each gripper geom's bounding sphere, and one of the largest item's
+  size about the TCP) along the next
+  ``lookahead_s`` of the path, sampled by forward kinematics, against the person's geoms
+  (capsules, spheres, ellipsoids by their largest axis): closer than ``yield_clearance_m`` and
+  the robot holds (the rate ramps to 0), until the stretch is clear by the resume margin. A hold
+  lasts at most ``hold_max_s``: then the robot goes on under the PFL cap (without subtracting
+  the person's speed, so it always creeps on) and holds again only once the path was clear.
+- **Backing away.** While it holds, or waits at a path's end for the person's event, and the
+  person comes within ``backoff_clearance_m``, the robot goes back along the path it came by.
+
+Nobody near (the separation beyond every distance above), the rate is exactly 1: the executor
+then plays the planned setpoints bit for bit. Holds while the robot moves are recorded with
+their start and length; waiting for the event is not a hold. The constants are in
+docs/facts.md section 13.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from hrc_sim.assets.yumi import SIDES, TCP_SITES
+from hrc_sim.robot.executor import Executor, Track
+from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
+from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
+
+FRAME_STEPS = 5
+"""Physics steps per suit frame (10 ms at 2 ms): the person moves once per frame, and the cap
+is taken once per frame."""
+PFL_PAIRS = 8
+"""Person geoms whose nearest robot geom the PFL cap checks at every step (the closest by
+their sphere bounds at the last suit frame)."""
+FREE, HOLDING, BACKING = "free", "holding for the person", "backing away from the person"
+
+
+def payload_mass(model: mujoco.MjModel) -> float:
+    """m_L of eq. A.5 (kg): the heaviest item, or half the heaviest box (each arm carries half
+    of it in the lift), of the model; 0 without either."""
+    masses = [0.0]
+    for b in range(model.nbody):
+        name = model.body(b).name
+        if name.startswith("item"):
+            masses.append(float(model.body_mass[b]))
+        elif name.startswith("box") and name[3:].isdigit():
+            masses.append(float(model.body_mass[b]) / 2.0)
+    return max(masses)
+
+
+def tool_spheres(model: mujoco.MjModel, robot: np.ndarray, side: str) -> tuple[np.ndarray, float]:
+    """``side``'s gripper as few spheres: its base's collision geoms (ids; each by its bounding
+    radius) and one about the TCP holding the fingers (open: the model's default pose) and the
+    largest item they may hold (its radius, m)."""
+    base = model.body(f"gripper_{side}_base").id
+    fingers = [b for b in range(model.nbody)
+               if model.body(b).name.startswith(f"gripper_{side}") and b != base]
+    d = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, d)
+    tcp = d.site_xpos[model.site(TCP_SITES[side]).id]
+    finger_geoms = robot[np.isin(model.geom_bodyid[robot], fingers)]
+    items = [g for g in range(model.ngeom) if model.geom(g).name.startswith("item")]
+    reach = [float(np.linalg.norm(d.geom_xpos[g] - tcp) + model.geom_rbound[g])
+             for g in finger_geoms]
+    return robot[model.geom_bodyid[robot] == base], max([*reach, *model.geom_rbound[items]])
+
+
+class SafetyLayer:
+    """The governor of the closed-loop executor (see the module docstring).
+
+    Args:
+        monitor: the cell's safety monitor (updated after every physics step).
+        config: clearances and rates.
+
+    Attributes:
+        state: what the layer does now: ``free``, ``limited to v m/s for R`` or holding /
+            backing away (the render overlay shows it).
+        holds: the run's holds while moving, as (start, length) in clip seconds.
+    """
+
+    def __init__(self, monitor: SafetyMonitor, config: SafetyConfig | None = None) -> None:
+        self.monitor, self.cfg = monitor, config or SafetyConfig()
+        m, cfg = monitor.model, self.cfg
+        self.model, self.data = m, monitor.data
+        self._fk = mujoco.MjData(m)
+        dt = float(m.opt.timestep)
+        self._ramp = dt / cfg.ramp_s
+        self._frame_steps = FRAME_STEPS
+        self._travel = cfg.top_speed_m_s * FRAME_STEPS * dt  # the most a frame brings it closer
+        self._ahead = max(1, int(round(cfg.lookahead_s / dt)))
+        payload = payload_mass(m)
+        self._m_r = {g: mass + payload for g, mass in monitor.robot_mass.items()}
+        regions = set(monitor.region.values()) or {"hand"}
+        slowest = min(permissible_speed(r, mr) for r in regions for mr in self._m_r.values()) \
+            if self._m_r else cfg.top_speed_m_s
+        self._v_max: dict[tuple[int, str], float] = {}
+        self._tcp = {s: m.site(TCP_SITES[s]).id for s in SIDES}
+        self._tool = {s: tool_spheres(m, monitor.robot, s) for s in SIDES}
+        reach = max(max([*m.geom_rbound[g], held]) for g, held in self._tool.values())
+        self.free_m = cfg.free_beyond_m(slowest)
+        # per person geom: where its region's cap passes the top speed (and a frame's travel)
+        self._free_person = np.array([cfg.free_beyond_m(min(
+            permissible_speed(monitor.region[int(g)], mr) for mr in self._m_r.values()))
+            for g in monitor.person]) + cfg.top_speed_m_s * FRAME_STEPS * dt
+        self.watch_m = min(HORIZON_M, max(
+            self.free_m, cfg.backoff_clearance_m, cfg.yield_clearance_m + cfg.resume_margin_m
+            + cfg.top_speed_m_s * cfg.lookahead_s + 2 * reach))
+        pg = monitor.person
+        self._pg = pg
+        kind = m.geom_type[pg]
+        size = m.geom_size[pg]
+        capsule = kind == mujoco.mjtGeom.mjGEOM_CAPSULE
+        self._half = np.where(capsule, size[:, 1], 0.0)
+        self._radius = np.where(kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID, size.max(axis=1),
+                                size[:, 0])
+        self._jacp, self._jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        self.reset()
+
+    def reset(self) -> None:
+        """A new run: no hold, the planned rate."""
+        self.state = FREE
+        self.holds: list[tuple[float, float]] = []
+        self._since: float | None = None  # the hold now began then
+        self._bound = False  # a hold reached its bound; no new one until the path was clear
+        self._points: dict[int, np.ndarray] = {}
+        self._seen: dict[tuple, float] = {}
+        self._sigma = 1.0
+        self._pairs_at = math.nan
+        self._near: list[tuple[int, int]] = []
+        self._cap_key: tuple | None = None
+        self._near_at = math.nan
+        self._near_geoms = np.zeros(0, dtype=int)
+        self._cap_now: tuple[float | None, str | None] = (None, None)
+
+    # -- the executor's Governor -----------------------------------------------------------
+
+    def begin(self, track: Track) -> None:
+        """A new path: its sampled points are computed when first needed."""
+        self._points = {}
+        self._seen = {}
+        self._sigma = 1.0
+
+    def idle(self, track: Track) -> bool:
+        """At the path's end and nobody within the watched distance."""
+        return track.p >= track.end and self.monitor.separation_m >= self.watch_m \
+            and self._since is None
+
+    def rate(self, executor: Executor, track: Track, p: float) -> float:
+        """The path rate of the next step at index ``p`` (1 free, 0 hold, < 0 back away)."""
+        sep = self.monitor.separation_m
+        if sep >= self.watch_m and self._since is None and self._sigma == 1.0:
+            self.state = FREE
+            return 1.0
+        cfg, s = self.cfg, self._sigma
+        held = self._held(track, p, sep)
+        want = 1.0 if p < track.end else 0.0
+        near = cfg.backoff_clearance_m + (cfg.resume_margin_m if s < 0 else 0.0)
+        if held or (track.waiting and sep < near):
+            want = -cfg.backoff_rate if sep < near and p > 0 else 0.0
+            if want < 0 and not self._retreat_gains(track, p):
+                want = 0.0  # the way back does not get farther from the person: hold
+        s = want if abs(want - s) <= self._ramp else s + math.copysign(self._ramp, want - s)
+        cap, limited = self._frame_cap(track, p, s < 0)
+        if cap is not None and abs(s) > cap:
+            s = math.copysign(cap, s)
+        self._sigma = s
+        self.state = BACKING if s < 0 else HOLDING if held else limited or FREE
+        return s
+
+    # -- yielding ---------------------------------------------------------------------------
+
+    def _held(self, track: Track, p: float, sep: float) -> bool:
+        """Start, end or bound the hold; whether the robot holds now."""
+        now = float(self.data.time)
+        blocked = sep < self.watch_m and self._blocked(track, p)
+        if self._bound:
+            self._bound = blocked
+            return False
+        if blocked and self._since is None and not track.waiting:
+            self._since = now
+        elif not blocked and self._since is not None:
+            self._end_hold(now)
+        elif self._since is not None and now - self._since >= self.cfg.hold_max_s:
+            self._end_hold(now)
+            self._bound = True
+            return False
+        return blocked
+
+    def _end_hold(self, now: float) -> None:
+        self.holds.append((self._since, now - self._since))
+        self._since = None
+
+    def finish(self) -> None:
+        """The run ended: a hold still open is recorded up to now."""
+        if self._since is not None:
+            self._end_hold(float(self.data.time))
+
+    def _blocked(self, track: Track, p: float) -> bool:
+        """The tool along the next stretch of ``track`` from ``p`` comes within the yield
+        clearance of the person (checked once per suit frame and sample)."""
+        stride = self.cfg.check_stride
+        lo = max(int(p), 0)
+        clear = self.cfg.yield_clearance_m + (self.cfg.resume_margin_m if self._since else 0.0)
+        key = (self.monitor.frame_time, "ahead", lo // stride)
+        if key not in self._seen:
+            hi = min(track.end, lo + self._ahead)
+            self._distance(track, sorted({*range(lo - lo % stride, hi + 1, stride), hi}), key,
+                           enough=clear + self.cfg.resume_margin_m)
+        return self._seen[key] < clear
+
+    def _retreat_gains(self, track: Track, p: float) -> bool:
+        """Going ``lookahead_s`` back along ``track`` takes the tool farther from the person."""
+        at = max(int(p), 0)
+        back = max(at - self._ahead, 0)
+        key = at // self.cfg.check_stride
+        now = self.monitor.frame_time
+        return self._distance(track, [back], (now, "back", key)) > self._distance(
+            track, [at], (now, "at", key))
+
+    def _distance(self, track: Track, idx: list[int], key: tuple,
+                  enough: float = math.inf) -> float:
+        """The tool's distance to the person over the samples ``idx`` (cached under ``key``,
+        which holds the suit frame's time: the person moves once a frame), or a lower bound of
+        it where that bound is already ``enough``: the distance of the first sample's spheres
+        to the person's bounding spheres less how far the rest lie from them."""
+        if key not in self._seen:
+            if len(self._seen) > 8:
+                self._seen.clear()
+            pts = np.concatenate([self._sample(track, k) for k in idx])
+            first = self._sample(track, idx[0])
+            spread = float(np.sqrt(((pts[:, None, :3] - first[None, :, :3]) ** 2).sum(2))
+                           .min(axis=1).max()) if len(idx) > 1 else 0.0
+            bound = self._sphere_distance(first) - spread - float(pts[:, 3].max())
+            self._seen[key] = bound if bound >= enough else self._person_distance(pts)
+        return self._seen[key]
+
+    def _sphere_distance(self, pts: np.ndarray) -> float:
+        """The smallest distance from the centres ``pts`` (n, 4) to the person's geoms'
+        bounding spheres (a lower bound of the geoms' distance to the points)."""
+        pg = self._pg
+        c = self.data.geom_xpos[pg]
+        gap = np.sqrt(((pts[:, None, :3] - c[None]) ** 2).sum(2)) - self.model.geom_rbound[pg]
+        return float(gap.min()) if gap.size else HORIZON_M
+
+    def _sample(self, track: Track, k: int) -> np.ndarray:
+        """(n, 4): the tool's spheres (centre, radius) of the moving arms at index ``k``."""
+        if k not in self._points:
+            fk, m = self._fk, self.model
+            fk.qpos[:] = self.data.qpos
+            fk.qpos[self._qadr] = track.q_ref[k]
+            mujoco.mj_kinematics(m, fk)
+            rows = []
+            for s in track.sides:
+                geoms, held = self._tool[s]
+                rows += [[*fk.geom_xpos[g], m.geom_rbound[g]] for g in geoms]
+                rows.append([*fk.site_xpos[self._tcp[s]], held])
+            self._points[k] = np.array(rows)
+        return self._points[k]
+
+    def bind(self, executor: Executor) -> None:
+        """Take the executor's joint addresses (:meth:`Executor.use` calls it)."""
+        self._qadr, self._dadr = executor.qadr, executor.dadr
+
+    def _person_distance(self, pts: np.ndarray) -> float:
+        """The smallest distance from the spheres ``pts`` (n, 4: centre, radius) to the
+        person's geoms (m; negative inside)."""
+        d, mon = self.data, self.monitor
+        if self._near_at != mon.frame_time:  # the person's geoms within reach of the robot
+            self._near_at = mon.frame_time
+            low = mon.bounds.reshape(len(mon.robot), len(mon.person)).min(axis=0)
+            self._near_geoms = np.flatnonzero(low < self.watch_m)
+        j = self._near_geoms
+        c = d.geom_xpos[self._pg[j]]
+        axis = d.geom_xmat[self._pg[j]][:, 6:9]  # the local z axis: the capsule's
+        rel = pts[:, None, :3] - c[None]
+        half = self._half[j]
+        t = np.clip(np.einsum("ngk,gk->ng", rel, axis), -half, half)
+        gap = np.linalg.norm(rel - t[..., None] * axis, axis=2) - self._radius[j]
+        return float((gap - pts[:, 3:4]).min()) if gap.size else HORIZON_M
+
+    # -- power and force limiting -----------------------------------------------------------
+
+    def _pairs(self) -> list[tuple[int, int]]:
+        """For each of the :data:`PFL_PAIRS` person geoms whose sphere bound to the robot is
+        smallest (below the free distance), the robot geom of that bound (once per frame)."""
+        mon = self.monitor
+        if self._pairs_at != mon.frame_time:
+            self._pairs_at = mon.frame_time
+            bounds = mon.bounds.reshape(len(mon.robot), len(mon.person))
+            rows = bounds.argmin(axis=0)
+            low = bounds[rows, np.arange(len(mon.person))]
+            order = [j for j in np.argsort(low)[:PFL_PAIRS].tolist()
+                     if low[j] < self._free_person[j]]
+            self._near = [(int(mon.robot[rows[j]]), int(mon.person[j])) for j in order]
+        return self._near
+
+    def _frame_cap(self, track: Track, p: float, away: bool) -> tuple[float | None, str | None]:
+        """:meth:`_cap`, taken once per suit frame (and path, and direction)."""
+        if self.monitor.separation_m >= self.free_m:
+            return None, None
+        key = (self.monitor.frame_time, id(track), away)
+        if self._cap_key != key:
+            self._cap_key, self._cap_now = key, self._cap(track, p, away)
+        return self._cap_now
+
+    def _cap(self, track: Track, p: float, away: bool = False,
+             ) -> tuple[float | None, str | None]:
+        """The largest path rate within the PFL caps of the nearest pairs (None: none binds),
+        with the state text of the binding one, for the whole suit frame: each pair's distance
+        less what the robot can travel in a frame at its top speed, the planned joint speeds a
+        frame ahead. Backing ``away``, the person's own speed is not subtracted (moving with
+        the person lowers the relative speed)."""
+        mon = self.monitor
+        m, d, cfg = self.model, self.data, self.cfg
+        k = min(max(int(p) + self._frame_steps, 0), track.end)
+        qd = track.qd_ref[k]
+        best, text, speed = math.inf, None, {}
+        for g_r, g_p in self._pairs():
+            dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, None) - self._travel
+            if dist >= self.free_m:
+                continue
+            region = mon.region[g_p]
+            v_max = self._v_max.get((g_r, region))
+            if v_max is None:
+                v_max = self._v_max[(g_r, region)] = permissible_speed(region, self._m_r[g_r])
+            cap = cfg.speed_cap(dist, v_max)
+            if not (self._bound or away):
+                cap = max(cap - mon.person_speed(g_p), 0.0)
+            if g_r not in speed:
+                speed[g_r] = self._speeds(g_r, qd)
+            v, lag = speed[g_r]
+            cap = max(cap - lag, 0.0)
+            if v > 1e-9 and cap / v < best:
+                best, text = cap / v, f"limited to {cap:.2f} m/s for {region.replace('_', ' ')}"
+        return (best, text) if best < 1.0 else (None, None)
+
+    def _speeds(self, g_robot: int, qd: np.ndarray) -> tuple[float, float]:
+        """(the speed bound of robot geom ``g_robot`` at the planned rate ``qd``, how much
+        faster the geom moves now than its reference: the servo catching up a lag)."""
+        m, d, jp, jr = self.model, self.data, self._jacp, self._jacr
+        mujoco.mj_jacGeom(m, d, jp, jr, g_robot)
+        r = m.geom_rbound[g_robot]
+        jp, jr = jp[:, self._dadr], jr[:, self._dadr]
+        qv = d.qvel[self._dadr]
+        now = float(np.linalg.norm(jp @ qv) + np.linalg.norm(jr @ qv) * r)
+        nominal = float(np.linalg.norm(jp @ qd) + np.linalg.norm(jr @ qd) * r)
+        return nominal, max(now - abs(self._sigma) * nominal, 0.0)
