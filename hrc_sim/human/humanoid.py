@@ -1,36 +1,9 @@
 """The CMU humanoid (dm_control's ``humanoid_CMU_V2020``) as a kinematic body with keypoint sites.
 
-One job: build the model (an ``MjSpec``) of the humanoid that the retargeter solves on and the
-scene plays back, optionally reshaped so its segment lengths match a source skeleton. Public:
-:func:`humanoid_spec`, :func:`humanoid_model`, :func:`attach_humanoid`, :func:`keypoint_sites`,
-:class:`BodyShape`, :data:`KEYPOINTS`.
-
-What is taken from dm_control and what is changed (the derivation, Menagerie style):
-
-* The XML is dm_control's ``locomotion/walkers/assets/humanoid_CMU_V2020.xml``, read unchanged
-  from the installed package (not copied).
-* A ``freejoint`` named ``root`` is added to the ``root`` body, whose rest pose is set to
-  dm_control's upright pose (``_UPRIGHT_POS_V2020``, ``_UPRIGHT_QUAT``), so ``qpos0`` stands at
-  the origin facing +x with its left on +y, z up (the XML itself is y-up).
-* The motor actuators are removed: playback is kinematic (qpos is written every step). The XML's
-  ``<size njmax nconmax>`` is dropped (MuJoCo sizes these itself; it clashed on attach).
-* One site per keypoint (:data:`KEYPOINT_BODIES`) is added at the joint centre (the body origin),
-  except ``pelvis``, which sits at the midpoint of the two hip joints: every source skeleton puts
-  its root joint somewhere else in the pelvis, while the hip-joint midpoint means the same thing
-  in all of them.
-* :class:`BodyShape` rescales segments (the body ``pos`` of the child, plus the capsule lengths
-  of the bone) so that keypoint distances match the source; a uniform scale is the special case
-  where every factor is equal. Capsule radii, hands, feet widths and the head scale with the
-  overall factor ``BodyShape.scale``. Segment list and which body offsets each one moves:
-  :data:`SEGMENTS`. Masses follow the geoms (irrelevant to kinematic playback).
-* One joint range is mirrored: ``rhumerusrz``. The right humerus frame is the mirror image of
-  the left one (its quaternion is the left one's reflected in the sagittal plane), and every other
-  left/right pair of ranges in the XML is mirrored accordingly (``lclaviclerz`` [0, 0.35] vs
-  ``rclaviclerz`` [-0.35, 0], the femurs, feet, wrists), but both humeri say [-1.1, 1.5708]. As
-  shipped, the left arm can hang at the side (rz -> +1.57) while the right one stops 27 degrees
-  short (rz -> -1.1), which costs 4 to 7 cm at the right wrist on real walks. We use [-1.5708, 1.1].
-
-Other joint axes and limits are the XML's. The knee and elbow are hinges, the wrists and toes too.
+Builds the model (an ``MjSpec``) that the retargeter solves on and the scene plays back,
+optionally reshaped so its segment lengths match a source skeleton: :func:`humanoid_spec`,
+:func:`humanoid_model`, :func:`attach_humanoid`, :func:`keypoint_sites`, :class:`BodyShape`,
+:data:`KEYPOINTS`. What is changed from dm_control's XML, and why: docs/design.md §10.
 """
 
 from __future__ import annotations

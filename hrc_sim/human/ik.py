@@ -1,36 +1,9 @@
 """The retargeter's IK: humanoid keypoint sites onto target points, frame after frame.
 
-One job: given a humanoid model, the keypoint sites to drive and one (K, 3) target per frame,
-find the configuration whose sites meet the targets. :class:`ClipSolver` keeps the state of one
-clip (the previous frame's solution is the next frame's start); :mod:`hrc_sim.human.retarget` builds
-the model and the targets and calls it.
-
-The method, per iteration (a damped Gauss-Newton step on the exact objective):
-
-* the objective is the summed squared distance of the sites from their targets (metres: the
-  error the retargeter reports), plus ``posture_cost^2`` times the squared distance of the
-  hinges from a relaxed standing pose (it settles the joints no keypoint sees), plus
-  ``damping`` on every step;
-* the step ``dq`` (tangent space, free root included) minimises the quadratic model
-  ``|J dq - e|^2 + ...`` subject to the joint limits as a box: each hinge may move
-  ``limit_gain`` of the way to its limit (:func:`box_qp`, a primal active-set method warm-started
-  from the previous step's active set: the joints resting on a limit stay on it from frame to
-  frame, so most steps take one linear solve);
-* the step is halved while it raises the error (up to ``backtracks`` times): near a singular
-  shoulder (an arm straight, a humerus on its limit) the full step overshoots, and without this
-  the solution falls into another branch (on CMU 006_02 the left wrist then ends 8 cm off).
-
-Why not mink (what this replaced, 0.5.x's ``solve_ik`` with one ``FrameTask`` per keypoint and
-daqp): ``benchmarks/retarget_speed.py`` under cProfile spent 60 % of the time assembling the
-QP in Python (a task object, an SE(3) log and a Jacobian per keypoint per iteration) and 25 % in
-the general QP solver, for a problem whose only constraints are bounds. The same objective
-written once in numpy is 4 to 5 times faster at the same or lower error.
-
-First frame: the root is placed on the targets' hips and trunk (:func:`initial_root`) and
-iterated ``first_iterations`` times; a later frame runs from the previous solution until an
-iteration lowers the error by less than ``tol`` (at least ``iterations``, at most
-``max_iterations``). A limb whose error stays above ``rescue_err`` is re-solved from the twist
-seeds of :data:`TWIST_SEEDS`.
+Given a humanoid model, the keypoint sites to drive and one (K, 3) target per frame, finds the
+configuration whose sites meet the targets: a damped Gauss-Newton step with the joint limits as
+a box QP (:func:`box_qp`), warm-started from frame to frame (:class:`ClipSolver`). The method
+and why it replaces mink: docs/design.md §10.
 """
 
 from __future__ import annotations

@@ -1,38 +1,10 @@
 """Retarget any motion clip onto the CMU humanoid (per-frame IK, warm-started).
 
-One job: turn source keypoints (T, K, 3) into humanoid ``qpos`` (T, nq) whose keypoint sites follow
-them. The method:
-
-1. **Keypoints.** A source skeleton's joints are mapped to canonical keypoints
-   (:data:`hrc_sim.human.humanoid.KEYPOINTS`) by a mapping dict (data, below:
-   :data:`SOURCE_MAPPINGS`).
-   A mapping value is a joint name or a tuple of joint names (their mean): ``pelvis`` is always
-   the midpoint of the two hip joints, the one pelvis point every skeleton agrees on.
-2. **Body shape.** The humanoid is reshaped to the source (:meth:`BodyShape.fit`): every segment
-   (thigh, shin, foot, upper arm, forearm, hip and shoulder width, the three spine pieces and
-   the neck) gets the source's median length. ``scale=<float>`` instead scales the whole body
-   uniformly. Either way the humanoid moves in the source's world coordinates (metres, z up), so
-   its hands meet the objects the source's hands meet; the scene plays ``qpos`` on
-   ``humanoid_model(result.shape)``.
-3. **IK** (:mod:`hrc_sim.human.ik`). A damped Gauss-Newton solve of the keypoint sites (``kp_*``,
-   position only: keypoints carry no orientation) onto the targets, with a low-cost pull towards
-   a relaxed standing pose (it settles the joints no keypoint sees: hands, fingers, toes, the
-   split of a bend over the spine joints), the humanoid's joint ranges as bounds, and the free
-   root joint. The first frame starts from a root pose aligned to the source's hips and trunk
-   and iterates to convergence; every later frame warm-starts from the previous solution and
-   iterates while the error still falls (two iterations for most frames).
-
-Our keypoint mappings and ``hrc_sim.human.mocap``'s (the ST-GCN's 17) come from one rig table,
-:data:`hrc_sim.human.mocap.rigs.RIGS`; ours also track ``chest`` and ``neck`` and take the hip-joint
-midpoint as ``pelvis`` (a BVH root joint sits 2 to 10 cm from it, depending on the rig).
-
-Known limits: keypoints carry no orientation, so the hands' roll and the wrists, fingers and toes
-follow the posture target; the rigid pelvis and torso of the humanoid cannot bend where a source
-spine has more or fewer joints, which is where most of the remaining error sits (1 to 2 cm).
-
-Run ``python -m hrc_sim.retarget CLIP.bvh --out OUT.npz``; it writes ``qpos`` (T, nq), ``fps``,
-``errors`` (T, K, metres), ``keypoints`` (names), ``targets`` and the body shape, and prints
-``mean_err_cm=... max_err_cm=...``.
+Turns source keypoints (T, K, 3) into humanoid ``qpos`` (T, nq) whose keypoint sites follow
+them: keypoints by the rig table's mappings (:data:`SOURCE_MAPPINGS`), the body reshaped to the
+source, then :mod:`hrc_sim.human.ik`. The method and its known limits: docs/design.md §10.
+``python -m hrc_sim.retarget CLIP.bvh --out OUT.npz`` writes ``qpos``, ``fps``, ``errors``,
+``keypoints``, ``targets`` and the body shape.
 """
 
 from __future__ import annotations

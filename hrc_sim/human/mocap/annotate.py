@@ -1,30 +1,9 @@
 """A recording's session annotation, from its motion in the cell or from a CSV of event times.
 
-``python -m hrc_sim.mocap annotate REC.bvh [--events EVENTS.csv] [--layout LAYOUT.json]
-[--offset X Y --heading DEG] [--partner ID] --out REC.json`` writes the annotation the generator
-writes (:mod:`hrc_sim.human.mocap.generator`, schema 1) plus a ``placement`` entry (the recording's
-room frame in the cell: :class:`~hrc_sim.human.mocap.suit.Placement`), which the session loader
-applies (:func:`hrc_sim.human.mocap.dataset.load_session`).
-
-Events from the motion (:func:`detect_events`), on the suit's frames at 100 fps in the cell,
-walking through the hand rests of :mod:`hrc_sim.human.mocap.stations` in time order:
-
-- both wrists resting at storage k: box type k is taken;
-- then both wrists coming to rest at box position L or R: the **box** event (the box rests on
-  the table) at the first frame of that rest, plus :data:`ARRIVAL_LAG_S`;
-- a wrist resting at the sheet stack, then the same wrist coming to rest over the box: the
-  **bubble** event (the sheet laid into the box) at the first frame of that rest plus the lag;
-- a wrist resting at the tape roll while the tape is on its table (and no sheet is being
-  carried to the box): the **wrap** event (the tape leaves its table) at the last frame of that
-  rest, less :data:`DEPARTURE_LEAD_S`; the next rest at the roll that starts after that rest
-  is the tape put back (the other hand resting at the roll meanwhile is part of the pick-up).
-
-The truth of each phase follows from the events: box type and position from the box event,
-``next`` from the phase after it (a wrap phase's is ``wrap``), as the generator writes it.
-
-Events from a CSV: a header ``kind,event_s`` with optional ``box_type,position`` columns, one
-row per event in time order (kind ``box``, ``bubble`` or ``wrap``); a box row without its type
-or position takes them from the motion (the storage the box came from, where it was put down).
+``python -m hrc_sim.mocap annotate REC.bvh [--events EVENTS.csv] ... --out REC.json`` writes the
+annotation the generator writes plus a ``placement`` entry (the recording's room frame in the
+cell), which the session loader applies. How events are found in the motion (the hand rests of
+:mod:`hrc_sim.human.mocap.stations`) and the CSV's format: docs/design.md §8.
 """
 
 from __future__ import annotations

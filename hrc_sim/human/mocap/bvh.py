@@ -1,25 +1,9 @@
 """BVH (Biovision Hierarchy) read and write, with strict, line-numbered errors.
 
-Axes: BVH files are Y-up. Reading maps a BVH vector (x, y, z) to the world vector (z, x, y) —
-a cyclic permutation, so handedness is kept — times the unit scale (metres per file unit);
-writing does the inverse. A BVH character facing +z therefore faces +x in the world, with its
-left (+x in BVH) along world +y, matching :data:`hrc_sim.human.mocap.skeleton.ROKOKO21`'s rest pose.
-Rotations are conjugated the same way: ``R_world = P @ R_bvh @ P.T``.
-
-Reading follows each joint's own channel order (``Zrotation Yrotation Xrotation``,
-``Zrotation Xrotation Yrotation``, ...: ``R = R_c1 @ R_c2 @ R_c3`` in the listed order, degrees),
-accepts CRLF/LF line ends, and takes the unit scale from the caller or detects it from the
-median hip (root) height: metres, centimetres, millimetres, inches or CMU ASF units
-(0.05644 m per unit, as in the CMU/cgspeed conversions) — the one that makes the hip height
-closest to 0.95 m. The root's OFFSET is folded into ``Clip.root_pos``.
-
-Writing uses centimetres, ``Xposition Yposition Zposition`` on the root and
-``Yrotation Xrotation Zrotation`` on every joint (yaw first, so a turning body does not pass
-through gimbal lock), and is atomic (a temporary file in the same folder, then ``os.replace``).
-
-Why our own parser: the PyPI ``bvh`` package (0.3, 2017) returns strings per channel and neither
-converts rotations nor reports line numbers; the heavier alternatives pull in other math
-libraries. A strict 200-line reader gives full control over the error messages asked for here.
+Reading maps BVH's Y-up axes onto the world's z-up ones (``(x, y, z) -> (z, x, y)``), follows
+each joint's channel order and detects the unit scale from the hip height; writing uses
+centimetres and yaw-first channels, atomically. Axes, units and why our own parser:
+docs/design.md §7, "BVH and clips".
 """
 
 from __future__ import annotations

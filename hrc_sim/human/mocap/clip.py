@@ -1,13 +1,8 @@
 """Clips: a skeleton moving over time, and its world joint positions by forward kinematics.
 
-Rotations are stored as local rotation matrices ``rotations[t, j]`` (3 x 3, float64): joint j's
-orientation relative to its parent, in the world axes of the rest pose. Forward kinematics:
-
-    G[j] = G[parent] @ rotations[j]          (G[root] = rotations[root])
-    p[j] = p[parent] + G[parent] @ offsets[j] (p[root] = root_pos)
-
-so bone lengths are constant by construction. World frame: metres, z up
-(:mod:`hrc_sim.cell.layout`).
+Rotations are local rotation matrices ``rotations[t, j]`` (joint j relative to its parent, in the
+world axes of the rest pose), so bone lengths are constant by construction. World frame: metres,
+z up. The forward kinematics: docs/design.md §7, "BVH and clips".
 """
 
 from __future__ import annotations

@@ -1,16 +1,9 @@
 """The default synthetic data set (generated once, cached by its parameters) and session loading.
 
-Cache: ``$HRC_SIM_CACHE/sessions/<key>/`` (default ``~/.cache/hrc_sim/sessions/<key>/``) where
-``<key>`` hashes the generator version, the session count, the seed, every
-:class:`~hrc_sim.human.mocap.generator.GeneratorConfig` field, the layout and the numpy version (the
-one package whose arithmetic writes the bytes). A finished data set holds ``manifest.json``,
-with the content :func:`fingerprint` of its sessions; it is generated in a temporary sibling
-folder and renamed into place, so a crash never leaves a half data set that looks complete.
-
-Partner split: sessions by ``p0``..``p5`` are "train", by ``p6``/``p7`` "test"
-(:func:`~hrc_sim.human.mocap.partners.partners_for_split`). The novel partners ``p8``..``p11`` have
-their own data set (:func:`novel_dataset`, split "novel"), generated in addition: the default
-data set's sessions and key do not change.
+The cache key holds every generator parameter, the layout and the numpy version; a data set is
+written in a temporary sibling folder and renamed into place. ``p0``..``p5`` are "train",
+``p6``/``p7`` "test"; the novel partners have their own data set (:func:`novel_dataset`). The
+cache and the split: docs/design.md §7, "Partners and the data set".
 """
 
 from __future__ import annotations
@@ -108,7 +101,7 @@ def first_use_s(sessions: int, workers: int | None = None) -> float:
 
 def min_sessions(split: str, config: GeneratorConfig | None = None) -> int:
     """The fewest sessions a synthetic set needs to hold a session of ``split`` (its partners
-    take turns in ``config.partners`` order: p6, the first test partner, makes session 7).
+    take turns in ``config.partners`` order: p6, the first test partner, does the seventh).
 
     Raises:
         ValueError: no partner of ``config`` belongs to ``split``.

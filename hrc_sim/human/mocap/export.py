@@ -1,22 +1,9 @@
 """A suit clip re-exported as another rig would record it: that rig's joint names and extra
 joints, another rest pose, another frame rate, another room frame.
 
-Why: it is how the recording tools are tested where the truth is known. A generated session
-re-exported under the Mixamo, Rokoko, Xsens or Perception Neuron rig, at 60 or 120 fps, turned
-and shifted into some room frame, must come back through :mod:`hrc_sim.human.mocap.suit` and
-``python -m hrc_sim.mocap annotate`` as the session it was (``benchmarks/annotate_accuracy.py``,
-``tests/test_recordings.py``).
-
-Every step keeps the world positions of the suit's joints exactly (up to the resampling):
-
-- joints are renamed by the rig table; the rig's extra trunk joints (Mixamo's ``Spine1``,
-  Rokoko's ``Spine2``/``Spine3``, Xsens' ``L5``/``T12``, Perception Neuron's ``Spine1``/
-  ``Spine2``) split the spine-to-chest bone with no rotation of their own; a head-top and a
-  finger joint are added as leaves; a rig without toe joints gets the toe as its foot's End Site;
-- the rest pose: every joint's rest frame is turned by its own rotation Q (seeded), so offsets
-  become ``Q_parent @ offset`` and local rotations ``Q_parent @ R @ Q.T``;
-- the frame rate: root positions interpolated linearly, rotations blended and re-orthonormalised;
-- the room frame: the inverse of a :class:`~hrc_sim.human.mocap.suit.Placement`.
+It tests the recording tools where the truth is known: a re-exported session must come back
+through :mod:`hrc_sim.human.mocap.suit` and ``annotate`` as the session it was. Every step keeps
+the suit joints' world positions (docs/design.md §8, "Re-export").
 """
 
 from __future__ import annotations

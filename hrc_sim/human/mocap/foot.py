@@ -1,22 +1,8 @@
 """The rolling foot of motion style v2: heel strike, foot flat, heel-off, toe-off.
 
-A foot's pose is its footprint (where the ankle stands over the floor when the foot is flat), its
-yaw and its pitch p (toe down > 0). With p < 0 (toe up) the foot turns about its heel, which
-stays on the floor; with p > 0 it rolls on a forefoot rocker of radius ``roll_radius`` under the
-toe joint (a circle rolling without slipping: its centre advances radius * p). p = 0 is flat;
-both branches meet there, so the pose is continuous through a whole step:
-
-- landing: pitch ``-heel_strike`` (heel on the floor), flattened by min-jerk within
-  ``flatten_steps``;
-- stance: the foot creeps forward at ``stance_creep`` times the walking speed (the real clips'
-  toe joint moves 2-11 cm per contact, typically 4-5; skin, shoe and joint-centre estimates
-  all move);
-- heel-off: from ``heel_off_steps`` before the lift, the pitch rises by min-jerk to ``toe_off``;
-- swing: from the toe-off pose to the next heel-strike pose, horizontally by
-  :func:`~hrc_sim.human.mocap.gait.swing_progress`, vertically lifted by ``clearance * sin^2``, the
-  pitch back to toe-up within the first 70 % of the swing.
-
-Angles, creep and lift scale with the step's length (a turning step on the spot barely rolls).
+A foot's pose is its footprint, its yaw and its pitch (toe down > 0): with the toe up it turns
+about its heel, with the toe down it rolls on a forefoot rocker, and the pose is continuous
+through a whole step. The phases of a step: docs/design.md §7, "The rolling foot".
 """
 
 from __future__ import annotations

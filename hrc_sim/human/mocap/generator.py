@@ -1,25 +1,8 @@
 """Synthetic packaging sessions: one continuous BVH clip plus a JSON annotation per session.
 
-Annotation (``session_XXXX.json``), times in seconds from the clip's first frame::
-
-    {"schema": 1, "fps": F, "partner": "<id>", "seed": S,
-     "phases": [{"kind": "box|bubble|wrap", "start_s", "end_s", "event_s",
-                 "truth": {"box_type": 1|2, "position": "L|R", "next": "bubble|wrap"}}]}
-
-- ``seed`` is the data-set seed S; session i is generated from ``SeedSequence([S, i])`` (its
-  index is the file number), so any session can be regenerated alone.
-- Phase boundaries: the first phase starts at t = 0, every later one at the previous phase's
-  event; a phase ends at its own event (``end_s == event_s``: the episode ends when the reactive
-  plan would trigger the robot).
-- Events: box = the box comes to rest on the table at its position (the barcode read);
-  bubble = the sheet is laid into the box; wrap = the tape leaves its table.
-- ``truth.box_type`` and ``truth.position`` describe the box being packed. ``truth.next`` is
-  what the person does after this phase's event: for box and bubble phases the kind of the
-  following phase ("bubble": another item, "wrap": wrap up); for a wrap phase "wrap" (the
-  person goes on to wrap the box).
-- The clip continues after the last event (the person wraps the box and returns the tape).
-
-Partners: session i is done by ``config.partners[i % len(config.partners)]``.
+Session i of seed S is generated from ``SeedSequence([S, i])`` by partner
+``config.partners[i % len(config.partners)]``, so any session can be regenerated alone. The
+annotation's schema (phases, events, truth): docs/design.md §7, "The annotation".
 """
 
 from __future__ import annotations

@@ -1,14 +1,8 @@
 """Realism figures computed the same way for any clip (ours or real): walking speed, foot skate,
-joint speeds. All take keypoints (T, K, 3) in :data:`~hrc_sim.human.mocap.skeleton.KEYPOINTS` order
-(``keypoints(clip, mapping_for(clip.skeleton))``), metres, z up.
+joint speeds.
 
-- Foot skate: for each ankle and toe joint, frames in contact are those within ``contact_m``
-  (2.5 cm) of that joint's floor level (its 2nd-percentile height in the clip); the skate is its
-  horizontal speed (central differences) over those frames.
-- Walking speed: pelvis horizontal speed smoothed with a 0.25 s gaussian (removes the sway of a
-  stride); a walking bout is a stretch above 0.3 m/s lasting at least 1 s; a bout's speed is
-  the 90th percentile of its smoothed speed (its cruise speed).
-- Joint speeds: per-frame speed of every keypoint, percentiles over frames and joints.
+All take keypoints (T, K, 3) in :data:`~hrc_sim.human.mocap.skeleton.KEYPOINTS` order, metres,
+z up. Definitions: docs/design.md §9.
 """
 
 from __future__ import annotations

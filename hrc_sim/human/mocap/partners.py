@@ -1,14 +1,9 @@
 """The synthetic work partners: eight people with distinct ways of moving, and the data split.
 
-Each :class:`PartnerStyle` is data (no behaviour): body size, gait, posture, how they bend, how
-quickly they commit to a choice. The split is deterministic: ``p0``..``p5`` train, ``p6`` and
-``p7`` test (people the learner never saw).
-
-Beside them, :data:`NOVEL_PARTNERS` (``p8``..``p11``, split ``"novel"``) lie *outside* the
-training partners' range, one way each (:data:`NOVEL_DESCRIPTIONS`), for online adaptation
-(``python -m hrc_sim.adapt``). They are not in :data:`PARTNERS`, so the default data set (whose
-generator config lists :data:`PARTNERS`) and its cache key are unchanged; their sessions form
-their own data set (:func:`hrc_sim.human.mocap.dataset.novel_dataset`).
+Each :class:`PartnerStyle` is data: body size, gait, posture, how they bend, how quickly they
+commit. ``p0``..``p5`` train, ``p6`` and ``p7`` test. :data:`NOVEL_PARTNERS` (``p8``..``p11``,
+split "novel") lie outside the training range, one way each, for online adaptation; they are
+not in :data:`PARTNERS`, so the default data set does not depend on them (docs/design.md §7).
 """
 
 from __future__ import annotations

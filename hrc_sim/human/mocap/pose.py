@@ -1,21 +1,8 @@
 """From planned channels to joint rotations: trunk, gaze, analytic two-bone IK for arms and legs.
 
-The planner (:mod:`hrc_sim.human.mocap.session`) decides *where* things are (pelvis path and
-heading,
-trunk bend, footholds, hand goals, object poses); this module turns that into a ROKOKO21 clip:
-
-1. pelvis: path point + gait sway/bob/yaw/roll, pushed back when bending, lowered wherever a leg
-   could not reach its foothold (so planted feet stay exactly planted);
-2. spine and chest share the trunk bend and twist; neck and head turn toward the gaze point;
-3. objects: each is a blend of a world pose and a pose carried in the body frame;
-4. wrists: a blend of a free pose (hanging, swinging with the gait) and a goal (an object's grip
-   point, approached first toward a decoy between the alternatives); arms and legs by two-bone IK
-   with a pole (elbows back, down and a little out: :data:`ELBOW_POLE`; knees along the foot);
-5. local rotations = parent^T @ global; the clip's FK reproduces every IK target.
-
-Suit noise: slow gaussian rotation noise on pelvis, spine, chest, neck, head and clavicles, and
-slow position noise on the pelvis, wrist and ankle targets (the suit's own foot-lock keeps
-ankles nearly still, so that noise is small).
+The planner (:mod:`hrc_sim.human.mocap.session`) decides where things are; this module turns
+that into a ROKOKO21 clip whose forward kinematics reproduces every IK target, with slow suit
+noise on top. The steps: docs/design.md §7, "From plan to pose".
 """
 
 from __future__ import annotations

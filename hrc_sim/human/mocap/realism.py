@@ -1,61 +1,9 @@
 """Motion realism measures, computed the same way on synthetic sessions and on real mocap.
 
 Every measure takes a :class:`Motion`: the 17 keypoints of
-:data:`~hrc_sim.human.mocap.skeleton.KEYPOINTS` (any rig mapped onto them with
-:func:`~hrc_sim.human.mocap.skeleton.mapping_for`), resampled to one rate and low-passed, so a 60 Hz
-re-export, a 120 Hz optical capture and a 100 Hz synthetic suit are differentiated alike.
-
-Definitions (thresholds are module constants, named in the benchmark's section):
-
-- **Preparation** (:func:`prepare`): linear resampling to :data:`RATE` (100 Hz), then a gaussian
-  low-pass of :data:`SMOOTH_S` (20 ms standard deviation, about a 6.6 Hz cut-off, the usual 6 Hz
-  of gait kinematics) on every coordinate. Derivatives are central differences of that signal.
-- **Pelvis**: the midpoint of the two hip joints (``l_thigh``, ``r_thigh``), the one pelvis point
-  every rig agrees on (a BVH root sits 2-10 cm from it depending on the rig).
-- **Walking speed**: horizontal pelvis speed on 0.1 s steps (the displacement over
-  :data:`SPEED_STEP_S` divided by it); median and 95th percentile over the samples above
-  :data:`MOVING_V` (0.2 m/s).
-- **Walking bouts**: stretches where the 0.1 s pelvis speed exceeds :data:`WALK_V` (0.5 m/s) for
-  at least :data:`BOUT_MIN_S` (1 s). Gait, sliding, joint-derivative and trunk measures use the
-  frames of walking bouts only, so the standing time of a packaging session does not dilute
-  them and the real walks are compared with synthetic walking.
-- **Steps**: a foot lands at the end of a stretch of at least :data:`SWING_MIN_S` (0.15 s) where
-  its toe joint moves horizontally faster than :data:`SWING_V` (0.3 m/s); a step is two consecutive
-  landings of opposite feet :data:`STEP_S` (0.25-1.2 s) apart with the pelvis walking faster than
-  0.5 m/s between them. Per step: cadence = 60 / step time (steps/min), step length = the pelvis
-  path length over the step (on a straight steady walk the fore-aft ankle distance at landing;
-  unlike that distance it stays right on the curved walks of a cell), walk ratio =
-  step length / cadence (m per step/min; roughly constant over speed in adults, so it is the
-  speed-free check of how cadence and step length share the speed). Per step, not per bout, so
-  the short walks of a packaging cell give as many samples as a long walk.
-- **Foot sliding**: per foot, the lowest of its points (ankle, toe) in each frame; frames where
-  that height is within :data:`CONTACT_M` (2 cm) of the foot's lowest height are contact; the
-  sliding is the median horizontal speed of the lowest point over the contact frames of both
-  feet. The lowest height is taken within :data:`FLOOR_WINDOW_S` (2 s, at least one stride)
-  around each frame: the floors of real exports are not level (in the CMU clips the lowest foot
-  point rises by 3-8 cm over a 4-6 s walk), and a floor fixed over the whole clip (its 1st
-  percentile, ``floor_window_s=None``) leaves most of such a walk without contact.
-- **Joint speed, acceleration, jerk**: magnitudes of the first three derivatives of each
-  keypoint, percentiles over walking frames and the joints of one body part
-  (:data:`BODY_PARTS`).
-- **Reaches**: a hand-speed stretch above :data:`REACH_START_V` (0.15 m/s), split where the
-  speed dips below :data:`REACH_SPLIT` (half) of the smaller peak on either side (two movements
-  in a row), that peaks above :data:`REACH_PEAK_V` (0.4 m/s), extended on both sides to where the
-  speed stops falling (the movement's rest-to-rest extent; where that is above
-  :data:`REACH_REST`, a fifth, of the peak at either end, the piece is part of a longer
-  movement and no reach), lasting :data:`REACH_S` (0.3-2.5 s), with the pelvis nearly
-  still (median speed below :data:`REACH_PELVIS_V`, 0.25 m/s) and a nearly straight path
-  (net displacement / path length above :data:`REACH_STRAIGHT`, 0.7). Measures: peak over mean
-  speed (1.875 for a minimum-jerk movement), time to peak as a fraction of the duration, and the
-  bell shape as R^2 of the speed profile (normalised in time and by the peak) against the
-  minimum-jerk profile.
-- **Trunk pitch**: the forward angle from vertical of the pelvis -> shoulder-midpoint vector
-  (``l_upper_arm``/``r_upper_arm``: the shoulder joint centres, comparable across rigs), forward
-  being the body's facing (the right-to-left hip axis x up); median over walking frames, and
-  its swing (95th minus 5th percentile) over the same frames. The median depends on where a rig
-  puts its shoulder and hip joints (a few degrees); the swing does not.
-- **Fréchet distance** between two sets of latent vectors: ``|mu1 - mu2|^2 + tr(S1 + S2 -
-  2 (S1 S2)^(1/2))`` of their gaussian fits (as in the FID).
+:data:`~hrc_sim.human.mocap.skeleton.KEYPOINTS`, resampled to :data:`RATE` and low-passed, so any
+capture rate is differentiated alike. Walking, steps, foot sliding, joint derivatives, reaches,
+trunk pitch and the Fréchet distance; every definition and threshold: docs/design.md §9.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """The one table of the motion-capture rigs we read: which joint of each rig is which body part.
 
-Each :class:`Rig` names, for one skeleton's joint names, the root joint, the spine, chest, neck
-and head joints and both sides' limb joints (shoulder = upper arm, elbow = forearm, wrist = hand,
-hip = thigh, knee = shin, ankle = foot, toe). Two mappings are derived from it, each in its own
-module: the 17 ST-GCN keypoints of :mod:`hrc_sim.human.mocap.skeleton` (the root joint as ``hips``)
-and the retargeter's keypoints of :mod:`hrc_sim.human.retarget` (the hip-joint midpoint as
-``pelvis``, plus the chest and the base of the neck).
+Each :class:`Rig` names the root, spine, chest, neck and head joints and both sides' limb joints.
+The ST-GCN's 17 keypoints (:mod:`hrc_sim.human.mocap.skeleton`) and the retargeter's keypoints
+(:mod:`hrc_sim.human.retarget`) both derive from it.
 """
 
 from __future__ import annotations

@@ -1,12 +1,9 @@
 """Vectorised rotation-matrix helpers (numpy only) shared by the BVH code and the generator.
 
-All functions take and return arrays with arbitrary leading batch dimensions; angles are radians.
-Products go through :func:`matmul`, :func:`apply` and :func:`norm`, never BLAS: numpy's ``@``,
-``dot`` and a 1-D ``linalg.norm`` call OpenBLAS, whose kernel (chosen for the CPU at load time)
-rounds differently, so a seed would write other bytes on another machine (docs/design.md,
-"Reproducible bytes").
-Euler conventions follow BVH: ``euler_to_matrix(a, "ZYX") = Rz(a0) @ Ry(a1) @ Rx(a2)``, i.e. the
-channel order as written in the file, composed left to right (intrinsic rotations).
+Arrays have any leading batch dimensions; angles are radians. Products go through
+:func:`matmul`, :func:`apply` and :func:`norm`, never BLAS, so a seed writes the same bytes on
+every CPU (docs/design.md §6). Euler conventions follow BVH: ``euler_to_matrix(a, "ZYX") =
+Rz(a0) @ Ry(a1) @ Rx(a2)``, the file's channel order composed left to right.
 """
 
 from __future__ import annotations

@@ -1,25 +1,8 @@
-"""The packaging task (docs/design.md, "The task model") as a plan of body actions, with its
-ground truth (the body actions themselves: :mod:`hrc_sim.human.mocap.actions`).
+"""The packaging task (docs/design.md §3) as a plan of body actions, with its ground truth.
 
-A session: walk from ``human_start`` to the box storage, pick box type k with both hands (hands
-on the box's sides), carry it to the table, place it at L or R (the **box** event: the box
-rests on the table); then fetch an air-bubble sheet and put it into the box (**bubble** event:
-the sheet is placed) or fetch the tape (**wrap** event: the tape is lifted off its table). After
-a bubble, bubble or wrap again; after a wrap the person carries the tape to the box, wraps it,
-returns the tape, and either fetches another box or stops.
-
-Intent is revealed gradually:
-- walks toward one of two alternatives (box types, L/R, sheet/tape) first head for a point
-  common to both (``divergence_fraction`` of the way to the pair's middle), then diverge;
-- the standing spot lies between the middle of the pair and the chosen object (``spot_blend``);
-- a reaching hand (and the gaze) first heads for the middle of the pair and commits to the
-  chosen object only after ``reach_commit_fraction`` of the reach;
-- some walks hesitate at the divergence point (a slow-down, or a feint toward the other side).
-
-Object sizes that the layout does not give (sheet and tape): a sheet is picked 6 cm above its
-stack's table top and laid 2 cm above the box's floor; the tape roll's centre is 2.5 cm above its
-table, gripped 6 cm above that; while wrapping, the hands circle the box as if lifted by
-``WRAP_LIFT_M`` (the robot lifts it).
+The body actions themselves are in :mod:`hrc_sim.human.mocap.actions`. The person's intent is
+revealed gradually (walks and reaches head for the middle of two alternatives first). The plan,
+the intent cues and the object sizes: docs/design.md §7, "The session plan".
 """
 
 from __future__ import annotations

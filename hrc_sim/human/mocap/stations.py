@@ -1,22 +1,9 @@
 """Where the person works: the hands' rests at the cell's stations, and the recording's placement
 in the cell estimated from them.
 
-A *rest* is a stretch of at least :data:`MIN_REST_S` in which a wrist moves slower than
-:data:`REST_SPEED` m/s while it is at least :data:`AWAY_M` from the pelvis horizontally (a hand
-that works, not one that hangs). Two-handed rests (both wrists resting at once, their midpoint
-counted, :data:`BOX_GRIP_M` apart) are a box picked or put down; one wrist's rests a sheet or
-the tape taken or laid down.
-
-The stations (:func:`stations`, from :mod:`hrc_sim.cell.layout`): where the wrists' midpoint is when
-a box is taken from storage k or put down at L/R, and where one wrist is at the sheet stack, at
-the tape roll and when a sheet is laid into a box at L/R (the generator's grips:
-:mod:`hrc_sim.human.mocap.actions`; a real person's hands land within a few centimetres of them).
-
-:func:`estimate_placement` finds the turn and shift of the recording's room frame that puts its
-rests on stations: for every heading (2 degree steps) and every pairing of a two-handed rest
-with box position L or R, the shift that pairs them, scored by the other rests' distance to
-the nearest station of their kind (capped at :data:`FIT_CAP_M`), then refined by a least-squares
-fit on the pairs.
+A rest is a working hand held still (:data:`MIN_REST_S`, :data:`REST_SPEED`, :data:`AWAY_M`);
+:func:`stations` are where the generator's hands rest; :func:`estimate_placement` finds the
+turn and shift that put a recording's rests on them (docs/design.md §8, "Rests and stations").
 """
 
 from __future__ import annotations

@@ -1,18 +1,8 @@
 """Any rig's clip as the suit's frames: the 21 joints of ROKOKO21, in the cell, at the suit's rate.
 
-The learner sees a person as the world positions of :data:`~hrc_sim.human.mocap.skeleton.ROKOKO21`'s
-21 joints at 100 frames per second (the Rokoko suit's rate, the generator's default). A lab's
-recording comes in its own rig, its own frame rate and its own room frame, so three steps bring
-it there:
-
-1. :func:`suit_frames`: the rig table (:func:`hrc_sim.human.mocap.rigs.match_rig`) names each suit
-   joint's counterpart in the clip's skeleton (a rig without toe joints gives its foot's End
-   Site for the toe, a rig without clavicles the base of the neck);
-2. :class:`Placement`: the recording's room frame to the cell's (:mod:`hrc_sim.cell.layout`), a turn
-   about the vertical by ``heading_deg`` and then a shift by ``offset`` (metres);
-3. :func:`resample`: linear interpolation onto the suit's frame times.
-
-A clip already in ROKOKO21 (our own sessions) passes step 1 unchanged, bit for bit.
+A lab's recording comes in its own rig, frame rate and room frame; :func:`suit_frames` (the rig
+table), :class:`Placement` (room frame to cell) and :func:`resample` (onto the suit's 100 fps)
+bring it there. A clip already in ROKOKO21 passes unchanged, bit for bit (docs/design.md §8).
 """
 
 from __future__ import annotations

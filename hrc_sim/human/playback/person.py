@@ -1,24 +1,9 @@
 """The person's body in the scene: the humanoid as mocap bodies, posed from the retargeted motion.
 
-One job: put the retargeted humanoid into the packaging scene at no cost to the physics, and pose
-it at any clip time. The humanoid is kinematic (the person's recording never reacts to the cell),
-so its bodies carry no degrees of freedom here: each body of the humanoid becomes a *mocap* body
-of the scene (a child of the world, posed by ``mocap_pos``/``mocap_quat``) holding the body's
-geoms and sites as the compiled humanoid has them. The pose at a clip time is the forward
-kinematics of the humanoid's own model (:func:`hrc_sim.human.humanoid.humanoid_model`) at the
-retargeted ``qpos``, copied onto the mocap bodies.
-
-Why: with its 62 joint dofs in the scene, the humanoid cost two thirds of every ``mj_step`` (the
-scene's mass matrix, its factorisation and the integrator ran over them, only for the pose to be
-overwritten at the next suit frame); as mocap bodies it costs one small forward-kinematics pass
-per suit frame. Bodies, geoms and sites keep their names under :data:`HUMAN_PREFIX`
-(``human/root``, ``human/kp_l_wrist``), the geoms their shapes, groups and material. The
-humanoid's sensors, cameras and joints are not copied (nothing in the scene reads them).
-
-The person's geoms collide with nothing (``contype = conaffinity = 0``): the recording never
-reacts to the cell, so a collision would only push the robot with an unyielding body. How close
-the robot comes, and whether they touch, is measured geometrically by
-:mod:`hrc_sim.robot.safety`.
+Each body of the humanoid becomes a mocap body of the scene holding its geoms and sites (named
+under :data:`HUMAN_PREFIX`), posed at any clip time by the forward kinematics of the humanoid's
+own model. The person has no degrees of freedom in the physics and collides with nothing; why:
+docs/design.md §11.
 """
 
 from __future__ import annotations

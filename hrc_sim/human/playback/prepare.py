@@ -1,17 +1,9 @@
 """Fill the retarget cache of a data set in parallel: ``python -m hrc_sim.mocap prepare``.
 
-One job: retarget every session of a folder once
-(:func:`hrc_sim.human.playback.motion.session_motion`,
-the whole clip, cached by content hash) with ``--jobs`` worker processes and a progress bar, so
-that physics mode, rendering and the sweep start on a warm cache. Sessions already cached cost a
-hash of their file. The physics commands need no prepare: a session missing from the cache is
-retargeted when it is first played; prepare only does it up front, on every core.
-
-    python -m hrc_sim.mocap prepare [--data DIR] [--jobs N]
-
-``--data`` defaults to the default synthetic data set (200 sessions, seed 0; generated if
-absent). A bad session (an unreadable BVH, an unknown skeleton) stops it with one line naming
-the file and a non-zero exit; what was finished stays cached (every file is written atomically).
+Retargets every session of a folder once (``--jobs`` processes, a progress bar) so that physics
+mode, rendering and the sweep start on a warm cache; a cached session costs a hash of its file.
+``--data`` defaults to the default data set. A bad session stops it with one line naming the
+file; what was finished stays cached.
 """
 
 from __future__ import annotations
