@@ -1,13 +1,9 @@
 """The packaging cell as a MuJoCo model, assembled with MjSpec from the parts in :mod:`layout`.
 
-Parts: floor and lights; the work table with YuMi (``assets/yumi/yumi.xml``, attached with its
-``yumi_body`` 0.1 m above the table top); two item bins with their items (free bodies the
-grippers really grasp); the two box positions L and R and the barcode scanner; the two box types
-(free bodies with a barcode site); away from the table, the box storage, the air-bubble sheets
-and the tape roll; an overview and a robot-view camera; and the frame ``human_attach`` where the
-kinematic humanoid is attached (see :mod:`hrc_sim.human.humanoid`).
-
-``python -m hrc_sim.scene --render OUT.png [--camera overview|robot] [--width W --height H]``
+Floor and lights; the work table with YuMi (``yumi_body`` 0.1 m above the table top); two item
+bins with their items (free bodies the grippers grasp); box positions L and R and the scanner;
+the two box types; the box storage, air-bubble sheets and tape roll; an overview and a
+robot-view camera; and ``human_attach``, where the kinematic humanoid is attached.
 """
 
 from __future__ import annotations

@@ -1,17 +1,8 @@
 """Atomic file writes: a temporary file in the target's folder, then ``os.replace``.
 
-Every output of hrc_sim (data sets, durations, metrics, BVH, npz, PNG) goes through here (the
-``agents`` package keeps its own copy for checkpoints, since it never imports hrc_sim), so that a
-reader, or a rerun after a crash, sees either the old file or the new one, never half of one;
-a failed write (an exception from the serializer, a full disk) removes its temporary file.
-
-Why not plain ``tempfile.mkstemp``: it creates the file with mode 0600, so outputs would not be
-readable by the group the way any other file the user writes is; :func:`atomic_path` gives the
-file the mode ``open()`` would (0666 minus the umask) before renaming it.
-
-A command checks its outputs with :func:`check_writable` before it starts its work, so that a
-read-only or impossible ``--out`` is refused in one line naming the user's path, not found
-after minutes of work (a failed write names the user's path too, never the temporary file).
+Every output of hrc_sim goes through here, so a reader, or a rerun after a crash, sees the old
+file or the new one, never half of one. :func:`atomic_path` gives the file the mode ``open()``
+would; :func:`check_writable` refuses an impossible output before the work (docs/design.md §13).
 """
 
 from __future__ import annotations

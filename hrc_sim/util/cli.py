@@ -1,18 +1,9 @@
 """What every ``python -m hrc_sim.<command>`` does with a user's mistake: one line, no traceback.
 
-Our own exceptions are ``ValueError`` subclasses whose message already names the file (and line)
-and the problem; an ``OSError`` carries the file name and the system's reason. :func:`run_cli`
-prints either as ``error: <one line>`` on stderr and returns the command's exit code, so that
-each ``main()`` states its work once instead of repeating the same ``try``/``except``. Anything
-else (a bug) still raises with its traceback: hiding those would hide the bugs.
-
-:func:`parse_tyro` is ``tyro.cli`` with tyro's boxed usage-error panel condensed to the same
-one ``error:`` line (exit status 2, like argparse).
-
-Help and progress, the same for every command: :class:`HelpParser` (argparse) prints its help
-as plain text (:func:`plain` drops the docstrings' reStructuredText markup) and
-:func:`progress_bar` is the one tqdm bar of long work (stderr, with the time left; off for the
-work of :func:`run_cli` with ``progress=False``, a command's ``--no-progress``).
+:func:`run_cli` prints our ``ValueError`` subclasses and ``OSError`` as ``error: <one line>``
+and returns the exit code (a bug still raises); :func:`parse_tyro` condenses tyro's usage
+errors to the same line; :class:`HelpParser` prints plain-text help; :func:`progress_bar` is the
+one progress bar of long work (docs/design.md §13).
 """
 
 from __future__ import annotations

@@ -1,16 +1,8 @@
-"""Process-wide allocator settings for long physics runs (issue 16's soak).
+"""Process-wide allocator settings for long physics runs.
 
-A physics worker builds and drops a world per session (a retargeted clip, the remembered
-poses: 20-50 MiB each). glibc's default mmap threshold is dynamic: after a large block is freed
-it rises (up to 32 MiB), so later large temporaries are carved from the main heap between
-long-lived blocks, and the heap cannot shrink when a world goes: the resident set swings by a
-world or two between samples although nothing leaks (benchmarks/RESULTS.md, "Where the soak's
-RSS swing comes from"). Fixing the threshold keeps every block of 1 MiB or more in its own
-mapping, returned whole on free. Measured: 1,000 physics episodes, RSS within +8.2% of the
-warm-up sample at every sample (RESULTS.md, the soak section).
-
-Only the doors that run long physics loops call this (``evaluate --mode physics``, the soak's
-workers): it changes allocation for the whole process, so a library constructor must not.
+Fixes glibc's mmap threshold so that every block of 1 MiB or more gets its own mapping and is
+returned whole on free, keeping a long physics run's resident set flat. Only commands that run
+long physics loops call it: it changes allocation for the whole process. Why: docs/design.md §13.
 """
 
 from __future__ import annotations

@@ -1,10 +1,8 @@
 """A guard against a simulation that went unstable, for every loop that calls ``mj_step``.
 
-When MuJoCo meets a NaN, an infinity or a huge value in the state or the accelerations, it
-prints a warning, *resets the data* (time back to 0, bodies back to their initial pose) and
-carries on: a measurement or a playback would silently continue from a reset scene and report
-nonsense. :func:`check_stable` reads MuJoCo's warning counters (a few microseconds, so cheap
-enough to call after every batch of steps) and raises :class:`SimulationUnstable` instead.
+MuJoCo resets the data and carries on when its state goes non-finite or huge;
+:func:`check_stable` reads its warning counters (cheap enough after every batch of steps) and
+raises :class:`SimulationUnstable` instead (docs/design.md §13).
 """
 
 from __future__ import annotations

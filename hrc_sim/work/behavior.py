@@ -1,15 +1,9 @@
 """The robot's behaviour trees (paper Fig. 2), built with py_trees.
 
-Two trees share one shape. The *minimal plan* (Fig. 2A) waits for the barcode, then picks and
-places the item; then waits for either the sheet (pick another item) or the tape (lift the box).
-The *proactive plan* (Fig. 2B) puts a value-function node first in each phase's fallback: the
-node asks a policy for an action at every decision; it returns FAILURE while ``wait`` is best
-(so the tree falls through to the minimal plan's waiting), RUNNING while its action runs, and
-SUCCESS once the action completes.
-
-The driver (an env, a renderer) writes the world's events into the blackboard (``barcode_read``,
-``sheet_placed``, ``tape_picked``, and the barcode's ``box_type`` / ``position``) and the latest
-``observation`` before each tick; robot skills run through a :class:`SkillExecutor`.
+The minimal plan (Fig. 2A) and the proactive plan (Fig. 2B) share one shape; the proactive one
+puts a value-function node first in each phase's fallback. The driver writes the world's events
+and the latest ``observation`` into the blackboard before each tick; skills run through a
+:class:`SkillExecutor` (docs/design.md §12).
 """
 
 from __future__ import annotations

@@ -1,23 +1,9 @@
 """The packaging task: phases, the robot's action set, ground truth, and which reward row applies.
 
-Our reading of the paper (§1.1, §4.1, Table 1); see docs/design.md, "The task model". A session
-is a sequence of phases; each phase is one RL episode:
-
-| phase  | the person ...                        | the reactive plan waits for | right action   |
-|--------|---------------------------------------|-----------------------------|----------------|
-| box    | picks box type k, places it at p      | the barcode read            | item k to p    |
-| bubble | puts an air-bubble sheet into the box | the sheet placed            | another item k |
-| wrap   | picks up the tape                     | the tape picked up          | lift the box   |
-
-Actions are ``wait`` (index 0) and the proactive skills "item k to position p" (k in 1, 2; p in
-L, R) and "lift the box". Outside the box phase the box already stands at a known position (the
-barcode told the robot), so an item action's position part is ignored there: "item k to p" means
-"item k into the box". A lift in the box phase (no box on the table yet) is a wrong action and
-takes the box phase's wrong-item row (our extension: the paper's table has no such row).
-
-``t_b = t_event - t_decision`` is how early the robot acted; the paper's rewards are
-``sign * min(t_b, cap_s)``, the measured ones a finish-then-fix form (see
-:mod:`hrc_sim.work.timing`).
+Our reading of the paper (§1.1, §4.1, Table 1): docs/design.md §3. A session is a sequence of
+phases (box, bubble, wrap), each one RL episode. Actions are ``wait`` (index 0), "item k to
+position p" (k in 1, 2; p in L, R; outside the box phase "item k into the box") and "lift the
+box". ``t_b = t_event - t_decision`` is how early the robot acted.
 """
 
 from __future__ import annotations

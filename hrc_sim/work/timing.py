@@ -1,36 +1,9 @@
 """Durations measured in physics, and the two reward models built on them.
 
-:class:`FixedTableReward` holds the paper's Table 1 exactly: ``reward = sign * min(t_b, cap_s)``
-where ``t_b`` (s) is how early the robot acted. :class:`TimingReward` replaces every cap by
-durations that :mod:`hrc_sim.robot.measure` measured for YuMi in the MuJoCo scene:
-
-| row (phase: robot outcome)          | paper cap | timing cap (per case)                       |
-|-------------------------------------|-----------|---------------------------------------------|
-| box: right item, right position     | 4.0       | T_ready(k, p)                               |
-| box: right item, wrong position     | 3.5       | T_ready(k, p) - T_reroute(p' -> p)          |
-| box: wrong item                     | 3.5       | T_return(k')   (a lift here: no cost, 0)    |
-| bubble: right item                  | 3.5       | T_ready(k, p)                               |
-| bubble: wrong item                  | 3.5       | T_return(k')                                |
-| bubble: lift the box                | 4.5       | T_unlift                                    |
-| wrap: lift the box                  | 4.5       | T_lift                                      |
-| wrap: pick up an item               | 3.5       | T_return(k')                                |
-
-Why: acting early on the right item saves at most the part of the skill that can run before the
-box is there (pick and carry to hover, ``ready``); a wrong position costs the reroute; a wrong item
-costs putting it back; a wrong lift costs putting the box down. ``T_x`` are the measured means.
-The summary rows (``rows()``) average each row's cap over the cases that fall into it.
-
-The timing model's form: ``reward = sign * cap - max(T_first - t_b, 0)`` (``t_b >= 0``), where
-``T_first`` is the action's first skill: ``T_ready(k_a, p_a)`` for an item action (``p_a`` the
-box's known position outside the box phase), ``T_lift`` for a lift. It is what the closed-loop
-physics referee (:mod:`hrc_sim.closed_loop`) measures, where a started skill runs to its end
-before the robot reacts to the event ("finish, then fix", as the behaviour tree does): the fix
-(or the place) can only start ``max(T_first - t_b, 0)`` after the event. For the right action
-(cap = T_first) this is ``min(t_b, cap)``, the paper's form; a wrong action started shortly
-before the event costs its unfinished first skill on top of the undo (``-(cap + T_first - t_b)``
-rather than the paper's ``-t_b``); a right item at the wrong position saves less, or loses, when
-started late. A lift in the box phase (no box on the table yet) cannot start: the robot waits
-for the reactive plan, reward 0.
+:class:`FixedTableReward` is the paper's Table 1, ``reward = sign * min(t_b, cap_s)``;
+:class:`TimingReward` replaces every cap by durations :mod:`hrc_sim.robot.measure` measured for
+YuMi in the MuJoCo scene, in the finish-then-fix form ``sign * cap - max(T_first - t_b, 0)``
+the referee measures. The table of caps, row by row, and why: docs/design.md §12.
 """
 
 from __future__ import annotations
