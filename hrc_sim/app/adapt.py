@@ -1,13 +1,11 @@
 """Adapt a trained run to a new partner online, session by session, and measure how fast.
 
-``python -m hrc_sim.adapt --checkpoint runs/NAME --partner ID [--sessions K]
-[--method rl|supervised] --out DIR`` writes ``DIR/adaptation.json`` and ``DIR/adaptation.png``
-(both atomically, once everything is measured): the partner's score (mean time saved per phase
-on its held-out sessions, 95% interval) after 0, 1, 2, 4, 8 and 16 sessions, the training
-partners' score at the same points (forgetting), the paired gain and drop, the settings and the
-wall time. The update scheme is stated in :mod:`hrc_sim.app.adaptation`; the partners a run can
-adapt to in :mod:`hrc_sim.app.adapt_data`. ``--method supervised`` fine-tunes the run's saved
-MC-dropout baseline (``python -m hrc_sim.baselines RUN``) the same way.
+Writes DIR/adaptation.json and DIR/adaptation.png (atomically, once everything is measured):
+the partner's score (mean time saved per phase on its held-out sessions, 95% interval) after
+0, 1, 2, 4, 8 and 16 sessions, the training partners' score at the same points (forgetting),
+the paired gain and drop, the settings and the wall time. --method supervised fine-tunes the
+run's saved MC-dropout baseline (python -m hrc_sim.baselines RUN) the same way. The update
+scheme: docs/design.md §14, "Adaptation".
 """
 
 from __future__ import annotations

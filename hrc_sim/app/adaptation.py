@@ -1,37 +1,10 @@
 """Online adaptation of a trained run to one new partner (the paper's "fast adaptation" claim).
 
-The partner's sessions arrive one at a time, in session order. After each, the learner updates
-on what it has seen of this partner, then is scored greedily on a fixed set of that partner's
-sessions it never trains on (the partner's last ``eval_sessions``, 8), and on a fixed sample of
-the training partners' episodes (forgetting).
-
-Update scheme, the same for both learners (stated because the result depends on it):
-
-- **What a session gives.** Once a session is over, its events are known (the barcode read, the
-  sheet laid, the tape lifted), so what every action would have earned at every decision of it
-  is known too: the episode's reward table, as the trainer's all-action targets use it. Each
-  phase of the session is stored whole (wait through to the event) with its table.
-- **RL** (:func:`adapt_rl`): Q-learning on the run's own DRQN (its online and target nets, its
-  Adam state, the learning rate set to ``lr``): after each session ``updates`` minibatch updates
-  of ``batch_size`` steps, all-action eq. 2 targets, the target net synced every
-  ``target_sync`` updates. The replay holds the partner's episodes seen so far, repeated so that
-  they make the partner's share of its steps, and ``old_episodes`` episodes of the training
-  partners (replay against forgetting; disjoint from the forgetting score's episodes). The
-  partner's share grows with the sessions seen, ``partner_share * min(1, k / share_ramp)``
-  after k sessions, so one session's few episodes are not repeated dozens of times.
-  Optional, off by default (measured and not chosen, see the adaptation section of
-  benchmarks/RESULTS.md): a distillation of the training partners' replayed steps to the
-  unadapted network's Q-values (``distill``), an L2 anchor to the unadapted weights
-  (``anchor``) and a forgetting guard that undoes a session's updates (``guard``), or with
-  ``guard_mode`` ``scale`` steps them back to the largest fraction of 1/2, 1/4 that stays
-  within it.
-- **Supervised** (:func:`adapt_supervised`): the run's saved MC-dropout classifier
-  (``python -m hrc_sim.baselines RUN``), fine-tuned with the same mix, the same number of updates
-  and batch size and the same learning rate on the same sessions, labelled with each phase's
-  right action; it acts at its saved threshold (``distill``, ``anchor`` and ``guard`` are RL's
-  only).
-- **Specialist** (:func:`train_specialist`): the reference. A fresh DRQN of the run's sizes,
-  trained from scratch on the partner's adaptation sessions only (all-action targets).
+The partner's sessions arrive one at a time; after each, the learner updates on what it has
+seen of this partner and is scored greedily on the partner's held-out sessions and on a fixed
+sample of the training partners' episodes (forgetting). :func:`adapt_rl` (the run's DRQN),
+:func:`adapt_supervised` (its MC-dropout baseline) and :func:`train_specialist` (the
+reference) share one update scheme: docs/design.md §14, "Adaptation".
 """
 
 from __future__ import annotations

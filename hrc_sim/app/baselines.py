@@ -1,33 +1,11 @@
 """The supervised baselines of paper §4.3 on a trained run's latents, over a threshold grid.
 
-``python -m hrc_sim.baselines RUN [--updates U] [--methods bootstrap dropout both]`` reads a
-training run (``runs/<name>/``: config.json, vae.pt, checkpoint.pt), rebuilds its train and test
-episodes, encodes them with the run's VAE, trains the three classifiers (bootstrapping, MC
-dropout, both; :mod:`agents.supervised`) on the generator's labels, and writes
-``RUN/baselines.json``: for every method and every threshold (0.05 to 0.95) the held-out mean
-reward with its 95% interval, the wrong-action rate and the mean ``t_b`` when acting; the best
-threshold (chosen on the test partners like the paper, and, honestly, on the training partners);
-the RL learner of the same run on the same episodes, and the paired margin RL - best baseline.
-Each trained classifier is saved as ``RUN/supervised_<method>.pt`` with its best threshold
-(:mod:`hrc_sim.app.supervised_run`; ``python -m hrc_sim.adapt --method supervised`` reads it);
-``--checkpoints-only`` saves those and leaves ``baselines.json`` as it is.
-
-Two setups. By default the classifier reads the run's *frozen* VAE latents (the same
-representation the Q-learner reads) and only the LSTM and the dense layers are trained. With
-``--end-to-end`` (the paper's §4.3: "the entire network is trained end-to-end")
-the encoder, which starts from the run's *pretrained* ``vae.pt`` (one copy per method), is
-trained by the classification loss too: every ``--encoder-every``-th Adam step re-encodes its
-episodes' windows with gradient, at ``--encoder-lr`` (:class:`agents.EncoderTuner`; the same
-regulariser and rule as the RL learner's ``--end-to-end``), the other steps read the
-pretrained latents; the threshold sweeps then read both splits encoded by that method's
-fine-tuned encoder. The result goes to ``baselines_e2e.json``. Labels: the right action of the
-phase (:func:`hrc_sim.work.task.correct_action`) at every decision of it.
-
-Policy: wait while the uncertainty is above the threshold, otherwise take the most probable
-proactive action (:class:`BaselinePolicy`, an episode policy ``(episode, i, rng) -> action`` for
-:func:`envs.evaluation.evaluate_episodes`, the same interface the Q-node's
-:class:`hrc_sim.app.pipeline.LearnerPolicy` has; for step-by-step use inside the behaviour tree,
-:class:`agents.UncertaintyPolicy` has the DRQN agent's ``reset``/``act`` interface).
+``python -m hrc_sim.baselines RUN`` trains the three classifiers (bootstrapping, MC dropout,
+both) on the run's episodes and writes ``RUN/baselines.json`` (every threshold's held-out
+score, the best threshold, the paired margin to the run's RL learner) and each classifier as
+``RUN/supervised_<method>.pt``; ``--end-to-end`` trains the encoder too
+(``baselines_e2e.json``). :class:`BaselinePolicy` waits while the uncertainty is above the
+threshold. The details: docs/design.md §14, "Baselines".
 """
 
 from __future__ import annotations

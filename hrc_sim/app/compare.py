@@ -1,13 +1,10 @@
-"""Evaluation results side by side: ``python -m hrc_sim.compare A.json B.json ...``.
+"""Evaluation results side by side: python -m hrc_sim.compare A.json B.json ...
 
-Reads the JSONs of ``python -m hrc_sim.evaluate``, prints a markdown table (time saved per
-phase and per phase kind with the 95% intervals, the episodes, the contacts in physics mode)
-and writes a figure of the same (``--figure``, default ``compare.png``; ``--markdown`` writes
-the table too, both atomically). Results are compared on one protocol: those whose ``protocol``
-blocks differ in a field of :data:`hrc_sim.app.protocol.COMPARED` (data fingerprint, split,
-reward, mode) are refused in one line naming the field, unless ``--allow-mismatch``; then the
-table marks them. Fields that may differ (:data:`~hrc_sim.app.protocol.NOTED`: the episode
-sample, the safety layer, the versions) are marked, never refused.
+Reads the JSONs of python -m hrc_sim.evaluate and prints a markdown table (time saved per phase
+and per phase kind with the 95% intervals, the episodes, the contacts in physics mode); writes a
+figure of the same (--figure) and, with --markdown, the table. Results whose protocols differ in
+data, split, reward or mode are refused unless --allow-mismatch (then the table marks them);
+differences in the episode sample, the safety layer or the versions are marked, never refused.
 """
 
 from __future__ import annotations

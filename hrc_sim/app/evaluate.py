@@ -1,18 +1,10 @@
 """Evaluate a policy on the packaging task: mean time saved per phase, with its 95% interval.
 
-``python -m hrc_sim.evaluate --policy reactive|random|oracle --episodes E --split test
-[--mode fast|physics] --out eval.json``, or ``--checkpoint runs/<name>`` for a trained learner
-(or ``runs/<name>/supervised_<method>.pt`` for its saved supervised baseline), or
-``--policy-module PKG.MODULE:FACTORY`` (or ``path/to/file.py:FACTORY``, with ``--policy-arg``
-strings for the factory) for a user's own policy (:mod:`envs.user_policy`, loaded by
-:mod:`hrc_sim.app.policy_module`), played on the same episodes by the same code. A checkpoint is
-scored on its run's own data and reward (the run's ``--data`` folder, or its synthetic set)
-unless data flags are given; then a note says that the data are not the run's. Writes
-``{"policy", "episodes", "mean_reward_s", "ci95_s", "by_phase": {...}, "protocol": {...}}``
-atomically; ``protocol`` (:func:`hrc_sim.app.protocol.protocol_record`) says what was measured
-on, its ``data`` naming the folder or synthetic set scored on, its content fingerprint
-(:func:`hrc_sim.human.mocap.dataset.manifest_fingerprint`) and, for a checkpoint, whether they are
-the run's own (``run_data``); the scores are :mod:`envs.evaluation`'s.
+A reference policy (``--policy``), a trained run or its saved baseline (``--checkpoint``), or a
+user's own policy (``--policy-module``) is played on the same episodes by the same code, in the
+fast or physics mode; the result JSON (``mean_reward_s``, ``ci95_s``, ``by_phase``,
+``protocol``) is written atomically. Scores: :mod:`envs.evaluation`; what the JSON holds:
+docs/design.md §14, "Evaluate".
 """
 
 from __future__ import annotations

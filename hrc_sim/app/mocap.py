@@ -1,16 +1,10 @@
-"""Synthetic sessions, BVH files and annotations: ``python -m hrc_sim.mocap SUBCOMMAND``.
+"""Synthetic sessions, BVH files and annotations: python -m hrc_sim.mocap SUBCOMMAND.
 
-- ``generate --sessions N --seed S --out DIR [--fps F] [--workers W] [--<config knob> V]``
-  writes DIR/session_XXXX.bvh and .json (see :mod:`hrc_sim.human.mocap.generator`).
-- ``default [--sessions N] [--seed S]`` prints the cached default data set's folder
-  (generating it the first time).
-- ``info FILE.bvh`` prints frames, rate, joints, unit scale and, for a session, its phases.
-- ``prepare [--data DIR] [--jobs N]`` retargets every session of DIR (default: the default
-  data set) once, in parallel, into the retarget cache, so that physics mode, rendering and
-  sweeps start warm.
-- ``annotate REC.bvh [--events EVENTS.csv] [--layout LAYOUT.json] [--offset X Y --heading DEG]
-  [--partner ID] --out REC.json`` writes a recording's session annotation
-  (:mod:`hrc_sim.human.mocap.annotate`).
+  generate   write DIR/session_XXXX.bvh and .json (--sessions N --seed S --out DIR)
+  default    print the cached default data set's folder (generating it the first time)
+  info       frames, rate, joints, unit scale and, for a session, the phases of FILE.bvh
+  prepare    retarget every session of a folder once, in parallel, into the retarget cache
+  annotate   write a recording's session annotation (REC.bvh [--events EVENTS.csv] --out REC.json)
 """
 
 from __future__ import annotations

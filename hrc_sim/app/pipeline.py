@@ -1,12 +1,9 @@
 """Glue between the env's precomputed episodes and the learners: windows, latents, Q-values.
 
-Like :mod:`hrc_sim.app.train` this module sits on top of ``envs`` and ``agents`` (the core
-modules and the env never import it). It exists so that training, evaluation, rendering and
-the benchmarks run a trained model over episodes the same way: suit windows -> frozen VAE
-latents (computed once per window) -> the recurrent Q-function over a whole episode in one
-batched LSTM pass. Because the tree's state does not change while the robot waits, the Q-values
-along an episode do not depend on the actions taken, and a greedy or epsilon-greedy walk over
-them is exactly a rollout.
+Training, evaluation, rendering and the benchmarks run a trained model over episodes the same
+way: suit windows -> frozen VAE latents (once per window) -> the recurrent Q-function over a
+whole episode in one batched LSTM pass. The Q-values along an episode do not depend on the
+actions taken, so a walk over them is exactly a rollout (docs/design.md §14).
 """
 
 from __future__ import annotations

@@ -1,18 +1,9 @@
 """Worker processes that never outlive their driver: the sweep's local executor.
 
-One job: run calls in spawned processes, ``jobs`` at a time, hand each result (or error) back
-as it finishes, and end every worker when the driver stops, whatever stops it: SIGTERM or
-SIGINT (turned into :class:`Stopped` by :func:`stop_on_signals`), Ctrl-C, or an exception of
-the caller.
-
-Why not ``concurrent.futures.ProcessPoolExecutor`` (what the sweep used): Python's default
-SIGTERM action ends the driver at once and leaves the pool's workers training on (the issue's
-symptom), and on SIGINT the executor's ``__exit__`` waits for the running jobs to finish; it has
-no public way to end its workers. Here each worker is a ``multiprocessing`` process (spawn) that
-first makes itself the leader of its own process group, so the driver ends the worker and
-anything it started (a data-generation pool, say) with one ``killpg``: SIGTERM, then SIGKILL
-after ``grace_s``. A worker whose job was cut leaves what it had checkpointed (every run file
-is written atomically), so rerunning the sweep resumes it.
+Runs calls in spawned processes, ``jobs`` at a time, hands each result (or error) back as it
+finishes, and ends every worker, with its whole process group, when the driver stops: SIGTERM
+or SIGINT (:class:`Stopped`, :func:`stop_on_signals`), Ctrl-C or an exception of the caller.
+Why not ``ProcessPoolExecutor``: docs/design.md §14, "Worker processes".
 """
 
 from __future__ import annotations

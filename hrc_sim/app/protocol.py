@@ -1,12 +1,9 @@
 """What an evaluation was measured on: the ``protocol`` block of every evaluation JSON.
 
-:func:`protocol_record` gathers the package version, the data (``data``: the folder or the
-synthetic set's parameters and the sessions' content fingerprint,
-:func:`hrc_sim.human.mocap.dataset.manifest_fingerprint`), the split and the episodes, the reward
-model and the mode, the safety layer's mode, and the versions of the packages that compute the
-figures (:data:`PINNED`) as installed and as locked in ``requirements/lock-py311.txt``. Two
-results are comparable when the fields of :data:`COMPARED` agree (``python -m hrc_sim.compare``
-refuses others); :func:`differences` lists the fields that differ.
+:func:`protocol_record` gathers the package version, the data and its content fingerprint, the
+split and episodes, the reward model, the mode, the safety layer's mode and the versions of the
+packages that compute the figures (:data:`PINNED`), installed and locked. Two results are
+comparable when the fields of :data:`COMPARED` agree; :func:`differences` lists those that differ.
 """
 
 from __future__ import annotations

@@ -1,35 +1,10 @@
 """Headless rollout videos: a policy drives YuMi through a whole session in physics, on film.
 
-``python -m hrc_sim.render (--policy oracle|reactive|random | --checkpoint runs/<name>)
---session I [--split test] [--seconds S] [--camera overview|robot] [--width 640 --height 480]
-[--fps 30] --out rollout.mp4 [--gif]`` (also ``--data DIR`` for a folder of sessions and
-``--seed`` for the random policy).
-
-One job: play session ``I`` of the split closed loop (:class:`hrc_sim.closed_loop.ClosedLoopWorld`,
-the behaviour tree's value node asking the policy at every decision) and film it. The phases are
-played one after another: a phase starts at its annotated start or, when the robot is still
-finishing the previous phase, when that program ends (the robot cannot work on two phases at once,
-so the decisions it is busy for are skipped); if that is later than ``EVENT_LEAD_S`` before the
-phase's event (the event would be missed), the clip's clock goes back to then and the overlay says
-so. The video's clock is the filmed simulated time, so ``--seconds S`` gives ``round(S * fps)``
-frames. Each phase starts from a fresh cell (:mod:`hrc_sim.closed_loop`'s simplification: items
-back in their bins). When the robot acted proactively in a phase, the same phase is played once
-more, unfilmed, with the reactive plan from the same start; the difference of the two completions
-is that phase's time saved, measured in physics, and the overlay's "saved so far" is their sum.
-
-Each frame carries an overlay: the session, clock and phase, the tree's value-node status and
-the running skill, the last decision and the action chosen, the policy's values at it (Q-values
-of a trained run; class probabilities and uncertainty for a baseline via
-:func:`baseline_readout`; none for the reference policies), the robot-person separation with the
-ISO/TS 15066 protective distance (:mod:`hrc_sim.robot.safety`), and the time saved so far.
-A frame in which the robot touches the person has a red border and says CONTACT with the force.
-
-Rendering stays off the physics loop: :class:`ClosedLoopWorld` steps at its control rate and a
-frame is drawn only when the video's clock reaches the next frame time, by one
-``mujoco.Renderer`` made once. ``MUJOCO_GL`` is chosen by ``hrc_sim/__init__`` before mujoco is
-imported (EGL, else OSMesa); with neither, the command prints one line and exits 1. The MP4
-(H.264, imageio-ffmpeg) and the optional GIF (half size, at most 10 frames/s, overlay redrawn at
-that size) are written to temporary files beside the outputs and renamed when complete.
+Plays session ``I`` of a split closed loop (:class:`hrc_sim.closed_loop.ClosedLoopWorld`, the
+tree's value node asking the policy at every decision) and films it with an overlay (phase,
+skill, decision, the policy's values, the robot-person separation, the time saved, contacts).
+Frames are drawn off the physics loop; the MP4 and the optional GIF are written atomically. How
+phases follow each other and the time saved is measured: docs/design.md §14, "Render".
 """
 
 from __future__ import annotations
@@ -80,22 +55,13 @@ REFERENCE_POLICIES = ("oracle", "reactive", "random")
 MAX_WIDTH, MAX_HEIGHT = 1920, 1080  # the scene's offscreen buffer (scene.build_spec)
 GIF_MAX_FPS = 10.0
 EVENT_LEAD_S = 0.5  # a phase starts at least this long before its annotated event
-SHADOW_SIZE = 512  # shadow map texels: 4096 (the scene's) costs 2x per frame for no visible gain;
-# 1024 -> 512 saves another ~10% of a 640x480 frame's CPU through software GL with the same look
-# (benchmarks/results/render_shadowsize.png: 1024, 512, 256, off); the rest of the shadows' cost is
-# the extra passes over the geometry, which no map size removes
-MSAA_SAMPLES = 0  # offscreen multisampling: likewise (see benchmarks/render_speed.py)
-SLICES, STACKS = 16, 8  # tessellation of capsules and cylinders (MuJoCo's 28 x 16): ~1.3x faster
-# through software GL (the humanoid and the arms are mostly capsules), no visible facets at 640x480
-SHADOWS = True  # the key light's shadows (``--no-shadows`` turns them off): through software GL
-# they draw every geom three times, about half of a 640x480 frame's CPU; without them the frame
-# is flat, and MuJoCo's one-pass lighting clamps the lights' sum on the textured floor, which
-# comes out darker (benchmarks/results/render_shadows_on_off.png), so they stay the default
-REFLECTION = False  # the floor's mirror image: a second pass over the scene, ~25% of a 640x480
-# frame's CPU through software GL (105 -> 78 ms), for a faint ghost of the legs and tables on the
-# floor (benchmarks/results/render_reflection_on_off.png: left with it, right without)
-X264 = ["-preset", "veryfast"]  # libx264's speed preset: 12 ms a 640x480 frame instead of 20, and
-# a smaller file than the default 'medium' at the same quality setting (benchmarks/render_speed.py)
+SHADOW_SIZE = 512  # shadow map texels (the scene's 4096 costs 2x a frame for the same look)
+MSAA_SAMPLES = 0  # offscreen multisampling: off, for the same reason
+SLICES, STACKS = 16, 8  # capsule and cylinder tessellation (MuJoCo's 28 x 16): ~1.3x faster
+SHADOWS = True  # the key light's shadows (--no-shadows): without them the floor comes out darker
+REFLECTION = False  # the floor's mirror image: ~25% of a frame for a faint ghost of the legs
+X264 = ["-preset", "veryfast"]  # 12 ms a 640x480 frame instead of 20, and a smaller file
+# what each setting costs through software GL: docs/design.md §14, "Render"
 
 
 class RenderError(ValueError):
@@ -157,7 +123,7 @@ def baseline_readout(policy: Any) -> ReadoutFn:
 def play_session(world: ClosedLoopWorld, env: Any, policy: Callable, hud: Hud,
                  on_step: Callable[[Hud], bool] | None = None, seed: int = 0,
                  readout: ReadoutFn | None = None) -> list[PhaseOutcome]:
-    """Play every phase of ``world``'s session under ``policy`` (see the module docstring).
+    """Play every phase of ``world``'s session under ``policy`` (docs/design.md §14, "Render").
 
     Args:
         world: the session's closed-loop world.

@@ -1,34 +1,10 @@
 """Run a grid of training runs (TrainConfig overrides x seeds) in parallel processes or on Ray.
 
-``python -m hrc_sim.sweep CONFIG [--jobs N] [--executor process|ray] [--address ADDR]
-[--out DIR] [--dry-run]``. CONFIG is a JSON or TOML file::
-
-    {
-      "name": "fig4",                     # optional, for the summary
-      "out": "runs/paper",                # folder of the job folders (relative to the CWD)
-      "base": {"reward": "timing"},       # TrainConfig overrides of every job
-      "grid": {"latent_dim": [8, 16, 32], "lstm_hidden": [32, 64, 128]},  # cartesian product
-      "seeds": [0, 1, 2, 3, 4]
-    }
-
-Each job is one :func:`hrc_sim.app.train.train` run in ``<out>/<job>/``; the job's name lists the
-settings that differ from :class:`~hrc_sim.app.config.TrainConfig`'s defaults (``seed`` always), so
-two sweeps that share ``out`` share their common jobs (Fig. 4's latent 16 x hidden 64 run is
-Fig. 5's run without the auxiliary loss). A job folder with ``metrics.json`` is finished and is
-skipped on a rerun (after checking that its ``config.json`` matches); one with only a checkpoint
-is resumed. ``<out>/summary-<name>.json`` lists every job of the sweep with its held-out result.
-
-Executors: ``process`` (default) runs ``--jobs`` local processes (spawned; torch threads per job
-``max(1, cpus // jobs)`` unless the config sets ``threads``); SIGTERM or SIGINT to the driver
-ends them (:mod:`hrc_sim.app.processes`; exit status 128 + the signal) and a rerun resumes.
-``ray`` sends each job to a Ray cluster (``--address``, default: a running local instance or
-a new one); the job trains in a temporary folder on whichever node runs it and returns the
-folder's files, which the driver writes into ``<out>/<job>/``, so results land in one place
-without a shared file system. SIGTERM or SIGINT to the driver cancels the unfinished tasks
-(``ray.cancel(force=True)`` kills their workers) and shuts down a local instance the driver
-started; a cancelled Ray job has shipped nothing back, so a rerun starts it afresh. The nodes
-need hrc_sim installed (``pip install hrc_sim[ray]``) and generate the default data set on
-first use (it is deterministic and cached per node).
+Each job is one training run in ``<out>/<job>/``, named after its settings that differ from
+the defaults; a finished job is skipped on a rerun, an interrupted one resumed, and
+``<out>/summary-<name>.json`` lists every job with its held-out result. The config's format is
+:data:`CONFIG_FORMAT` (the ``--help`` epilog); the executors and signals: docs/design.md §14,
+"Sweep".
 """
 
 from __future__ import annotations
