@@ -2,7 +2,7 @@
 
 ``benchmarks/`` holds the paper's figures and the speed measurements; nothing else tests them, and
 ``learner_diagnosis.py`` once broke silently when ``new_learner``'s signature changed. Here each
-script that can run tiny is started as ``python benchmarks/X.py ...`` (a subprocess, cwd the
+script that can run tiny is started as ``python benchmarks/<group>/X.py ...`` (a subprocess, cwd the
 repository, ``MUJOCO_GL=egl``) with the smallest arguments that still take its real code path,
 and its output is checked (keys, finite numbers in a plausible range, exit code). Every script
 also answers ``--help`` (imports and argparse), in one process for all of them.
@@ -47,20 +47,20 @@ NOT_RUN = {
                        "variants say; same data needs as adaptation.py",
     "annotate_accuracy": "reads the 200-session default data set (no flag for a smaller one): "
                          "generating it into the test cache takes ~50 s and 750 MB",
-    "beta_sweep": "a fixed 3-value grid of VAEs (3 more trainings); its _paper.py plumbing is "
+    "beta_sweep": "a fixed 3-value grid of VAEs (3 more trainings); its bench_sweep plumbing is "
                   "learning.py's",
     "end_to_end": "needs the finished frozen runs of the same seeds beside it, then trains "
-                  "end-to-end runs; _paper.py plumbing as learning.py",
+                  "end-to-end runs; bench_sweep plumbing as learning.py",
     "leaderboard": "trains a DRQN run with its three baselines and an SB3 DQN, then runs 16 "
                    "evaluate commands per split (~6 min tiny on 2 cores); its arithmetic is "
                    "tests/test_leaderboard.py's, its commands' tests/test_policy_module.py's "
                    "and test_compare.py's",
     "motion": "prints only; its realism half needs ../shared/mocap/cmu (realism.py is run on the "
               "shipped clips instead); its generation is the data sets the others generate",
-    "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); _paper.py "
+    "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); bench_sweep "
                        "plumbing as learning.py",
-    "paper_fig5": "a 2-value grid of trainings; _paper.py plumbing as learning.py",
-    "reward_sources": "two reward models x seeds of trainings plus physics episodes; _paper.py "
+    "paper_fig5": "a 2-value grid of trainings; bench_sweep plumbing as learning.py",
+    "reward_sources": "two reward models x seeds of trainings plus physics episodes; bench_sweep "
                       "plumbing as learning.py",
 }
 """Scripts not run tiny here, and why (each still answers ``--help`` below)."""
@@ -81,8 +81,17 @@ TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "l
 """TrainConfig overrides that make a training run take seconds."""
 
 
+GROUP = {p.stem: p.parent.name for p in BENCH.glob("*/*.py")}
+"""Each file of benchmarks/ by name, and its group (the folder it sits in)."""
+
+
 def _scripts() -> list[str]:
-    return sorted(p.stem for p in BENCH.glob("*.py") if not p.stem.startswith("_"))
+    return sorted(name for name in GROUP if not name.startswith("_"))
+
+
+def script_path(script: str, folder: Path = BENCH) -> Path:
+    """``folder/<group>/<script>.py``."""
+    return folder / GROUP[script] / f"{script}.py"
 
 
 def _finite(x, lo: float = -math.inf, hi: float = math.inf) -> bool:
@@ -106,8 +115,9 @@ def bench_copy(tmp_path_factory) -> Path:
     ``--publish``, whose published folder and RESULTS.md are the script's own folder's."""
     dest = tmp_path_factory.mktemp("bench_copy") / "benchmarks"
     dest.mkdir()
-    for p in BENCH.glob("*.py"):
-        shutil.copy2(p, dest / p.name)
+    for p in BENCH.glob("*/*.py"):
+        (dest / p.parent.name).mkdir(exist_ok=True)
+        shutil.copy2(p, dest / p.parent.name / p.name)
     shutil.copytree(BENCH / "sweeps", dest / "sweeps")
     shutil.copy2(BENCH / "RESULTS.md", dest / "RESULTS.md")
     return dest
@@ -151,12 +161,12 @@ def untouched(*paths: Path) -> Iterator[None]:
 
 def run_script(env: dict, script: str, *args, folder: Path = BENCH, cwd: Path = ROOT,
                timeout: float = 300) -> subprocess.CompletedProcess:
-    """``python <folder>/<script>.py args`` from ``cwd`` (the repository root); exit code 0
+    """``python <folder>/<group>/<script>.py args`` from ``cwd`` (the repository root); exit code 0
     asserted, and, for a script of the repository's ``benchmarks/``, that no tracked file of
     ``benchmarks/`` changed (none runs with ``--publish`` here)."""
     assert folder != BENCH or "--publish" not in args
     with tracked_untouched("benchmarks") if folder == BENCH else nullcontext():
-        res = subprocess.run([sys.executable, str(folder / f"{script}.py"), *map(str, args)],
+        res = subprocess.run([sys.executable, str(script_path(script, folder)), *map(str, args)],
                              cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert res.returncode == 0, (f"{script}.py exited {res.returncode}\n--- stdout\n"
                                  f"{res.stdout[-3000:]}\n--- stderr\n{res.stderr[-3000:]}")
@@ -194,12 +204,13 @@ def test_every_script_is_run_or_listed_with_a_reason():
 
 HELP_BATCH = r"""
 import contextlib, io, json, runpy, sys, traceback
-bench, out_path, names = sys.argv[1], sys.argv[2], sys.argv[3:]
-sys.path.insert(0, bench)
+out_path, paths = sys.argv[1], sys.argv[2:]
 out = {}
-for name in names:
+for path in paths:
+    name, folder = path.rsplit("/", 1)[1][:-3], path.rsplit("/", 1)[0]
+    sys.path.insert(0, folder)
     buf, code, err = io.StringIO(), None, ""
-    sys.argv = [f"{bench}/{name}.py", "--help"]
+    sys.argv = [path, "--help"]
     try:
         with contextlib.redirect_stdout(buf):
             runpy.run_path(sys.argv[0], run_name="__main__")
@@ -208,6 +219,7 @@ for name in names:
     except BaseException:
         err = traceback.format_exc()
     out[name] = {"code": code, "stdout": buf.getvalue(), "error": err}
+    sys.path.remove(folder)
 open(out_path, "w").write(json.dumps(out))
 """
 
@@ -217,7 +229,8 @@ def help_pages(bench_env, tmp_path_factory) -> dict[str, dict]:
     """``X.py --help`` of every script, run as ``__main__`` one after the other in one process
     (a process each would cost ~20 s of imports)."""
     out = tmp_path_factory.mktemp("help") / "help.json"
-    res = subprocess.run([sys.executable, "-c", HELP_BATCH, str(BENCH), str(out), *_scripts()],
+    res = subprocess.run([sys.executable, "-c", HELP_BATCH, str(out),
+                          *(str(script_path(s)) for s in _scripts())],
                          cwd=ROOT, env=bench_env, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr[-3000:]
     return json.loads(out.read_text())
@@ -233,12 +246,12 @@ def test_help(help_pages, script):
         assert page["code"] == 0 and "usage:" in page["stdout"]
         assert not re.search(r":(mod|func|class|data|meth):|``", page["stdout"])  # plain text
         assert page["stdout"].count("\n") > 3  # the description and the flags
-        # where it writes, the same two flags everywhere (benchmarks/_outputs.py)
+        # where it writes, the same two flags everywhere (hrc_sim/app/bench_outputs.py)
         assert "--out DIR" in page["stdout"] and "--publish" in page["stdout"]
         assert "(default: runs/" in " ".join(page["stdout"].split())
 
 
-# --- the paper figures' plumbing (_paper.py): learning.py, then Fig. 4 and 6 on its run -------
+# --- the sweep plumbing (bench_sweep): learning.py, then Fig. 4 and 6 on its run -------------
 
 PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", *TINY_TRAINING]
 """The shrink flags of a paper script: one seed, a 2-iteration run on 8 sessions."""
@@ -362,7 +375,7 @@ def test_learner_diagnosis_runs_the_trainers_q_learning_on_a_runs_latents(
     section = section_of(out, "learner_diagnosis")
     assert "REDUCED" in section and "| truth-all | 0 |" in section
 
-    bad = subprocess.run([sys.executable, str(BENCH / "learner_diagnosis.py"), "--set",
+    bad = subprocess.run([sys.executable, str(script_path("learner_diagnosis")), "--set",
                           "seed=3", "--vae-run", str(tiny_run)], cwd=ROOT, env=bench_env,
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 1 and bad.stderr.startswith("error: --set 'seed=3'")

@@ -223,7 +223,8 @@ def test_benchmarks_refuse_an_unfinished_run(tiny_run, tmp_path, script, flag) -
     run = tmp_path / "cut"
     shutil.copytree(tiny_run, run)
     (run / "metrics.json").unlink()
-    res = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{script}.py"), flag,
+    (path,) = (ROOT / "benchmarks").glob(f"*/{script}.py")
+    res = subprocess.run([sys.executable, str(path), flag,
                           str(run)], capture_output=True, text=True, timeout=300,
                          env=_env(tmp_path), cwd=tmp_path)  # default outputs: under tmp_path
     err = res.stderr.strip()
@@ -233,14 +234,15 @@ def test_benchmarks_refuse_an_unfinished_run(tiny_run, tmp_path, script, flag) -
 
 
 def test_safety_plays_a_run_on_its_own_data(tiny_run) -> None:
-    """``benchmarks/safety.py --run`` scored a run on the synthetic set whatever its data."""
+    """``benchmarks/studies/safety.py --run`` scored a run on the synthetic set whatever its
+    data."""
     import argparse
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path.insert(0, str(ROOT / "benchmarks" / "studies"))
     try:
         from safety import _data_of
     finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+        sys.path.remove(str(ROOT / "benchmarks" / "studies"))
     from hrc_sim.app.run import env_kwargs, load_run_config
 
     args = argparse.Namespace(run=tiny_run, sessions=200, allow_unfinished=False)

@@ -1,4 +1,4 @@
-"""benchmarks/leaderboard.py's own arithmetic (issue 29 §4): rows over seeds and the setting
+"""benchmarks/studies/leaderboard.py's own arithmetic (issue 29 §4): rows over seeds and the setting
 the page states.
 
 The script itself trains runs and starts dozens of ``python -m hrc_sim.evaluate`` commands
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks" / "studies"))
 import leaderboard as L  # noqa: E402
 
 
@@ -55,5 +55,5 @@ def test_the_page_says_when_the_setting_is_reduced():
 
 def test_the_page_names_its_command_without_where_it_wrote():
     assert L.command_line(["--seeds", "1", "--out", "x", "--publish", "--train-args",
-                           "--iterations 20"]) == ("python benchmarks/leaderboard.py --seeds 1 "
-                                                   "--train-args '--iterations 20'")
+                           "--iterations 20"]) == (
+        "python benchmarks/studies/leaderboard.py --seeds 1 --train-args '--iterations 20'")

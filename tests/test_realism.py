@@ -34,7 +34,7 @@ from hrc_sim.human.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
 FPS = 100.0
 K = {n: i for i, n in enumerate(KEYPOINTS)}
 ROOT = Path(__file__).resolve().parents[1]
-BENCH = ROOT / "benchmarks"
+BENCH = ROOT / "benchmarks" / "studies"
 STANDING = ROOT / "tests" / "data" / "cmu_standing"
 """One CMU clip (131_01's first 2.5 s, 3dsMax naming) in which the subject never walks."""
 
@@ -209,8 +209,8 @@ def test_real_cmu_walk_figures() -> None:
 
 
 def run_benchmark(real: Path, tmp_path: Path, *flags: str) -> subprocess.CompletedProcess:
-    """``benchmarks/realism.py`` on the clips of ``real`` only, writing into ``tmp_path/out``
-    (a data cache of its own under ``tmp_path``)."""
+    """``benchmarks/studies/realism.py`` on the clips of ``real`` only, writing into
+    ``tmp_path/out`` (a data cache of its own under ``tmp_path``)."""
     env = {**os.environ, "HRC_SIM_CACHE": str(tmp_path / "cache")}
     return subprocess.run(
         [sys.executable, str(BENCH / "realism.py"), "--no-cmu", "--real", str(real),
@@ -287,8 +287,7 @@ def renamed(clip: Clip, src: Rig, dst: Rig, prefix: str = "") -> Clip:
 
 @pytest.fixture(scope="module")
 def bench() -> ModuleType:
-    """``benchmarks/realism.py`` as a module (its folder on the path, for ``_outputs``)."""
-    sys.path.insert(0, str(BENCH))
+    """``benchmarks/studies/realism.py`` as a module."""
     spec = importlib.util.spec_from_file_location("benchmark_realism", BENCH / "realism.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -242,9 +242,9 @@ def _script(*args: str, env: dict | None = None) -> subprocess.CompletedProcess:
 
 
 def test_retarget_speed_falls_back_to_the_shipped_clips_or_refuses(tmp_path):
-    res = _script("benchmarks/retarget_speed.py", "--bvh", "--out", str(tmp_path / "a"))
+    res = _script("benchmarks/speed/retarget_speed.py", "--bvh", "--out", str(tmp_path / "a"))
     assert res.returncode != 0 and "error: no BVH clip to time (--bvh gave none)" in res.stderr
-    res = _script("benchmarks/retarget_speed.py", "--fk-frames", "5", "--out",
+    res = _script("benchmarks/speed/retarget_speed.py", "--fk-frames", "5", "--out",
                   str(tmp_path / "b"), env={"HRC_SHARED_DIR": str(tmp_path / "no_shared")})
     assert res.returncode == 0, res.stderr[-2000:]
     assert f"timing the 5 clips of {ROOT / 'tests/data/cmu'}" in res.stderr
@@ -484,17 +484,17 @@ def test_sweep_help_documents_the_config_format(capsys):
 
 
 def test_adaptation_report_has_help_and_refuses_no_rows(tmp_path):
-    res = _script("benchmarks/adaptation_report.py", "--help")
+    res = _script("benchmarks/adaptation/adaptation_report.py", "--help")
     assert res.returncode == 0 and res.stdout.startswith(
-        "usage: python benchmarks/adaptation_report.py")
+        "usage: python benchmarks/adaptation/adaptation_report.py")
     assert not MARKUP.search(res.stdout)
-    res = _script("benchmarks/adaptation_report.py", "--out", str(tmp_path))
+    res = _script("benchmarks/adaptation/adaptation_report.py", "--out", str(tmp_path))
     assert res.returncode == 1 and "no rows to report" in res.stderr
 
 
 def test_benchmark_usage_names_the_script_as_typed():
-    res = _script("benchmarks/retarget_speed.py", "--help")
-    assert res.stdout.startswith("usage: python benchmarks/retarget_speed.py")
+    res = _script("benchmarks/speed/retarget_speed.py", "--help")
+    assert res.stdout.startswith("usage: python benchmarks/speed/retarget_speed.py")
 
 
 def test_readme_entry_points_list_annotate_and_the_sweep_format():

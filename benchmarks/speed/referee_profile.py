@@ -1,0 +1,146 @@
+"""Where the physics referee's CPU time goes, warm: physics step, safety monitor, IK, the rest.
+
+    python benchmarks/speed/referee_profile.py [--episodes 40,0,100] [--plays 2] [--sessions 200]
+        [--safety pfl|off] [--out DIR] [--publish]
+        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
+
+For each test episode index given, its session's world is built and the reactive runs of all of
+its phases are played first (warm: scene built, reactive runs cached); then ``--plays`` random
+decisions and actions per phase are played and timed. Each part is wrapped in a
+``time.thread_time`` counter, the CPU time of the thread that runs it (the robot's program runs
+in a worker thread): ``mj_step``, ``SafetyMonitor.update``, ``SafetyLayer.rate`` (the safety
+layer, ``--safety pfl``, the default), ``Planner.plan`` (mink IK) and
+``ScenePlayer.kinematics`` (the person and the carried props, once per suit frame); the rest is
+the executor, the substep and the thread hand-overs. Printed per simulated second, with the
+real-time factor by process CPU time (issue 16 §2 asks >= 40x warm on one core): the
+``mj_step`` line alone bounds what any change outside the physics can reach, and the ratio of the
+two (issue 32 §4: at least 40% with the layer on) compares machines.
+
+cProfile is not used because its per-call overhead inflates the Python parts several times over.
+The wrappers cost about a microsecond per physics step (two clock reads per wrapped call).
+The figures go to ``referee_profile.json`` in ``--out`` (``--publish``: ``benchmarks/results/``).
+
+``--timestep``, ``--iterations`` and ``--solver`` profile a scene with other MuJoCo options
+(benchmark only, see ``hrc_sim/app/physics_options.py``; default: the shipped scene).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from typing import Any
+
+import mujoco
+import numpy as np
+
+import hrc_sim.closed_loop.world as world_module
+from hrc_sim.app import bench_outputs as O
+from hrc_sim.app.physics_options import add_arguments, apply
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.physics import PhysicsReferee
+from hrc_sim.human.playback import player
+from hrc_sim.robot import guard, planner, safety
+
+PARTS = ("mj_step", "safety monitor", "safety layer", "IK planning", "person + props")
+
+
+class _Counters:
+    """CPU seconds per part, counted only while ``on``."""
+
+    def __init__(self) -> None:
+        self.cpu = dict.fromkeys(PARTS, 0.0)
+        self.on = False
+
+    def wrap(self, part: str, fn: Callable) -> Callable:
+        clock = time.thread_time
+
+        def counted(*args: Any, **kwargs: Any) -> Any:
+            if not self.on:
+                return fn(*args, **kwargs)
+            t = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.cpu[part] += clock() - t
+        return counted
+
+
+def _instrument(c: _Counters) -> None:
+    """Wrap the parts where the referee calls them (the world's ``mj_step`` only: the planner's
+    and the retargeter's MuJoCo calls are not physics steps)."""
+    step = c.wrap("mj_step", mujoco.mj_step)
+
+    class _Mujoco:  # the world module's ``mujoco`` with a counted mj_step
+        def __getattr__(self, name: str) -> Any:
+            return step if name == "mj_step" else getattr(mujoco, name)
+
+    world_module.mujoco = _Mujoco()
+    safety.SafetyMonitor.update = c.wrap("safety monitor", safety.SafetyMonitor.update)
+    guard.SafetyLayer.rate = c.wrap("safety layer", guard.SafetyLayer.rate)
+    planner.Planner.plan = c.wrap("IK planning", planner.Planner.plan)
+    player.ScenePlayer.kinematics = c.wrap("person + props", player.ScenePlayer.kinematics)
+
+
+def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
+            layer: str = "pfl") -> dict[str, Any]:
+    """Play the warm plays and return the CPU per part (see the module docstring)."""
+    c = _Counters()
+    _instrument(c)
+    env = PackagingEnv(split="test", sessions=sessions)
+    referee = PhysicsReferee(safety=layer)
+    sim = cpu = 0.0
+    try:
+        for index in episodes:
+            s = env.episodes[index].session
+            mine = [e for e in env.episodes if e.session == s]
+            for e in mine:
+                referee.reactive(e, env.sessions[s])
+            rng = np.random.default_rng(seed)
+            jobs = [(e, int(rng.integers(e.n_decisions)), int(rng.integers(1, 6)))
+                    for e in mine for _ in range(plays)]
+            c.on = True
+            s0, c0 = referee.sim_s, time.process_time()
+            for e, i, a in jobs:
+                referee.play(e, env.sessions[s], i, a)
+            cpu += time.process_time() - c0
+            sim += referee.sim_s - s0
+            c.on = False
+    finally:
+        referee.close()
+    parts = {k: v / sim * 1e3 for k, v in c.cpu.items()}
+    parts["rest"] = (cpu - sum(c.cpu.values())) / sim * 1e3
+    return {"episodes": episodes, "plays_per_phase": plays, "sim_s": sim, "cpu_s": cpu,
+            "real_time_factor_cpu": sim / cpu, "cpu_ms_per_sim_s": parts,
+            "mj_step_bound": 1e3 / parts["mj_step"],
+            "share_of_bound": sim / cpu / (1e3 / parts["mj_step"]), "safety": layer}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", default="40,0,100",
+                        help="test episode indices whose sessions are played (comma-separated)")
+    parser.add_argument("--plays", type=int, default=2, help="random plays per phase")
+    parser.add_argument("--sessions", type=int, default=200,
+                        help="sessions of the default synthetic data set (its test split is "
+                             "played; default: the 200 every figure uses)")
+    O.add_arguments(parser, "referee_profile", what="referee_profile.json")
+    add_arguments(parser)
+    args = parser.parse_args()
+    dest = O.outputs(args)
+    options = apply(args)
+    res = profile([int(x) for x in args.episodes.split(",")], args.plays,
+                  sessions=args.sessions, layer=args.safety)
+    total = sum(res["cpu_ms_per_sim_s"].values())
+    print(f"{res['sim_s']:.1f} s simulated in {res['cpu_s']:.2f} CPU s: "
+          f"{res['real_time_factor_cpu']:.1f}x real time by CPU (target >= 40)")
+    for k, v in res["cpu_ms_per_sim_s"].items():
+        print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
+    print(f"mj_step alone allows {res['mj_step_bound']:.0f}x: the referee runs at "
+          f"{res['share_of_bound']:.0%} of it (safety {args.safety}; target >= 40%)")
+    dest.write_json("referee_profile.json", {**res, "physics_options": options})
+    print(dest.describe())
+
+
+if __name__ == "__main__":
+    main()

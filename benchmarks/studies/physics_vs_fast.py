@@ -1,0 +1,116 @@
+"""Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
+
+    python benchmarks/studies/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
+        [--out DIR] [--publish]
+        [--timestep S] [--iterations N] [--solver newton|cg|pgs]
+
+Each trial: a random test episode (distinct), a random decision in it and a random proactive
+action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
+env's precomputed ``TimingReward``; the physics reward is
+:meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
+real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
+On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
+(simulated / this process's CPU seconds) is the figure an idle core would give, and
+``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
+retargeting left out: the warm referee; issue 16 asks >= 40). The first run
+also retargets each session once (cached on disk); run twice to time the referee alone.
+Writes ``physics_vs_fast.json`` (summary, trials, failures) into ``--out`` (``--publish``:
+``benchmarks/results/``).
+
+``--timestep``, ``--iterations`` and ``--solver`` (see ``hrc_sim/app/physics_options.py``) run
+the referee on a scene with other MuJoCo options, to ask what a cheaper physics step would
+change; the defaults leave the shipped scene as it is. The summary's ``physics_options`` says
+which were overridden.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from hrc_sim.app import bench_outputs as O
+from hrc_sim.app.physics_options import add_arguments, apply
+from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.physics import PhysicsError, PhysicsReferee
+from hrc_sim.work.task import ACTION_NAMES, outcome
+
+TARGET_MEAN_ERR_S = 0.3
+TARGET_RTF = 10.0
+TARGET_WARM_RTF = 40.0  # issue 16 §2: the referee warm, on one core (CPU-time factor)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sessions", type=int, default=200,
+                        help="sessions of the default synthetic data set (its test split is "
+                             "played; default: the 200 every figure uses)")
+    O.add_arguments(parser, "physics_vs_fast", what="physics_vs_fast.json")
+    add_arguments(parser)
+    args = parser.parse_args()
+    dest = O.outputs(args)
+    options = apply(args)
+    env = PackagingEnv(split="test", sessions=args.sessions)
+    referee = PhysicsReferee(safety=args.safety)
+    rng = np.random.default_rng(args.seed)
+    order = rng.permutation(len(env.episodes))
+    rows, failures = [], []
+    t0, c0 = time.perf_counter(), time.process_time()
+    for idx in order:
+        if len(rows) >= args.episodes:
+            break
+        ep = env.episodes[int(idx)]
+        i = int(rng.integers(ep.n_decisions))
+        a = int(rng.integers(1, len(ACTION_NAMES)))
+        try:
+            play = referee.play(ep, env.sessions[ep.session], i, a)
+        except PhysicsError as exc:
+            failures.append({"episode": int(idx), "action": ACTION_NAMES[a], "error": str(exc)})
+            print(f"FAILED episode {idx}: {exc}")
+            continue
+        row = outcome(ep.kind, ep.truth, a)
+        rows.append({"episode": int(idx), "session": env.sessions[ep.session].name,
+                     "phase": ep.kind, "row": row.robot, "action": ACTION_NAMES[a],
+                     "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
+                     "abs_err_s": abs(play["fast_s"] - play["saved_s"])})
+        r = rows[-1]
+        print(f"{len(rows):3d} ep {idx:4d} {ep.kind:6s} {ACTION_NAMES[a]:8s} t_b {r['t_b']:5.2f}  "
+              f"fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
+              f"|err| {r['abs_err_s']:.3f}  ({r['row']})", flush=True)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    referee.close()
+    err = np.array([r["abs_err_s"] for r in rows])
+    rtf = referee.sim_s / wall
+    summary = {"episodes": len(rows), "failures": len(failures),
+               "abs_err_mean_s": float(err.mean()), "abs_err_median_s": float(np.median(err)),
+               "abs_err_p90_s": float(np.percentile(err, 90)), "abs_err_max_s": float(err.max()),
+               "signed_err_mean_s": float(np.mean([r["physics_s"] - r["fast_s"] for r in rows])),
+               "sim_s": referee.sim_s, "wall_s": wall, "real_time_factor": rtf,
+               "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
+               "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
+               "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
+               "sessions": args.sessions, "safety": args.safety,
+               "target_mean_err_s": TARGET_MEAN_ERR_S,
+               "target_rtf": TARGET_RTF,
+               "physics_options": options}
+    print(json.dumps(summary, indent=1))
+    ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
+    print(f"referee warm (runs only, world builds left out): "
+          f"{summary['real_time_factor_runs_only']:.1f}x real time by the wall clock, "
+          f"{summary['real_time_factor_runs_only_cpu']:.1f}x by CPU time (target >= "
+          f"{TARGET_WARM_RTF:.0f} on one core)")
+    print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
+          f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
+          f"{'PASS' if ok else 'FAIL'}")
+    dest.write_json("physics_vs_fast.json", {"summary": summary, "trials": rows,
+                                             "failures": failures})
+    print(dest.describe())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,130 @@
+"""Where a benchmark script writes: ``--out`` and ``--publish``, the same for every script.
+
+A run writes its files (JSON, figures, its RESULTS.md section) into ``--out`` (by default
+``runs/benchmarks/<script>/``, untracked: ``runs/`` is in .gitignore), so a trial run never
+rewrites a tracked file. ``--publish`` writes them where the project publishes them instead:
+``benchmarks/results/`` (the README's figures among them) and the script's section of
+``benchmarks/RESULTS.md``. The flags, the published paths and the writers live here, once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from hrc_sim.util.atomic import atomic_path, write_json_atomic, write_text_atomic
+from hrc_sim.util.cli import plain
+
+CHECKOUT = Path(__file__).resolve().parents[2]
+"""The repository this package was installed from (editable): its benchmarks/ by default."""
+
+
+def benchmarks_dir() -> Path:
+    """The ``benchmarks/`` folder of the running script (``python benchmarks/<group>/<script>.py``,
+    so that a copy of the folder publishes into itself), else the checkout's."""
+    script = Path(sys.argv[0]).resolve()
+    if script.suffix == ".py" and script.parent.parent.name == "benchmarks":
+        return script.parent.parent
+    return CHECKOUT / "benchmarks"
+
+
+HERE = benchmarks_dir()
+RESULTS_DIR = HERE / "results"
+"""The published results (tracked)."""
+RESULTS_MD = HERE / "RESULTS.md"
+"""The published sections (tracked)."""
+RUNS = Path("runs") / "benchmarks"
+"""Default parent of ``--out`` (relative to the working directory; ``runs/`` is ignored)."""
+PUBLISH_HELP = ("write the results to the project's published ones instead of --out: "
+                "benchmarks/results/ and this script's section of benchmarks/RESULTS.md (what "
+                "the README cites); without it nothing tracked is written")
+
+
+def _folder(text: str) -> Path:
+    """An ``--out`` value: a folder (a file name there is an old habit, refused)."""
+    if Path(text).suffix in (".json", ".png", ".md"):
+        raise argparse.ArgumentTypeError(f"{text}: expected a folder (the script names its "
+                                         "files)")
+    return Path(text)
+
+
+def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | None = None,
+                  what: str = "this run's files (JSON, figures, RESULTS.md section)") -> None:
+    """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``; a
+    parser left with argparse's default ``prog`` (the script's bare file name) gets the
+    command as typed, ``python benchmarks/<group>/<script>.py``, for its usage line, and every
+    script's help is plain text (its docstring without reST markup,
+    :func:`hrc_sim.util.cli.plain`)."""
+    if parser.prog == os.path.basename(sys.argv[0]) and sys.argv[0].endswith(".py"):
+        parser.prog = f"python {sys.argv[0]}"
+    formatted = parser.format_help
+    parser.format_help = lambda: plain(formatted()) or ""  # type: ignore[method-assign]
+    group = parser.add_argument_group("where the results go")
+    group.add_argument("--out", type=_folder, metavar="DIR",
+                       default=RUNS / name if default is None else default,
+                       help=f"folder of {what} (default: %(default)s)")
+    group.add_argument("--publish", action="store_true", help=PUBLISH_HELP)
+
+
+@dataclass(frozen=True)
+class Outputs:
+    """Where one run writes: ``folder`` for its files, ``results_md`` for its section."""
+
+    folder: Path
+    results_md: Path
+    publish: bool = False
+
+    def path(self, filename: str) -> Path:
+        """``folder/filename`` (the folder made on the way)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        return self.folder / filename
+
+    def write_json(self, filename: str, doc: Any) -> Path:
+        """Write ``doc`` as ``folder/filename`` atomically."""
+        path = self.path(filename)
+        write_json_atomic(path, doc)
+        return path
+
+    def save_fig(self, fig: Any, filename: str, dpi: int = 110) -> Path:
+        """Save a matplotlib figure as ``folder/filename`` atomically (the figure stays open)."""
+        path = self.path(filename)
+        with atomic_path(path, suffix=path.suffix) as tmp:
+            fig.savefig(tmp, dpi=dpi)
+        return path
+
+    def write_section(self, name: str, markdown: str) -> Path:
+        """Replace (or append) section ``name`` of ``results_md``, leaving the others as they
+        are; the section sits between ``<!-- BEGIN name -->`` and ``<!-- END name -->``."""
+        begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+        block = f"{begin}\n{markdown.strip()}\n{end}\n"
+        path = self.results_md
+        text = path.read_text() if path.is_file() else (
+            "# Benchmark results\n\nEach section is written by its script in `benchmarks/`; "
+            "rerun the script to refresh it. Sections say what was run and at what size.\n\n")
+        pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
+        text = pattern.sub(lambda _: block, text) if pattern.search(text) else (
+            text.rstrip("\n") + "\n\n" + block)
+        write_text_atomic(path, text)
+        return path
+
+    def link(self, filename: str) -> str:
+        """``folder/filename`` relative to ``results_md``'s folder (a section's figure link)."""
+        return Path(os.path.relpath(self.folder / filename, self.results_md.parent)).as_posix()
+
+    def describe(self) -> str:
+        """Where the files went, for the script's last line."""
+        return (f"published to {self.folder}" if self.publish
+                else f"written to {self.folder} (nothing published: no --publish)")
+
+
+def outputs(args: argparse.Namespace, published: Path = RESULTS_DIR) -> Outputs:
+    """The :class:`Outputs` of parsed flags: ``--out`` unless ``--publish`` (then
+    ``published`` and benchmarks/RESULTS.md)."""
+    if args.publish:
+        return Outputs(published, RESULTS_MD, publish=True)
+    return Outputs(args.out, args.out / "RESULTS.md")
