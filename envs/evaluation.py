@@ -1,14 +1,9 @@
 """Every score of a policy on the packaging task, in one place.
 
-One job: turn what a policy did on episodes into the numbers the project reports. The fast mode
-scores the precomputed rewards of :mod:`envs.episodes` (:func:`evaluate_episodes`,
-:func:`score_choices`); the physics mode replays each episode in the closed-loop MuJoCo cell
-(:class:`envs.physics.PhysicsReferee`) and scores what the physics measured
+The fast mode scores the precomputed rewards of :mod:`envs.episodes` (:func:`evaluate_episodes`,
+:func:`score_choices`); the physics mode replays each episode in the closed-loop cell
 (:func:`evaluate_physics`). Both report the same keys through :func:`summarize`: the mean time
-saved per phase, its 95% interval (normal approximation) and the same per phase kind.
-
-Used by the app (``python -m hrc_sim.train``, ``hrc_sim.evaluate``, ``hrc_sim.baselines``) and
-the benchmarks; nothing here imports the app or a learner.
+saved per phase, its 95% interval and the same per phase kind (docs/design.md §15).
 """
 
 from __future__ import annotations

@@ -1,22 +1,9 @@
 """A policy of one's own, on the env's own spaces, played exactly as the built-in policies are.
 
-The protocol (:class:`Policy`): an object with
-
-- ``reset()``, called before the first decision of every episode, and
-- ``act(observation, info) -> action``, called at every decision with the observation and the
-  ``info`` that :class:`envs.packaging.PackagingEnv` gives there (``reset()`` at the first
-  decision, ``step(0)`` after a wait), returning an action of its ``Discrete(6)`` space.
-
-It may keep state between decisions (a recurrent policy's hidden state), cleared by ``reset()``.
-:class:`EpisodePolicyAdapter` turns such an object into an episode policy
-``(episode, decision, rng) -> action``, the form :func:`envs.evaluation.evaluate_episodes` and
-:func:`~envs.evaluation.evaluate_physics` play, so that a user's policy is scored on the same
-episodes, by the same code, as ``reactive``, ``random`` and ``oracle``. ``info``'s ``truth`` and
-``rewards_now`` are privileged, as in the env: an oracle may read them, an agent should not.
-
-A bad policy is refused in one line (:class:`PolicyError`, a ``ValueError``): an action outside
-the action space or NaN names the episode and the decision; an exception raised by the policy
-is given with its type, its message and the episode.
+A :class:`Policy` has ``reset()`` (before every episode) and ``act(observation, info) ->
+action`` (at every decision); :class:`EpisodePolicyAdapter` plays it on the same episodes, by
+the same code, as ``reactive``, ``random`` and ``oracle``. A bad action or a policy's exception
+is refused in one line (:class:`PolicyError`). The protocol: docs/design.md §15.
 """
 
 from __future__ import annotations
