@@ -1,23 +1,9 @@
 """Skeleton bone graph -> ST-GCN spatial-partition adjacency (Yan et al. 2018, §3.3/§3.4).
 
-The skeleton is a tree given by ``parents`` (``parents[j]`` is the parent joint of ``j``, ``-1``
-for the root). Each joint's neighbourhood (itself plus the joints one bone away) is split in three
-partitions by the hop distance ``r`` of each joint to a chosen ``center`` joint (the hips, standing
-in for the skeleton's centre of gravity):
-
-- 0 "root": the joint itself (and any neighbour at the same distance to the centre, which a tree
-  never has);
-- 1 "centripetal": neighbours closer to the centre than the joint (``r_j < r_i``);
-- 2 "centrifugal": neighbours farther from the centre (``r_j > r_i``).
-
-Convention (used by :class:`agents.stgcn.GraphConv`): ``A[k, i, j]`` is the weight with which
-joint ``j``'s features reach joint ``i`` through partition ``k``, i.e.
-``out_i = sum_k sum_j A[k, i, j] W_k x_j``.
-The three partitions always sum to one normalised graph ``Ahat`` of the bones plus self loops:
-
-- ``normalization="mean"`` (default; what the reference ST-GCN code does):
-  ``Ahat = D^-1 (A + I)``, every row sums to 1 (each joint averages its neighbourhood);
-- ``normalization="symmetric"``: ``Ahat = D^-1/2 (A + I) D^-1/2`` (Kipf & Welling).
+Each joint's neighbourhood is split in three partitions (the joint itself, neighbours closer to
+the ``center`` joint, neighbours farther); ``A[k, i, j]`` is the weight with which joint ``j``
+reaches joint ``i`` through partition ``k``, and the partitions sum to one normalised graph
+(``"mean"`` or ``"symmetric"``). The construction: docs/design.md §16.
 """
 
 from __future__ import annotations

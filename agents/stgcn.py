@@ -1,15 +1,9 @@
 """ST-GCN beta-VAE over short skeleton windows (paper §3.2, eq. 1; Yan et al. 2018).
 
-A window is a float32 tensor of shape (3, N, J): channels x, y, z in metres (z up), N frames (25
-in the paper), J joints; :func:`window_from_frames` makes one from the suit's (N, J, 3) frames,
-in world coordinates by default or body-centred on request. :class:`BetaVAE` standardises them
-with buffers fitted on the training windows (:meth:`BetaVAE.set_normalization`: a mean per
-channel and joint, one std per channel), and its reconstruction loss lives in that space.
-
-Encoder: 4 ST-GCN blocks (graph conv over the 3-partition skeleton adjacency with learnable edge
-importance, then a temporal conv, plus a residual), flatten, 1 dense layer -> mean and
-log-variance of the latent. Decoder: 1 dense layer, then the blocks mirrored with nearest-neighbour
-temporal upsampling, then a 1x1 conv back to 3 channels: output (3, N, J).
+A window is a float32 tensor (3, N, J) of x, y, z in metres; :func:`window_from_frames` makes
+one from the suit's frames. :class:`BetaVAE` standardises windows with buffers fitted on the
+training windows, encodes them with 4 ST-GCN blocks and decodes with the blocks mirrored. The
+architecture: docs/design.md §16.
 """
 
 from __future__ import annotations
