@@ -40,7 +40,7 @@ def give_back_freed_memory() -> None:
 
     Why: a dropped world (a scene compiled twice, its robot thread, its run) frees its memory,
     but glibc keeps the freed pages, scattered between live blocks, in the process; over the
-    sessions of a data set the resident set kept growing (``benchmarks/soak.py``: +108%
+    sessions of a data set the resident set kept growing (``benchmarks/speed/soak.py``: +108%
     after warm-up over 150 sessions, 791 -> 1634 MiB) although nothing leaked (Python's traced
     memory and the worlds alive stayed flat). Called once per dropped world (tens of ms).
     """

@@ -83,7 +83,7 @@ def test_fk_two_bone_by_hand() -> None:
 
 
 def test_fk_keeps_bone_lengths_on_a_long_clip() -> None:
-    """A 10-minute clip (its speed is measured in benchmarks/motion.py, not here)."""
+    """A 10-minute clip (its speed is measured in benchmarks/studies/motion.py, not here)."""
     clip = random_clip(60_000)
     p = clip.positions()
     child, parent = np.array(ROKOKO21.edges).T

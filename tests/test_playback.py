@@ -219,7 +219,7 @@ def test_retarget_cache_is_keyed_by_content(session, tmp_path, monkeypatch):
 def test_a_built_scene_keeps_only_the_motion_it_plays(session):
     """What a built scene holds per frame is the retargeted qpos and the pose cache, not the
     clip's rotations or the retargeting's errors and targets (a physics referee keeps a few
-    worlds of sessions of different lengths: benchmarks/soak.py's memory swung with them)."""
+    worlds of sessions of different lengths: benchmarks/speed/soak.py's memory swung with them)."""
     bvh, _, cache = session
     ScenePlayer(bvh, cache_dir=cache, with_robot=False)  # the whole clip retargeted and cached
     gc.collect()

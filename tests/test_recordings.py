@@ -3,7 +3,7 @@
 
 End to end where the truth is known: generated sessions re-exported under another rig, rest
 pose, frame rate and room frame (:func:`hrc_sim.human.mocap.export.reexport`), their annotations
-dropped, annotated again. Three sessions here; 20 in ``benchmarks/annotate_accuracy.py``.
+dropped, annotated again. Three sessions here; 20 in ``benchmarks/studies/annotate_accuracy.py``.
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ from hrc_sim.app.config import TrainConfig
 
 TOP_KEYS = {"name", "out", "base", "grid", "seeds"}
 CONFIG_FORMAT = """\
-The config file (JSON, or TOML with the same keys), e.g. benchmarks/sweeps/fig4.json:
+The config file (JSON, or TOML with the same keys), e.g. benchmarks/sweeps/paper_fig4.json:
 
   {
     "name": "fig4",

@@ -7,7 +7,7 @@ below; not ``mj_contactForce``: the person does not collide in the physics), and
 separation is below the protective separation distance of ISO/TS 15066; summed per run into
 :class:`SafetyFigures`.
 
-How it stays cheap (``benchmarks/safety.py`` measures the overhead)
+How it stays cheap (``benchmarks/studies/safety.py`` measures the overhead)
     At every suit frame (the person moves only then) a broad phase bounds every robot-person
     geom pair from below by its bounding spheres (``|c_r - c_p| - r_r - r_p``, one matrix
     product) and takes the exact distance (``mj_geomDistance``) of the :data:`MAX_EXACT` pairs

@@ -57,7 +57,7 @@ class GeneratorConfig:
         noise_pos_m: suit noise, standard deviation of the slow position noise on the pelvis
             and the wrist targets (metres); ankle targets get 15 % of it (foot lock).
         motion: the motion style (:mod:`hrc_sim.human.mocap.styles`): "v2", the default, held to
-            real mocap (``benchmarks/realism.py``), or "v1", the first style.
+            real mocap (``benchmarks/studies/realism.py``), or "v1", the first style.
             A style never changes the plan: a session's annotation is the same in every style.
 
     Task knobs:

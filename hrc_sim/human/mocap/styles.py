@@ -3,8 +3,8 @@
 A style changes the gait, the feet and the trunk, never the task: every choice, path and event
 frame is the same, so twin sessions of two styles carry the same annotation. ``v1`` is the
 first motion (run folders without a ``motion`` key read as v1); ``v2``, the default
-(:data:`DEFAULT_MOTION`), is held to real mocap by ``benchmarks/realism.py``. Each v2 knob and
-the figure it moves: docs/design.md §7, "Motion styles".
+(:data:`DEFAULT_MOTION`), is held to real mocap by ``benchmarks/studies/realism.py``. Each v2
+knob and the figure it moves: docs/design.md §7, "Motion styles".
 """
 
 from __future__ import annotations
