@@ -1,11 +1,8 @@
 """Success judged on the physical state: where the item or the box is and whether it is at rest.
 
-- placed: the item rests inside the box walls (its centre inside the box's inner footprint, below
-  the rim, on or above the floor);
-- returned: the item rests inside its bin;
-- lifted: the box's floor is at least ``LIFT_MIN`` above the table top, tilted less than
-  ``MAX_TILT_DEG``, and moving slower than ``REST_SPEED``;
-- put down: the box stands on the table, upright and at rest.
+Placed (the item rests inside the box walls), returned (inside its bin), lifted (the box's floor
+at least :data:`LIFT_MIN` above the table, level, at rest) and put down (the box upright and at
+rest on the table); the exact conditions: docs/design.md §17.
 """
 
 from __future__ import annotations

@@ -1,21 +1,9 @@
 """Measurement episodes: chains of skills that produce one trial of each skill variant.
 
 A skill that starts from a held item needs the state the previous skill left, so the variants
-are measured in chains, each a fresh, jittered scene:
-
-| episode               | box on the table | skills, in order (variants measured)                  |
-|-----------------------|------------------|-------------------------------------------------------|
-| pick_place            | type k at p      | ready (ready_item{k}_{p}), place (place_item{k}_{p})  |
-| pick_reroute_return   | type k at p'     | ready (not counted), reroute (reroute_{p}_to_{p'}),   |
-|                       |                  | return (return_item{k})                               |
-| lift_unlift           | type k at p      | lift (lift), unlift (unlift)                          |
-
-For ``trials = N``: N ``pick_place`` episodes per (k, p); N ``pick_reroute_return`` per item type
-with p alternating (so each reroute direction and each return get N); N ``lift_unlift`` cycling
-over the four (box type, position) pairs. Trial t picks item ``t mod items_per_bin`` of its bin.
-A skill whose predecessor failed counts as a failed trial. Each episode's jitter comes from its
-own generator seeded by ``(seed, episode kind, k, p, t)``, so results do not depend on the order
-or the process that runs them.
+are measured in chains (``pick_place``, ``pick_reroute_return``, ``lift_unlift``), each a fresh,
+jittered scene whose jitter is seeded by the episode alone, so results do not depend on the
+order or the process that runs them. Which chain measures what: docs/design.md §17.
 """
 
 from __future__ import annotations

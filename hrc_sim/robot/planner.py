@@ -1,24 +1,10 @@
 """Joint paths for YuMi's arms from TCP waypoints, solved with mink's differential IK.
 
-The planner works on a *planning model*: the packaging cell of :mod:`hrc_sim.cell.scene` with every
-free joint removed, so that items and boxes are static obstacles, and the boxes moved to where the
-skill expects them (``set_box``). Each IK step solves one mink QP:
-
-- a ``FrameTask`` on the TCP site of every active arm (gripper pointing down, jaw axis at a yaw),
-- a low-cost ``PostureTask`` toward the home pose (keeps the redundant elbow tidy),
-- ``ConfigurationLimit`` (joint ranges), ``VelocityLimit`` at YuMi's axis speeds
-  (``assets.yumi.VELOCITY_LIMITS``, the one place they live),
-- ``CollisionAvoidanceLimit`` for arm vs arm, arms vs table, torso, bins and scanner, and (unless
-  the arms hold the box) arms vs box walls,
-- the inactive arm and the fingers frozen (``DofFreezingTask`` as an equality constraint).
-
-Integrating the velocities gives a joint path whose steps respect the velocity limits; its
-*lower bound* is the time-optimal traversal of the same path, each step as fast as its slowest
-joint allows. A target that the IK cannot reach within ``pos_tol``/``ori_tol_deg`` after
-``max_iters`` steps raises :class:`IKUnreachable` (a fraction of a second, never a hang).
-
-Arm vectors have 14 entries: the right arm's 7 joints then the left arm's, each in chain order
-(``ARM_ORDER``).
+The planner works on a static copy of the cell (every free joint removed, boxes where the skill
+expects them); each IK step solves one mink QP with the joint ranges, YuMi's axis speeds and
+collision avoidance as limits. A target out of reach raises :class:`IKUnreachable` quickly.
+Arm vectors are the right arm's 7 joints then the left arm's (:data:`ARM_ORDER`). The tasks and
+limits: docs/design.md §17.
 """
 
 from __future__ import annotations

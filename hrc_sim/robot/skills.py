@@ -1,16 +1,9 @@
 """YuMi's skills in the packaging cell: plan with mink, run in physics, judge on the state.
 
-Which arm does what: the right arm (``r``, on -y) serves bin 1 and the left arm (``l``) bin 2;
-each carries its items to either box position (the far one is within reach, see
-:mod:`hrc_sim.cell.layout`). The box lift uses both arms, each pinching the side wall on its own
-side
-at the rim. Grasps close the jaw along the item's narrow axis; the gripper points down.
-
-A :class:`SkillWorld` holds one physics scene, its :class:`~hrc_sim.robot.executor.Executor` and a
-:class:`~hrc_sim.robot.planner.Planner`. Plans are made once per skill and *nominal* context (item
-in its slot, box exactly at its position) and cached; a trial with jittered poses re-solves only
-the waypoints whose goals moved, starting from the nominal solution, and bends the cached path
-onto them (the offset blends in along the path). Each skill returns a :class:`SkillResult`.
+A :class:`SkillWorld` holds one physics scene, its :class:`~hrc_sim.robot.executor.Executor`
+and a :class:`~hrc_sim.robot.planner.Planner`. Plans are made once per skill and nominal
+context and cached; a jittered trial re-solves only the waypoints whose goals moved and bends
+the cached path onto them. Each skill returns a :class:`SkillResult` (docs/design.md §17).
 """
 
 from __future__ import annotations
