@@ -23,7 +23,7 @@ from hrc_sim.util.cli import HelpParser, field_help, run_cli
 JSON_NAME = "adaptation.json"
 PNG_NAME = "adaptation.png"
 SUPERVISED_METHOD = "dropout"
-"""The baseline that adapts: MC dropout, the best one in Fig. 6 (benchmarks/RESULTS.md)."""
+"""The baseline that adapts: MC dropout, the best one in Fig. 6 (docs/results/paper_fig6.md)."""
 
 
 def checked_run(path: Path, allow_unfinished: bool = False) -> Path:

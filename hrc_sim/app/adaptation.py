@@ -40,7 +40,7 @@ class AdaptSettings:
     """The partner's last sessions, kept for scoring; never trained on."""
     updates: int = 300
     """Minibatch updates after each session (6 times the trainer's per iteration; chosen, see
-    the adaptation section of benchmarks/RESULTS.md)."""
+    docs/results/adaptation.md)."""
     batch_size: int = 128
     """Steps per minibatch (the trainer's)."""
     lr: float = 3e-4
@@ -82,7 +82,7 @@ class AdaptSettings:
     replayed steps to the unadapted network's (the mean squared difference over every action of
     their steps in each minibatch, added to the loss; learning without forgetting in function
     space, where ``anchor`` holds the weights; measured at 1 over the benchmark's 5 runs and not
-    chosen, see the adaptation section of benchmarks/RESULTS.md); 0: off."""
+    chosen, see docs/results/adaptation.md); 0: off."""
     guard_episodes: int = 0
     """RL only: the last ``guard_episodes`` of the ``old_episodes`` are kept out of the replay
     and the guard scores them (never trained on, so not the optimistic proxy the replayed ones
