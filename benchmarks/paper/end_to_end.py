@@ -2,8 +2,8 @@
 seed once with the VAE's encoder frozen after pretraining and once fine-tuned by the Q-loss.
 
     python benchmarks/paper/end_to_end.py --jobs 1 --frozen runs/paper     # the paper's protocol
-    python benchmarks/paper/end_to_end.py --seeds 1 --iterations 4 --sessions 24 --out /tmp/e2e \\
-        --frozen /tmp/frozen                                        # a reduced check
+    python benchmarks/paper/end_to_end.py --seeds 1 --iterations 4 --sessions 24 \\
+        --out runs/e2e_check --frozen runs/frozen_check             # a reduced check
 
 The end-to-end jobs are ``benchmarks/sweeps/learning.json``'s default exploration scheme with
 ``end_to_end=true`` (plus any ``--set``), in ``--out`` (default ``runs/e2e``); the frozen runs
