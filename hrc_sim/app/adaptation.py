@@ -32,7 +32,7 @@ step (1) has failed the guard; if none passes, the session is undone (0)."""
 
 @dataclass
 class AdaptSettings:
-    """How an adaptation runs (see the module docstring)."""
+    """How an adaptation runs (docs/design.md §14, "Adaptation")."""
 
     sessions: int = 16
     """Adaptation sessions K (the partner needs K + eval_sessions)."""
@@ -310,7 +310,7 @@ def adapt_rl(agent: Any, data: PartnerData, st: AdaptSettings) -> dict[str, Any]
     """Adapt ``agent`` (a run's DRQN, updated in place) to the partner; see the module docs."""
     from hrc_sim.agents import EpisodeReplay, fit_iteration
 
-    agent.cfg.all_actions = True  # the sessions' tables are known (module docstring)
+    agent.cfg.all_actions = True  # the sessions' tables are known (docs/design.md §14)
     for group in agent.optimizer.param_groups:
         group["lr"] = st.lr
     rng = np.random.default_rng(st.seed)

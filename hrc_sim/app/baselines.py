@@ -213,7 +213,7 @@ def _strip(row: dict[str, Any]) -> dict[str, Any]:
 def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any, Any] | None = None,
                   seed: int | None = None, write: bool = True, save: bool = True,
                   allow_unfinished: bool = False) -> dict[str, Any]:
-    """Train and evaluate the baselines on a training run's latents; see the module docstring.
+    """Train and evaluate the baselines on a training run's latents (docs/design.md §14).
 
     Args:
         run: a run folder of :mod:`hrc_sim.app.train` (:mod:`hrc_sim.app.run`).

@@ -36,10 +36,10 @@ UPRIGHT_QUAT: tuple[float, float, float, float] = (0.859, 1.0, 1.0, 0.859)
 """Root orientation (w, x, y, z, unnormalised) of dm_control's upright pose: y-up body to z-up."""
 
 RANGE_FIXES: dict[str, tuple[float, float]] = {"rhumerusrz": (-1.5708, 1.1)}
-"""Joint ranges changed from the XML (radians); see the module docstring."""
+"""Joint ranges changed from the XML (radians); why: docs/design.md §10."""
 
 KEYPOINT_BODIES: dict[str, str] = {
-    "pelvis": "root",  # site at the midpoint of lfemur and rfemur, see module docstring
+    "pelvis": "root",  # site at the midpoint of lfemur and rfemur, docs/design.md §10
     "spine": "upperback",
     "chest": "thorax",
     "neck": "lowerneck",

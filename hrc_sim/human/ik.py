@@ -164,7 +164,7 @@ def box_qp(h: np.ndarray, g: np.ndarray, lo: np.ndarray, hi: np.ndarray,
 
 
 class ClipSolver:
-    """The IK of one clip, frame after frame (see the module docstring).
+    """The IK of one clip, frame after frame (docs/design.md §10).
 
     Args:
         model: the humanoid (one free root joint, every other joint a limited hinge).

@@ -42,7 +42,7 @@ class EpisodeSpec:
 
 
 def episode_specs(trials: int) -> list[EpisodeSpec]:
-    """Every episode that ``trials`` trials per variant need (see the module docstring)."""
+    """Every episode that ``trials`` trials per variant need (docs/design.md §17)."""
     if trials < 1:
         raise ValueError(f"trials must be >= 1, got {trials}")
     specs = [EpisodeSpec("pick_place", k, p, t) for k in ITEMS for p in POSITIONS

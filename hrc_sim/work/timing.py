@@ -225,7 +225,7 @@ class RewardModel(Protocol):
 
     def reward(self, phase: PhaseKind, truth: Truth, action: int, t_b: float) -> float:
         """Seconds saved (lost if negative); waiting until the event earns 0. The fixed
-        table: ``sign * min(t_b, cap_s)``; the timing model: see the module docstring."""
+        table: ``sign * min(t_b, cap_s)``; the timing model: docs/design.md §12."""
         ...
 
     def rows(self) -> list[RewardRow]:
@@ -265,7 +265,7 @@ class FixedTableReward(_CapReward):
 
 class TimingReward(_CapReward):
     """Table 1's structure with caps from measured durations, and the finish-then-fix form
-    ``sign * cap - max(T_first - t_b, 0)`` (mapping and form in the module docstring)."""
+    ``sign * cap - max(T_first - t_b, 0)`` (docs/design.md §12)."""
 
     name = "timing"
 
@@ -314,7 +314,7 @@ class TimingReward(_CapReward):
         return self.durations.mean(ready_variant(a.item, position))
 
     def reward(self, phase: PhaseKind, truth: Truth, action: int, t_b: float) -> float:
-        """``sign * cap - max(T_first - t_b, 0)`` (see the module docstring); 0 for ``wait``."""
+        """``sign * cap - max(T_first - t_b, 0)`` (docs/design.md §12); 0 for ``wait``."""
         sign, cap = self.cap(phase, truth, action)
         if sign == 0:
             return 0.0

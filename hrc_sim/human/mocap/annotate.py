@@ -77,7 +77,7 @@ def station_rests(frames: np.ndarray, fps: float, layout: Layout = DEFAULT_LAYOU
 
 def detect_events(frames: np.ndarray, fps: float, layout: Layout = DEFAULT_LAYOUT
                   ) -> list[Event]:
-    """The session's events from suit frames in the cell (see the module docstring)."""
+    """The session's events from suit frames in the cell (docs/design.md §8)."""
     taken: int | None = None
     box: tuple[int, str] | None = None
     sheet_hand: str | None = None
@@ -141,7 +141,7 @@ def phases_of(events: list[Event], source: str = "<events>") -> list[dict]:
 
 
 def read_events_csv(path: str | os.PathLike, motion: list[Event]) -> list[Event]:
-    """Events from a CSV (see the module docstring); a box row's missing type or position from
+    """Events from a CSV (docs/design.md §8); a box row's missing type or position from
     the detected event ``motion`` nearest in time.
 
     Raises:
@@ -231,7 +231,7 @@ def load_layout(path: str | os.PathLike | None) -> Layout:
 def annotate(bvh: str | os.PathLike, events_csv: str | os.PathLike | None = None,
              layout: Layout = DEFAULT_LAYOUT, placement: Placement | None = None,
              partner: str | None = None) -> dict:
-    """The annotation of one recording (see the module docstring).
+    """The annotation of one recording (docs/design.md §8).
 
     Raises:
         MocapError: a bad BVH, an unknown rig, no placement found, bad events.

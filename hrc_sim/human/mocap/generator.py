@@ -109,7 +109,7 @@ class Session:
 
     Attributes:
         clip: the suit's motion (ROKOKO21 joints, scaled to the partner's size).
-        annotation: the JSON annotation (see the module docstring).
+        annotation: the JSON annotation (docs/design.md §7, "The annotation").
         objects: world pose of every prop per frame, ``{name: (pos (T, 3), yaw (T,))}``; names
             ``box0``/``box1`` (centre), ``sheet0``.., ``tape``. A prop stands at its start place
             from frame 0 until picked (two boxes of one type share the storage spot).

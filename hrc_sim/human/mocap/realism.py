@@ -299,7 +299,7 @@ def _split_at_dips(v: np.ndarray, a: int, b: int) -> list[tuple[int, int]]:
 
 
 def reaches(m: Motion) -> list[dict[str, float]]:
-    """Point-to-point hand movements with the body nearly still (see the module docstring)."""
+    """Point-to-point hand movements with the body nearly still (docs/design.md §9)."""
     out = []
     pv = pelvis_speed(m)
     kp = m.kp if m.raw is None else m.raw

@@ -53,7 +53,7 @@ class Station:
 
 
 def stations(layout: Layout) -> list[Station]:
-    """The cell's stations (see the module docstring)."""
+    """The cell's stations (docs/design.md §8)."""
     out = []
     for k in (1, 2):
         size = layout.box_types[k - 1].size

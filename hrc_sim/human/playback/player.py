@@ -72,7 +72,7 @@ def check_reach(bvh_path: str | os.PathLike, annotation: dict,
 
 
 class ScenePlayer:
-    """A session played in the packaging scene (see the module docstring).
+    """A session played in the packaging scene (docs/design.md §11).
 
     Args:
         bvh_path: ``session_XXXX.bvh`` with its ``.json`` annotation beside it.
