@@ -80,13 +80,8 @@ def epsilon_greedy_walk(q: np.ndarray, epsilon: float, rng: np.random.Generator,
     """An epsilon-greedy rollout over precomputed Q-values: (decision index, action).
 
     With probability ``epsilon`` a decision is exploratory: it acts (a uniformly random non-wait
-    action) with probability ``explore_act`` and waits otherwise. ``explore_act = (A-1)/A`` is
-    textbook epsilon-greedy (a uniformly random action). A smaller value matters in this task:
-    an episode ends at its first action, so with uniform exploration an episode of 40 decisions
-    almost never gets past its first few (P(wait 10 times) = (1/6)^10) and the late, informed
-    decisions are never tried while epsilon is high; a small ``explore_act`` spreads the random
-    stopping time over the whole phase (geometric, mean ``1 / explore_act`` decisions at
-    epsilon 1).
+    action) with probability ``explore_act`` and waits otherwise; ``(A-1)/A`` is textbook
+    epsilon-greedy. Why a smaller default: docs/design.md §14, "The learner glue".
     """
     n_actions = q.shape[1]
     for i in range(len(q)):

@@ -153,13 +153,8 @@ class ScenePlayer:
     def clip(self) -> Clip:
         """The session's clip, read again from ``path`` on first use (then kept).
 
-        Why not kept from the build: nothing that plays the scene needs it (the person is posed
-        from the retargeted ``qpos``, the carries were planned at the build), and its rotations
-        (T, J, 3, 3) float64 are the largest array of a world, 1.5 KiB per frame (21 MiB for a
-        14,527-frame session), which a physics referee keeping a few worlds (of sessions of
-        different lengths, ``envs.physics.KEEP_WORLDS``) held for nothing. A reader that needs
-        the suit (:class:`hrc_sim.closed_loop.TreeController`'s default frames) pays one BVH
-        read.
+        Not kept from the build: nothing that plays the scene needs it, and its rotations are a
+        world's largest array (docs/design.md §11). A reader that needs the suit pays one BVH read.
 
         Raises:
             PlaybackError: the file no longer holds the clip the scene was built from.
