@@ -17,16 +17,17 @@ import numpy as np
 from hrc_sim.envs.episodes import Episode
 from hrc_sim.envs.policies import POLICIES, run_episode
 from hrc_sim.util.cli import progress_bar
+from hrc_sim.util.stats import ci95
 from hrc_sim.work.task import ACTION_NAMES, PHASES, WAIT, outcome
 
 
 def summarize(rewards: Sequence[float], kinds: Sequence[str]) -> dict[str, Any]:
-    """Mean, 95% confidence half-width (normal approximation) and the same per phase kind."""
+    """Mean, 95% confidence half-width (Student-t, :func:`hrc_sim.util.stats.ci95`) and the same
+    per phase kind."""
     r = np.asarray(rewards, dtype=float)
 
     def stats(x: np.ndarray) -> dict[str, float]:
-        ci = 1.96 * x.std(ddof=1) / np.sqrt(x.size) if x.size > 1 else 0.0
-        return {"mean_reward_s": float(x.mean()) if x.size else 0.0, "ci95_s": float(ci),
+        return {"mean_reward_s": float(x.mean()) if x.size else 0.0, "ci95_s": ci95(x, 0.0),
                 "episodes": int(x.size)}
 
     out = stats(r)
@@ -36,10 +37,9 @@ def summarize(rewards: Sequence[float], kinds: Sequence[str]) -> dict[str, Any]:
 
 
 def paired_margin(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
-    """Mean of a - b over the same episodes, with its 95% half-width (normal approximation)."""
+    """Mean of a - b over the same episodes, with its 95% half-width (Student-t)."""
     d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    ci = 1.96 * d.std(ddof=1) / np.sqrt(d.size) if d.size > 1 else 0.0
-    return {"mean_s": float(d.mean()), "ci95_s": float(ci), "episodes": int(d.size)}
+    return {"mean_s": float(d.mean()), "ci95_s": ci95(d, 0.0), "episodes": int(d.size)}
 
 
 def pick_episodes(n_available: int, episodes: int | None, seed: int) -> np.ndarray:

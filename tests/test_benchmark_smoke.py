@@ -2,8 +2,8 @@
 
 ``benchmarks/`` holds the paper's figures and the speed measurements; nothing else tests them, and
 ``learner_diagnosis.py`` once broke silently when ``new_learner``'s signature changed. Here each
-script that can run tiny is started as ``python benchmarks/<group>/X.py ...`` (a subprocess, cwd the
-repository, ``MUJOCO_GL=egl``) with the smallest arguments that still take its real code path,
+script that can run tiny is started as ``python benchmarks/<group>/X.py ...`` (a subprocess, cwd
+the repository, ``MUJOCO_GL=egl``) with the smallest arguments that still take its real code path,
 and its output is checked (keys, finite numbers in a plausible range, exit code). Every script
 also answers ``--help`` (imports and argparse), in one process for all of them.
 
@@ -11,10 +11,11 @@ Nothing is written outside pytest's temporary folders: ``HRC_SIM_CACHE`` points 
 session-wide temporary cache (the scripts share its generated data sets) and every script gets
 ``--out`` in a temporary folder (or runs from one, for its default ``runs/benchmarks/<script>``).
 Every script run from the repository's ``benchmarks/`` runs without ``--publish``, and the
-tracked files under ``benchmarks/`` (and README.md) are checked to be untouched by it (git
-status and their bytes). ``--publish`` is run once, by ``learning.py`` from a copy of
-``benchmarks/`` in a temporary folder, whose RESULTS.md copy is checked to change in the
-script's own section only. Scripts not run tiny are listed in :data:`NOT_RUN` with the reason.
+tracked files under ``benchmarks/`` and ``docs/results/`` (and README.md) are checked to be
+untouched by it (git status and their bytes). ``--publish`` is run once, by ``learning.py`` from
+a copy of ``benchmarks/`` and ``docs/results/`` in a temporary folder, whose page
+``docs/results/learning.md`` is checked to change in the script's own block only. Scripts not
+run tiny are listed in :data:`NOT_RUN` with the reason.
 """
 
 from __future__ import annotations
@@ -111,15 +112,18 @@ def bench_env(tmp_path_factory) -> dict[str, str]:
 
 @pytest.fixture(scope="session")
 def bench_copy(tmp_path_factory) -> Path:
-    """A copy of benchmarks/ (scripts, sweeps, RESULTS.md; no results) for the one run with
-    ``--publish``, whose published folder and RESULTS.md are the script's own folder's."""
-    dest = tmp_path_factory.mktemp("bench_copy") / "benchmarks"
+    """A copy of benchmarks/ (scripts, sweeps; no results) and of the pages docs/results/ for
+    the one run with ``--publish``, which publishes beside the script's own folder."""
+    root = tmp_path_factory.mktemp("bench_copy")
+    dest = root / "benchmarks"
     dest.mkdir()
+    (root / "docs" / "results").mkdir(parents=True)
+    for p in (ROOT / "docs" / "results").glob("*.md"):
+        shutil.copy2(p, root / "docs" / "results" / p.name)
     for p in BENCH.glob("*/*.py"):
         (dest / p.parent.name).mkdir(exist_ok=True)
         shutil.copy2(p, dest / p.parent.name / p.name)
     shutil.copytree(BENCH / "sweeps", dest / "sweeps")
-    shutil.copy2(BENCH / "RESULTS.md", dest / "RESULTS.md")
     return dest
 
 
@@ -165,7 +169,7 @@ def run_script(env: dict, script: str, *args, folder: Path = BENCH, cwd: Path = 
     asserted, and, for a script of the repository's ``benchmarks/``, that no tracked file of
     ``benchmarks/`` changed (none runs with ``--publish`` here)."""
     assert folder != BENCH or "--publish" not in args
-    with tracked_untouched("benchmarks") if folder == BENCH else nullcontext():
+    with tracked_untouched("benchmarks", "docs/results") if folder == BENCH else nullcontext():
         res = subprocess.run([sys.executable, str(script_path(script, folder)), *map(str, args)],
                              cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     assert res.returncode == 0, (f"{script}.py exited {res.returncode}\n--- stdout\n"
@@ -174,18 +178,24 @@ def run_script(env: dict, script: str, *args, folder: Path = BENCH, cwd: Path = 
 
 
 def sections(text: str) -> dict[str, str]:
-    """RESULTS.md's ``<!-- BEGIN name -->`` sections by name."""
+    """A page's ``<!-- BEGIN name -->`` blocks by name."""
     return dict(re.findall(r"<!-- BEGIN (\S+) -->\n(.*?)<!-- END \1 -->", text, re.S))
 
 
 @contextmanager
-def only_section_changes(results_md: Path, name: str) -> Iterator[dict]:
-    """Yield a dict that holds the new text of section ``name`` after the block; every other
-    section of the (copied) RESULTS.md must be unchanged."""
-    before = sections(results_md.read_text())
+def only_section_changes(page: Path, name: str) -> Iterator[dict]:
+    """Yield a dict that holds the new text of block ``name`` after the block; every other
+    block and the prose around them on the (copied) page must be unchanged."""
+    def prose(text: str) -> str:
+        return re.sub(r"<!-- BEGIN (\S+) -->\n.*?<!-- END \1 -->\n?", "", text, flags=re.S)
+
+    text = page.read_text() if page.is_file() else ""
+    before = sections(text)
     out: dict = {}
     yield out
-    after = sections(results_md.read_text())
+    after = sections(page.read_text())
+    if text:
+        assert prose(page.read_text()).rstrip() == prose(text).rstrip()
     assert set(after) == set(before) | {name}
     assert {k: v for k, v in after.items() if k != name} == \
         {k: v for k, v in before.items() if k != name}
@@ -251,6 +261,32 @@ def test_help(help_pages, script):
         assert "(default: runs/" in " ".join(page["stdout"].split())
 
 
+def test_a_page_keeps_its_prose_and_gets_its_block(tmp_path):
+    """The shared writer: ``--out DIR`` writes ``DIR/<name>.md`` (made with a title line when
+    absent), a block is replaced in place or appended, and the text around it stays."""
+    import argparse
+
+    from hrc_sim.app import bench_outputs as O
+
+    ap = argparse.ArgumentParser()
+    O.add_arguments(ap, "demo")
+    dest = O.outputs(ap.parse_args(["--out", str(tmp_path)]))
+    assert dest.page_path == tmp_path / "demo.md" and dest.link("demo.png") == "demo.png"
+    dest.write_section("demo", "first")
+    assert (tmp_path / "demo.md").read_text() == ("# demo\n\n<!-- BEGIN demo -->\nfirst\n"
+                                                  "<!-- END demo -->\n")
+    page = "# Demo\n\nProse before.\n\n<!-- BEGIN demo -->\nold\n<!-- END demo -->\n\nAfter.\n"
+    (tmp_path / "demo.md").write_text(page)
+    dest.write_section("demo", "new\n")
+    dest.write_section("demo_more", "second block")
+    text = (tmp_path / "demo.md").read_text()
+    assert text.startswith(page.replace("old", "new")) and text.count("<!-- BEGIN") == 2
+    assert sections(text) == {"demo": "new\n", "demo_more": "second block\n"}
+    published = O.outputs(ap.parse_args(["--publish"]))
+    assert published.page_path == ROOT / "docs" / "results" / "demo.md"
+    assert published.link("demo.png") == "../../benchmarks/results/demo.png"
+
+
 # --- the sweep plumbing (bench_sweep): learning.py, then Fig. 4 and 6 on its run -------------
 
 PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", *TINY_TRAINING]
@@ -261,29 +297,31 @@ PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", 
 def paper_runs(bench_env, bench_copy, tmp_path_factory) -> dict:
     """learning.py shrunk to one 2-iteration run (``--only-default``), published (``--publish``)
     from the copy of benchmarks/: its job folder (shared by the Fig. 4 and Fig. 6 scripts, as
-    runs/paper is) and its new section of the copy's RESULTS.md."""
+    runs/paper is) and its new block of the copy's page docs/results/learning.md."""
     runs = tmp_path_factory.mktemp("paper") / "runs"
     with untouched(ROOT / "runs" / "paper" / "summary-learning.json"), \
-            only_section_changes(bench_copy / "RESULTS.md", "learning") as section:
+            only_section_changes(bench_copy.parent / "docs" / "results" / "learning.md",
+                                 "learning") as section:
         run_script(bench_env, "learning", *PAPER, "--only-default", "--out", runs, "--publish",
                    folder=bench_copy)
     return {"runs": runs, "section": section["text"]}
 
 
-def section_of(folder: Path, name: str) -> str:
-    """Section ``name`` of ``folder/RESULTS.md`` (where a script writes it without --publish)."""
-    return sections((folder / "RESULTS.md").read_text())[name]
+def section_of(folder: Path, name: str, page: str | None = None) -> str:
+    """Block ``name`` of ``folder/<page>.md`` (the script's page, by default ``<name>.md``,
+    where a script writes it without --publish)."""
+    return sections((folder / f"{page or name}.md").read_text())[name]
 
 
 def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(bench_env, bench_copy,
                                                                         paper_runs):
-    """The sweep, the metrics, the JSON, the PNG and the RESULTS.md section of learning.py,
-    published: into the copy's results/ and RESULTS.md, not beside the jobs."""
+    """The sweep, the metrics, the JSON, the PNG and the page's block of learning.py,
+    published: into the copy's results/ and docs/results/learning.md, not beside the jobs."""
     runs = paper_runs["runs"]
     doc = json.loads((bench_copy / "results" / "learning.json").read_text())
     assert _is_png(bench_copy / "results" / "learning.png")
-    assert not any(runs.glob("learning.*")) and not (runs / "RESULTS.md").exists()
-    assert "![learning](results/learning.png)" in paper_runs["section"]
+    assert not any(runs.glob("learning.*"))
+    assert "![learning](../../benchmarks/results/learning.png)" in paper_runs["section"]
     assert "1 seed(s), 2 iterations, 8 sessions" in doc["protocol"] and "REDUCED" in doc["protocol"]
     assert doc["seeds"] == 1 and len(doc["per_seed"]) == 1
     held, oracle, rand = doc["heldout_mean_s"], doc["oracle_mean_s"], doc["random_mean_s"]
@@ -419,7 +457,7 @@ def test_style_probe_reads_the_box_type_from_a_vae(bench_env, tiny_run, tmp_path
 # --- data, motion and learning signals --------------------------------------------------------
 
 def test_information_curve(bench_env, tmp_path):
-    with tracked_untouched("README.md"):  # its figure is benchmarks/information.png
+    with tracked_untouched("README.md"):  # its figure is benchmarks/results/information.png
         run_script(bench_env, "information", "--sessions", "8", "--out", tmp_path)
     assert _is_png(tmp_path / "information.png")
     curve = json.loads((tmp_path / "information.json").read_text())
@@ -469,8 +507,8 @@ def test_env_speed_fast_mode(bench_env, tmp_path):
 def test_scene_speed_writes_its_default_folder_and_no_tracked_file(bench_env, tmp_path):
     """Run as a user runs it, without --out or --publish (from a working folder of its own):
     the figures land in the default ``runs/benchmarks/scene_speed/`` there, and the repository's
-    tracked results, RESULTS.md and README are as they were."""
-    with tracked_untouched("benchmarks", "README.md"):
+    tracked results, pages and README are as they were."""
+    with tracked_untouched("benchmarks", "docs/results", "README.md"):
         res = run_script(bench_env, "scene_speed", "--steps", "200", "--runs", "2", cwd=tmp_path)
     m = re.search(r"median ([\d,]+) mj_step/s over 2 runs of 200 steps .*real-time factor "
                   r"([\d.]+)x; nq=(\d+), ngeom=(\d+)", res.stdout)
@@ -589,7 +627,7 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     doc = json.loads((tmp_path / "safety.json").read_text())
     section = section_of(tmp_path, "safety")
     assert "| reactive |" in section and "--episodes 2" in section
-    (tmp_path / "RESULTS.md").unlink()
+    (tmp_path / "safety.md").unlink()
     run_script(bench_env, "safety", "--section-only", "--episodes", "2", "--sessions", "8",
                "--out", tmp_path)
     assert section_of(tmp_path, "safety") == section

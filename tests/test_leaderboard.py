@@ -32,7 +32,7 @@ def test_a_row_over_seeds_is_the_mean_with_a_t_interval():
     docs = [_doc(2.0, 3.0, 1), _doc(3.0, 3.5, 2), _doc(4.0, 2.5, 0)]
     row = L.aggregate(docs)
     assert row["mean_reward_s"] == pytest.approx(3.0) and row["seeds"] == 3
-    assert row["ci95_s"] == pytest.approx(4.30 * 1.0 / 3 ** 0.5)  # std 1 over 3 seeds
+    assert row["ci95_s"] == pytest.approx(4.3027 * 1.0 / 3 ** 0.5, rel=1e-4)  # std 1, 3 seeds
     assert row["by_phase"]["box"]["mean_reward_s"] == pytest.approx(3.0)
     assert row["episodes"] == 30 and row["by_phase"]["box"]["episodes"] == 12
     assert row["safety"]["summary"]["policy"] == {"episodes": 30, "contacts": 3,

@@ -3,7 +3,7 @@ specialist trained from scratch as the reference.
 
     python benchmarks/adaptation/adaptation.py                  # 5 seeds x p6..p11 x rl, supervised
     python benchmarks/adaptation/adaptation.py --runs runs/paper/seed-0 --partners p8 p9   # fewer
-    python benchmarks/adaptation/adaptation.py --summary            # table, figure, RESULTS.md only
+    python benchmarks/adaptation/adaptation.py --summary            # table, figure, page only
     python benchmarks/adaptation/adaptation.py --jobs 2              # runs in 2 worker processes
     python benchmarks/adaptation/adaptation.py --publish       # the published rows, figure, section
 
@@ -17,8 +17,8 @@ Results go to ``adaptation.json`` in ``--out`` (``--publish``: ``benchmarks/resu
 every (run, partner), so a stopped benchmark keeps what it measured and a rerun into the same
 folder continues (a row measured on another motion style than its run's, or before rows named
 their style, i.e. on v1, is redone); ``--summary`` (also run at the end) writes
-``adaptation.png`` and the ``adaptation`` section of that folder's RESULTS.md (``--publish``:
-benchmarks/RESULTS.md) from what is there.
+``adaptation.png`` and the ``adaptation`` block of that folder's ``adaptation.md`` (``--publish``:
+``docs/results/adaptation.md``) from what is there.
 
 Targets: the zero-shot gap on novel partners shown; after 8 sessions RL recovers >= 50% of the
 gap between its zero-shot score and the specialist's (novel partners, mean over seeds); RL vs
@@ -143,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="accept a run whose training did not finish (no metrics.json)")
     ap.add_argument("--add-cli", nargs=2, metavar=("ADAPTATION_JSON", "COMMAND"),
                     help="record one `python -m hrc_sim.adapt` result (and its command line)")
-    O.add_arguments(ap, NAME, what="the rows (adaptation.json), figure and RESULTS.md section; "
+    O.add_arguments(ap, NAME, what="the rows (adaptation.json), figure and page; "
                     "a rerun into the same folder continues")
     args = ap.parse_args(argv)
     dest = O.outputs(args)

@@ -1,4 +1,4 @@
-"""The table, figure and RESULTS.md section of ``adaptation.py`` from its rows.
+"""The table, figure and page of ``adaptation.py`` from its rows.
 
     python benchmarks/adaptation/adaptation_report.py [--out DIR] [--publish]
 
@@ -15,17 +15,7 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
-
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26,
-       10: 2.23, 11: 2.20, 14: 2.14, 19: 2.09, 23: 2.07, 29: 2.05}
-"""Two-sided 95% Student t quantiles by degrees of freedom (1.96 beyond the table)."""
-
-
-def ci95(x) -> float:
-    x = np.asarray(x, dtype=float)
-    if x.size < 2:
-        return float("nan")
-    return float(T95.get(x.size - 1, 1.96) * x.std(ddof=1) / np.sqrt(x.size))
+from hrc_sim.util.stats import ci95
 
 
 def at(method: dict, n: int, key: str = "partner") -> float:
@@ -220,7 +210,7 @@ def plot(dest: O.Outputs, rows: list[dict], novel: tuple[str, ...]) -> None:
 
 
 def report(dest: O.Outputs, saved: dict, novel: tuple[str, ...]) -> None:
-    """Figure, headline numbers (into the JSON) and the RESULTS.md section, into ``dest``; the
+    """Figure, headline numbers (into the JSON) and the page's block, into ``dest``; the
     tuning rows it quotes are the published ones (``adaptation_tune.py --publish``)."""
     rows = saved.get("rows", [])
     if not rows:
@@ -579,7 +569,7 @@ def main(argv: list[str] | None = None) -> int:
                     description=__doc__.split("\n")[0] + " Reads the rows in --out (written by "
                     "python benchmarks/adaptation/adaptation.py) and measures nothing.")
     O.add_arguments(ap, "adaptation", what="the rows (adaptation.json) to read, and the "
-                    "figure and RESULTS.md section to write")
+                    "figure and page to write")
     args = ap.parse_args(argv)
     rows = O.outputs(args).folder / "adaptation.json"
     if not rows.is_file():

@@ -9,7 +9,7 @@ beta = 1 jobs are the default runs ``runs/paper/seed-N`` (shared with ``learning
 Per beta: final held-out time saved per phase, mean ± std over seeds, the 95% interval of the
 mean (Student t over seeds), the per-phase means, and the difference to beta = 1 paired by seed
 (same data, same seed) with its 95% interval: a beta counts as better only if that interval
-lies above 0. Writes ``beta_sweep.{png,json}`` and the ``beta_sweep`` section of a RESULTS.md
+lies above 0. Writes ``beta_sweep.{png,json}`` and the ``beta_sweep`` block of its page
 into ``--out`` (``--publish``: the published ones).
 """
 
@@ -19,18 +19,10 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
+from hrc_sim.util.stats import ci95
 
 NAME = "beta_sweep"
 PHASES = ("box", "bubble", "wrap")
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}
-"""Two-sided 95% Student t quantiles by degrees of freedom (n seeds - 1)."""
-
-
-def ci95(x: np.ndarray) -> float:
-    """Half-width of the 95% interval of the mean of ``x`` (Student t; nan for one value)."""
-    if x.size < 2:
-        return float("nan")
-    return float(T95.get(x.size - 1, 1.96) * x.std(ddof=1) / np.sqrt(x.size))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -9,7 +9,7 @@ The end-to-end jobs are ``benchmarks/sweeps/learning.json``'s default exploratio
 ``end_to_end=true`` (plus any ``--set``), in ``--out`` (default ``runs/e2e``); the frozen runs
 are read from ``--frozen`` (default ``runs/paper``, the learning sweep's own folder: the same
 seeds and settings but the encoder; they must be finished there). Writes
-``end_to_end.{png,json}`` and the ``end_to_end`` section of a RESULTS.md into ``--out``
+``end_to_end.{png,json}`` and the ``end_to_end`` block of its page into ``--out``
 (``--publish``: the published ones): per seed the held-out time saved of both, by phase, the
 paired difference, how far the encoder moved, and what the end-to-end parts cost.
 """
@@ -23,6 +23,7 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
+from hrc_sim.util.stats import ci95
 
 NAME = "end_to_end"
 
@@ -62,10 +63,6 @@ def _note(sweep) -> str:
     _, note = P.reduced_note(replace(sweep, jobs=jobs))
     threads = sweep.jobs[0].overrides.get("threads")
     return note + (f", torch threads {threads}" if threads else "")
-
-
-def _ci(x: np.ndarray) -> float:
-    return float(1.96 * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
 
 
 def _phase(m: dict, kind: str) -> float:
@@ -112,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
            "encoder_update_mean_s": float(np.mean(enc)), "encoding_mean_s": float(np.mean(ref)),
            "frozen_mean_s": float(fz.mean()), "frozen_std_s": float(fz.std()),
            "e2e_mean_s": float(ee.mean()), "e2e_std_s": float(ee.std()),
-           "diff_mean_s": float(diff.mean()), "diff_ci95_s": _ci(diff),
+           "diff_mean_s": float(diff.mean()), "diff_ci95_s": ci95(diff),
            "per_seed": per_seed, "cost": P.cost_line(e2e)}
     P.save_json(dest, NAME, out)
     _section(dest, out, note)

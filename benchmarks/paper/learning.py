@@ -12,7 +12,7 @@ default configuration and live in ``runs/paper`` beside the paper-figure runs (F
 ``explore_act=(0.05, 0.05)``) and uniformly random exploratory actions
 (``explore_act=(0.833, 0.833)``: 5 of the 6 actions act, textbook epsilon-greedy); the headline
 and the per-seed table are the default's. Writes ``learning.{png,json}`` and the ``learning``
-section of a RESULTS.md into ``--out`` (``--publish``: the published ones, the README's figure
+block of its page into ``--out`` (``--publish``: the published ones, the README's figure
 among them).
 """
 
@@ -23,6 +23,7 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
+from hrc_sim.util.stats import ci95
 
 NAME = "learning"
 def _scheme_rows(all_results: list) -> tuple[list[dict], str]:
@@ -37,10 +38,10 @@ def _scheme_rows(all_results: list) -> tuple[list[dict], str]:
         out.append({"explore_act": list(scheme), "name": name, "seeds": [s for s, _ in ms],
                     "heldout_s": final.tolist(), "box_s": box.tolist(),
                     "mean_s": float(final.mean()), "std_s": float(final.std()),
-                    "ci95_s": P.t_ci95(final)})
+                    "ci95_s": ci95(final)})
         per_seed = ", ".join(f"{f:+.2f} ({b:+.2f})" for f, b in zip(final, box, strict=True))
         rows.append(f"| {name} | ({scheme[0]:g}, {scheme[1]:g}) | {len(ms)} | "
-                    f"{final.mean():+.2f} ± {final.std():.2f} | ± {P.t_ci95(final):.2f} | "
+                    f"{final.mean():+.2f} ± {final.std():.2f} | ± {ci95(final):.2f} | "
                     f"{per_seed} |")
     return out, "\n".join(rows)
 

@@ -7,7 +7,7 @@
 Grid and seeds: ``benchmarks/sweeps/paper_fig4.json`` (latent {8, 16, 32} x hidden {32, 64, 128}, 5
 seeds); ``--latent``/``--hidden`` pick a sub-grid. Curves: the greedy policy's mean reward per
 phase on the held-out partners after each iteration. Writes ``paper_fig4.{png,json}`` and the
-``paper_fig4`` section of a RESULTS.md into ``--out`` (``--publish``: the published ones).
+``paper_fig4`` block of its page into ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations

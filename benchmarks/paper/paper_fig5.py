@@ -8,7 +8,7 @@ Without the auxiliary loss (``aux_weight`` 0) the run is the default configurati
 Fig. 4's latent 16 x hidden 64 and Fig. 6's runs in ``runs/paper``. With it (``--aux-weight``,
 default 1.0) the VAE also classifies the annotated activity of each window
 (:data:`hrc_sim.app.train.ACTIVITIES`) from its latent mean. Writes ``paper_fig5.{png,json}``
-and the ``paper_fig5`` section of a RESULTS.md into ``--out`` (``--publish``: the published
+and the ``paper_fig5`` block of its page into ``--out`` (``--publish``: the published
 ones).
 """
 

@@ -11,7 +11,7 @@ For each seed: the default RL run of ``benchmarks/sweeps/paper_fig6.json`` (shar
 (bootstrapping, MC dropout, both; thresholds 0.05 to 0.95), written to the run's
 ``baselines.json`` (reused on a rerun with the same baseline settings). The figure: held-out mean
 reward per phase against the threshold, mean +- std over seeds, with RL's held-out mean. Writes
-``paper_fig6.{png,json}`` and the ``paper_fig6`` section of a RESULTS.md into ``--out``
+``paper_fig6.{png,json}`` and the ``paper_fig6`` block of its page into ``--out``
 (``--publish``: the published ones).
 
 Both exploration schemes of the RL runs (issue 13): the figure and the method table are the
@@ -41,14 +41,11 @@ from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.app.baselines import METHODS, BaselineConfig, run_baselines
 from hrc_sim.app.run import BASELINES, BASELINES_E2E, CONFIG, run_envs
+from hrc_sim.util.stats import ci95
 
 NAME = "paper_fig6"
 TARGET_MARGIN_S = 0.5
 """Issue 13: RL - best baseline >= +0.5 s with its 95% interval above 0."""
-
-
-def _ci(x: np.ndarray) -> float:
-    return float(1.96 * x.std(ddof=1) / np.sqrt(x.size)) if x.size > 1 else float("nan")
 
 
 def _margin_by_scheme(sweep, all_results, bcfg: BaselineConfig) -> list[dict]:
@@ -73,7 +70,7 @@ def _margin_by_scheme(sweep, all_results, bcfg: BaselineConfig) -> list[dict]:
              "best_method": method, "best_threshold": float(threshold),
              "best_mean_s": float(base.mean()), "best_std_s": float(base.std()),
              "margin_s": margins.tolist(), "margin_mean_s": float(margins.mean()),
-             "margin_ci95_normal_s": _ci(margins), "margin_ci95_t_s": P.t_ci95(margins)}
+             "margin_ci95_t_s": ci95(margins)}
         o["target_holds"] = bool(o["margin_mean_s"] >= TARGET_MARGIN_S
                                  and o["margin_mean_s"] - o["margin_ci95_t_s"] > 0)
         out.append(o)
@@ -89,8 +86,8 @@ def _scheme_table(schemes: list[dict]) -> str:
         rows.append(f"| {name} ({sc[0]:g}, {sc[1]:g}) | {len(o['seeds'])} | "
                     f"{o['rl_mean_s']:+.2f} ± {o['rl_std_s']:.2f} | {o['best_method']} at "
                     f"{o['best_threshold']:.2f}: {o['best_mean_s']:+.2f} ± {o['best_std_s']:.2f} "
-                    f"| {o['margin_mean_s']:+.2f} | ± {o['margin_ci95_normal_s']:.2f} / "
-                    f"± {o['margin_ci95_t_s']:.2f} | {'yes' if o['target_holds'] else 'NO'} |")
+                    f"| {o['margin_mean_s']:+.2f} | ± {o['margin_ci95_t_s']:.2f} | "
+                    f"{'yes' if o['target_holds'] else 'NO'} |")
     holds = [o for o in schemes if o["target_holds"]]
     fails = [o for o in schemes if not o["target_holds"]]
     say = ("The margin >= +0.5 s with its 95% interval (Student t) above 0 holds under "
@@ -102,11 +99,11 @@ def _scheme_table(schemes: list[dict]) -> str:
 RL - best baseline under each exploration scheme of the RL runs (issue 13; the baselines are
 trained on each run's frozen VAE, which the exploration of the Q-learning after it does not
 touch; the best baseline is chosen per scheme as above, on that scheme's runs). Margin
-interval: 95%, normal approximation / Student t over seeds. Target: margin >=
+interval: 95%, Student t over seeds. Target: margin >=
 +{TARGET_MARGIN_S} s with its 95% interval above 0.
 
 | RL exploration scheme | seeds | RL [s] | best baseline [s] | RL - best [s] | 95% CI \
-(normal / t) | target holds |
+| target holds |
 | --- | --- | --- | --- | --- | --- | --- |
 {chr(10).join(rows)}
 
@@ -133,7 +130,7 @@ def _studies(sweep, results, bcfg: BaselineConfig) -> list[dict]:
 
 def _section(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[str], rl: np.ndarray,
              best: str, b: dict, n_seeds: int, out: dict, schemes: str = "") -> None:
-    """The RESULTS.md section."""
+    """The page's block."""
     if bcfg.end_to_end:
         return _section_e2e(dest, note, bcfg, rows, rl, best, b, n_seeds, out)
     dest.write_section(NAME, f"""
@@ -152,7 +149,7 @@ threshold chosen on the training partners, scored on the test partners.
 
 RL (same runs, same episodes): {rl.mean():+.2f} ± {rl.std():.2f} s. Best baseline: {best} at
 {b['best_threshold']:.2f}, margin RL - baseline {b['margin_rl_minus_best_s']:+.2f} s
-(95% CI ± {b['margin_ci95_over_seeds_s']:.2f}, normal approximation over {n_seeds} seeds;
+(95% CI ± {b['margin_ci95_over_seeds_s']:.2f}, Student t over {n_seeds} seeds;
 per-seed paired CIs over episodes in the JSON).
 Paper: RL 3.4 s; best baseline bootstrapping + dropout at threshold 0.3, about 2.9 s.
 Difference in setup: the paper trains the classifier end to end; ours reads the RL run's frozen
@@ -175,7 +172,7 @@ def _phases(methods: dict) -> str:
 
 def _section_e2e(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[str],
                   rl: np.ndarray, best: str, b: dict, n_seeds: int, out: dict) -> None:
-    """The RESULTS.md section of the end-to-end baselines, beside the frozen ones (the
+    """The page's block of the end-to-end baselines, beside the frozen ones (the
     ``paper_fig6.json`` of the same folder, else the published one)."""
     frozen_path = next((p for p in (dest.folder / f"{NAME}.json", P.RESULTS_DIR / f"{NAME}.json")
                         if p.is_file()), None)
@@ -265,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             "best_threshold": float(th[k]), "best_mean_s": float(ys[:, k].mean()),
             "best_std_s": float(ys[:, k].std()),
             "margin_rl_minus_best_s": float(margins.mean()),
-            "margin_ci95_over_seeds_s": _ci(margins),
+            "margin_ci95_over_seeds_s": ci95(margins),
             "per_seed_best_threshold": per_seed_best,
             "per_seed_paired_margin": [s["methods"][method]["margin_rl_minus_best"]
                                        for s in studies],

@@ -16,8 +16,8 @@ against the truth. ``--keep`` keeps the re-exported recordings with their annota
 ``OUT/recordings`` (a folder ``python -m hrc_sim.train --data DIR`` reads). ``--motion`` picks
 the data set's motion style (:mod:`hrc_sim.human.mocap.styles`; the annotator's thresholds were
 tuned
-on v1). Writes ``annotate_accuracy.json`` (every session's row) and the ``annotate`` section
-(``annotate_<style>`` for a style that is not the default) of a RESULTS.md into ``--out``
+on v1). Writes ``annotate_accuracy.json`` (every session's row) and the ``annotate`` block
+(``annotate_<style>`` for a style that is not the default) of its page into ``--out``
 (``--publish``: the published ones).
 """
 

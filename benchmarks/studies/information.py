@@ -9,7 +9,7 @@ early without risk; the curve shows how early the motion tells the answer.
     python benchmarks/studies/information.py [--sessions 200] [--out DIR] [--publish]
 
 Writes ``information.png`` and ``information.json`` (the curve) into ``--out``; ``--publish``
-writes the README's copies, ``benchmarks/information.{png,json}``.
+writes the published ones, ``benchmarks/results/information.{png,json}``.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     O.add_arguments(parser, "information", what="information.png and information.json")
     args = parser.parse_args()
-    dest = O.outputs(args, published=O.HERE)
+    dest = O.outputs(args)
     torch.set_num_threads(2)
     train_env = PackagingEnv(reward="fixed", split="train", sessions=args.sessions)
     test_env = PackagingEnv(reward="fixed", split="test", sessions=args.sessions)

@@ -18,9 +18,9 @@ the mean of the seeds' figures and a Student-t 95% interval over the seeds (one 
 run's interval over the episodes).
 
 The runs, models and evaluation JSONs go to ``--work`` (default ``runs/leaderboard``) and a
-rerun reuses what is finished there; the page ``leaderboard.md``, its figures and
-``leaderboard.json`` go to ``--out``, or with ``--publish`` to ``benchmarks/results/`` (with a
-``leaderboard`` section of RESULTS.md pointing to the page; the README links the page).
+rerun reuses what is finished there; the tables ``leaderboard_tables.md``, its figures and
+``leaderboard.json`` go to ``--out``, or with ``--publish`` to ``benchmarks/results/`` (with the
+``leaderboard`` block of the page ``docs/results/leaderboard.md`` pointing to the tables).
 """
 
 from __future__ import annotations
@@ -43,9 +43,12 @@ import numpy as np
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app.compare import Result, check_protocols, figure, mismatches, protocol_note, table
 from hrc_sim.util.atomic import write_json_atomic, write_text_atomic
+from hrc_sim.util.stats import ci95
 from hrc_sim.work.task import PHASES
 
 NAME = "leaderboard"
+TABLES = f"{NAME}_tables.md"
+"""Every table of the leaderboard with its protocol line (the page links it)."""
 ROOT = Path(__file__).resolve().parents[2]
 METHODS = ("bootstrap", "dropout", "both")
 SPLITS = ("test", "novel")
@@ -53,8 +56,6 @@ MODES = ("fast", "physics")
 FULL = {"seeds": 5, "episodes": None, "physics_episodes": 20, "sb3_steps": 30_000,
         "sessions": 200, "train_args": "", "baseline_args": ""}
 """The published protocol's setting (what a run without shrink flags does)."""
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}
-"""Two-sided 95% Student t quantiles by degrees of freedom (seeds - 1)."""
 
 
 @dataclass
@@ -177,14 +178,9 @@ def work_tag(args: argparse.Namespace) -> str:
     return f"sessions{args.sessions}" + (f"_{digest}" if extra != "|" else "")
 
 
-def t_ci95(x: np.ndarray) -> float:
-    """Half-width of the Student-t 95% interval of the mean of ``x``."""
-    return float(T95.get(x.size - 1, 1.96) * x.std(ddof=1) / np.sqrt(x.size))
-
-
 def _over_seeds(stats: list[dict[str, Any]]) -> dict[str, Any]:
     means = np.array([s["mean_reward_s"] for s in stats])
-    ci = t_ci95(means) if means.size > 1 else float(stats[0]["ci95_s"])
+    ci = ci95(means) if means.size > 1 else float(stats[0]["ci95_s"])
     return {"mean_reward_s": float(means.mean()), "ci95_s": ci,
             "episodes": int(sum(s["episodes"] for s in stats))}
 
@@ -374,17 +370,17 @@ def main(argv: list[str] | None = None) -> int:
                 "contacts": r.contacts()} for r in res]
     wall = time.perf_counter() - t0
     text = page(rows, log, args, figures, tables, wall)
-    write_text_atomic(dest.path(f"{NAME}.md"), text)
+    write_text_atomic(dest.path(TABLES), text)
     full, note = setting(args)
     dest.write_json(f"{NAME}.json", {"generated": time.strftime("%Y-%m-%d %H:%M:%S"),
                                      "command": args.command, "setting": note,
                                      "full_setting": full, "results": doc,
                                      "rows": [{"name": r.name, "how": r.how} for r in rows],
                                      "commands": log.steps, "wall_s": wall})
-    link = dest.link(f"{NAME}.md")
+    link = dest.link(TABLES)
     dest.write_section(NAME, f"## Leaderboard\n\n`{args.command}` ({note}): "
                        "every row scored by `python -m hrc_sim.evaluate`, test and novel "
-                       f"partners, fast and physics; the page: [{NAME}.md]({link}). "
+                       f"partners, fast and physics; the tables: [{TABLES}]({link}). "
                        f"{sum(s['wall_s'] for s in log.steps) / 60:.0f} min of wall time.")
     print(f"{NAME}: {dest.describe()}")
     return 0

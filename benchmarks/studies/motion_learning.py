@@ -25,7 +25,7 @@ the Student-t 95% interval over seeds, per phase kind (box, bubble, wrap: ``held
 of each run's metrics, as ``phase_diagnosis.py`` reads them) and per seed; v2 - v1 paired by
 seed (same seed, same plans and events) with its 95% interval, overall and per phase; issue
 13's targets under each style. Writes ``motion_learning.{png,json}`` and the
-``motion_learning`` section of a RESULTS.md into ``--out`` (``--publish``: the published ones).
+``motion_learning`` block of its page into ``--out`` (``--publish``: the published ones).
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ import numpy as np
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.human.mocap.styles import DEFAULT_MOTION
+from hrc_sim.util.stats import ci95
 
 NAME = "motion_learning"
 PHASES = ("box", "bubble", "wrap")
@@ -56,10 +57,10 @@ def style_summary(runs: dict[int, dict]) -> dict:
     oracle = np.array([runs[s]["oracle_mean_reward_s"] for s in seeds])
     return {
         "seeds": seeds, "heldout_s": final.tolist(), "mean_s": float(final.mean()),
-        "std_s": float(final.std()), "ci95_s": P.t_ci95(final),
+        "std_s": float(final.std()), "ci95_s": ci95(final),
         "heldout_ci95_per_seed_s": [runs[s]["heldout_ci95_s"] for s in seeds],
         "phase_mean_s": {ph: float(v.mean()) for ph, v in phase.items()},
-        "phase_ci95_s": {ph: P.t_ci95(v) for ph, v in phase.items()},
+        "phase_ci95_s": {ph: ci95(v) for ph, v in phase.items()},
         "phase_per_seed_s": {ph: v.tolist() for ph, v in phase.items()},
         "oracle_mean_s": float(oracle.mean()),
         "fraction_of_oracle": float((final / oracle).mean()),
@@ -80,7 +81,7 @@ def paired(runs: dict[int, dict], ref: dict[int, dict]) -> dict:
     def diff(get) -> dict:
         d = np.array([get(runs[s]) - get(ref[s]) for s in common])
         return {"per_seed_s": d.tolist(), "mean_s": float(d.mean()) if d.size else float("nan"),
-                "ci95_s": P.t_ci95(d)}
+                "ci95_s": ci95(d)}
 
     out = {"seeds": common, "all": diff(lambda m: m["heldout_mean_reward_s"])}
     for ph in PHASES:
@@ -176,7 +177,7 @@ def _command(args) -> str:
 
 def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
             folders: dict[str, list[str]], figure: str) -> str:
-    """The RESULTS.md section (``folders``: each style's run folders; ``figure``: the link to
+    """The page's block (``folders``: each style's run folders; ``figure``: the link to
     the figure)."""
     runs = "; ".join(f"{s}: " + ", ".join(f"`{f}`" for f in sorted(fs))
                      for s, fs in folders.items())

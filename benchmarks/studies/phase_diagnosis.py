@@ -19,7 +19,7 @@ own frozen VAE latents:
   ever, not of waiting and acting later), and at a box phase's first decision item 2 earns
   +0.3 s on average, so a net that fits the table exactly acts there, at chance.
 
-Writes ``phase_diagnosis.json`` and the ``phase_diagnosis`` section of a RESULTS.md into
+Writes ``phase_diagnosis.json`` and the ``phase_diagnosis`` block of its page into
 ``--out`` (``--publish``: the published ones).
 """
 
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fit-updates", type=int, default=2500,
                     help="Adam steps of the full-information fit (0 = skip it)")
     ap.add_argument("--label", default="the default configuration",
-                    help="what the runs are, for the RESULTS.md section")
+                    help="what the runs are, for the page's block")
     O.add_arguments(ap, NAME)
     args = ap.parse_args(argv)
     dest = O.outputs(args)
@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _section(dest: O.Outputs, rows: list[dict], label: str) -> None:
-    """The RESULTS.md section: per run, time saved by phase and the box-type readings."""
+    """The page's block: per run, time saved by phase and the box-type readings."""
     def acc(d: dict | None, key: str = "4") -> str:
         return "-" if not d else f"{100 * d[key]:.0f}%"
 

@@ -33,8 +33,8 @@ real windows, and the synthetic train partners against the test partners (the sc
 difference between people the learner has to bridge anyway).
 
 Writes ``realism.json`` (every per-clip and per-session figure), ``realism.png`` and the
-``realism`` section of a RESULTS.md into ``--out``; ``--publish`` writes the published ones
-(``benchmarks/results/realism.{json,png}`` and the section of ``benchmarks/RESULTS.md``).
+``realism`` block of its page into ``--out``; ``--publish`` writes the published ones
+(``benchmarks/results/realism.{json,png}`` and the block of ``docs/results/realism.md``).
 """
 
 from __future__ import annotations
@@ -486,7 +486,7 @@ def absent_note(real: list[dict], unmeasured: dict[str, str]) -> list[str]:
 def markdown(versions: dict[str, dict], args: argparse.Namespace, real: list[dict],
              seconds: float, figure: str = "results/realism.png",
              unmeasured: dict[str, str] | None = None) -> str:
-    """The RESULTS.md section (``figure``: the link to the figure; ``unmeasured``: the real
+    """The page's block (``figure``: the link to the figure; ``unmeasured``: the real
     clips left out, and why)."""
     names = list(versions)
     first = versions[names[0]]
@@ -750,7 +750,7 @@ def main() -> int:
     ap.add_argument("--run", type=Path, default=None,
                     help="training run folder whose vae.pt gives the latent space")
     ap.add_argument("--no-cmu", action="store_true", help="leave ../shared/mocap/cmu out")
-    O.add_arguments(ap, "realism", what="realism.json, realism.png and the RESULTS.md section")
+    O.add_arguments(ap, "realism", what="realism.json, realism.png and the page's block")
     args = ap.parse_args()
     dest = O.outputs(args)
     if args.sessions < 1:

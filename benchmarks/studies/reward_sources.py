@@ -11,7 +11,7 @@ over its Q-values) is scored on the test partners' episodes under both reward mo
 per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and wrong-position
 rates; the physics referee (robot and humanoid in closed loop) plays the first
 :data:`PHYSICS_EPISODES` test episodes of each policy. Writes ``reward_sources.{png,json}``
-and the ``reward_sources`` section of a RESULTS.md into ``--out`` (``--publish``: the published
+and the ``reward_sources`` block of its page into ``--out`` (``--publish``: the published
 ones).
 """
 
@@ -145,7 +145,7 @@ def _plot(dest: O.Outputs, summary: dict, note: str) -> None:
 
 def _section(dest: O.Outputs, summary: dict, note: str, oracle: float, gap: float,
              n_phys: int, cost: str) -> None:
-    """The RESULTS.md section."""
+    """The page's block."""
 
     def cell(src: str, where: str, k: str, fmt: str = "+.2f") -> str:
         m, s = summary[src][f"{where}.{k}"]

@@ -20,8 +20,8 @@ distance. The monitor's cost is measured too: the CPU seconds spent in
 :meth:`SafetyMonitor.update` (and in the layer's :meth:`SafetyLayer.rate`) against the referee's
 CPU seconds.
 
-Writes ``safety.json`` and the ``safety`` section of a RESULTS.md into ``--out``
-(``--publish``: ``benchmarks/results/safety.json`` and benchmarks/RESULTS.md).
+Writes ``safety.json`` and the ``safety`` block of its page into ``--out``
+(``--publish``: ``benchmarks/results/safety.json`` and ``docs/results/safety.md``).
 """
 
 from __future__ import annotations
@@ -109,7 +109,7 @@ def _rows(result: dict[str, Any]) -> tuple[list[str], list[str]]:
 
 
 def section(result: dict[str, Any], command: str) -> str:
-    """The RESULTS.md section of a run (its JSON)."""
+    """The page's block of a run (its JSON)."""
     sep, layer = _rows(result)
     o = result["overhead"]
     n = len(result["episodes"])
@@ -198,8 +198,8 @@ def main() -> None:
     parser.add_argument("--allow-unfinished", action="store_true",
                         help="accept a --run whose training did not finish (no metrics.json)")
     parser.add_argument("--section-only", action="store_true",
-                        help="only rewrite the RESULTS.md section from the safety.json there")
-    O.add_arguments(parser, "safety", what="safety.json and the RESULTS.md section")
+                        help="only rewrite the page's block from the safety.json there")
+    O.add_arguments(parser, "safety", what="safety.json and the page's block")
     args = parser.parse_args()
     dest = O.outputs(args)
     command = (f"python benchmarks/studies/safety.py --episodes {args.episodes} --seed {args.seed}"

@@ -1,10 +1,10 @@
 """Where a benchmark script writes: ``--out`` and ``--publish``, the same for every script.
 
-A run writes its files (JSON, figures, its RESULTS.md section) into ``--out`` (by default
-``runs/benchmarks/<script>/``, untracked: ``runs/`` is in .gitignore), so a trial run never
-rewrites a tracked file. ``--publish`` writes them where the project publishes them instead:
-``benchmarks/results/`` (the README's figures among them) and the script's section of
-``benchmarks/RESULTS.md``. The flags, the published paths and the writers live here, once.
+A run writes its files (JSON, figures) and its page ``<name>.md`` into ``--out`` (by default
+``runs/benchmarks/<name>/``, untracked), so a trial run never rewrites a tracked file.
+``--publish`` writes the files into ``benchmarks/results/`` and the generated block of the
+script's page ``docs/results/<name>.md`` instead: only the text between ``<!-- BEGIN block -->``
+and ``<!-- END block -->`` is replaced, the prose around it is kept.
 """
 
 from __future__ import annotations
@@ -36,13 +36,15 @@ def benchmarks_dir() -> Path:
 HERE = benchmarks_dir()
 RESULTS_DIR = HERE / "results"
 """The published results (tracked)."""
-RESULTS_MD = HERE / "RESULTS.md"
-"""The published sections (tracked)."""
+PAGES_DIR = HERE.parent / "docs" / "results"
+"""The published pages, one per script (tracked)."""
 RUNS = Path("runs") / "benchmarks"
 """Default parent of ``--out`` (relative to the working directory; ``runs/`` is ignored)."""
 PUBLISH_HELP = ("write the results to the project's published ones instead of --out: "
-                "benchmarks/results/ and this script's section of benchmarks/RESULTS.md (what "
-                "the README cites); without it nothing tracked is written")
+                "benchmarks/results/ and the generated block of this script's page "
+                "docs/results/{name}.md; without it nothing tracked is written")
+PAGE_KEY = "_results_page"
+"""Where :func:`add_arguments` leaves the script's page name in the parsed flags."""
 
 
 def _folder(text: str) -> Path:
@@ -54,8 +56,9 @@ def _folder(text: str) -> Path:
 
 
 def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | None = None,
-                  what: str = "this run's files (JSON, figures, RESULTS.md section)") -> None:
-    """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``; a
+                  what: str = "this run's files (JSON, figures, its page <name>.md)") -> None:
+    """Add ``--out`` (default ``runs/benchmarks/<name>``, or ``default``) and ``--publish``
+    (``name``: the script's page, ``docs/results/<name>.md``); a
     parser left with argparse's default ``prog`` (the script's bare file name) gets the
     command as typed, ``python benchmarks/<group>/<script>.py``, for its usage line, and every
     script's help is plain text (its docstring without reST markup,
@@ -68,16 +71,23 @@ def add_arguments(parser: argparse.ArgumentParser, name: str, default: Path | No
     group.add_argument("--out", type=_folder, metavar="DIR",
                        default=RUNS / name if default is None else default,
                        help=f"folder of {what} (default: %(default)s)")
-    group.add_argument("--publish", action="store_true", help=PUBLISH_HELP)
+    group.add_argument("--publish", action="store_true", help=PUBLISH_HELP.format(name=name))
+    parser.set_defaults(**{PAGE_KEY: name})
 
 
 @dataclass(frozen=True)
 class Outputs:
-    """Where one run writes: ``folder`` for its files, ``results_md`` for its section."""
+    """Where one run writes: ``folder`` for its files, ``pages/<page>.md`` for its page."""
 
     folder: Path
-    results_md: Path
+    pages: Path
+    page: str
     publish: bool = False
+
+    @property
+    def page_path(self) -> Path:
+        """The script's page, ``pages/<page>.md``."""
+        return self.pages / f"{self.page}.md"
 
     def path(self, filename: str) -> Path:
         """``folder/filename`` (the folder made on the way)."""
@@ -98,33 +108,38 @@ class Outputs:
         return path
 
     def write_section(self, name: str, markdown: str) -> Path:
-        """Replace (or append) section ``name`` of ``results_md``, leaving the others as they
-        are; the section sits between ``<!-- BEGIN name -->`` and ``<!-- END name -->``."""
-        begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
-        block = f"{begin}\n{markdown.strip()}\n{end}\n"
-        path = self.results_md
-        text = path.read_text() if path.is_file() else (
-            "# Benchmark results\n\nEach section is written by its script in `benchmarks/`; "
-            "rerun the script to refresh it. Sections say what was run and at what size.\n\n")
-        pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
-        text = pattern.sub(lambda _: block, text) if pattern.search(text) else (
-            text.rstrip("\n") + "\n\n" + block)
-        write_text_atomic(path, text)
+        """Replace block ``name`` of the page (between ``<!-- BEGIN name -->`` and ``<!-- END
+        name -->``), or append it; the rest of the page stays as it is. A missing page is
+        made with a one-line title."""
+        path = self.page_path
+        text = path.read_text() if path.is_file() else f"# {self.page}\n"
+        write_text_atomic(path, replace_block(text, name, markdown))
         return path
 
     def link(self, filename: str) -> str:
-        """``folder/filename`` relative to ``results_md``'s folder (a section's figure link)."""
-        return Path(os.path.relpath(self.folder / filename, self.results_md.parent)).as_posix()
+        """``folder/filename`` relative to the page's folder (a block's figure link)."""
+        return Path(os.path.relpath(self.folder / filename, self.pages)).as_posix()
 
     def describe(self) -> str:
         """Where the files went, for the script's last line."""
-        return (f"published to {self.folder}" if self.publish
+        return (f"published to {self.folder} and {self.page_path}" if self.publish
                 else f"written to {self.folder} (nothing published: no --publish)")
 
 
+def replace_block(text: str, name: str, markdown: str) -> str:
+    """``text`` with block ``name`` set to ``markdown`` (appended when it has none)."""
+    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+    block = f"{begin}\n{markdown.strip()}\n{end}\n"
+    pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end) + r"\n?", re.S)
+    if pattern.search(text):
+        return pattern.sub(lambda _: block, text, count=1)
+    return text.rstrip("\n") + "\n\n" + block
+
+
 def outputs(args: argparse.Namespace, published: Path = RESULTS_DIR) -> Outputs:
-    """The :class:`Outputs` of parsed flags: ``--out`` unless ``--publish`` (then
-    ``published`` and benchmarks/RESULTS.md)."""
+    """The :class:`Outputs` of parsed flags: ``--out`` and ``--out/<name>.md`` unless
+    ``--publish`` (then ``published`` and ``docs/results/<name>.md``)."""
+    page = getattr(args, PAGE_KEY)
     if args.publish:
-        return Outputs(published, RESULTS_MD, publish=True)
-    return Outputs(args.out, args.out / "RESULTS.md")
+        return Outputs(published, PAGES_DIR, page, publish=True)
+    return Outputs(args.out, args.out, page)

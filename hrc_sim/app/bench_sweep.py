@@ -24,15 +24,6 @@ from hrc_sim.app.sweep import Sweep, load_results, parse_sweep, run_sweep
 
 HERE = O.HERE
 RESULTS_DIR = O.RESULTS_DIR
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}
-"""Two-sided 95% Student t quantiles by degrees of freedom (n seeds - 1)."""
-
-
-def t_ci95(x: np.ndarray) -> float:
-    """Half-width of the Student-t 95% interval of the mean of ``x`` (nan below 2 values)."""
-    if x.size < 2:
-        return float("nan")
-    return float(T95.get(x.size - 1, 1.96) * x.std(ddof=1) / np.sqrt(x.size))
 
 
 def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.ArgumentParser:
@@ -51,7 +42,7 @@ def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.Argu
     p.add_argument("--executor", choices=("process", "ray"), default="process")
     p.add_argument("--address", default=None, help="Ray cluster address")
     O.add_arguments(p, name, default=out, what="the sweep's jobs, and this script's figure, "
-                    "JSON and RESULTS.md section unless --publish")
+                    "JSON and page unless --publish")
     return p
 
 
