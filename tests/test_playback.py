@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import hrc_sim.human.playback as pb
+from hrc_sim.app import playback as playback_cmd
 from hrc_sim.cell.layout import DEFAULT_LAYOUT
 from hrc_sim.human.humanoid import KEYPOINTS
 from hrc_sim.human.mocap import generate_session, load_session, write_session
@@ -191,7 +192,7 @@ def test_tape_is_picked_up_with_the_hand(session, monkeypatch, capsys):
     # the CLI replays the same slice from the cache and prints the event beside the annotation
     monkeypatch.setenv("HRC_SIM_CACHE", str(cache))
     monkeypatch.setattr("hrc_sim.human.playback.motion.retarget", _no_retarget)
-    assert pb.main([str(bvh), "--start", str(start), "--seconds", f"{stop - start}"]) == 0
+    assert playback_cmd.main([str(bvh), "--start", str(start), "--seconds", f"{stop - start}"]) == 0
     out = capsys.readouterr().out
     assert "tape_picked" in out and f"annotated {wrap['event_s']:.3f} s" in out
 
