@@ -270,9 +270,6 @@ def test_the_checks_see_what_they_should():
     assert "hrc_sim.closed_loop.records" in normal["hrc_sim.closed_loop.world"]
     assert door["hrc_sim.task"] == {"hrc_sim.app.task"}
     assert "hrc_sim.app.task" not in normal["hrc_sim.task"]
-    assert any(m.startswith("benchmarks.") for m in normal["benchmarks.studies.safety"]
-               if not m.startswith("hrc_sim")) or any(
-        m.startswith("benchmarks.") for s, ts in normal.items() if s.startswith("benchmarks.")
-        for m in ts)
+    assert "benchmarks.adaptation._adaptation" in normal["benchmarks.adaptation.adaptation"]
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert floors({"a": {"b"}, "b": {"c"}, "c": set()}) == {"a": 3, "b": 2, "c": 1}
