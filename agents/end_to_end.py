@@ -5,14 +5,6 @@ The learners read cached latents (one encoder pass per window). An end-to-end up
 re-encodes the windows of its minibatch's episodes with the current encoder, with gradient:
 :meth:`EncoderTuner.observations` swaps the latent columns of a padded batch for the encoder's
 latent means ``mu`` of those windows, so the downstream loss backpropagates into the encoder.
-
-Regularisers (both settings of :class:`EncoderTuner`): a separate Adam optimiser on the encoder
-alone, with its own (lower) learning rate; and, optionally, ``vae_weight`` times the VAE's own
-loss (eq. 1, the negative ELBO) on the same windows through the *pretrained, fixed* decoder,
-which keeps the latents decodable (an anchor to the pretrained representation). The encoder's
-BatchNorm layers stay in eval mode: their statistics are the pretraining's, so a latent computed
-here equals the one :func:`agents.training.encode_windows` gives for the same encoder (the
-affine BatchNorm weights are trained).
 """
 
 from __future__ import annotations
@@ -25,8 +17,9 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from hrc_sim.agents.drqn import DRQNAgent, EpisodeBatch
+from hrc_sim.agents.drqn import DRQNAgent
 from hrc_sim.agents.errors import ShapeError
+from hrc_sim.agents.replay import EpisodeBatch
 from hrc_sim.agents.stgcn import BetaVAE
 
 
@@ -44,6 +37,13 @@ def batch_windows(windows: Sequence[np.ndarray], sources: Tensor, lengths: Tenso
 class EncoderTuner:
     """Fine-tunes ``vae.encoder`` by a downstream loss: Adam on the encoder's parameters (the
     decoder stays fixed), BatchNorm statistics frozen, gradients clipped, optional VAE loss.
+
+    Regularisers: the encoder's own Adam, with its own (lower) learning rate; and, optionally,
+    ``vae_weight`` times the VAE's negative ELBO (eq. 1) on the same windows through the
+    *pretrained, fixed* decoder, which keeps the latents decodable. The BatchNorm layers stay in
+    eval mode with the pretraining's statistics, so a latent computed here equals the one
+    :func:`agents.training.encode_windows` gives for the same encoder (their affine weights are
+    trained).
 
     Args:
         vae: the pretrained VAE; its encoder is trained in place.

@@ -1,30 +1,11 @@
 """Supervised baselines of paper §4.3: a classifier of the right robot action with uncertainty,
 and a policy that waits while the uncertainty is above a threshold.
 
-Network: the same frozen VAE latents (plus the tree state) -> LSTM -> a dense layer (ReLU) ->
-dropout -> K linear softmax heads over the proactive actions. The representation is the same
-cached encoder output the Q-learner uses, so the comparison with RL isolates how the decision is
-learned; :func:`agents.training.fit_classifier` with an :class:`agents.EncoderTuner` trains the
-encoder with the classifier instead (end to end, paper §4.3).
-
-Classes: labels are action indices; action 0 ("wait") is never a label. Class ``c`` of the heads
-is action ``c + 1``; wait is only chosen by the threshold rule.
-
-Uncertainty sources (Kahn et al. 2017), set by the config:
-1. bootstrapping: ``n_heads = K > 1``; each head is trained on its own resample of the episodes
-   (per-episode Poisson(1) weights, drawn once when the episode is added: the online bootstrap);
-2. MC dropout: ``dropout = p > 0`` on the input of the last dense layer (the heads), kept on at
-   prediction time and sampled ``n_samples`` times;
-3. both: ``K > 1`` and ``p > 0``; every (dropout mask, head) pair is one sample.
-
-Uncertainty measure (all in [0, 1]; the paper sweeps a threshold from 0.05 to 0.95), over the
-samples' class distributions ``p_s`` and their mean ``pbar``:
-- ``"entropy"`` (default): normalised predictive entropy ``H(pbar) / log C``: 0 when every sample
-  puts all mass on one class, 1 when ``pbar`` is uniform. Total uncertainty: it is high both when
-  the samples disagree and when they agree that the input is ambiguous.
-- ``"max_prob"``: ``(1 - max_c pbar_c) * C / (C - 1)``.
-- ``"variance"``: ``4 * Var_s[p_s(c*)]`` with ``c* = argmax pbar`` (a probability's variance is at
-  most 1/4): disagreement between samples only (epistemic).
+Network: the same VAE latents as the Q-learner's (plus the tree state) -> LSTM -> a dense layer
+(ReLU) -> dropout -> K linear softmax heads over the proactive actions. Labels are action indices:
+class ``c`` of the heads is action ``c + 1``; wait (action 0) is never a label, only chosen by the
+threshold rule. The uncertainty's sources are :class:`ClassifierConfig`'s, its measures
+:func:`uncertainty_from_samples`'s.
 """
 
 from __future__ import annotations
@@ -38,8 +19,9 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from hrc_sim.agents.checkpoint import FORMAT_VERSION, load_checkpoint, save_checkpoint
-from hrc_sim.agents.drqn import WAIT, make_observations
+from hrc_sim.agents.drqn import WAIT
 from hrc_sim.agents.errors import CheckpointError, ShapeError
+from hrc_sim.agents.replay import make_observations
 from hrc_sim.agents.sequences import pad_sequences
 
 Measure = Literal["entropy", "max_prob", "variance"]
@@ -47,12 +29,19 @@ Measure = Literal["entropy", "max_prob", "variance"]
 
 @dataclass
 class ClassifierConfig:
-    """Sizes of a :class:`SupervisedPolicyNet` (plain data, saved in checkpoints)."""
+    """Sizes of a :class:`SupervisedPolicyNet` (plain data, saved in checkpoints).
+
+    The uncertainty's sources (Kahn et al. 2017): bootstrapping, ``n_heads = K > 1``, each head
+    trained on its own resample of the episodes (per-episode Poisson(1) weights drawn once when
+    the episode is added: the online bootstrap); MC dropout, ``dropout = p > 0`` on the heads'
+    input, kept on at prediction time and sampled ``n_samples`` times; or both, every (dropout
+    mask, head) pair one sample.
+    """
 
     latent_dim: int = 16
     """Size of the VAE latent."""
-    bt_dim: int = 4
-    """Size of the behavior-tree state vector."""
+    bt_dim: int = 10
+    """Size of the behavior-tree state vector (hrc_sim.work.behavior.BT_DIM)."""
     n_actions: int = 6
     """Actions including wait (action 0); the heads have n_actions - 1 classes."""
     hidden: int = 64
@@ -243,7 +232,16 @@ def sample_probs(net: SupervisedPolicyNet, feats: Tensor, n_samples: int,
 
 
 def uncertainty_from_samples(probs: Tensor, measure: Measure = "entropy") -> tuple[Tensor, Tensor]:
-    """(S, ..., C) sample distributions -> (mean distribution (..., C), uncertainty (...))."""
+    """(S, ..., C) sample distributions -> (mean distribution (..., C), uncertainty (...)).
+
+    The measures, all in [0, 1] (the paper sweeps a threshold from 0.05 to 0.95), over the
+    samples' distributions ``p_s`` and their mean ``pbar``: ``"entropy"``, the normalised
+    predictive entropy ``H(pbar) / log C`` (0 when every sample puts all mass on one class, 1 when
+    ``pbar`` is uniform: total uncertainty, high both when the samples disagree and when they
+    agree that the input is ambiguous); ``"max_prob"``, ``(1 - max_c pbar_c) * C / (C - 1)``;
+    ``"variance"``, ``4 * Var_s[p_s(c*)]`` with ``c* = argmax pbar`` (a probability's variance is
+    at most 1/4): the samples' disagreement only (epistemic).
+    """
     pbar = probs.mean(0)
     c = pbar.shape[-1]
     if measure == "entropy":
@@ -275,7 +273,7 @@ def predict_with_uncertainty(
         latents: (T, L) one episode or (B, T, L) equal-length episodes.
         bt: (T, Bd) / (Bd,) for one episode, or (B, T, Bd).
         n_samples: MC-dropout passes (ignored without dropout).
-        measure: see the module docstring.
+        measure: see :func:`uncertainty_from_samples`.
 
     Returns:
         probs: (..., T, n_actions) mean distribution over actions, 0 for wait;

@@ -16,9 +16,10 @@ import numpy as np
 import torch
 
 from hrc_sim.agents.aux_vae import AuxBetaVAE
-from hrc_sim.agents.drqn import DRQNAgent, EpisodeReplay
+from hrc_sim.agents.drqn import DRQNAgent
 from hrc_sim.agents.end_to_end import EncoderTuner
 from hrc_sim.agents.errors import ShapeError
+from hrc_sim.agents.replay import EpisodeReplay
 from hrc_sim.agents.stgcn import BetaVAE, VAEConfig
 from hrc_sim.agents.supervised import LabelledEpisodes, SupervisedPolicyNet, supervised_loss
 

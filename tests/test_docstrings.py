@@ -20,12 +20,7 @@ LONG_MODULE_DOCS = {
     "hrc_sim/robot/guard.py": "the safety layer is being rewritten with the closed loop",
     "hrc_sim/robot/executor.py": "the executor is being rewritten with the safety layer",
     "hrc_sim/robot/measure.py": "moves with the safety layer's rewrite",
-    "hrc_sim/app/train.py": "train() is being rewritten to read top to bottom",
-    "hrc_sim/app/run.py": "being edited with train()'s rewrite",
     "envs/physics.py": "the referee is rewritten with the closed loop",
-    "agents/__init__.py": "agents is being split into modules; its index shortens then",
-    "agents/supervised.py": "being split into modules",
-    "agents/end_to_end.py": "rewritten with agents' split",
 }
 """Modules whose long docstring is shortened by work in progress there, with the reason; an
 entry whose module is already short fails the test, so the list only shrinks."""

@@ -1,45 +1,28 @@
-"""``python -m hrc_sim.train --end-to-end``: the trainer's parts that let the Q-loss fine-tune
-the VAE's encoder (:class:`agents.EncoderTuner`), kept apart from the frozen-encoder loop.
+"""``python -m hrc_sim.train --end-to-end``: the Q-loss also fine-tunes the VAE's encoder.
 
-What changes against the frozen run (the settings are :class:`~hrc_sim.app.config.TrainConfig`'s
-``end_to_end``, ``encoder_lr``, ``encoder_vae_weight``, ``encoder_every``, ``refresh_every``):
-
-- every ``encoder_every``-th minibatch update (counted over the run, so a resumed run picks the
-  same ones) re-encodes its episodes' windows with the current encoder and backpropagates the
-  eq. 2 loss into it (:func:`agents.end_to_end_update`); the others train the Q-network on the
-  replay's cached latents, exactly as a frozen run;
-- every ``refresh_every`` iterations, before the collection, both splits are re-encoded with the
-  fine-tuned encoder and the replay's latents are replaced by the new ones (the collection and
-  the learning curve read these cached latents);
-- the checkpoint holds the fine-tuned VAE, the encoder's optimiser and the cached latents (a
-  resumed run continues bit for bit), and the held-out score re-encodes the test split with
-  the final encoder: it is what ``python -m hrc_sim.evaluate --checkpoint`` gets.
+:class:`EndToEndTuner` is that part of a run, one object (None in a frozen-encoder run): every
+``encoder_every``-th update goes through the encoder, every ``refresh_every`` iterations both
+splits are re-encoded, the checkpoint holds the fine-tuned VAE, its optimiser and the cached
+latents (a resumed run continues bit for bit), and the held-out score reads the final encoder.
 """
 
 from __future__ import annotations
 
 import copy
 import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import torch
 
+from hrc_sim.agents import EncoderTuner, EpisodeBatch, end_to_end_update
+from hrc_sim.agents.end_to_end import parameter_change
 from hrc_sim.app.config import TrainConfig
+from hrc_sim.app.learner import Latents, Learner
+from hrc_sim.app.pipeline import encode_episodes
 
 ENCODE_BATCH = 256
 """Windows per encoder pass when re-encoding: 2.2x faster than 1024 on one core (cache)."""
-
-
-def new_tuner(cfg: TrainConfig, vae: Any) -> Any:
-    """The encoder's tuner: Adam at ``encoder_lr`` on the run's (pretrained) VAE's encoder."""
-    from hrc_sim.agents import EncoderTuner
-
-    tuner = EncoderTuner(vae, lr=cfg.encoder_lr, vae_weight=cfg.encoder_vae_weight,
-                         seed=cfg.seed + 4)
-    tuner.pretrained = copy.deepcopy(vae.encoder.state_dict())  # to report how far it moved
-    return tuner
 
 
 def _split(flat: torch.Tensor, like: list[np.ndarray]) -> list[np.ndarray]:
@@ -48,92 +31,89 @@ def _split(flat: torch.Tensor, like: list[np.ndarray]) -> list[np.ndarray]:
     return [arr[a:b].copy() for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
 
 
-def restore_encoder(tuner: Any, lat: Any, ck: dict[str, Any], path: str) -> None:
-    """Put the checkpoint's fine-tuned encoder, optimiser and cached latents back."""
-    saved = ck.get("encoder")
-    if saved is None:
-        raise ValueError(f"{path}: an --end-to-end run's checkpoint without its encoder")
-    tuner.load_state_dict(saved)
-    lat.train = _split(saved["latents_train"], lat.train)
-    lat.test = _split(saved["latents_test"], lat.test)
-
-
-def encoder_state(learner: Any, lat: Any) -> dict[str, Any]:
-    """The checkpoint's ``"encoder"`` entry (nothing for a frozen run)."""
-    if learner.tuner is None:
-        return {}
-    return {"encoder": {**learner.tuner.state_dict(),
-                        "latents_train": torch.from_numpy(np.concatenate(lat.train)),
-                        "latents_test": torch.from_numpy(np.concatenate(lat.test))}}
-
-
 def _add(costs: dict[str, float], key: str, value: float) -> None:
     costs[key] = costs.get(key, 0.0) + value
 
 
-def refresh_latents(learner: Any, lat: Any) -> float:
-    """Re-encode both splits with the current encoder and replace the replay's latents;
-    returns the mean absolute change of the training latents (how far they drifted)."""
-    from hrc_sim.app.pipeline import encode_episodes
+class EndToEndTuner:
+    """The ``--end-to-end`` part of a run: Adam at ``encoder_lr`` on the encoder of the run's
+    (pretrained) VAE, its minibatch update, the latent refreshes, its checkpoint entry and its
+    metrics. The costs go to ``learner.state.costs`` (they are checkpointed with it).
 
-    t0 = time.perf_counter()
-    old = np.concatenate(lat.train)
-    lat.train = encode_episodes(lat.vae, lat.train_win, batch_size=ENCODE_BATCH)
-    lat.test = encode_episodes(lat.vae, lat.test_win, batch_size=ENCODE_BATCH)
-    learner.replay.replace_latents(lat.train)
-    costs = learner.state.costs
-    _add(costs, "refresh_s", time.perf_counter() - t0)
-    _add(costs, "refreshes", 1)
-    drift = float(np.abs(np.concatenate(lat.train) - old).mean())
-    costs["last_refresh_drift"] = drift
-    return drift
+    Args:
+        checkpoint: a resumed run's checkpoint (read from ``path``): its fine-tuned encoder,
+            optimiser and cached latents are put back into the tuner and ``lat``.
+    """
 
+    def __init__(self, cfg: TrainConfig, learner: Learner, lat: Latents,
+                 checkpoint: dict[str, Any] | None = None, path: str = "<checkpoint>") -> None:
+        if lat.vae is None or lat.train_win is None or lat.test_win is None:
+            raise ValueError("an --end-to-end run needs its VAE and both splits' windows")
+        self.cfg, self.learner, self.lat = cfg, learner, lat
+        self.vae, self.train_win, self.test_win = lat.vae, lat.train_win, lat.test_win
+        self.encoder = EncoderTuner(lat.vae, lr=cfg.encoder_lr,
+                                    vae_weight=cfg.encoder_vae_weight, seed=cfg.seed + 4)
+        self.pretrained = copy.deepcopy(lat.vae.encoder.state_dict())  # how far it moved
+        if checkpoint is not None:
+            saved = checkpoint.get("encoder")
+            if saved is None:
+                raise ValueError(f"{path}: an --end-to-end run's checkpoint without its encoder")
+            self.encoder.load_state_dict(saved)
+            lat.train = _split(saved["latents_train"], lat.train)
+            lat.test = _split(saved["latents_test"], lat.test)
 
-def maybe_refresh(cfg: TrainConfig, learner: Any, lat: Any, it: int) -> None:
-    """At the start of iteration ``it`` (0-based): refresh every ``refresh_every`` iterations."""
-    if learner.tuner is not None and it > 0 and it % cfg.refresh_every == 0:
-        refresh_latents(learner, lat)
+    def refresh_if_due(self, it: int) -> None:
+        """At the start of iteration ``it`` (0-based): every ``refresh_every`` iterations,
+        re-encode both splits with the current encoder and replace the replay's latents."""
+        if it > 0 and it % self.cfg.refresh_every == 0:
+            self.refresh_latents()
 
+    def refresh_latents(self) -> float:
+        """Re-encode both splits and replace the replay's latents; returns the mean absolute
+        change of the training latents (how far they drifted)."""
+        lat, costs = self.lat, self.learner.state.costs
+        t0 = time.perf_counter()
+        old = np.concatenate(lat.train)
+        lat.train = encode_episodes(self.vae, self.train_win, batch_size=ENCODE_BATCH)
+        lat.test = encode_episodes(self.vae, self.test_win, batch_size=ENCODE_BATCH)
+        self.learner.replay.replace_latents(lat.train)
+        _add(costs, "refresh_s", time.perf_counter() - t0)
+        _add(costs, "refreshes", 1)
+        drift = float(np.abs(np.concatenate(lat.train) - old).mean())
+        costs["last_refresh_drift"] = drift
+        return drift
 
-def update_fn(cfg: TrainConfig, learner: Any, lat: Any) -> Callable[[Any], float] | None:
-    """The minibatch update of the run: None (the agent's own) for a frozen run, else one that
-    goes through the encoder on every ``encoder_every``-th update."""
-    if learner.tuner is None:
-        return None
-    from hrc_sim.agents import end_to_end_update
-
-    agent, tuner, costs = learner.agent, learner.tuner, learner.state.costs
-
-    def update(batch: Any) -> float:
+    def update(self, batch: EpisodeBatch) -> float:
+        """The run's minibatch update: through the encoder on every ``encoder_every``-th
+        update (counted over the run, so a resumed run picks the same ones), else the agent's
+        own on the replay's cached latents."""
+        cfg, agent, costs = self.cfg, self.learner.agent, self.learner.state.costs
         if agent.n_updates % cfg.encoder_every:
             return agent.update(batch)
-        tuner.set_lr(agent.optimizer.param_groups[0]["lr"] * cfg.encoder_lr / cfg.lr)
+        self.encoder.set_lr(agent.optimizer.param_groups[0]["lr"] * cfg.encoder_lr / cfg.lr)
         t0 = time.perf_counter()
-        loss = end_to_end_update(agent, tuner, batch, lat.train_win)
+        loss = end_to_end_update(agent, self.encoder, batch, self.train_win)
         _add(costs, "encoder_update_s", time.perf_counter() - t0)
         _add(costs, "encoder_updates", 1)
         return loss
 
-    return update
+    def checkpoint_entry(self) -> dict[str, Any]:
+        """The checkpoint's ``"encoder"`` entry: the tuner and the cached latents."""
+        return {"encoder": {**self.encoder.state_dict(),
+                            "latents_train": torch.from_numpy(np.concatenate(self.lat.train)),
+                            "latents_test": torch.from_numpy(np.concatenate(self.lat.test))}}
 
-
-def end_to_end_metrics(cfg: TrainConfig, learner: Any, lat: Any) -> dict[str, Any]:
-    """For an end-to-end run: re-encode the test split with the final encoder (the held-out
-    score reads it) and report the costs and how far the encoder moved; {} for a frozen run."""
-    if learner.tuner is None:
-        return {}
-    from hrc_sim.agents.end_to_end import parameter_change
-    from hrc_sim.app.pipeline import encode_episodes
-
-    t0 = time.perf_counter()
-    lat.test = encode_episodes(lat.vae, lat.test_win, batch_size=ENCODE_BATCH)
-    costs = dict(learner.state.costs)
-    _add(costs, "final_encode_s", time.perf_counter() - t0)
-    before = getattr(learner.tuner, "pretrained", None)
-    return {"end_to_end": {
-        **costs,
-        "encoder_change": (parameter_change(before, lat.vae.encoder)
-                           if before is not None else None),
-        "settings": {k: getattr(cfg, k) for k in ("encoder_lr", "encoder_vae_weight",
-                                                  "encoder_every", "refresh_every")},
-    }}
+    def final_metrics(self) -> dict[str, Any]:
+        """Re-encode the test split with the final encoder (the held-out score reads it) and
+        report the costs and how far the encoder moved."""
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        self.lat.test = encode_episodes(self.vae, self.test_win, batch_size=ENCODE_BATCH)
+        costs = dict(self.learner.state.costs)
+        _add(costs, "final_encode_s", time.perf_counter() - t0)
+        return {"end_to_end": {
+            **costs,
+            "encoder_change": parameter_change(self.pretrained, self.vae.encoder),
+            "settings": {k: getattr(cfg, k) for k in ("encoder_lr", "encoder_vae_weight",
+                                                      "encoder_every", "refresh_every")},
+        }}

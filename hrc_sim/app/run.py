@@ -1,15 +1,7 @@
-"""The run folder of ``python -m hrc_sim.train``, owned here: its file names, its checkpoint kind,
-reading its config, and rebuilding its envs, VAE and agent.
-
-A run folder ``runs/<name>/`` holds ``config.json`` (the :class:`~hrc_sim.app.config.TrainConfig`
-as JSON, written first), ``vae.pt`` (the pretrained VAE), ``checkpoint.pt`` (the agent, replay
-and progress, kind ``"TrainRun"``, written atomically every iteration; for an ``--end-to-end``
-run also the fine-tuned VAE, its optimiser and the cached latents, under ``"encoder"``),
-``metrics.json`` (written last and removed when training restarts: a run with it is finished,
-one without it unfinished, :func:`require_complete`), ``learning_curve.png`` and
-``tensorboard/``. Every command that
-reads a run (evaluate, render, baselines, sweep, the benchmarks) goes through this module, so a
-run is read one way.
+"""The run folder of ``python -m hrc_sim.train`` (docs/design.md §14), owned here: its file names,
+its checkpoint kind, reading its config, and rebuilding its envs, VAE and agent. Every command
+that reads a run (evaluate, render, baselines, sweep, the benchmarks) goes through this module,
+so a run is read one way.
 """
 
 from __future__ import annotations
@@ -18,7 +10,13 @@ import json
 from pathlib import Path
 from typing import Any
 
-from hrc_sim.app.config import RESUME_IGNORED, TrainConfig, config_json, with_added_settings
+from hrc_sim.app.config import (
+    RESUME_IGNORED,
+    TrainConfig,
+    config_from_json,
+    config_json,
+    with_added_settings,
+)
 
 RUN_KIND = "TrainRun"
 """The ``kind`` of a training run's checkpoint (agents.checkpoint refuses another kind)."""
@@ -147,22 +145,30 @@ def resume_state(cfg: TrainConfig) -> bool:
     return ckpt.is_file()
 
 
+def config_env_kwargs(cfg: TrainConfig) -> dict[str, Any]:
+    """The :class:`envs.packaging.PackagingEnv` arguments of a run's data and reward."""
+    return dict(reward=cfg.reward, data=str(cfg.data) if cfg.data else None,
+                sessions=cfg.sessions, seed=cfg.data_seed,
+                durations=str(cfg.durations) if cfg.durations else None, motion=cfg.motion)
+
+
 def env_kwargs(rc: dict[str, Any]) -> dict[str, Any]:
-    """The :class:`envs.packaging.PackagingEnv` arguments that rebuild a run's data and reward
-    from its config (``rc``: a :func:`load_run_config` or :func:`~hrc_sim.app.config.config_json`
-    dict)."""
-    return dict(reward=rc["reward"], data=str(rc["data"]) if rc.get("data") else None,
-                sessions=rc["sessions"], seed=rc["data_seed"],
-                durations=str(rc["durations"]) if rc.get("durations") else None,
-                motion=rc.get("motion", "v1"))  # runs from before motion styles: v1
+    """:func:`config_env_kwargs` of a saved config (``rc``: a :func:`load_run_config` or
+    :func:`~hrc_sim.app.config.config_json` dict; a run from before motion styles reads v1)."""
+    return config_env_kwargs(config_from_json(with_added_settings(rc)))
+
+
+def config_envs(cfg: TrainConfig) -> tuple[Any, Any]:
+    """(train env, test env) of a run's settings."""
+    from hrc_sim.envs.packaging import PackagingEnv
+
+    kw = config_env_kwargs(cfg)
+    return PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw)
 
 
 def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:
-    """(train env, test env) of a run's config."""
-    from hrc_sim.envs.packaging import PackagingEnv
-
-    kw = env_kwargs(rc)
-    return PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw)
+    """(train env, test env) of a saved config (see :func:`env_kwargs`)."""
+    return config_envs(config_from_json(with_added_settings(rc)))
 
 
 def load_run_vae(run: Path, fine_tuned: bool = True) -> Any:

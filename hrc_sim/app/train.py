@@ -1,30 +1,25 @@
 """Train the paper's learner: ST-GCN beta-VAE, then recurrent Q-learning (DRQN) on its latents.
 
-With no flags, python -m hrc_sim.train uses the default synthetic data set (generated and cached
-on first use), the shipped physics-measured durations (--reward timing), pretrains the VAE,
-trains the Q-function for 100 iterations of 50 minibatch updates of 128 experiences (the paper's
-section 4.2), evaluates on the test partners against reactive, random and oracle, and writes the
-run folder --out (hrc_sim/app/run.py): config.json, vae.pt, checkpoint.pt (written atomically
-every iteration; --resume --out RUN continues from it with the run's saved settings, --iterations
-raised to train longer), learning_curve.png, TensorBoard event files and, last, metrics.json (a
-run without it is unfinished).
-
---end-to-end also trains the VAE's encoder by the Q-loss after its pretraining
-(hrc_sim/app/end_to_end.py; its settings are the --encoder-* and --refresh-every flags).
+With no flags: the default synthetic data set, the physics-measured durations (--reward timing),
+100 iterations of 50 minibatch updates of 128 experiences (paper §4.2), scored on the test
+partners against reactive, random and oracle. The run folder --out (docs/design.md §14) gets
+config.json, vae.pt, checkpoint.pt (every iteration; --resume --out RUN continues it, --iterations
+raised to train longer), learning_curve.png, TensorBoard events and, last, metrics.json.
+--end-to-end also fine-tunes the VAE's encoder by the Q-loss (the --encoder-* flags).
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from hrc_sim.app.config import RESUME_IGNORED, TrainConfig, config_from_json, config_json
+from hrc_sim.app.learner import Latents, Learner, learner_checkpoint, new_learner
 from hrc_sim.app.run import (
     CHECKPOINT,
     CONFIG,
@@ -32,66 +27,89 @@ from hrc_sim.app.run import (
     METRICS,
     TENSORBOARD,
     VAE,
+    config_envs,
     load_run_checkpoint,
     load_run_config,
     resume_state,
-    run_envs,
     save_run_checkpoint,
 )
 from hrc_sim.util.atomic import check_writable, save_figure_atomic, write_json_atomic
 from hrc_sim.util.cli import parse_tyro, progress_bar, progress_shown, run_cli
 from hrc_sim.work.task import DECISION_FRAMES
 
+if TYPE_CHECKING:
+    from hrc_sim.agents import BetaVAE, DRQNAgent
+    from hrc_sim.app.end_to_end import EndToEndTuner
+    from hrc_sim.envs.episodes import Episode
+    from hrc_sim.envs.packaging import PackagingEnv
+
 ACTIVITIES = ("box1_L", "box1_R", "box2_L", "box2_R", "bubble", "wrap")
 """Activity classes of the auxiliary loss: the annotated phase, and in the box phase the box type
 and where it goes (what the person is doing; the Q-learner itself never sees these labels)."""
 
 
-def activity_label(kind: str, box_type: int, position: str) -> int:
-    """Index in :data:`ACTIVITIES` of a phase's annotated activity."""
-    return ACTIVITIES.index(f"box{box_type}_{position}" if kind == "box" else kind)
+def train(cfg: TrainConfig) -> dict[str, Any]:
+    """Run (or resume) training as configured; returns the metrics written to metrics.json."""
+    with progress_shown(cfg.progress):
+        return _train(cfg)
 
 
-@dataclass
-class RunState:
-    """What a checkpoint holds beyond the agent: progress, the curve and the RNG of rollouts."""
+def _train(cfg: TrainConfig) -> dict[str, Any]:
+    # Bad settings, a bad run folder, bad data or durations fail first, before torch is even
+    # imported and before anything is written into the run folder.
+    cfg.validate()
+    check_writable(cfg.out, folder=True)
+    t_start = time.perf_counter()
+    from_checkpoint = resume_state(cfg)
+    _announce_first_use(cfg)
+    train_env, test_env = config_envs(cfg)
 
-    iteration: int = 0
-    curve: list[dict[str, float]] = field(default_factory=list)
-    wall_s: float = 0.0
-    costs: dict[str, float] = field(default_factory=dict)
-    """Seconds and counts of the end-to-end parts (encoder updates, latent refreshes)."""
+    import torch
+
+    torch.set_num_threads(cfg.threads)
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    (cfg.out / METRICS).unlink(missing_ok=True)  # unfinished until metrics.json is written again
+    write_json_atomic(cfg.out / CONFIG, config_json(cfg))
+    lat = encode_splits(cfg, train_env, test_env)
+    # The Q-function's batches are tiny: one thread is fastest, and several threads on a busy
+    # 2-core machine were measured 30x slower (thread oversubscription).
+    torch.set_num_threads(1)
+    ckpt_path = cfg.out / CHECKPOINT
+    ckpt = load_run_checkpoint(ckpt_path) if from_checkpoint else None
+    learner = new_learner(cfg, ckpt, str(ckpt_path))
+    tuner = None
+    if cfg.end_to_end:
+        from hrc_sim.app.end_to_end import EndToEndTuner
+
+        tuner = EndToEndTuner(cfg, learner, lat, ckpt, str(ckpt_path))
+    state = learner.state
+    wall_before = state.wall_s + (time.perf_counter() - t_start)
+    t_loop = q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, wall_before,
+                        tuner)
+    wall_total = (state.wall_s if state.iteration >= cfg.iterations else
+                  wall_before + (time.perf_counter() - t_loop))
+    metrics = heldout_metrics(cfg, learner, lat, train_env, test_env, wall_total, tuner)
+    write_json_atomic(cfg.out / METRICS, metrics)
+    plot_learning_curve(state.curve, cfg.out / CURVE, metrics)
+    return metrics
 
 
-@dataclass
-class Latents:
-    """The episodes of both splits encoded by the run's VAE, and where the VAE came from."""
+def encode_splits(cfg: TrainConfig, train_env: PackagingEnv, test_env: PackagingEnv) -> Latents:
+    """The VAE of the run and both splits' latents (one pass per split)."""
+    from hrc_sim.app.pipeline import encode_episodes, episode_windows
 
-    train: list[np.ndarray]
-    test: list[np.ndarray]
-    vae_source: str
-    vae_s: float
-    vae: Any = None
-    """The run's VAE (fine-tuned in place under ``--end-to-end``)."""
-    train_win: list[np.ndarray] | None = None
-    """Both splits' windows, kept to re-encode them (``--end-to-end`` only)."""
-    test_win: list[np.ndarray] | None = None
-
-
-@dataclass
-class Learner:
-    """What the Q-learning loop updates: the agent, its replay, the rollout RNG and progress."""
-
-    agent: Any
-    replay: Any
-    rng: np.random.Generator
-    state: RunState
-    tuner: Any = None
-    """The encoder's :class:`agents.EncoderTuner` (``--end-to-end`` only)."""
+    train_win = episode_windows(train_env)
+    test_win = episode_windows(test_env)
+    t_vae = time.perf_counter()
+    vae, vae_source = pretrained_vae(cfg, train_env.episodes, train_win)
+    vae_s = time.perf_counter() - t_vae
+    keep = cfg.end_to_end
+    return Latents(encode_episodes(vae, train_win), encode_episodes(vae, test_win), vae_source,
+                   vae_s, vae, train_win if keep else None, test_win if keep else None)
 
 
-def pretrained_vae(cfg: TrainConfig, train_eps: list, train_win: list[np.ndarray]
-                   ) -> tuple[Any, str]:
+def pretrained_vae(cfg: TrainConfig, train_episodes: list[Episode],
+                   train_win: list[np.ndarray]) -> tuple[BetaVAE, str]:
     """The run's VAE (resumed from its folder, from the cache, or pretrained) and its source;
     a new one is saved as ``vae.pt``."""
     from hrc_sim.agents import VAEConfig, VAETrainConfig, load_vae
@@ -110,62 +128,71 @@ def pretrained_vae(cfg: TrainConfig, train_eps: list, train_win: list[np.ndarray
     if cfg.aux_weight > 0:
         labels = np.concatenate([
             np.full(len(w), activity_label(e.kind, e.truth.box_type, e.truth.position))
-            for e, w in zip(train_eps, train_win, strict=True)])
+            for e, w in zip(train_episodes, train_win, strict=True)])
     vae, vae_source = cached_or_pretrained_vae(x_vae, labels, vae_cfg, vae_train, cfg)
     del x_vae
     vae.save(str(vae_path))
     return vae, vae_source
 
 
-def encode_splits(cfg: TrainConfig, train_env: Any, test_env: Any) -> Latents:
-    """The VAE of the run and both splits' latents (one pass per split)."""
-    from hrc_sim.app.pipeline import encode_episodes, episode_windows
-
-    train_win = episode_windows(train_env)
-    test_win = episode_windows(test_env)
-    t_vae = time.perf_counter()
-    vae, vae_source = pretrained_vae(cfg, train_env.episodes, train_win)
-    vae_s = time.perf_counter() - t_vae
-    keep = cfg.end_to_end
-    return Latents(encode_episodes(vae, train_win), encode_episodes(vae, test_win), vae_source,
-                   vae_s, vae, train_win if keep else None, test_win if keep else None)
+def activity_label(kind: str, box_type: int, position: str) -> int:
+    """Index in :data:`ACTIVITIES` of a phase's annotated activity."""
+    return ACTIVITIES.index(f"box{box_type}_{position}" if kind == "box" else kind)
 
 
-def new_learner(cfg: TrainConfig, from_checkpoint: bool, lat: Latents) -> Learner:
-    """A fresh agent, replay and rollout RNG, or the ones of the run's checkpoint; under
-    ``--end-to-end`` also the encoder's tuner (from the checkpoint: the fine-tuned encoder and
-    the cached latents of ``lat`` as they were)."""
-    from hrc_sim.agents import DRQNAgent, DRQNConfig, EpisodeReplay
-    from hrc_sim.agents.checkpoint import rng_state_from_plain
-    from hrc_sim.work.behavior import BT_DIM
-    from hrc_sim.work.task import N_ACTIONS
+def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_episodes: list[Episode],
+               test_episodes: list[Episode], wall_before: float,
+               tuner: EndToEndTuner | None = None) -> float:
+    """The DRQN iterations still to do (a checkpoint after each); returns the loop's start.
 
-    agent = DRQNAgent(DRQNConfig(latent_dim=cfg.latent_dim, bt_dim=BT_DIM, n_actions=N_ACTIONS,
-                                 hidden=cfg.lstm_hidden, gamma=cfg.gamma, lr=cfg.lr,
-                                 loss=cfg.q_loss, double=cfg.double_dqn,
-                                 all_actions=cfg.all_actions),
-                      seed=cfg.seed)
-    replay = EpisodeReplay(cfg.latent_dim, BT_DIM)
-    rng = np.random.default_rng(cfg.seed + 1)
-    state = RunState()
-    tuner = None
-    if cfg.end_to_end:
-        from hrc_sim.app.end_to_end import new_tuner
+    Each iteration: epsilon and the learning rate of the iteration, the tuner's latent refresh
+    when due, one collection of epsilon-greedy episodes into the replay, the minibatch updates,
+    the greedy policy scored on a training sample and on the test partners, the checkpoint."""
+    from torch.utils.tensorboard import SummaryWriter
 
-        tuner = new_tuner(cfg, lat.vae)
-    if from_checkpoint:
-        ckpt_path = cfg.out / CHECKPOINT
-        ck = load_run_checkpoint(ckpt_path)
-        agent = DRQNAgent.from_state_dict(ck["agent"], str(ckpt_path))
-        replay = EpisodeReplay.from_state_dict(ck["replay"])
-        rng.bit_generator.state = rng_state_from_plain(ck["rng"])
-        state = RunState(int(ck["iteration"]), json.loads(ck["curve"]), float(ck["wall_s"]),
-                         json.loads(ck.get("costs", "{}")))
+    from hrc_sim.agents import EpsilonSchedule, fit_iteration
+
+    agent, state = learner.agent, learner.state
+    curve_idx = np.random.default_rng(cfg.seed + 2).choice(
+        len(train_episodes), size=min(cfg.curve_episodes, len(train_episodes)), replace=False)
+    curve_bt = [train_episodes[k].bt for k in curve_idx]
+    curve_episodes = [train_episodes[k] for k in curve_idx]
+    test_bt = [e.bt for e in test_episodes]
+    schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
+                               max(cfg.epsilon_decay * cfg.iterations, 1e-9))
+    writer = SummaryWriter(str(cfg.out / TENSORBOARD), purge_step=state.iteration)
+    bar = progress_bar(cfg.iterations, "q-learning", "iteration", cfg.progress, delay=0.0)
+    bar.update(state.iteration)
+    t_loop = time.perf_counter()
+    for it in range(state.iteration, cfg.iterations):
+        epsilon = schedule(it)
+        for group in agent.optimizer.param_groups:
+            group["lr"] = iteration_lr(cfg, it)
         if tuner is not None:
-            from hrc_sim.app.end_to_end import restore_encoder
-
-            restore_encoder(tuner, lat, ck, str(ckpt_path))
-    return Learner(agent, replay, rng, state, tuner)
+            tuner.refresh_if_due(it)
+        rollout = collect(cfg, learner, epsilon, train_episodes, lat.train)
+        loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
+                             batch_size=cfg.batch_size, rng=agent.rng,
+                             sync_every=cfg.target_sync,
+                             update=None if tuner is None else tuner.update)
+        point = {"iteration": it + 1, "epsilon": epsilon, "loss": float(loss),
+                 "rollout_reward_s": rollout,
+                 "mean_reward_s": greedy_mean(agent, [lat.train[k] for k in curve_idx],
+                                              curve_bt, curve_episodes),
+                 "heldout_reward_s": greedy_mean(agent, lat.test, test_bt, test_episodes)}
+        state.curve.append(point)
+        for key, value in point.items():
+            if key != "iteration":
+                writer.add_scalar(key, value, it + 1)
+        wall = wall_before + (time.perf_counter() - t_loop)
+        save_run_checkpoint({**learner_checkpoint(learner, it + 1, wall),
+                             **({} if tuner is None else tuner.checkpoint_entry())}, cfg.out)
+        bar.update(1)
+        bar.set_postfix(reward=f"{point['mean_reward_s']:+.2f}", eps=f"{epsilon:.2f}")
+    bar.close()
+    writer.flush()
+    writer.close()
+    return t_loop
 
 
 def iteration_lr(cfg: TrainConfig, it: int) -> float:
@@ -176,30 +203,21 @@ def iteration_lr(cfg: TrainConfig, it: int) -> float:
     return cfg.lr * cfg.lr_decay ** min(frac, 1.0)
 
 
-def greedy_mean(agent: Any, lat: list[np.ndarray], bts: list[np.ndarray], eps: list) -> float:
-    """Mean reward of the greedy policy of ``agent`` over episodes ``eps``."""
-    from hrc_sim.app.pipeline import episode_q_values, greedy_choice
-
-    qs = episode_q_values(agent.online, lat, bts)
-    return float(np.mean([eps[k].rewards[i, a] for k, q in enumerate(qs)
-                          for i, a in [greedy_choice(q)]]))
-
-
-def collect(cfg: TrainConfig, learner: Learner, eps_now: float, train_eps: list,
+def collect(cfg: TrainConfig, learner: Learner, epsilon: float, train_episodes: list[Episode],
             train_lat: list[np.ndarray]) -> float:
     """One iteration's epsilon-greedy episodes into the replay; their mean reward."""
     from hrc_sim.app.pipeline import episode_q_values, epsilon_greedy_walk
 
     rng, replay = learner.rng, learner.replay
-    picks = rng.choice(len(train_eps), size=cfg.episodes_per_iteration)
+    picks = rng.choice(len(train_episodes), size=cfg.episodes_per_iteration)
     qs = episode_q_values(learner.agent.online, [train_lat[k] for k in picks],
-                          [train_eps[k].bt for k in picks])
+                          [train_episodes[k].bt for k in picks])
     rollout = []
     for k, q in zip(picks, qs, strict=True):
         lo, hi = cfg.explore_act
         p_act = lo if lo == hi else float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-        i, a = epsilon_greedy_walk(q, eps_now, rng, p_act)
-        ep = train_eps[k]
+        i, a = epsilon_greedy_walk(q, epsilon, rng, p_act)
+        ep = train_episodes[k]
         actions = np.zeros(i + 1, dtype=np.int64)
         actions[i] = a
         rewards = np.zeros(i + 1, dtype=np.float32)
@@ -211,73 +229,30 @@ def collect(cfg: TrainConfig, learner: Learner, eps_now: float, train_eps: list,
     return float(np.mean(rollout))
 
 
-def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_eps: list,
-               test_eps: list, wall_before: float) -> float:
-    """The DRQN iterations still to do (a checkpoint after each); returns the loop's start."""
-    from torch.utils.tensorboard import SummaryWriter
+def greedy_mean(agent: DRQNAgent, lat: list[np.ndarray], bts: list[np.ndarray],
+                episodes: list[Episode]) -> float:
+    """Mean reward of the greedy policy of ``agent`` over ``episodes``."""
+    from hrc_sim.app.pipeline import episode_q_values, greedy_choice
 
-    from hrc_sim.agents import EpsilonSchedule, fit_iteration
-    from hrc_sim.agents.checkpoint import rng_state_to_plain
-    from hrc_sim.app.end_to_end import encoder_state, maybe_refresh, update_fn
-
-    agent, state = learner.agent, learner.state
-    curve_idx = np.random.default_rng(cfg.seed + 2).choice(
-        len(train_eps), size=min(cfg.curve_episodes, len(train_eps)), replace=False)
-    curve = ([train_eps[k].bt for k in curve_idx], [train_eps[k] for k in curve_idx])
-    test_bt = [e.bt for e in test_eps]
-    schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
-                               max(cfg.epsilon_decay * cfg.iterations, 1e-9))
-    writer = SummaryWriter(str(cfg.out / TENSORBOARD), purge_step=state.iteration)
-    bar = progress_bar(cfg.iterations, "q-learning", "iteration", cfg.progress, delay=0.0)
-    bar.update(state.iteration)
-    t_loop = time.perf_counter()
-    update = update_fn(cfg, learner, lat)
-    for it in range(state.iteration, cfg.iterations):
-        eps_now = schedule(it)
-        for group in agent.optimizer.param_groups:
-            group["lr"] = iteration_lr(cfg, it)
-        maybe_refresh(cfg, learner, lat, it)
-        rollout = collect(cfg, learner, eps_now, train_eps, lat.train)
-        loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
-                             batch_size=cfg.batch_size, rng=agent.rng,
-                             sync_every=cfg.target_sync, update=update)
-        point = {"iteration": it + 1, "epsilon": eps_now, "loss": float(loss),
-                 "rollout_reward_s": rollout,
-                 "mean_reward_s": greedy_mean(agent, [lat.train[k] for k in curve_idx],
-                                              *curve),
-                 "heldout_reward_s": greedy_mean(agent, lat.test, test_bt, test_eps)}
-        state.curve.append(point)
-        for key, value in point.items():
-            if key != "iteration":
-                writer.add_scalar(key, value, it + 1)
-        wall = wall_before + (time.perf_counter() - t_loop)
-        save_run_checkpoint({"agent": agent.state_dict(), "replay": learner.replay.state_dict(),
-                             "rng": rng_state_to_plain(learner.rng), "iteration": it + 1,
-                             "curve": json.dumps(state.curve), "wall_s": wall,
-                             "costs": json.dumps(state.costs),
-                             **encoder_state(learner, lat)}, cfg.out)
-        bar.update(1)
-        bar.set_postfix(reward=f"{point['mean_reward_s']:+.2f}", eps=f"{eps_now:.2f}")
-    bar.close()
-    writer.flush()
-    writer.close()
-    return t_loop
+    qs = episode_q_values(agent.online, lat, bts)
+    return float(np.mean([episodes[k].rewards[i, a] for k, q in enumerate(qs)
+                          for i, a in [greedy_choice(q)]]))
 
 
-def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env: Any,
-                    test_env: Any, wall_total: float) -> dict[str, Any]:
+def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env: PackagingEnv,
+                    test_env: PackagingEnv, wall_total: float,
+                    tuner: EndToEndTuner | None = None) -> dict[str, Any]:
     """metrics.json: the greedy learner on the test partners beside the reference policies."""
-    from hrc_sim.app.end_to_end import end_to_end_metrics
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
     from hrc_sim.envs.evaluation import reference_scores, summarize
 
-    test_eps = test_env.episodes
-    e2e = end_to_end_metrics(cfg, learner, lat)  # re-encodes the test split first
-    qs = episode_q_values(learner.agent.online, lat.test, [e.bt for e in test_eps])
-    rewards = [float(e.rewards[i, a]) for e, q in zip(test_eps, qs, strict=True)
+    test_episodes = test_env.episodes
+    e2e = {} if tuner is None else tuner.final_metrics()  # re-encodes the test split first
+    qs = episode_q_values(learner.agent.online, lat.test, [e.bt for e in test_episodes])
+    rewards = [float(e.rewards[i, a]) for e, q in zip(test_episodes, qs, strict=True)
                for i, a in [greedy_choice(q)]]
-    held = summarize(rewards, [e.kind for e in test_eps])
-    ref = reference_scores(test_eps, cfg.seed + 3)
+    held = summarize(rewards, [e.kind for e in test_episodes])
+    ref = reference_scores(test_episodes, cfg.seed + 3)
     oracle = ref["oracle"]["mean_reward_s"]
     return {
         "heldout_mean_reward_s": held["mean_reward_s"],
@@ -296,44 +271,6 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
         "vae_s": float(lat.vae_s),
         **e2e,
     }
-
-
-def train(cfg: TrainConfig) -> dict[str, Any]:
-    """Run (or resume) training as configured; returns the metrics written to metrics.json."""
-    with progress_shown(cfg.progress):
-        return _train(cfg)
-
-
-def _train(cfg: TrainConfig) -> dict[str, Any]:
-    # Bad settings, a bad run folder, bad data or durations fail first, before torch is even
-    # imported and before anything is written into the run folder.
-    cfg.validate()
-    check_writable(cfg.out, folder=True)
-    t_start = time.perf_counter()
-    from_checkpoint = resume_state(cfg)
-    _announce_first_use(cfg)
-    train_env, test_env = run_envs(config_json(cfg))
-
-    import torch
-
-    torch.set_num_threads(cfg.threads)
-    cfg.out.mkdir(parents=True, exist_ok=True)
-    (cfg.out / METRICS).unlink(missing_ok=True)  # unfinished until metrics.json is written again
-    write_json_atomic(cfg.out / CONFIG, config_json(cfg))
-    lat = encode_splits(cfg, train_env, test_env)
-    # The Q-function's batches are tiny: one thread is fastest, and several threads on a busy
-    # 2-core machine were measured 30x slower (thread oversubscription).
-    torch.set_num_threads(1)
-    learner = new_learner(cfg, from_checkpoint, lat)
-    state = learner.state
-    wall_before = state.wall_s + (time.perf_counter() - t_start)
-    t_loop = q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, wall_before)
-    wall_total = (state.wall_s if state.iteration >= cfg.iterations else
-                  wall_before + (time.perf_counter() - t_loop))
-    metrics = heldout_metrics(cfg, learner, lat, train_env, test_env, wall_total)
-    write_json_atomic(cfg.out / METRICS, metrics)
-    plot_learning_curve(state.curve, cfg.out / CURVE, metrics)
-    return metrics
 
 
 def _announce_first_use(cfg: TrainConfig) -> None:
