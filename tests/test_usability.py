@@ -137,7 +137,7 @@ def test_render_names_the_missing_run_not_its_parent(tmp_path):
 def test_train_checks_out_and_the_sessions_first(read_only, tmp_path, monkeypatch, capsys):
     from hrc_sim.app import train
 
-    _no_work(monkeypatch, "hrc_sim.app.train.run_envs")
+    _no_work(monkeypatch, "hrc_sim.app.train.config_envs")
     _no_work(monkeypatch, "hrc_sim.human.mocap.dataset.default_dataset")
     code = train.main(["--data", str(tmp_path), "--no-progress",
                        "--out", str(read_only / "run")])
