@@ -66,7 +66,9 @@ NOT_RUN = {
 }
 """Scripts not run tiny here, and why (each still answers ``--help`` below)."""
 
-MODULES: dict[str, str] = {}
+MODULES: dict[str, str] = {
+    "adaptation_page": "the text of adaptation_report.py's block (its tables and prose)",
+}
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",

@@ -35,19 +35,14 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
+import _adaptation as A
+from adaptation_report import report
+
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.app.adaptation import AdaptSettings
 
-NAME = "adaptation"
-RUNS = [f"runs/paper/seed-{k}" for k in range(5)]
-PARTNERS = ["p6", "p7", "p8", "p9", "p10", "p11"]
-NOVEL = ("p8", "p9", "p10", "p11")
-
-
-def _load(dest: O.Outputs) -> dict:
-    path = dest.folder / f"{NAME}.json"
-    return json.loads(path.read_text()) if path.is_file() else {"rows": []}
+NAME, RUNS, PARTNERS, NOVEL = A.NAME, A.RUNS, A.PARTNERS, A.NOVEL
 
 
 def _slim(res: dict) -> dict:
@@ -65,7 +60,7 @@ def _save_row(dest: O.Outputs, row: dict, st: AdaptSettings) -> None:
     """Add ``row`` to the results file; a lock file makes this safe from several workers."""
     with open(dest.path(f".{NAME}.lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        saved = _load(dest)
+        saved = A.load(dest)
         saved["rows"] = [r for r in saved["rows"]
                          if (r["run"], r["partner"]) != (row["run"], row["partner"])] + [row]
         saved["settings"] = asdict(st)
@@ -89,7 +84,7 @@ def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
     motion = env_kwargs(load_run_config(Path(run)))["motion"]
-    rows = {r["partner"]: r for r in _load(dest)["rows"]  # rows of other settings are redone
+    rows = {r["partner"]: r for r in A.load(dest)["rows"]  # rows of other settings are redone
             if r["run"] == run and "settings" in r and r.get("motion", "v1") == motion
             and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
     # (a setting a row predates counts as its default: a new setting must default to what ran)
@@ -148,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     dest = O.outputs(args)
     if args.add_cli:
-        saved = _load(dest)
+        saved = A.load(dest)
         saved["cli"] = {**json.loads(Path(args.add_cli[0]).read_text()),
                         "command": args.add_cli[1]}
         P.save_json(dest, NAME, {k: v for k, v in saved.items() if k not in ("generated",)})
@@ -171,9 +166,7 @@ def main(argv: list[str] | None = None) -> int:
                 for done in [pool.submit(measure, dest, run, args.partners, args.methods, st)
                              for run in args.runs]:
                     done.result()
-    from adaptation_report import report
-
-    report(dest, _load(dest), NOVEL)
+    report(dest, A.load(dest), NOVEL)
     print(f"{NAME}: {dest.describe()}")
     return 0
 

@@ -24,6 +24,8 @@ import time
 from dataclasses import fields, replace
 from pathlib import Path
 
+import _adaptation as A
+
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.app.adaptation import AdaptSettings
@@ -108,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", default="runs/paper/seed-0")
-    ap.add_argument("--partners", nargs="+", default=["p8", "p10"])
+    ap.add_argument("--partners", nargs="+", default=list(A.TUNING_PARTNERS))
     ap.add_argument("--variants", nargs="+", default=["base:"])
     ap.add_argument("--allow-unfinished", action="store_true",
                     help="accept a run whose training did not finish (no metrics.json)")
