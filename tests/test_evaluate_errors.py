@@ -1,0 +1,51 @@
+"""``python -m hrc_sim.evaluate`` fed the mistakes users make: one line on stderr, non-zero exit, no
+traceback, no half-written output (:mod:`bad_inputs`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from bad_inputs import Case, check_case, run_cases, work_folder
+
+CASES: list[Case] = [
+    Case("evaluate-unknown-policy", "hrc_sim.evaluate",
+         ("--policy", "greedy", "--out", "{d}/e1.json"), ("--policy", "'greedy'"),
+         out="e1.json"),
+    Case("evaluate-zero-episodes", "hrc_sim.evaluate",
+         ("--policy", "oracle", "--episodes", "0", "--out", "{d}/e2.json"), ("--episodes",),
+         out="e2.json"),
+    Case("evaluate-missing-run", "hrc_sim.evaluate",
+         ("--checkpoint", "{d}/norun", "--data", "{d}/sess", "--out", "{d}/e3.json"),
+         ("norun", "no such run"), out="e3.json"),
+    Case("evaluate-garbage-run-keeps-old", "hrc_sim.evaluate",
+         ("--checkpoint", "{d}/run_garbage", "--reward", "fixed", "--data", "{d}/sess",
+          "--allow-unfinished", "--out", "{d}/e4.json"),
+         ("run_garbage/", "not a readable checkpoint"), out="e4.json", keep=True),
+    Case("evaluate-unfinished-run", "hrc_sim.evaluate",
+         ("--checkpoint", "{d}/run_garbage", "--out", "{d}/e4b.json"),
+         ("run_garbage: an unfinished training run", "--resume", "--allow-unfinished"),
+         out="e4b.json"),
+    Case("evaluate-missing-data", "hrc_sim.evaluate",
+         ("--policy", "oracle", "--data", "{d}/nodata", "--out", "{d}/e5.json"),
+         ("nodata", "not a folder of sessions"), out="e5.json"),
+    Case("evaluate-annotation-contradicts", "hrc_sim.evaluate",
+         ("--policy", "oracle", "--reward", "fixed", "--data", "{d}/contra",
+          "--out", "{d}/e6.json"), ("contra/session_", ".json", "after the clip's end"),
+         out="e6.json"),
+    Case("evaluate-out-under-a-file", "hrc_sim.evaluate",
+         ("--policy", "oracle", "--reward", "fixed", "--data", "{d}/sess",
+          "--out", "{d}/afile/e.json"), ("afile",)),
+]
+
+
+@pytest.fixture(scope="module")
+def ran(tmp_path_factory) -> tuple[Path, dict]:
+    work = work_folder(tmp_path_factory)
+    return work, run_cases(CASES, work)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input_gives_one_line_and_no_output(case: Case, ran) -> None:
+    work, results = ran
+    check_case(case, results[case.id], work)

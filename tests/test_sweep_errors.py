@@ -1,0 +1,34 @@
+"""``python -m hrc_sim.sweep`` fed the mistakes users make: one line on stderr, non-zero exit, no
+traceback, no half-written output (:mod:`bad_inputs`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from bad_inputs import Case, check_case, run_cases, work_folder
+
+CASES: list[Case] = [
+    Case("sweep-missing", "hrc_sim.sweep", ("{d}/missing.json",),
+         ("missing.json", "cannot read")),
+    Case("sweep-wrong-key", "hrc_sim.sweep", ("{d}/sweep_key.json",),
+         ("sweep_key.json", "unknown key(s) seed")),
+    Case("sweep-wrong-field", "hrc_sim.sweep", ("{d}/sweep_field.json",),
+         ("sweep_field.json", "grid.latent is not a TrainConfig field")),
+    Case("sweep-bad-toml", "hrc_sim.sweep", ("{d}/sweep_bad.toml",),
+         ("sweep_bad.toml", "not valid TOML")),
+    Case("sweep-unknown-executor", "hrc_sim.sweep", ("{d}/sweep_key.json", "--executor", "slurm"),
+         ("--executor", "'slurm'")),
+]
+
+
+@pytest.fixture(scope="module")
+def ran(tmp_path_factory) -> tuple[Path, dict]:
+    work = work_folder(tmp_path_factory)
+    return work, run_cases(CASES, work)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input_gives_one_line_and_no_output(case: Case, ran) -> None:
+    work, results = ran
+    check_case(case, results[case.id], work)
