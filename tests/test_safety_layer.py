@@ -1,7 +1,8 @@
 """The safety layer (hrc_sim.robot.guard) in real MuJoCo scenes with real IK: YuMi's
 skills in the packaging scene with the humanoid posed at a skill's target, on its path, or far.
 
-A hand at the release point makes the place skill hold until the hand leaves; a hand or a head
+A hand at the release point makes the place skill hold (and the arm, held still with the hand
+near, evade toward home) until the hand leaves; a hand or a head
 on the carry path is passed at most at its region's permissible speed (ISO/TS 15066 Annex A);
 nobody near, the layer changes nothing, bit for bit.
 """
@@ -137,7 +138,14 @@ def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
                 cell.pose(FAR, "rhand")
                 left.append(True)
 
-        cell.watch.append(leave)
+        off_path: list[float] = []  # the arm's evasion toward home (rad at its farthest)
+
+        def evading(cell=cell, off_path=off_path) -> None:
+            t = cell.executor.track
+            if t is not None and t.offset is not None:
+                off_path.append(float(np.abs(t.offset).max()))
+
+        cell.watch += [leave, evading]
         t0 = float(cell.data.time)
         place = cell.world.run(PLACE, ctx, start=hover)
         assert place.success, place.reason
@@ -147,8 +155,14 @@ def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
             start, length = cell.layer.holds[0]
             assert start == pytest.approx(t0, abs=0.02)  # held before it moved off
             assert length == pytest.approx(t_leave - start, abs=0.03)  # resumed as it left
-    # the skill ends as before, later by the hold (and the ramps out of and into it)
-    assert durations[True] - durations[False] == pytest.approx(1.5, abs=0.15)
+            # the hand within the back-off clearance of the still arm at its path's start:
+            # the arm left the path toward home, and was back on it when the skill ended
+            assert max(off_path) > 0.05
+            assert cell.executor.track.offset is None
+        else:
+            assert off_path == []
+    # the skill ends as before, later by the hold and the way back onto the path
+    assert 1.5 - 0.15 <= durations[True] - durations[False] <= 1.5 + 0.8
 
 
 @pytest.mark.parametrize("body, region", [("rhand", "hand"), ("head", "skull")])
@@ -196,3 +210,42 @@ def test_a_person_walking_into_a_still_robot_is_counted_apart(skills):
     fig = cell.monitor.figures()
     assert fig.contacts >= 1 and fig.still_contacts == fig.contacts
     assert fig.contacts_over_force_limit == 0 and fig.contacts_over_speed_limit == 0
+
+
+def test_the_robot_waits_outside_the_hand_s_work_and_comes_back_when_it_leaves(skills):
+    """A hand 0.25 m under the hover point (and 0.1 m farther from the robot), where the robot
+    would wait for the event: the carry
+    there holds (a hold, not a contact) until the hand leaves; waiting there with the hand
+    back within the wait clearance, the arm backs away, and rejoins once the hand is gone."""
+    cell = Cell(skills, True)
+    ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+    hover = cell.world.plan_end(READY, ctx)
+    below = cell.tcp_at(READY, ctx, 4, 1.0) + np.array([0.1, 0.0, -0.25])
+    cell.layer.waits_at = hover
+    cell.pose(below, "rhand")
+    t_leave = float(cell.data.time) + 4.0
+    left: list[bool] = []
+
+    def leave() -> None:
+        if not left and cell.data.time >= t_leave:
+            cell.pose(FAR, "rhand")
+            left.append(True)
+
+    cell.watch.append(leave)
+    assert cell.world.run(READY, ctx).success
+    assert left and len(cell.layer.holds) == 1
+    start, length = cell.layer.holds[0]
+    assert start + length == pytest.approx(t_leave, abs=0.03)  # resumed as the hand left
+    cell.layer.waits_at = None
+    track = cell.executor.track
+    assert track.p == track.end
+    cell.pose(below, "rhand")
+    cell.executor.step(5)
+    sep = cell.monitor.separation_m
+    assert 0.0 < sep < SafetyConfig().wait_clearance_m
+    cell.executor.dwell(300, back_off=True)  # 0.6 s of waiting for the event
+    assert track.p < track.end and cell.monitor.separation_m > sep + 0.05
+    cell.pose(FAR, "rhand")
+    assert cell.executor.rejoin()
+    assert track.p == track.end and track.offset is None
+    assert cell.monitor.figures().contacts == 0

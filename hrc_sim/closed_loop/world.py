@@ -99,7 +99,7 @@ class ClosedLoopWorld:
         self.skills = base.acting_on(self.model, self.data,
                                      SceneExecutor(self.model, self.data, self._substep))
         self.safety = SafetyMonitor(self.model, self.data)
-        self.guard = SafetyLayer(self.safety, safety_config) if safety == "pfl" else None
+        self.guard = SafetyLayer(self.safety, safety_config, layout) if safety == "pfl" else None
         self._attach(self.skills.executor)
         self._robot: RobotThread | None = None
         self._tick_end = 0.0
@@ -423,9 +423,13 @@ class ClosedLoopWorld:
         if box is not None:
             p = box[1]  # the box stands at a known position: "item k to p" means into the box
         ctx = self._ctx(k, p, box)
+        if self.guard is not None:  # the layer keeps the robot from waiting where one works
+            self.guard.waits_at = self.skills.plan_end(READY, ctx)
         self._run(READY, ctx)
         hover = self.skills.plan_end(READY, ctx)
         self._await_event(back_off=True)
+        if self.guard is not None:
+            self.guard.waits_at = None
         if not self.skills.executor.rejoin():
             raise ClosedLoopError(f"{self.path}: phase {self._phase}: the arm did not settle "
                                   f"back over {p} at t={self.time:.2f} s")

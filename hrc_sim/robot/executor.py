@@ -129,6 +129,8 @@ class Track:
         goal: the planned end (14,); ``sides``: the arms the path moves.
         p: the reference index applied last (fractional under a governor; -1 before the start).
         waiting: the robot waits at the path's end for the person's event (:meth:`Executor.dwell`).
+        offset: added to the setpoints while the governor keeps the arm off the path (its
+            evasion toward home; None: on the path).
     """
 
     q_ref: np.ndarray
@@ -139,6 +141,7 @@ class Track:
     p: float = -1.0
     sigma: float = 1.0
     waiting: bool = False
+    offset: np.ndarray | None = None
 
     @property
     def end(self) -> int:
@@ -310,18 +313,22 @@ class Executor:
         ``steps`` physics steps. At the planned rate (1) on whole indices the setpoints are
         exactly :meth:`follow`'s, so a governor that never intervenes changes nothing."""
         g, d, act, ff = self.governor, self.data, self.arm_act, self.feedforward
-        end, p, n = track.end, track.p, 0
-        while (p < end) if steps is None else (n < steps):
+        end, p, n, shifted = track.end, track.p, 0, False
+        while (p < end or track.offset is not None) if steps is None else (n < steps):
             sigma = g.rate(self, track, p)
             q = min(max(p + sigma, 0.0), float(end))
-            if sigma == 1.0 and q == int(q) and q != p:
+            off = track.offset
+            if off is None and not shifted and sigma == 1.0 and q == int(q) and q != p:
                 d.ctrl[act] = track.ctrl[int(q)]
-            elif q != p or sigma != track.sigma:
+            elif off is not None or shifted or q != p or sigma != track.sigma:
                 k = int(q)
                 f, k1 = q - k, min(k + 1, end)
                 d.ctrl[act] = (track.q_ref[k] + f * (track.q_ref[k1] - track.q_ref[k])
                                + ff * (sigma * (track.qd_ref[k] + f * (track.qd_ref[k1]
                                                                       - track.qd_ref[k]))))
+                if off is not None:
+                    d.ctrl[act] += off
+            shifted = off is not None
             p, track.p, track.sigma = q, q, sigma
             self.step()
             n += 1
@@ -339,14 +346,14 @@ class Executor:
         t.waiting = True
         self._drive(t, n)
         t.waiting = False
-        if t.p >= t.end:
+        if t.p >= t.end and t.offset is None:
             self.data.ctrl[self.arm_act] = t.q_ref[-1]
 
     def rejoin(self) -> bool:
-        """Back to the end of the last path after :meth:`dwell` backed away, and settled there;
-        False if it did not settle."""
+        """Back to the end of the last path after :meth:`dwell` backed away (or left the path),
+        and settled there; False if it did not settle."""
         t = self.track
-        if self.governor is None or t is None or t.p >= t.end:
+        if self.governor is None or t is None or (t.p >= t.end and t.offset is None):
             return True
         self._drive(t, None)
         self.data.ctrl[self.arm_act] = t.q_ref[-1]

@@ -16,8 +16,15 @@ One job: choose the path rate of every physics step of the robot's tracked paths
   the robot holds (the rate ramps to 0), until the stretch is clear by the resume margin. A hold
   lasts at most ``hold_max_s``: then the robot goes on under the PFL cap (without subtracting
   the person's speed, so it always creeps on) and holds again only once the path was clear.
-- **Backing away.** While it holds, or waits at a path's end for the person's event, and the
-  person comes within ``backoff_clearance_m``, the robot goes back along the path it came by.
+- **Waiting outside the person's work.** A path that ends where the robot will wait for the
+  person's event (:attr:`SafetyLayer.waits_at`) holds while the tool at its end would be
+  within ``wait_clearance_m`` of the person.
+- **Backing away.** While it holds and the person comes within ``backoff_clearance_m`` (or
+  within ``wait_clearance_m`` while it waits at a path's end for the person's event: it waits
+  outside the person's working space), the robot goes back along the path it came by; where
+  that gains no distance (at the path's start), a single arm's path is left toward the arm's
+  home posture (never both arms', which may hold the box together), and rejoined once the
+  person is clear.
 
 Nobody near (the separation beyond every distance above), the rate is exactly 1: the executor
 then plays the planned setpoints bit for bit. Holds while the robot moves are recorded with
@@ -32,9 +39,11 @@ import math
 import mujoco
 import numpy as np
 
-from hrc_sim.assets.yumi import SIDES, TCP_SITES
+from hrc_sim.assets.yumi import HOME_KEYFRAME, SIDES, TCP_SITES
+from hrc_sim.cell.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.robot.executor import Executor, Track
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
+from hrc_sim.robot.planner import SIDE_SLICE, VMAX
 from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
 
 FRAME_STEPS = 5
@@ -82,6 +91,7 @@ class SafetyLayer:
     Args:
         monitor: the cell's safety monitor (updated after every physics step).
         config: clearances and rates.
+        layout: the cell (its tallest box bounds where an arm may leave its path).
 
     Attributes:
         state: what the layer does now: ``free``, ``limited to v m/s for R`` or holding /
@@ -89,9 +99,12 @@ class SafetyLayer:
         holds: the run's holds while moving, as (start, length) in clip seconds.
     """
 
-    def __init__(self, monitor: SafetyMonitor, config: SafetyConfig | None = None) -> None:
+    def __init__(self, monitor: SafetyMonitor, config: SafetyConfig | None = None,
+                 layout: Layout = DEFAULT_LAYOUT) -> None:
         self.monitor, self.cfg = monitor, config or SafetyConfig()
         m, cfg = monitor.model, self.cfg
+        self._floor_z = layout.table_top + max(bt.size[2] for bt in layout.box_types) \
+            + cfg.evade_floor_m
         self.model, self.data = m, monitor.data
         self._fk = mujoco.MjData(m)
         dt = float(m.opt.timestep)
@@ -114,7 +127,8 @@ class SafetyLayer:
             permissible_speed(monitor.region[int(g)], mr) for mr in self._m_r.values()))
             for g in monitor.person]) + cfg.top_speed_m_s * FRAME_STEPS * dt
         self.watch_m = min(HORIZON_M, max(
-            self.free_m, cfg.backoff_clearance_m, cfg.yield_clearance_m + cfg.resume_margin_m
+            self.free_m, cfg.backoff_clearance_m, cfg.wait_clearance_m + cfg.resume_margin_m,
+            cfg.yield_clearance_m + cfg.resume_margin_m
             + cfg.top_speed_m_s * cfg.lookahead_s + 2 * reach))
         pg = monitor.person
         self._pg = pg
@@ -130,6 +144,7 @@ class SafetyLayer:
     def reset(self) -> None:
         """A new run: no hold, the planned rate."""
         self.state = FREE
+        self.waits_at: np.ndarray | None = None  # the arm vector the robot will wait at next
         self.holds: list[tuple[float, float]] = []
         self._since: float | None = None  # the hold now began then
         self._bound = False  # a hold reached its bound; no new one until the path was clear
@@ -142,6 +157,11 @@ class SafetyLayer:
         self._near_at = math.nan
         self._near_geoms = np.zeros(0, dtype=int)
         self._cap_now: tuple[float | None, str | None] = (None, None)
+        self._evade = 0.0  # how far the arm is off its path toward home (0 on it, 1 at home)
+        self._evade_v = 0.0
+        self._evade_at = math.nan  # when the arm left the path
+        self._leave_key: tuple[int, int] | None = None
+        self._leave_ok = False
 
     # -- the executor's Governor -----------------------------------------------------------
 
@@ -150,40 +170,95 @@ class SafetyLayer:
         self._points = {}
         self._seen = {}
         self._sigma = 1.0
+        self._evade, self._evade_v = 0.0, 0.0
 
     def idle(self, track: Track) -> bool:
         """At the path's end and nobody within the watched distance."""
         return track.p >= track.end and self.monitor.separation_m >= self.watch_m \
-            and self._since is None
+            and self._since is None and track.offset is None
 
     def rate(self, executor: Executor, track: Track, p: float) -> float:
         """The path rate of the next step at index ``p`` (1 free, 0 hold, < 0 back away)."""
         sep = self.monitor.separation_m
-        if sep >= self.watch_m and self._since is None and self._sigma == 1.0:
+        if sep >= self.watch_m and self._since is None and self._sigma == 1.0 \
+                and track.offset is None:
             self.state = FREE
             return 1.0
         cfg, s = self.cfg, self._sigma
         held = self._held(track, p, sep)
         want = 1.0 if p < track.end else 0.0
-        near = cfg.backoff_clearance_m + (cfg.resume_margin_m if s < 0 else 0.0)
+        near = (cfg.wait_clearance_m if track.waiting else cfg.backoff_clearance_m) + (
+            cfg.resume_margin_m if s < 0 or self._evade > 0.0 else 0.0)
+        evade = False
         if held or (track.waiting and sep < near):
             want = -cfg.backoff_rate if sep < near and p > 0 else 0.0
             if want < 0 and not self._retreat_gains(track, p):
-                want = 0.0  # the way back does not get farther from the person: hold
+                want = 0.0  # the way back does not get farther from the person
+            evade = sep < near and want == 0.0 and self._may_leave(track, p)
+        if evade or self._evade > 0.0:
+            want = 0.0  # off the path: no progress along it
         s = want if abs(want - s) <= self._ramp else s + math.copysign(self._ramp, want - s)
         cap, limited = self._frame_cap(track, p, s < 0)
         if cap is not None and abs(s) > cap:
             s = math.copysign(cap, s)
         self._sigma = s
-        self.state = BACKING if s < 0 else HOLDING if held else limited or FREE
+        self._leave_path(track, p, evade, sep >= near)
+        self.state = BACKING if s < 0 or self._evade_v > 0.0 else HOLDING if held \
+            or self._evade > 0.0 else limited or FREE
         return s
+
+    def _may_leave(self, track: Track, p: float) -> bool:
+        """``track`` moves one arm, whose TCP at index ``p`` is above the evasion floor."""
+        if len(track.sides) != 1:
+            return False
+        key = (id(track), min(max(int(p), 0), track.end))
+        if self._leave_key != key:
+            fk = self._fk
+            fk.qpos[:] = self.data.qpos
+            fk.qpos[self._qadr] = track.q_ref[key[1]]
+            mujoco.mj_kinematics(self.model, fk)
+            self._leave_key = key
+            self._leave_ok = float(fk.site_xpos[self._tcp[track.sides[0]]][2]) >= self._floor_z
+        return self._leave_ok
+
+    def _leave_path(self, track: Track, p: float, out: bool, clear: bool) -> None:
+        """Move the arms of ``track`` off the path toward home (``out``), or back onto it once
+        the person is ``clear`` (or the evasion has lasted ``hold_max_s`` after the event):
+        ``track.offset`` is the evasion's share of the setpoints."""
+        now = float(self.data.time)
+        if out and self._evade == 0.0:
+            self._evade_at = now
+        if self._evade > 0.0 and not track.waiting and now - self._evade_at >= \
+                self.cfg.hold_max_s:
+            out, self._bound = False, True  # the bound: back to the path, then on under the cap
+        back = self._evade > 0.0 and not out and (clear or self._bound)
+        if self._evade == 0.0 and not out:
+            return
+        k = min(max(int(p), 0), track.end)
+        delta = np.zeros(len(self._home))
+        for side in track.sides:
+            sl = SIDE_SLICE[side]
+            delta[sl] = self._home[sl] - track.q_ref[k][sl]
+        top = self.cfg.evade_speed * float(np.min(VMAX / np.maximum(np.abs(delta), 1e-9)))
+        dt = float(self.model.opt.timestep)
+        target = top if out else -top if back else 0.0
+        step = top * dt / self.cfg.ramp_s
+        v = self._evade_v
+        v = target if abs(target - v) <= step else v + math.copysign(step, target - v)
+        most = self.cfg.evade_share
+        f = min(self._evade + v * dt, most)
+        if f <= 0.0:
+            self._evade, self._evade_v, track.offset = 0.0, 0.0, None
+            return
+        self._evade, self._evade_v = f, v if f < most else 0.0
+        track.offset = delta * f + self._ff * delta * self._evade_v
 
     # -- yielding ---------------------------------------------------------------------------
 
     def _held(self, track: Track, p: float, sep: float) -> bool:
         """Start, end or bound the hold; whether the robot holds now."""
         now = float(self.data.time)
-        blocked = sep < self.watch_m and self._blocked(track, p)
+        blocked = sep < self.watch_m and (self._blocked(track, p) or self._arrival_blocked(track))
         if self._bound:
             self._bound = blocked
             return False
@@ -218,6 +293,17 @@ class SafetyLayer:
             self._distance(track, sorted({*range(lo - lo % stride, hi + 1, stride), hi}), key,
                            enough=clear + self.cfg.resume_margin_m)
         return self._seen[key] < clear
+
+    def _arrival_blocked(self, track: Track) -> bool:
+        """``track`` ends at the pose the robot will wait at (:attr:`waits_at`) and the tool
+        there comes within the wait clearance of the person: the robot does not go to wait
+        where the person works."""
+        goal = self.waits_at
+        if goal is None or track.waiting or not np.allclose(track.goal, goal, atol=1e-9):
+            return False
+        clear = self.cfg.wait_clearance_m + (self.cfg.resume_margin_m if self._since else 0.0)
+        key = (self.monitor.frame_time, "arrive", id(track))
+        return self._distance(track, [track.end], key) < clear
 
     def _retreat_gains(self, track: Track, p: float) -> bool:
         """Going ``lookahead_s`` back along ``track`` takes the tool farther from the person."""
@@ -271,6 +357,8 @@ class SafetyLayer:
     def bind(self, executor: Executor) -> None:
         """Take the executor's joint addresses (:meth:`Executor.use` calls it)."""
         self._qadr, self._dadr = executor.qadr, executor.dadr
+        self._ff = executor.feedforward
+        self._home = self.model.key(HOME_KEYFRAME).qpos[executor.qadr].copy()
 
     def _person_distance(self, pts: np.ndarray) -> float:
         """The smallest distance from the spheres ``pts`` (n, 4: centre, radius) to the

@@ -64,6 +64,16 @@ class SafetyConfig:
             wait for the event) makes it back away along its last path, until the person is
             the resume margin farther.
         backoff_rate: the backing-away rate, as a fraction of the path's full rate.
+        wait_clearance_m: while waiting at a path's end for the person's event, the robot
+            backs away already when the person comes this close: it waits outside the space
+            the person works in.
+        evade_speed: where backing along the path gains no distance (at the path's start, or
+            the way back is no farther from the person), the arm leaves the path toward its
+            home posture with its fastest joint at this fraction of the axis speed limit, and
+            comes back to the path once the person is clear.
+        evade_share: how far toward home the arm goes at most (0 on the path, 1 home).
+        evade_floor_m: the arm leaves its path only where its TCP is this far above the
+            tallest box's top (never from inside a box or a bin).
         ramp_s: the path rate goes from 0 to full (and back) in this time; the PFL cap itself
             applies at once.
         check_stride: physics steps between the path's sampled points (forward kinematics).
@@ -80,6 +90,10 @@ class SafetyConfig:
     hold_max_s: float = 6.0
     backoff_clearance_m: float = 0.20
     backoff_rate: float = 1.0
+    wait_clearance_m: float = 0.45
+    evade_speed: float = 0.5
+    evade_share: float = 0.6
+    evade_floor_m: float = 0.04
     ramp_s: float = 0.1
     check_stride: int = 20
     speed_margin: float = 0.9
