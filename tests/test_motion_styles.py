@@ -1,5 +1,5 @@
 """Motion styles: v2 (the default) keeps v1's plan and events and moves like the real clips
-(``benchmarks/realism.py``). The pinned bytes of both are in test_data_bytes.py."""
+(``benchmarks/studies/realism.py``). The pinned bytes of both are in test_data_bytes.py."""
 
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ def _measures(index: int, motion: str) -> dict:
 @pytest.mark.parametrize("index", [0, 6])  # a training and a test partner
 def test_v2_moves_inside_the_real_ranges_where_v1_did_not(index: int) -> None:
     """The measures v2 was built for, on one session, against the CMU walks' ranges
-    (benchmarks/RESULTS.md "Motion realism"): v1 fails them, v2 holds them."""
+    (docs/results/realism.md): v1 fails them, v2 holds them."""
     v1, v2 = _measures(index, "v1"), _measures(index, "v2")
     cad = {k: np.median([s["cadence"] for s in m["steps"]]) for k, m in (("v1", v1), ("v2", v2))}
     assert cad["v1"] > 125 and 85 < cad["v2"] < 115  # real 83-118

@@ -42,7 +42,8 @@ class TrainConfig:
     """Seed of the default synthetic data set."""
     motion: Literal["v1", "v2"] = DEFAULT_MOTION  # type: ignore[assignment]
     """Motion style of the synthetic data set (hrc_sim.human.mocap.styles): v2, the default, held to
-    real mocap (benchmarks/realism.py), or v1, the first style; the same plans and events."""
+    real mocap (benchmarks/studies/realism.py), or v1, the first style; the same plans and
+    events."""
     durations: Path | None = None
     """A durations.json for the timing rewards (default: the one shipped with the package)."""
     resume: bool = False
@@ -83,7 +84,8 @@ class TrainConfig:
     """Train every action at every stored decision on what the simulator says it earns there
     (the episode's reward table), not only the action taken; wait still bootstraps by
     eq. 2 (see agents/drqn.py). A departure from the paper, measured: with the taken action
-    only (--no-all-actions) the box phase is learned in some seeds only (RESULTS.md)."""
+    only (--no-all-actions) the box phase is learned in some seeds only
+    (docs/results/learning.md)."""
     q_loss: Literal["mse", "huber"] = "mse"
     """TD loss: squared error (paper eq. 2) or Huber."""
     target_sync: int = 10
