@@ -68,6 +68,9 @@ NOT_RUN = {
 
 MODULES: dict[str, str] = {
     "adaptation_page": "the text of adaptation_report.py's block (its tables and prose)",
+    "realism_data": "realism.py's clips, measures and table (run through realism.py)",
+    "realism_frechet": "realism.py's Fréchet distance in a VAE's latent space",
+    "realism_report": "realism.py's block and figure",
 }
 """Files of benchmarks/ that are imported by scripts, not run (the _-prefixed ones aside)."""
 

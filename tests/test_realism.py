@@ -259,7 +259,7 @@ def test_benchmark_reports_what_a_clip_that_never_walks_cannot_give(tmp_path: Pa
     assert trunk["inside"] is None and not all(map(math.isfinite, trunk["real"]))
     assert math.isfinite(trunk["synthetic"])  # the synthetic side is measured as ever
     assert (out / "realism.png").read_bytes()[:4] == b"\x89PNG"
-    section = " ".join((out / "RESULTS.md").read_text().split())  # the prose is wrapped
+    section = " ".join((out / "realism.md").read_text().split())  # the prose is wrapped
     assert "<!-- BEGIN realism -->" in section and "`131_01_start`" in section
     assert "no walking bout" in section
 
@@ -287,7 +287,9 @@ def renamed(clip: Clip, src: Rig, dst: Rig, prefix: str = "") -> Clip:
 
 @pytest.fixture(scope="module")
 def bench() -> ModuleType:
-    """``benchmarks/studies/realism.py`` as a module."""
+    """``benchmarks/studies/realism.py`` as a module (its folder on the path, for its helpers)."""
+    if str(BENCH) not in sys.path:
+        sys.path.insert(0, str(BENCH))
     spec = importlib.util.spec_from_file_location("benchmark_realism", BENCH / "realism.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

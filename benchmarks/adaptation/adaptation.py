@@ -1,4 +1,4 @@
-"""Online adaptation to a new partner (issue 18): RL against the supervised baseline, with a
+"""Online adaptation to a new partner: RL against the supervised baseline, with a
 specialist trained from scratch as the reference.
 
     python benchmarks/adaptation/adaptation.py                  # 5 seeds x p6..p11 x rl, supervised

@@ -1,4 +1,4 @@
-"""Choosing the RL adaptation scheme of issue 18: variants of :class:`AdaptSettings` on one run.
+"""Choosing the RL adaptation scheme: variants of :class:`AdaptSettings` on one run.
 
     python benchmarks/adaptation/adaptation_tune.py --run runs/paper/seed-0 --partners p8 p10 \\
         --variants base: ramp8:share_ramp=8 anchor10:anchor=10 lr1e-4:lr=1e-4
@@ -29,6 +29,7 @@ import _adaptation as A
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.app.adaptation import AdaptSettings
+from hrc_sim.human.mocap.dataset import cache_root
 
 NAME = "adaptation_tune"
 EFFECTIVE = ("updates", "partner_share", "share_ramp", "old_episodes", "lr", "anchor", "distill",
@@ -114,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variants", nargs="+", default=["base:"])
     ap.add_argument("--allow-unfinished", action="store_true",
                     help="accept a run whose training did not finish (no metrics.json)")
-    ap.add_argument("--cache", type=Path, default=Path("/tmp/hrc_sim_adapt_cache"))
+    ap.add_argument("--cache", type=Path, default=cache_root() / "adaptation_tune",
+                    help="the encoded partner data (default: %(default)s)")
     ap.add_argument("--results", default=NAME,
                     help="the rows' file, RESULTS.json in the output folder (default: the "
                          "scheme's tuning; a new file takes its specialists from it)")

@@ -3,7 +3,7 @@
     python benchmarks/paper/beta_sweep.py --jobs 2     # 10 new runs; beta = 1 are the default runs
     python benchmarks/paper/beta_sweep.py --seeds 2 --iterations 5 --sessions 24   # a reduced check
 
-Issue 13 asks for the sweep to choose the default from. Every beta pretrains its own VAE (beta
+The sweep the default beta is chosen from. Every beta pretrains its own VAE (beta
 is part of the VAE's settings, hence of its cache key); the Q-learning is the default's. The
 beta = 1 jobs are the default runs ``runs/paper/seed-N`` (shared with ``learning.py``).
 Per beta: final held-out time saved per phase, mean ± std over seeds, the 95% interval of the
@@ -25,18 +25,10 @@ NAME = "beta_sweep"
 PHASES = ("box", "bubble", "wrap")
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = P.parser(NAME, __doc__).parse_args(argv)
-    dest = O.outputs(args)
-    sweep = P.build_sweep(NAME, args)
-    results = P.run(sweep, args)
-    _, note = P.reduced_note(sweep)
-    by_beta: dict[float, dict[int, dict]] = {}
-    for job, m in results:
-        by_beta.setdefault(float(job.overrides["beta"]), {})[job.overrides["seed"]] = m
-    betas = sorted(by_beta)
-    ref = 1.0 if 1.0 in by_beta else betas[0]
-    out: dict = {"protocol": note, "reference_beta": ref, "betas": {}}
+def _by_beta(by_beta: dict[float, dict[int, dict]], ref: float) -> tuple[dict, list, list]:
+    """Per beta: the held-out figures over seeds and the paired difference to ``ref``; with
+    the table's rows and the per-seed rows."""
+    betas, out = sorted(by_beta), {}
     rows, seed_rows = [], []
     for beta in betas:
         runs = by_beta[beta]
@@ -47,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
         common = [s for s in seeds if s in by_beta[ref]]
         diff = np.array([runs[s]["heldout_mean_reward_s"]
                          - by_beta[ref][s]["heldout_mean_reward_s"] for s in common])
-        o = out["betas"][str(beta)] = {
+        o = out[str(beta)] = {
             "seeds": seeds, "heldout_s": final.tolist(), "mean_s": float(final.mean()),
             "std_s": float(final.std()), "ci95_s": ci95(final),
             "phase_mean_s": {ph: float(v.mean()) for ph, v in phase.items()},
@@ -66,11 +58,12 @@ def main(argv: list[str] | None = None) -> int:
         seed_rows.append(f"| {beta:g} | " + " | ".join(
             f"{runs[s]['heldout_mean_reward_s']:+.2f} ({phase['box'][i]:+.2f})"
             for i, s in enumerate(seeds)) + " |")
-    better = [b for b in betas if b != ref
-              and out["betas"][str(b)]["minus_reference_mean_s"]
-              - out["betas"][str(b)]["minus_reference_ci95_s"] > 0]
-    out["better_than_reference_beyond_noise"] = better
-    out["cost"] = P.cost_line([m for _, m in results])
+    return out, rows, seed_rows
+
+
+def _plot(dest: O.Outputs, out: dict, results: list, note: str) -> None:
+    """Each beta's seeds and their mean with its 95% interval, against the oracle."""
+    betas = [float(b) for b in out["betas"]]
     plt = P.pyplot()
     fig, ax = plt.subplots(figsize=(5.6, 3.8))
     for i, beta in enumerate(betas):
@@ -84,8 +77,13 @@ def main(argv: list[str] | None = None) -> int:
     ax.set_xticks(range(len(betas)), [f"{b:g}" for b in betas])
     P.finish_plot(dest, fig, ax, NAME, "beta (KL weight of the VAE)",
                   "held-out time saved per phase [s]", f"beta sweep, {note}")
-    P.save_json(dest, NAME, out)
-    seeds_hdr = " | ".join(f"seed {s}" for s in sorted(by_beta[betas[0]]))
+
+
+def _section(dest: O.Outputs, out: dict, rows: list, seed_rows: list, seeds: list,
+             note: str) -> None:
+    """The ``beta_sweep`` block: the table, the per-seed rows and the verdict."""
+    ref, better = out["reference_beta"], out["better_than_reference_beyond_noise"]
+    seeds_hdr = " | ".join(f"seed {s}" for s in seeds)
     verdict = (f"beta = {', '.join(f'{b:g}' for b in better)} is better than beta = {ref:g} "
                "beyond seed noise (paired 95% interval above 0)." if better else
                f"No beta is better than beta = {ref:g} beyond seed noise (every paired "
@@ -107,11 +105,34 @@ to beta = {ref:g}, paired by seed, with its 95% CI.
 Per seed, held-out (box phase):
 
 | beta | {seeds_hdr} |
-| --- | {' | '.join('---' for _ in by_beta[betas[0]])} |
+| --- | {' | '.join('---' for _ in seeds)} |
 {chr(10).join(seed_rows)}
 
 {verdict} {out['cost']}. ![beta sweep]({dest.link(NAME + '.png')})
 """)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = P.parser(NAME, __doc__).parse_args(argv)
+    dest = O.outputs(args)
+    sweep = P.build_sweep(NAME, args)
+    results = P.run(sweep, args)
+    _, note = P.reduced_note(sweep)
+    by_beta: dict[float, dict[int, dict]] = {}
+    for job, m in results:
+        by_beta.setdefault(float(job.overrides["beta"]), {})[job.overrides["seed"]] = m
+    betas = sorted(by_beta)
+    ref = 1.0 if 1.0 in by_beta else betas[0]
+    out: dict = {"protocol": note, "reference_beta": ref, "betas": {}}
+    out["betas"], rows, seed_rows = _by_beta(by_beta, ref)
+    better = [b for b in betas if b != ref
+              and out["betas"][str(b)]["minus_reference_mean_s"]
+              - out["betas"][str(b)]["minus_reference_ci95_s"] > 0]
+    out["better_than_reference_beyond_noise"] = better
+    out["cost"] = P.cost_line([m for _, m in results])
+    _plot(dest, out, results, note)
+    P.save_json(dest, NAME, out)
+    _section(dest, out, rows, seed_rows, sorted(by_beta[betas[0]]), note)
     print(f"{NAME}: " + ", ".join(f"beta {b:g}: {out['betas'][str(b)]['mean_s']:+.2f} ± "
                                   f"{out['betas'][str(b)]['std_s']:.2f}" for b in betas)
           + f"; {dest.describe()}")

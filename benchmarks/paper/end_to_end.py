@@ -168,7 +168,7 @@ would add ~{out['encoder_update_mean_s'] * 4500 / 60:.0f} min per run; a re-enco
 splits (~50k windows) took {out['encoding_mean_s']:.0f} s (test split only, at the end: ~8 s).
 The rest is the frozen run's work. The wall times of the two columns are not a controlled
 comparison: the frozen runs ran two at a time, the end-to-end ones one at a time beside two
-other helpers' jobs on the same 2 cores.
+other jobs on the same 2 cores.
 """)
 
 

@@ -4,11 +4,11 @@
     python benchmarks/paper/learning.py --seeds 2 --iterations 20 --sessions 24   # a reduced check
     python benchmarks/paper/learning.py --only-default   # without the uniform exploration runs
 
-Targets (issue 6): held-out mean time saved per phase >= 70% of the oracle's and far above
+Targets: held-out mean time saved per phase >= 70% of the oracle's and far above
 random; the default run finishes in under 10 minutes on a 2-core machine. The jobs are the
 default configuration and live in ``runs/paper`` beside the paper-figure runs (Fig. 4's latent
-16 x hidden 64 and Fig. 5's unsupervised VAE are the same runs). Both exploration schemes run
-(issue 13): the default (an exploratory decision acts with probability 0.05,
+16 x hidden 64 and Fig. 5's unsupervised VAE are the same runs). Both exploration schemes run:
+the default (an exploratory decision acts with probability 0.05,
 ``explore_act=(0.05, 0.05)``) and uniformly random exploratory actions
 (``explore_act=(0.833, 0.833)``: 5 of the 6 actions act, textbook epsilon-greedy); the headline
 and the per-seed table are the default's. Writes ``learning.{png,json}`` and the ``learning``
@@ -105,7 +105,7 @@ it is an upper bound no policy reaching its decisions from the motion can attain
 phase (its rewards are the fixed table's larger caps). {out['cost']}; mean {walls.mean():.0f} s per
 run. ![learning]({dest.link(NAME + '.png')})
 
-Exploration schemes (issue 13), everything else default: an exploratory decision (probability
+Exploration schemes, everything else default: an exploratory decision (probability
 epsilon, 1 falling linearly to 0.05 over the first 30% of the iterations) acts with probability
 `explore_act` and otherwise waits; the uniform scheme acts with 5/6, i.e. a uniformly random
 one of the 6 actions (textbook epsilon-greedy). 95% CI of the mean: Student t over seeds.

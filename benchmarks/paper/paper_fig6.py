@@ -14,7 +14,7 @@ reward per phase against the threshold, mean +- std over seeds, with RL's held-o
 ``paper_fig6.{png,json}`` and the ``paper_fig6`` block of its page into ``--out``
 (``--publish``: the published ones).
 
-Both exploration schemes of the RL runs (issue 13): the figure and the method table are the
+Both exploration schemes of the RL runs: the figure and the method table are the
 default scheme's (``explore_act=(0.05, 0.05)``); the baselines are also run on the runs of
 uniformly random exploration (``explore_act=(0.833, 0.833)``, same VAE: the exploration does
 not touch the VAE pretraining) and the section gives RL - best baseline under each scheme.
@@ -45,7 +45,7 @@ from hrc_sim.util.stats import ci95
 
 NAME = "paper_fig6"
 TARGET_MARGIN_S = 0.5
-"""Issue 13: RL - best baseline >= +0.5 s with its 95% interval above 0."""
+"""The target: RL - best baseline >= +0.5 s with its 95% interval above 0."""
 
 
 def _margin_by_scheme(sweep, all_results, bcfg: BaselineConfig) -> list[dict]:
@@ -96,7 +96,7 @@ def _scheme_table(schemes: list[dict]) -> str:
            + ("" if not fails else "; it does NOT hold under " + " and ".join(
                f"explore_act {tuple(o['explore_act'])}" for o in fails)) + ".")
     return f"""
-RL - best baseline under each exploration scheme of the RL runs (issue 13; the baselines are
+RL - best baseline under each exploration scheme of the RL runs (the baselines are
 trained on each run's frozen VAE, which the exploration of the Q-learning after it does not
 touch; the best baseline is chosen per scheme as above, on that scheme's runs). Margin
 interval: 95%, Student t over seeds. Target: margin >=
@@ -208,6 +208,52 @@ bubble / wrap, seed means): {_phases(out['methods'])}.{box_note}
 """)
 
 
+def _method(ax, studies: list[dict], method: str, th: np.ndarray, rl: np.ndarray
+            ) -> tuple[dict, str]:
+    """One baseline method over the seeds: its curve over thresholds (drawn on ``ax``), its
+    best threshold and RL's margin over it; and its table row."""
+    ys = np.array([[r["mean_reward_s"] for r in s["methods"][method]["thresholds"]]
+                   for s in studies])
+    wrong = np.array([[r["wrong_action_rate"] for r in s["methods"][method]["thresholds"]]
+                      for s in studies])
+    P.band(ax, th, ys, method)
+    k = int(ys.mean(0).argmax())
+    margins = rl - ys[:, k]
+    per_seed_best = [s["methods"][method]["best"]["threshold"] for s in studies]
+    o = {
+        "mean_s": ys.mean(0).tolist(), "std_s": ys.std(0).tolist(),
+        "wrong_action_rate": wrong.mean(0).tolist(),
+        "best_threshold": float(th[k]), "best_mean_s": float(ys[:, k].mean()),
+        "best_std_s": float(ys[:, k].std()),
+        "margin_rl_minus_best_s": float(margins.mean()),
+        "margin_ci95_over_seeds_s": ci95(margins),
+        "per_seed_best_threshold": per_seed_best,
+        "per_seed_paired_margin": [s["methods"][method]["margin_rl_minus_best"]
+                                   for s in studies],
+        "best_on_train_mean_s": float(np.mean([s["methods"][method]["best_on_train"]
+                                               ["mean_reward_s"] for s in studies])),
+        "by_phase_at_best_s": {ph: float(np.mean([
+            s["methods"][method]["thresholds"][k]["by_phase"][ph]["mean_reward_s"]
+            for s in studies])) for ph in ("box", "bubble", "wrap")},
+    }
+    ax.plot([th[k]], [ys[:, k].mean()], "o", c=ax.lines[-1].get_color())
+    row = (f"| {method} | {o['best_threshold']:.2f} | {o['best_mean_s']:+.2f} ± "
+           f"{o['best_std_s']:.2f} | {wrong.mean(0)[k]:.2f} | "
+           f"{o['best_on_train_mean_s']:+.2f} | {o['margin_rl_minus_best_s']:+.2f} ± "
+           f"{o['margin_ci95_over_seeds_s']:.2f} |")
+    return o, row
+
+
+def _paper_marks(ax, rl: np.ndarray) -> None:
+    """RL's band over seeds and the paper's figures, on the Fig. 6 axes."""
+    ax.axhspan(rl.mean() - rl.std(), rl.mean() + rl.std(), color="k", alpha=0.08, lw=0)
+    ax.axhline(rl.mean(), c="k", lw=1.2, label="RL (ours)")
+    ax.axhline(_paper.PAPER_RL_S, c="k", ls="--", lw=1, label="paper RL 3.4 s")
+    ax.plot([_paper.PAPER_BASELINE_THRESHOLD], [_paper.PAPER_BASELINE_S], "k*", ms=10,
+            label="paper best baseline (both, 0.3)")
+    ax.axhline(0, ls=":", c="grey", lw=1)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = P.parser(NAME, __doc__)
     ap.add_argument("--baseline-updates", type=int, default=BaselineConfig.updates,
@@ -248,42 +294,9 @@ def main(argv: list[str] | None = None) -> int:
            "rl_mean_s": float(rl.mean()), "rl_std_s": float(rl.std()), "methods": {}}
     rows = []
     for method in METHODS:
-        ys = np.array([[r["mean_reward_s"] for r in s["methods"][method]["thresholds"]]
-                       for s in studies])
-        wrong = np.array([[r["wrong_action_rate"] for r in s["methods"][method]["thresholds"]]
-                          for s in studies])
-        P.band(ax, th, ys, method)
-        k = int(ys.mean(0).argmax())
-        margins = rl - ys[:, k]
-        per_seed_best = [s["methods"][method]["best"]["threshold"] for s in studies]
-        out["methods"][method] = {
-            "mean_s": ys.mean(0).tolist(), "std_s": ys.std(0).tolist(),
-            "wrong_action_rate": wrong.mean(0).tolist(),
-            "best_threshold": float(th[k]), "best_mean_s": float(ys[:, k].mean()),
-            "best_std_s": float(ys[:, k].std()),
-            "margin_rl_minus_best_s": float(margins.mean()),
-            "margin_ci95_over_seeds_s": ci95(margins),
-            "per_seed_best_threshold": per_seed_best,
-            "per_seed_paired_margin": [s["methods"][method]["margin_rl_minus_best"]
-                                       for s in studies],
-            "best_on_train_mean_s": float(np.mean([s["methods"][method]["best_on_train"]
-                                                   ["mean_reward_s"] for s in studies])),
-            "by_phase_at_best_s": {ph: float(np.mean([
-                s["methods"][method]["thresholds"][k]["by_phase"][ph]["mean_reward_s"]
-                for s in studies])) for ph in ("box", "bubble", "wrap")},
-        }
-        ax.plot([th[k]], [ys[:, k].mean()], "o", c=ax.lines[-1].get_color())
-        o = out["methods"][method]
-        rows.append(f"| {method} | {o['best_threshold']:.2f} | {o['best_mean_s']:+.2f} ± "
-                    f"{o['best_std_s']:.2f} | {wrong.mean(0)[k]:.2f} | "
-                    f"{o['best_on_train_mean_s']:+.2f} | {o['margin_rl_minus_best_s']:+.2f} ± "
-                    f"{o['margin_ci95_over_seeds_s']:.2f} |")
-    ax.axhspan(rl.mean() - rl.std(), rl.mean() + rl.std(), color="k", alpha=0.08, lw=0)
-    ax.axhline(rl.mean(), c="k", lw=1.2, label="RL (ours)")
-    ax.axhline(_paper.PAPER_RL_S, c="k", ls="--", lw=1, label="paper RL 3.4 s")
-    ax.plot([_paper.PAPER_BASELINE_THRESHOLD], [_paper.PAPER_BASELINE_S], "k*", ms=10,
-            label="paper best baseline (both, 0.3)")
-    ax.axhline(0, ls=":", c="grey", lw=1)
+        out["methods"][method], row = _method(ax, studies, method, th, rl)
+        rows.append(row)
+    _paper_marks(ax, rl)
     P.finish_plot(dest, fig, ax, name, "uncertainty threshold",
                   "held-out mean reward per phase [s]",
                   f"Fig. 6{' end to end' if bcfg.end_to_end else ''}: {note}",

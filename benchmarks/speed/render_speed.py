@@ -42,7 +42,7 @@ from hrc_sim.envs.policies import oracle
 from hrc_sim.human.mocap import generate_session, write_session
 from hrc_sim.util.gl import check_rendering
 
-TARGET_TRIVIAL_RATIO = 1.5  # the pipeline within 1.5x of the trivial scene's rate (issue 16)
+TARGET_TRIVIAL_RATIO = 1.5  # the pipeline within 1.5x of the trivial scene's rate
 
 
 def _cpu_s() -> float:

@@ -120,7 +120,7 @@ def section(res: dict, n: int, motion: str = DEFAULT_MOTION) -> str:
     off = np.array([r["offset_err_m"] for r in rows]) * 100
     head = np.array([r["heading_err_deg"] for r in rows])
     lines = [
-        "## Annotating recordings (issue 17 §2)"
+        "## Annotating recordings (`benchmarks/studies/annotate_accuracy.py`)"
         + ("" if motion == DEFAULT_MOTION else f", motion {motion}"),
         "",
         f"`python benchmarks/studies/annotate_accuracy.py --sessions {n}"

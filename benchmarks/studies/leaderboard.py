@@ -1,5 +1,5 @@
 """One leaderboard: every policy on the published protocol, test and novel partners, fast and
-physics (issue 29 §4).
+physics.
 
     python benchmarks/studies/leaderboard.py           # the full setting: 5 seeds, every episode in
                                                 # fast mode, 20 episodes per row in physics
@@ -42,12 +42,14 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app.compare import Result, check_protocols, figure, mismatches, protocol_note, table
+from hrc_sim.human.mocap.partners import NOVEL_PARTNERS, TEST_PARTNERS
 from hrc_sim.util.atomic import write_json_atomic, write_text_atomic
 from hrc_sim.util.stats import ci95
 from hrc_sim.work.task import PHASES
 
 NAME = "leaderboard"
 TABLES = f"{NAME}_tables.md"
+NOVEL = tuple(p.pid for p in NOVEL_PARTNERS)
 """Every table of the leaderboard with its protocol line (the page links it)."""
 ROOT = Path(__file__).resolve().parents[2]
 METHODS = ("bootstrap", "dropout", "both")
@@ -293,7 +295,8 @@ def page(rows: list[Row], log: Log, args: argparse.Namespace,
              "(time saved per phase against the reactive robot, seconds, 95% intervals); rows "
              "over seeds give the mean of the seeds' figures and a Student-t 95% interval "
              "over the seeds (one seed: the run's interval over the episodes). Test partners "
-             "p6, p7 are held out of training; novel partners p8..p11 (late committer, fast, "
+             f"{', '.join(TEST_PARTNERS)} are held out of training; novel partners "
+             f"{NOVEL[0]}..{NOVEL[-1]} (late committer, fast, "
              "mirrored left-handed, hesitant) are a data set of their own. Physics: each "
              "episode played closed loop in MuJoCo, with the safety layer the protocol line "
              "names; contacts while the robot moves, and of the person into a still robot "

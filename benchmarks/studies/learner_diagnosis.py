@@ -19,7 +19,7 @@ and the section name the overrides.
 
 Reports the held-out time saved per phase kind of the greedy policy and the box-type accuracy
 of the item its best proactive action fetches at the decision nearest t_b = 4 s. Writes
-``learner_diagnosis.json`` and the ``learner_diagnosis`` section of a RESULTS.md beside the
+``learner_diagnosis.json`` and the ``learner_diagnosis`` block of its page beside the
 runs in ``--out`` (``--publish``: the published ones).
 """
 
@@ -111,7 +111,7 @@ def run_variant(variant: str, seed: int, vae_run: Path, out: Path, envs,
                               latent_dim=lat_tr[0].shape[1], all_actions=targets == "all")
     out.mkdir(parents=True, exist_ok=True)
     lat = Latents(lat_tr, lat_te, "given", 0.0)
-    learner = new_learner(cfg, from_checkpoint=False, lat=lat)
+    learner = new_learner(cfg)
     t0 = time.perf_counter()
     q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, 0.0)
     test_eps = test_env.episodes
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="a Q-learning setting of every variant (TrainConfig field, JSON value), "
                          "e.g. --set iterations=20")
     O.add_arguments(ap, NAME, default=Path("runs/diagnosis"),
-                    what="the variants' runs, and the JSON and RESULTS.md section unless "
+                    what="the variants' runs, and the JSON and page unless "
                          "--publish")
     args = ap.parse_args(argv)
     dest = O.outputs(args)

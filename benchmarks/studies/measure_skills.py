@@ -1,4 +1,4 @@
-"""Skill measurement targets (issue 3, section 4): run the full measurement and check them.
+"""Skill measurement targets: run the full measurement and check them.
 
     python benchmarks/studies/measure_skills.py [--trials 20] [--seed 0] [--jobs 1] [--out DIR]
         [--publish] [--timestep S] [--iterations N] [--solver newton|cg|pgs]

@@ -3,9 +3,8 @@
     python benchmarks/studies/motion_learning.py --jobs 1  # 5 v2 runs; v1: runs/paper/seed-N
     python benchmarks/studies/motion_learning.py --seeds 1 --iterations 5 --sessions 24  # reduced
 
-Issue 17's v2 motion style (``hrc_sim/human/mocap/styles.py``) moves the body like real mocap with
-the
-same plans, phases and event times as v1, so a v2 session is its v1 twin's with other motion.
+The v2 motion style (``hrc_sim/human/mocap/styles.py``) moves the body like real mocap with
+the same plans, phases and event times as v1, so a v2 session is its v1 twin's with other motion.
 Whether v2 can become the default is a learning question: does the default learner still save
 as much time, the box phase (whose answer the motion tells) included? The jobs are
 ``benchmarks/sweeps/motion_learning.json``: the default learner, timing rewards, ``motion`` v1
@@ -41,11 +40,11 @@ NAME = "motion_learning"
 PHASES = ("box", "bubble", "wrap")
 REFERENCE = "v1"
 TARGET_MEAN_S = 2.83
-"""Issue 13: mean held-out time saved per phase >= 2.83 s (85% of the oracle's 3.33 s)."""
+"""Target: mean held-out time saved per phase >= 2.83 s (85% of the oracle's 3.33 s)."""
 TARGET_SEED_S = 2.6
-"""Issue 13: every seed >= 2.6 s."""
+"""Target: every seed >= 2.6 s."""
 TARGET_BOX_S = 2.4
-"""Issue 13: the box phase >= 2.4 s in every seed."""
+"""Target: the box phase >= 2.4 s in every seed."""
 
 
 def style_summary(runs: dict[int, dict]) -> dict:
@@ -175,14 +174,10 @@ def _command(args) -> str:
                      f"--jobs {args.jobs}" if args.jobs else ""]).strip()
 
 
-def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
-            folders: dict[str, list[str]], figure: str) -> str:
-    """The page's block (``folders``: each style's run folders; ``figure``: the link to
-    the figure)."""
-    runs = "; ".join(f"{s}: " + ", ".join(f"`{f}`" for f in sorted(fs))
-                     for s, fs in folders.items())
+def _rows(summ: dict[str, dict]) -> tuple[list[str], list[str], list[str]]:
+    """Per motion style: its row of the table, its per-seed row and its targets' row."""
     mark = {True: "yes", False: "**no**"}
-    rows, seed_rows, target_rows, diff_rows = [], [], [], []
+    rows, seed_rows, target_rows = [], [], []
     for s, o in summ.items():
         rows.append(f"| {s} | {len(o['seeds'])} | {o['mean_s']:+.2f} ± {o['std_s']:.2f} | "
                     f"± {o['ci95_s']:.2f} | " + " | ".join(
@@ -198,12 +193,22 @@ def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
                            f"{mark[t['every_seed_ge_2.6_s']]} (worst {min(o['heldout_s']):+.2f}) | "
                            f"{mark[t['box_every_seed_ge_2.4_s']]} (worst "
                            f"{min(o['phase_per_seed_s']['box']):+.2f}) |")
+    return rows, seed_rows, target_rows
+
+
+def _diff_rows(diffs: dict[str, dict]) -> list[str]:
+    """Each style's paired difference to the reference, over all phases and by phase."""
+    diff_rows = []
     for s, d in diffs.items():
         for key in ("all", *PHASES):
             per = ", ".join(f"{v:+.2f}" for v in d[key]["per_seed_s"])
             diff_rows.append(f"| {s} - {REFERENCE} | {key} | {d[key]['mean_s']:+.2f} ± "
                              f"{d[key]['ci95_s']:.2f} | {per} | {beyond_noise(d[key])} |")
-    seeds = next(iter(summ.values()))["seeds"]
+    return diff_rows
+
+
+def _verdicts(summ: dict[str, dict], diffs: dict[str, dict]) -> list[str]:
+    """Per style: the time saved against the reference's, paired, and the targets held."""
     verdicts = []
     for s, d in diffs.items():
         t = summ[s]["targets"]
@@ -218,10 +223,22 @@ def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
             f"{summ[REFERENCE]['mean_s']:+.2f} s on {REFERENCE}: paired by seed "
             f"{d['all']['mean_s']:+.2f} ± {d['all']['ci95_s']:.2f} s "
             f"({beyond_noise(d['all'])}); box phase {d['box']['mean_s']:+.2f} ± "
-            f"{d['box']['ci95_s']:.2f} s ({beyond_noise(d['box'])}). Issue 13's per-seed targets "
+            f"{d['box']['ci95_s']:.2f} s ({beyond_noise(d['box'])}). The per-seed targets "
             + (f"held on {s}: {' and '.join(held)}." if not missed else
                f"missed on {s}: {' and '.join(missed)}"
                + (f" (held: {' and '.join(held)})." if held else ".")))
+    return verdicts
+
+def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
+            folders: dict[str, list[str]], figure: str) -> str:
+    """The page's block (``folders``: each style's run folders; ``figure``: the link to
+    the figure)."""
+    runs = "; ".join(f"{s}: " + ", ".join(f"`{f}`" for f in sorted(fs))
+                     for s, fs in folders.items())
+    rows, seed_rows, target_rows = _rows(summ)
+    diff_rows = _diff_rows(diffs)
+    seeds = next(iter(summ.values()))["seeds"]
+    verdicts = _verdicts(summ, diffs)
     cost = " ".join(f"{s}: {o['cost']}." for s, o in summ.items())
     vae = "; ".join(f"{s} VAE pretraining {np.mean([v for v in o['vae_s'] if v is not None]):.0f}"
                     f" s per run ({', '.join(sorted(set(o['vae'])))})" for s, o in summ.items())
@@ -230,11 +247,11 @@ def section(summ: dict[str, dict], diffs: dict[str, dict], note: str, args,
 
 Run: `{_command(args)}` ({note}); timing rewards, the default learner
 (`benchmarks/sweeps/motion_learning.json`: `motion` v1 and v2, all else default; the default data
-set's motion is {DEFAULT_MOTION}, whose runs are `learning.py`'s). v2 is issue 17's motion
-style: the v1 sessions' plans, phases and event times with motion held to real mocap
+set's motion is {DEFAULT_MOTION}, whose runs are `learning.py`'s). v2 keeps the v1
+sessions' plans, phases and event times, with motion held to real mocap
 (`benchmarks/studies/realism.py`); each v2 run pretrains its own VAE on v2 windows. Runs: {runs}.
 Held out = the test partners, greedy policy. 95% CI: Student t over seeds; "paired": v2 - v1
-for the same seed, seeds {', '.join(map(str, seeds))} (issue 13's targets are for 5).
+for the same seed, seeds {', '.join(map(str, seeds))} (the targets are for 5).
 
 | motion | seeds | held-out [s] (mean ± std) | 95% CI of the mean | box | bubble | wrap \
 | of oracle | oracle [s] |
@@ -253,7 +270,7 @@ Paired by seed:
 | --- | --- | --- | --- | --- |
 {chr(10).join(diff_rows)}
 
-Issue 13's targets under each motion:
+The learner's targets under each motion:
 
 | motion | mean >= {TARGET_MEAN_S} s | every seed >= {TARGET_SEED_S} s | box >= {TARGET_BOX_S} s \
 in every seed |

@@ -12,7 +12,7 @@ real-time factor (simulated / wall seconds, world builds and reactive runs inclu
 On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
 (simulated / this process's CPU seconds) is the figure an idle core would give, and
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
-retargeting left out: the warm referee; issue 16 asks >= 40). The first run
+retargeting left out: the warm referee; the target is >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
 Writes ``physics_vs_fast.json`` (summary, trials, failures) into ``--out`` (``--publish``:
 ``benchmarks/results/``).
@@ -39,7 +39,7 @@ from hrc_sim.work.task import ACTION_NAMES, outcome
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0
-TARGET_WARM_RTF = 40.0  # issue 16 §2: the referee warm, on one core (CPU-time factor)
+TARGET_WARM_RTF = 40.0  # the referee warm, on one core (CPU-time factor)
 
 
 def main() -> None:
