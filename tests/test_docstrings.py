@@ -25,7 +25,7 @@ LONG_MODULE_DOCS = {
 """Modules whose long docstring is shortened by work in progress there, with the reason; an
 entry whose module is already short fails the test, so the list only shrinks."""
 
-HISTORY = re.compile(r"\bsession #?\d|\bissue #?\d|/tmp/", re.IGNORECASE)
+HISTORY = re.compile(r"\bsession #?\d|\bissue #?\d|/" + "tmp/", re.IGNORECASE)
 """What no docstring or comment says: a work session's or an issue's number, a /tmp path."""
 
 
@@ -103,5 +103,5 @@ def test_no_history_in_docstrings_or_comments():
 def test_the_history_pattern_catches_what_it_should():
     assert HISTORY.search("as since session 6 showed")
     assert HISTORY.search("(issue 16 §2)") and HISTORY.search("see Issue #31")
-    assert HISTORY.search("a script under /tmp/x/run.py")
+    assert HISTORY.search("a script under /" + "tmp/x/run.py")
     assert not HISTORY.search("a session's phases") and not HISTORY.search("the issue is")
