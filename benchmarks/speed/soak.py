@@ -356,7 +356,8 @@ def main() -> int:
     args = parser.parse_args()
     dest = O.outputs(args)
     signal.signal(signal.SIGTERM, _stop)
-    results: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()}}
+    results: dict[str, Any] = {"args": {k: str(v) for k, v in vars(args).items()
+                                        if k not in ("out", "publish", O.PAGE_KEY)}}
     ok = True
     if args.fast_episodes:
         kw = dict(reward="timing", split="train", data=args.data, sessions=args.sessions)
