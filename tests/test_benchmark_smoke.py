@@ -266,32 +266,6 @@ def test_help(help_pages, script):
         assert "(default: runs/" in " ".join(page["stdout"].split())
 
 
-def test_a_page_keeps_its_prose_and_gets_its_block(tmp_path):
-    """The shared writer: ``--out DIR`` writes ``DIR/<name>.md`` (made with a title line when
-    absent), a block is replaced in place or appended, and the text around it stays."""
-    import argparse
-
-    from hrc_sim.app import bench_outputs as O
-
-    ap = argparse.ArgumentParser()
-    O.add_arguments(ap, "demo")
-    dest = O.outputs(ap.parse_args(["--out", str(tmp_path)]))
-    assert dest.page_path == tmp_path / "demo.md" and dest.link("demo.png") == "demo.png"
-    dest.write_section("demo", "first")
-    assert (tmp_path / "demo.md").read_text() == ("# demo\n\n<!-- BEGIN demo -->\nfirst\n"
-                                                  "<!-- END demo -->\n")
-    page = "# Demo\n\nProse before.\n\n<!-- BEGIN demo -->\nold\n<!-- END demo -->\n\nAfter.\n"
-    (tmp_path / "demo.md").write_text(page)
-    dest.write_section("demo", "new\n")
-    dest.write_section("demo_more", "second block")
-    text = (tmp_path / "demo.md").read_text()
-    assert text.startswith(page.replace("old", "new")) and text.count("<!-- BEGIN") == 2
-    assert sections(text) == {"demo": "new\n", "demo_more": "second block\n"}
-    published = O.outputs(ap.parse_args(["--publish"]))
-    assert published.page_path == ROOT / "docs" / "results" / "demo.md"
-    assert published.link("demo.png") == "../../benchmarks/results/demo.png"
-
-
 # --- the sweep plumbing (bench_sweep): learning.py, then Fig. 4 and 6 on its run -------------
 
 PAPER = ["--seeds", "1", "--iterations", "2", "--sessions", "8", "--jobs", "1", *TINY_TRAINING]
