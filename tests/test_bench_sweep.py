@@ -8,8 +8,9 @@ from pathlib import Path
 import pytest
 
 from hrc_sim.app import bench_sweep as P
+from hrc_sim.app.bench_outputs import CHECKOUT
 
-BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+BENCH = CHECKOUT / "benchmarks"
 
 
 def _sweep_scripts() -> dict[str, Path]:
