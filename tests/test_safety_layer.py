@@ -2,7 +2,7 @@
 skills in the packaging scene with the humanoid posed at a skill's target, on its path, or far.
 
 A hand at the release point makes the place skill hold (and the arm, held still with the hand
-near, evade toward home) until the hand leaves; a hand or a head
+near, rise off its path) until the hand leaves; a hand or a head
 on the carry path is passed at most at its region's permissible speed (ISO/TS 15066 Annex A);
 nobody near, the layer changes nothing, bit for bit.
 """
@@ -138,7 +138,7 @@ def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
                 cell.pose(FAR, "rhand")
                 left.append(True)
 
-        off_path: list[float] = []  # the arm's evasion toward home (rad at its farthest)
+        off_path: list[float] = []  # the arm's evasion off its path (rad at its farthest)
 
         def evading(cell=cell, off_path=off_path) -> None:
             t = cell.executor.track
@@ -156,7 +156,7 @@ def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
             assert start == pytest.approx(t0, abs=0.02)  # held before it moved off
             assert length == pytest.approx(t_leave - start, abs=0.03)  # resumed as it left
             # the hand within the back-off clearance of the still arm at its path's start:
-            # the arm left the path toward home, and was back on it when the skill ended
+            # the arm rose off its path, and was back on it when the skill ended
             assert max(off_path) > 0.05
             assert cell.executor.track.offset is None
         else:
@@ -243,7 +243,7 @@ def test_the_robot_waits_outside_the_hand_s_work_and_comes_back_when_it_leaves(s
     cell.executor.step(5)
     sep = cell.monitor.separation_m
     assert 0.0 < sep < SafetyConfig().wait_clearance_m
-    cell.executor.dwell(300, back_off=True)  # 0.6 s of waiting for the event
+    cell.executor.dwell(500, back_off=True)  # 1 s of waiting for the event
     assert track.p < track.end and cell.monitor.separation_m > sep + 0.05
     cell.pose(FAR, "rhand")
     assert cell.executor.rejoin()

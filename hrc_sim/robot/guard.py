@@ -22,9 +22,9 @@ One job: choose the path rate of every physics step of the robot's tracked paths
 - **Backing away.** While it holds and the person comes within ``backoff_clearance_m`` (or
   within ``wait_clearance_m`` while it waits at a path's end for the person's event: it waits
   outside the person's working space), the robot goes back along the path it came by; where
-  that gains no distance (at the path's start), a single arm's path is left toward the arm's
-  home posture (never both arms', which may hold the box together), and rejoined once the
-  person is clear.
+  that gains no distance (at the path's start), a single arm above the boxes leaves its path
+  toward its home posture, its TCP kept from dipping (never both arms, which may hold the box
+  together), and rejoins the path once the person is clear.
 
 Nobody near (the separation beyond every distance above), the rate is exactly 1: the executor
 then plays the planned setpoints bit for bit. Holds while the robot moves are recorded with
@@ -138,6 +138,7 @@ class SafetyLayer:
         self._half = np.where(capsule, size[:, 1], 0.0)
         self._radius = np.where(kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID, size.max(axis=1),
                                 size[:, 0])
+        self._rb = m.geom_rbound[pg]
         self._jacp, self._jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
         self.reset()
 
@@ -156,10 +157,17 @@ class SafetyLayer:
         self._cap_key: tuple | None = None
         self._near_at = math.nan
         self._near_geoms = np.zeros(0, dtype=int)
+        self._spheres_at = math.nan
+        self._block_key: tuple | None = None
+        self._block = False
+        self._c, self._cc = np.zeros((3, 0)), np.zeros(0)
+        self._arrive: tuple[Track | None, np.ndarray | None, bool] = (None, None, False)
         self._cap_now: tuple[float | None, str | None] = (None, None)
         self._evade = 0.0  # how far the arm is off its path toward home (0 on it, 1 at home)
         self._evade_v = 0.0
         self._evade_at = math.nan  # when the arm left the path
+        self._delta = self._lift = np.zeros(14)  # the evasion's blend and its lift
+        self._grid, self._dip = np.zeros(1), np.zeros(1)
         self._leave_key: tuple[int, int] | None = None
         self._leave_ok = False
 
@@ -171,6 +179,7 @@ class SafetyLayer:
         self._seen = {}
         self._sigma = 1.0
         self._evade, self._evade_v = 0.0, 0.0
+        self._block_key = self._cap_key = None
 
     def idle(self, track: Track) -> bool:
         """At the path's end and nobody within the watched distance."""
@@ -222,23 +231,20 @@ class SafetyLayer:
         return self._leave_ok
 
     def _leave_path(self, track: Track, p: float, out: bool, clear: bool) -> None:
-        """Move the arms of ``track`` off the path toward home (``out``), or back onto it once
+        """Move the arm of ``track`` off the path toward home (``out``), or back onto it once
         the person is ``clear`` (or the evasion has lasted ``hold_max_s`` after the event):
         ``track.offset`` is the evasion's share of the setpoints."""
         now = float(self.data.time)
         if out and self._evade == 0.0:
             self._evade_at = now
+            self._plan_leave(track, p)
         if self._evade > 0.0 and not track.waiting and now - self._evade_at >= \
                 self.cfg.hold_max_s:
             out, self._bound = False, True  # the bound: back to the path, then on under the cap
         back = self._evade > 0.0 and not out and (clear or self._bound)
         if self._evade == 0.0 and not out:
             return
-        k = min(max(int(p), 0), track.end)
-        delta = np.zeros(len(self._home))
-        for side in track.sides:
-            sl = SIDE_SLICE[side]
-            delta[sl] = self._home[sl] - track.q_ref[k][sl]
+        delta = self._delta
         top = self.cfg.evade_speed * float(np.min(VMAX / np.maximum(np.abs(delta), 1e-9)))
         dt = float(self.model.opt.timestep)
         target = top if out else -top if back else 0.0
@@ -251,14 +257,41 @@ class SafetyLayer:
             self._evade, self._evade_v, track.offset = 0.0, 0.0, None
             return
         self._evade, self._evade_v = f, v if f < most else 0.0
-        track.offset = delta * f + self._ff * delta * self._evade_v
+        lift = float(np.interp(f, self._grid, self._dip)) * self._lift
+        track.offset = delta * f + lift + self._ff * delta * self._evade_v
 
-    # -- yielding ---------------------------------------------------------------------------
+    def _plan_leave(self, track: Track, p: float) -> None:
+        """The evasion from index ``p``: the blend toward home (``_delta``), the TCP's dip
+        along it (``_dip`` over the shares ``_grid``, by forward kinematics) and the joint
+        motion that raises the TCP by 1 m (``_lift``, damped least squares)."""
+        side = track.sides[0]
+        sl, site = SIDE_SLICE[side], self._tcp[side]
+        q = track.q_ref[min(max(int(p), 0), track.end)]
+        self._delta = np.zeros_like(q)
+        self._delta[sl] = self._home[sl] - q[sl]
+        fk, m = self._fk, self.model
+        fk.qpos[:] = self.data.qpos
+        self._grid = np.arange(0.0, self.cfg.evade_share + 1e-9, 0.05)
+        z = []
+        for f in self._grid:
+            fk.qpos[self._qadr] = q + f * self._delta
+            mujoco.mj_kinematics(m, fk)
+            z.append(float(fk.site_xpos[site][2]))
+        self._dip = np.maximum(z[0] - np.array(z), 0.0)
+        fk.qpos[self._qadr] = q
+        mujoco.mj_kinematics(m, fk)
+        mujoco.mj_comPos(m, fk)
+        jp, jr = self._jacp, self._jacr
+        mujoco.mj_jacSite(m, fk, jp, jr, site)
+        cols = self._dadr[sl]
+        j = np.vstack([jp[:, cols], jr[:, cols]])
+        self._lift = np.zeros_like(q)
+        self._lift[sl] = j.T @ np.linalg.solve(j @ j.T + 1e-4 * np.eye(6), np.eye(6)[2])
 
     def _held(self, track: Track, p: float, sep: float) -> bool:
         """Start, end or bound the hold; whether the robot holds now."""
         now = float(self.data.time)
-        blocked = sep < self.watch_m and (self._blocked(track, p) or self._arrival_blocked(track))
+        blocked = sep < self.watch_m and self._blocked_now(track, p)
         if self._bound:
             self._bound = blocked
             return False
@@ -271,6 +304,16 @@ class SafetyLayer:
             self._bound = True
             return False
         return blocked
+
+    def _blocked_now(self, track: Track, p: float) -> bool:
+        """:meth:`_blocked` or :meth:`_arrival_blocked`, kept for the suit frame, path,
+        stretch and hold state it was found for (the person moves once a frame)."""
+        key = (self.monitor.frame_time, id(track), max(int(p), 0) // self.cfg.check_stride,
+               self._since is None, id(self.waits_at))
+        if key != self._block_key:
+            self._block_key = key
+            self._block = self._blocked(track, p) or self._arrival_blocked(track)
+        return self._block
 
     def _end_hold(self, now: float) -> None:
         self.holds.append((self._since, now - self._since))
@@ -299,7 +342,13 @@ class SafetyLayer:
         there comes within the wait clearance of the person: the robot does not go to wait
         where the person works."""
         goal = self.waits_at
-        if goal is None or track.waiting or not np.allclose(track.goal, goal, atol=1e-9):
+        if goal is None or track.waiting:
+            return False
+        seen, at, ends_there = self._arrive
+        if seen is not track or at is not goal:
+            ends_there = bool(np.allclose(track.goal, goal, atol=1e-9))
+            self._arrive = (track, goal, ends_there)
+        if not ends_there:
             return False
         clear = self.cfg.wait_clearance_m + (self.cfg.resume_margin_m if self._since else 0.0)
         key = (self.monitor.frame_time, "arrive", id(track))
@@ -318,26 +367,30 @@ class SafetyLayer:
                   enough: float = math.inf) -> float:
         """The tool's distance to the person over the samples ``idx`` (cached under ``key``,
         which holds the suit frame's time: the person moves once a frame), or a lower bound of
-        it where that bound is already ``enough``: the distance of the first sample's spheres
-        to the person's bounding spheres less how far the rest lie from them."""
+        it where that bound is already ``enough``: the samples' spheres to the person's
+        bounding spheres."""
         if key not in self._seen:
             if len(self._seen) > 8:
                 self._seen.clear()
-            pts = np.concatenate([self._sample(track, k) for k in idx])
-            first = self._sample(track, idx[0])
-            spread = float(np.sqrt(((pts[:, None, :3] - first[None, :, :3]) ** 2).sum(2))
-                           .min(axis=1).max()) if len(idx) > 1 else 0.0
-            bound = self._sphere_distance(first) - spread - float(pts[:, 3].max())
+            pts = np.concatenate([self._sample(track, k) for k in idx]) if len(idx) > 1 \
+                else self._sample(track, idx[0])
+            bound = self._sphere_distance(pts) if enough < math.inf else -math.inf
             self._seen[key] = bound if bound >= enough else self._person_distance(pts)
         return self._seen[key]
 
     def _sphere_distance(self, pts: np.ndarray) -> float:
-        """The smallest distance from the centres ``pts`` (n, 4) to the person's geoms'
-        bounding spheres (a lower bound of the geoms' distance to the points)."""
-        pg = self._pg
-        c = self.data.geom_xpos[pg]
-        gap = np.sqrt(((pts[:, None, :3] - c[None]) ** 2).sum(2)) - self.model.geom_rbound[pg]
-        return float(gap.min()) if gap.size else HORIZON_M
+        """The smallest distance from the spheres ``pts`` (n, 4) to the person's geoms'
+        bounding spheres (a lower bound of their distance to the geoms)."""
+        if self._spheres_at != self.monitor.frame_time:  # the person's spheres this frame
+            self._spheres_at = self.monitor.frame_time
+            c = self.data.geom_xpos[self._pg]
+            self._c, self._cc = c.T.copy(), (c * c).sum(1)
+        if not len(self._pg):
+            return HORIZON_M
+        x = pts[:, :3]
+        sq = (x * x).sum(1)[:, None] + self._cc - 2.0 * (x @ self._c)
+        gap = np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq) - self._rb - pts[:, 3:4]
+        return float(gap.min())
 
     def _sample(self, track: Track, k: int) -> np.ndarray:
         """(n, 4): the tool's spheres (centre, radius) of the moving arms at index ``k``."""

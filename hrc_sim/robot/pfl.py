@@ -69,16 +69,12 @@ class SafetyConfig:
             the person works in.
         evade_speed: where backing along the path gains no distance (at the path's start, or
             the way back is no farther from the person), the arm leaves the path toward its
-            home posture with its fastest joint at this fraction of the axis speed limit, and
-            comes back to the path once the person is clear.
+            home posture (its TCP kept from dipping below its height on the path) with its
+            fastest joint at this fraction of the axis speed limit, and comes back to the path
+            once the person is clear.
         evade_share: how far toward home the arm goes at most (0 on the path, 1 home).
         evade_floor_m: the arm leaves its path only where its TCP is this far above the
             tallest box's top (never from inside a box or a bin).
-        ramp_s: the path rate goes from 0 to full (and back) in this time; the PFL cap itself
-            applies at once.
-        check_stride: physics steps between the path's sampled points (forward kinematics).
-        speed_margin: the cap is this fraction of the permissible speed: the arm's servos
-            follow the reference's speed within a few percent, not exactly.
     """
 
     pfl_clearance_m: float = 0.10
