@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from agent_data import TINY_CFG, synthetic_windows
 
 from hrc_sim.agents import AuxBetaVAE, ShapeError, VAEConfig, VAETrainConfig, pretrain_vae
+from tests.agents.agent_data import TINY_CFG, synthetic_windows
 
 torch.set_num_threads(1)
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from agent_data import SKELETON
 
 from hrc_sim.agents import GraphError, spatial_adjacency
 from hrc_sim.agents.graph import normalized_graph
+from tests.agents.agent_data import SKELETON
 
 
 def test_adjacency_partitions_of_a_three_joint_chain():

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from agent_data import SKELETON, TINY, TINY_CFG, synthetic_windows
 
 from hrc_sim.agents import (
     BetaVAE,
@@ -15,6 +14,7 @@ from hrc_sim.agents import (
     spatial_adjacency,
     window_from_frames,
 )
+from tests.agents.agent_data import SKELETON, TINY, TINY_CFG, synthetic_windows
 
 torch.set_num_threads(1)
 

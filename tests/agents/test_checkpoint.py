@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from agent_data import BT, LAT, TINY_CFG, synthetic_windows, train_cue_agent
 
 from hrc_sim.agents import (
     AuxBetaVAE,
@@ -18,6 +17,7 @@ from hrc_sim.agents import (
     load_vae,
     pretrain_vae,
 )
+from tests.agents.agent_data import BT, LAT, TINY_CFG, synthetic_windows, train_cue_agent
 
 torch.set_num_threads(1)
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from agent_data import TINY_CFG, synthetic_windows
 
 from hrc_sim.agents import (
     DRQNAgent,
@@ -16,6 +15,7 @@ from hrc_sim.agents import (
     fit_iteration,
     pretrain_vae,
 )
+from tests.agents.agent_data import TINY_CFG, synthetic_windows
 
 torch.set_num_threads(1)
 

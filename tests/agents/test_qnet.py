@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from agent_data import constant_net
 
 from hrc_sim.agents import DRQNAgent, DRQNConfig, EpisodeReplay, ShapeError, dqn_targets
 from hrc_sim.agents.qnet import all_action_targets
+from tests.agents.agent_data import constant_net
 
 torch.set_num_threads(1)
 

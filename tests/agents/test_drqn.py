@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from agent_data import BT, CAP, CUE, DT, LAT, T, cue_episode, train_cue_agent
 
 from hrc_sim.agents import (
     DRQNAgent,
@@ -15,6 +14,7 @@ from hrc_sim.agents import (
     ShapeError,
     fit_iteration,
 )
+from tests.agents.agent_data import BT, CAP, CUE, DT, LAT, T, cue_episode, train_cue_agent
 
 torch.set_num_threads(1)
 

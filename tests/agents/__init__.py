@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.agents (agents/), one file per module."""
