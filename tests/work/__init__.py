@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.work, the task: the task model, the behavior tree, the reward models."""
