@@ -8,7 +8,8 @@ triangles, the gripper base and finger to 40 %. The body (large in the robot cam
 link 7 (450 triangles) are copied unchanged. Rendered at 640x480 from both cameras, these meshes
 are closer to the full-count source than the earlier 40 % fast-simplification meshes with half
 their triangles (the numbers are in assets/yumi/README.md, item 11).
-``tests/test_yumi_meshes.py`` checks each result's bounding box against the source's (1 mm).
+``tests/assets/test_yumi_meshes.py`` checks each result's bounding box against the source's
+(1 mm).
 
 A development tool, not part of the package (it needs ``pip install pymeshlab==2025.7.post1``,
 which the project does not depend on; MeshLab is GPL, its output meshes stay under the source's

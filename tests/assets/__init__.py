@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.assets (assets/): the YuMi model and its meshes."""

@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.cell, the cell's layout and scene."""
