@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.envs (envs/), one file per module."""

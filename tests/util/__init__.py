@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.util, the plumbing: one file per module."""
