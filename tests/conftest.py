@@ -74,7 +74,8 @@ def stop_training_after(monkeypatch: pytest.MonkeyPatch):
 def tiny_run(tmp_path_factory) -> Path:
     """A finished 2-iteration training run on 6 short sessions (p0 trains, p6 with 4 sessions is
     the test partner) with its saved MC-dropout baseline; trained once per test session and
-    shared read-only (tests/test_adapt.py, tests/test_benchmark_smoke.py)."""
+    shared read-only (tests/app/test_adapt.py, test_adaptation.py,
+    tests/test_benchmark_smoke.py)."""
     from hrc_sim.app.baselines import BaselineConfig, run_baselines
     from hrc_sim.app.train import TrainConfig, train
     from hrc_sim.human.mocap import default_dataset
@@ -91,3 +92,13 @@ def tiny_run(tmp_path_factory) -> Path:
     run_baselines(out, BaselineConfig(methods=("dropout",), updates=10, n_samples=3, dense=8,
                                       thresholds=(0.5, 0.9)), write=False)
     return out
+
+
+@pytest.fixture()
+def session_bvh(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """One generated session's BVH, with the caches under tmp_path (tests of the cache keys)."""
+    from hrc_sim.human.mocap.generator import GeneratorConfig, generate_session, write_session
+
+    monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
+    bvh, _ = write_session(generate_session(6, 0, GeneratorConfig()), tmp_path / "data", 6)
+    return bvh

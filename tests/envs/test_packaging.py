@@ -1,4 +1,4 @@
-"""The gymnasium env in fast mode, on hand-made sessions (no data set needed)."""
+"""hrc_sim.envs.packaging: the gymnasium env in fast mode, on hand-made sessions."""
 
 from __future__ import annotations
 
@@ -8,31 +8,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from hrc_sim import envs  # noqa: F401  (registers hrc_sim/Packaging-v0)
-from hrc_sim.envs.episodes import DECISION_FRAMES, Session, build_episodes
+from hrc_sim.envs.episodes import DECISION_FRAMES
 from hrc_sim.envs.packaging import PackagingEnv
-from hrc_sim.envs.policies import oracle, random_policy, reactive, run_episode
-from hrc_sim.work.task import ACTION_NAMES, WAIT, correct_action
-from hrc_sim.work.timing import FixedTableReward
-
-
-def _session(seed: int, partner: str = "p0") -> Session:
-    rng = np.random.default_rng(seed)
-    fps = 100.0
-    frames = rng.normal(size=(2400, 21, 3)).astype(np.float32)
-    t = {"box_type": 2, "position": "L", "next": "bubble"}
-    phases = [
-        {"kind": "box", "start_s": 0.0, "end_s": 8.0, "event_s": 8.0, "truth": t},
-        {"kind": "bubble", "start_s": 8.0, "end_s": 13.1, "event_s": 13.1,
-         "truth": dict(t, next="wrap")},
-        {"kind": "wrap", "start_s": 13.1, "end_s": 20.0, "event_s": 20.0,
-         "truth": dict(t, next="wrap")},
-    ]
-    return Session(f"s{seed}", partner, fps, frames, phases)
-
-
-@pytest.fixture()
-def env() -> PackagingEnv:
-    return PackagingEnv(reward="fixed", session_list=[_session(0), _session(1)])
+from hrc_sim.work.task import ACTION_NAMES, WAIT
+from tests.envs.sessions import _session
 
 
 def test_check_env(env):
@@ -61,20 +40,6 @@ def test_observation_is_the_last_window(env):
     np.testing.assert_allclose(info["rewards_now"], ep.rewards[0])
 
 
-def test_reactive_scores_zero_and_oracle_the_caps(env):
-    rng = np.random.default_rng(0)
-    fixed = FixedTableReward()
-    total_oracle = 0.0
-    for ep in env.episodes:
-        assert run_episode(ep, reactive, rng)[0] == 0.0
-        total_oracle += run_episode(ep, oracle, rng)[0]
-    expected = sum(min(ep.t_b[0], fixed.cap(ep.kind, ep.truth, correct_action(ep.kind,
-                                                                              ep.truth))[1])
-                   for ep in env.episodes)
-    assert total_oracle == pytest.approx(expected)
-    assert total_oracle == pytest.approx(2 * (4.0 + 3.5 + 4.5))
-
-
 def test_env_steps_match_the_table(env):
     obs, info = env.reset(options={"episode": 0})
     steps = 0
@@ -89,13 +54,6 @@ def test_env_steps_match_the_table(env):
     assert term and r == pytest.approx(min(info["t_b"], 4.5)) and info["action"] == "lift"
     with pytest.raises(RuntimeError):
         env.step(WAIT)
-
-
-def test_random_policy_is_worse_than_oracle(env):
-    rng = np.random.default_rng(1)
-    rand = np.mean([run_episode(ep, random_policy, rng)[0] for ep in env.episodes * 20])
-    orc = np.mean([run_episode(ep, oracle, rng)[0] for ep in env.episodes])
-    assert rand < orc - 2.0
 
 
 def test_bad_arguments():
@@ -137,11 +95,3 @@ def test_vector_env():
     for _ in range(5):
         obs, r, term, trunc, info = vec.step(np.zeros(3, dtype=np.int64))
     vec.close()
-
-
-def test_build_episodes_skips_too_short_phases():
-    s = _session(0)
-    s.phases[1]["event_s"] = 8.1
-    s.phases[1]["end_s"] = 8.1
-    eps = build_episodes([s], FixedTableReward())
-    assert [e.kind for e in eps] == ["box", "wrap"]

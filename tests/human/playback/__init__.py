@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.human.playback: one file per module."""
