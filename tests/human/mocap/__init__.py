@@ -1,0 +1,1 @@
+"""Tests of hrc_sim.human.mocap: one file per module."""
