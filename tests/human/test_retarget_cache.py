@@ -25,7 +25,7 @@ from hrc_sim.human.playback.motion import (
 )
 from hrc_sim.human.retarget import retarget
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Skeleton, clip forward kinematics and BVH read/write (our files and the real CMU clips)."""
+"""BVH read/write: our own files and the real CMU clips, and one-line errors for bad files."""
 
 from __future__ import annotations
 
@@ -10,85 +10,15 @@ import pytest
 from hrc_sim.human.mocap import (
     KEYPOINTS,
     ROKOKO21,
-    Clip,
     MocapError,
-    Skeleton,
     keypoints,
     mapping_for,
     read_bvh,
     write_bvh,
 )
-from hrc_sim.human.mocap.rotations import (
-    euler_to_matrix,
-    matrix_to_euler,
-    rot_x,
-    rot_z,
-    rotvec_to_matrix,
-)
+from tests.human.mocap.clips import random_clip
 
 CMU_FILES = ["006_01.bvh", "006_02.bvh", "007_04.bvh", "02_01.bvh", "131_01.bvh"]
-
-
-def random_clip(n: int = 40, seed: int = 0) -> Clip:
-    rng = np.random.default_rng(seed)
-    rot = rotvec_to_matrix(rng.normal(0, 1.2, (n, ROKOKO21.n_joints, 3)))
-    root = rng.normal(0, 0.2, (n, 3)) + [0, 0, 0.95]
-    return Clip(ROKOKO21, 100.0, root, rot)
-
-
-def test_rokoko21_interface() -> None:
-    assert ROKOKO21.names == (
-        "hips", "spine", "chest", "neck", "head", "l_shoulder", "l_upper_arm", "l_forearm",
-        "l_hand", "r_shoulder", "r_upper_arm", "r_forearm", "r_hand", "l_thigh", "l_shin",
-        "l_foot", "l_toe", "r_thigh", "r_shin", "r_foot", "r_toe")
-    n = ROKOKO21.index
-    assert ROKOKO21.parents[n("l_forearm")] == n("l_upper_arm")
-    assert ROKOKO21.parents[n("r_thigh")] == n("hips")
-    assert (n("l_toe"), n("l_foot")) in ROKOKO21.edges and len(ROKOKO21.edges) == 20
-    with pytest.raises(MocapError, match="nose"):
-        ROKOKO21.index("nose")
-    # rest pose: standing T-pose, 1.72 m tall with the feet on z = 0 when the hips are at 0.99
-    clip = Clip(ROKOKO21, 100, np.array([[0, 0, 0.99]]), np.tile(np.eye(3), (1, 21, 1, 1)))
-    p = clip.positions()[0]
-    assert p[n("l_toe"), 2] == pytest.approx(0.02)
-    assert p[n("l_foot"), 2] == pytest.approx(0.08)
-    assert p[n("l_hand"), 1] > 0.5 and p[n("r_hand"), 1] < -0.5  # left is +y
-
-
-def test_euler_round_trip() -> None:
-    rng = np.random.default_rng(1)
-    for order in ("ZYX", "ZXY", "YXZ", "XYZ", "XZY", "YZX"):
-        ang = rng.uniform(-np.pi, np.pi, (200, 3))
-        ang[:, 1] = rng.uniform(-1.5, 1.5, 200)
-        r = euler_to_matrix(ang, order)
-        back = euler_to_matrix(matrix_to_euler(r, order), order)
-        assert np.abs(back - r).max() < 1e-10, order
-    # gimbal lock still reproduces the matrix
-    r = euler_to_matrix(np.array([0.3, np.pi / 2, 0.4]), "YXZ")
-    assert np.abs(euler_to_matrix(matrix_to_euler(r, "YXZ"), "YXZ") - r).max() < 1e-9
-
-
-def test_fk_two_bone_by_hand() -> None:
-    sk = Skeleton(("a", "b", "c"), (-1, 0, 1), np.array([[0, 0, 0], [1.0, 0, 0], [0, 2.0, 0]]))
-    rot = np.tile(np.eye(3), (2, 3, 1, 1))
-    rot[1, 0] = rot_z(np.pi / 2)  # root turns 90 deg about z
-    rot[1, 1] = rot_x(np.pi / 2)  # joint b bends 90 deg about its x
-    root = np.array([[0.0, 0, 0], [1.0, 1.0, 1.0]])
-    p = Clip(sk, 10, root, rot).positions()
-    assert np.allclose(p[0], [[0, 0, 0], [1, 0, 0], [1, 2, 0]])
-    # frame 1: b = root + Rz(90) (1,0,0) = (1,2,1); c = b + Rz(90) Rx(90) (0,2,0) = b + (0,0,2)
-    assert np.allclose(p[1], [[1, 1, 1], [1, 2, 1], [1, 2, 3]])
-    bones = np.linalg.norm(p[:, 1:] - p[:, [0, 1]], axis=2)
-    assert np.allclose(bones, [1.0, 2.0])
-
-
-def test_fk_keeps_bone_lengths_on_a_long_clip() -> None:
-    """A 10-minute clip (its speed is measured in benchmarks/studies/motion.py, not here)."""
-    clip = random_clip(60_000)
-    p = clip.positions()
-    child, parent = np.array(ROKOKO21.edges).T
-    lengths = np.linalg.norm(p[:, child] - p[:, parent], axis=2)
-    assert np.abs(lengths - ROKOKO21.bone_lengths()[child]).max() < 1e-12
 
 
 def test_round_trip_own_clip(tmp_path: Path) -> None:

@@ -33,7 +33,7 @@ from hrc_sim.human.mocap.skeleton import KEYPOINTS, ROKOKO21_MAPPING
 
 FPS = 100.0
 K = {n: i for i, n in enumerate(KEYPOINTS)}
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 BENCH = ROOT / "benchmarks" / "studies"
 STANDING = ROOT / "tests" / "data" / "cmu_standing"
 """One CMU clip (131_01's first 2.5 s, 3dsMax naming) in which the subject never walks."""

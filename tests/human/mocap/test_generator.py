@@ -9,29 +9,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.app.mocap import main
 from hrc_sim.cell.layout import DEFAULT_LAYOUT as LAYOUT
 from hrc_sim.human.mocap import (
     KEYPOINTS,
     ROKOKO21,
-    GeneratorConfig,
     MocapError,
-    default_dataset,
     generate_session,
     generate_sessions,
     keypoints,
     load_session,
     mapping_for,
     partners_for_split,
-    session_files,
     write_session,
 )
-from hrc_sim.human.mocap.dataset import dataset_cached, dataset_key
 from hrc_sim.human.mocap.metrics import foot_skate, walking_bouts
 from hrc_sim.human.mocap.partners import PARTNERS, partner
-from hrc_sim.human.mocap.pose import BodyModel
 from hrc_sim.human.mocap.rotations import rot_z
-from hrc_sim.human.mocap.session import PALM, TAPE_GRIP, PackagingPlan, Planner
+from hrc_sim.human.mocap.session import PALM, TAPE_GRIP
 
 N = ROKOKO21.index
 
@@ -179,29 +173,6 @@ def test_reaches_arrive_at_object_heights(written: list) -> None:
         assert np.abs(wrist_z - (box[0, 2] + 0.02)).max() < 0.03
 
 
-def test_divergence_knob_delays_the_split() -> None:
-    """Walks to the sheet and to the tape share more of their way with a late divergence."""
-
-    def walk(goal: str, frac: float) -> np.ndarray:
-        start = np.array([LAYOUT.table_center[0] + LAYOUT.table_half_size[0] + 0.22, 0.0])
-        planner = Planner(100.0, PARTNERS[0], BodyModel.of(ROKOKO21), LAYOUT,
-                          np.random.default_rng(0), start, np.pi)
-        knobs = GeneratorConfig(divergence_fraction=frac, hesitation_prob=0.0).knobs()
-        plan = PackagingPlan(planner, knobs)
-        bubble, tape = plan._side_objects()
-        t, o = (bubble, tape) if goal == "bubble" else (tape, bubble)
-        spot, yaw = plan.side_spot(t, o, 1.0)
-        plan.go(spot, yaw, 1.2, t, plan.side_spot(t, o, 0.0), plan.side_spot(o, t, 1.0)[0])
-        return planner.tl["xy"]
-
-    def gap(frac: float) -> float:
-        a, b = walk("bubble", frac), walk("tape", frac)
-        k = int(0.7 * (min(len(a), len(b)) - 1))
-        return float(np.linalg.norm(a[k] - b[k]))
-
-    assert gap(0.85) < 0.3 * gap(0.05)
-
-
 def test_partners_and_split() -> None:
     ids = [p.pid for p in PARTNERS]
     assert len(set(ids)) >= 6
@@ -210,28 +181,6 @@ def test_partners_and_split() -> None:
     speeds = {p.speed for p in PARTNERS}
     assert len(speeds) == len(PARTNERS)
     assert generate_session(6, 0).annotation["partner"] == "p6"
-
-
-def test_cli_and_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    out = tmp_path / "cli"
-    assert main(["generate", "--sessions", "2", "--seed", "3", "--out", str(out),
-                 "--workers", "1", "--noise-deg", "0.3"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [
-        "session_0000.bvh", "session_0000.json", "session_0001.bvh", "session_0001.json"]
-    monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
-    cfg = GeneratorConfig(noise_deg=0.3)
-    assert not dataset_cached(2, 3, cfg)
-    d = default_dataset(sessions=2, seed=3, config=cfg, workers=1)
-    assert dataset_cached(2, 3, cfg) and not dataset_cached(2, 4, cfg)
-    assert d.parent == tmp_path / "cache" / "sessions" and d.name == dataset_key(2, 3, cfg)
-    assert (d / "session_0001.bvh").read_bytes() == (out / "session_0001.bvh").read_bytes()
-    stamp = (d / "manifest.json").stat().st_mtime_ns
-    assert default_dataset(sessions=2, seed=3, config=cfg) == d  # cached: nothing regenerated
-    assert (d / "manifest.json").stat().st_mtime_ns == stamp
-    assert [p.name for p in session_files(d, "train")] == ["session_0000.bvh",
-                                                           "session_0001.bvh"]
-    assert session_files(d, "test") == []
-    assert dataset_key(2, 4, cfg) != dataset_key(2, 3, cfg)
 
 
 @pytest.mark.parametrize("edit, problem", [
