@@ -6,7 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from bad_inputs import TINY, Case, check_case, run_cases, work_folder
+
+from tests.bad_inputs import TINY, Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("train-unknown-reward", "hrc_sim.train", ("--reward", "table", "--out", "{d}/t1"),

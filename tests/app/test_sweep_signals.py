@@ -24,7 +24,7 @@ from hrc_sim.app.sweep import job_state, load_sweep, run_sweep
 from hrc_sim.human.mocap import default_dataset
 from hrc_sim.human.mocap.generator import GeneratorConfig
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ITERATIONS = 30
 """Long enough that neither job can finish before the other writes its first checkpoint: on a
 quiet machine one job was 4-5 iterations ahead by then (with 6, a job sometimes finished)."""

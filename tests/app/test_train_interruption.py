@@ -24,7 +24,7 @@ import torch
 
 from hrc_sim.human.mocap.generator import generate_sessions
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TINY = ["--iterations", "4", "--updates-per-iteration", "4", "--batch-size", "32",
         "--episodes-per-iteration", "8", "--vae-epochs", "1", "--vae-windows", "300",
         "--latent-dim", "4", "--lstm-hidden", "8", "--curve-episodes", "20", "--threads", "1",

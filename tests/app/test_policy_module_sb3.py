@@ -24,7 +24,7 @@ from hrc_sim.app.policy_module import load_policy
 from hrc_sim.envs.policies import run_episode
 from hrc_sim.envs.user_policy import EpisodePolicyAdapter
 
-ADAPTER = Path(__file__).resolve().parents[1] / "examples" / "sb3_policy.py"
+ADAPTER = Path(__file__).resolve().parents[2] / "examples" / "sb3_policy.py"
 
 
 def _sb3() -> Any:

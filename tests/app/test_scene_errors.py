@@ -6,7 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from bad_inputs import Case, check_case, run_cases, work_folder
+
+from tests.bad_inputs import Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("scene-unknown-camera", "hrc_sim.scene", ("--render", "{d}/s1.png", "--camera", "top"),

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bad_inputs import OLD, Case, check_case, run_cases, work_folder
 
 from hrc_sim.human.mocap import write_bvh
+from tests.bad_inputs import OLD, Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("mocap-info-missing", "hrc_sim.mocap", ("info", "{d}/missing.bvh"),
