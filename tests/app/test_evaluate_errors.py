@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.bad_inputs import Case, check_case, run_cases, work_folder
+from tests.app.bad_inputs import Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("evaluate-unknown-policy", "hrc_sim.evaluate",

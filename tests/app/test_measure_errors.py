@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.bad_inputs import OLD, Case, check_case, run_cases, work_folder
+from tests.app.bad_inputs import OLD, Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("measure-show-missing", "hrc_sim.measure", ("--show", "{d}/missing.json"),

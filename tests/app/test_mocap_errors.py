@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hrc_sim.human.mocap import write_bvh
-from tests.bad_inputs import OLD, Case, check_case, run_cases, work_folder
+from tests.app.bad_inputs import OLD, Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("mocap-info-missing", "hrc_sim.mocap", ("info", "{d}/missing.bvh"),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.bad_inputs import TINY, Case, check_case, run_cases, work_folder
+from tests.app.bad_inputs import TINY, Case, check_case, run_cases, work_folder
 
 CASES: list[Case] = [
     Case("train-unknown-reward", "hrc_sim.train", ("--reward", "table", "--out", "{d}/t1"),

@@ -1,7 +1,7 @@
 """Bad inputs for every entry point, and the check that each fails as users need: one line on
 stderr, non-zero exit, no traceback, no half-written output.
 
-Each ``tests/test_<command>_errors.py`` holds a table of :class:`Case` rows for its command; all
+Each ``tests/app/test_<command>_errors.py`` holds a table of :class:`Case` rows for its command; all
 rows of a file run once, as real ``python -m hrc_sim.<command>`` subprocesses, four at a time
 (:func:`run_cases`), and each row is then its own test (:func:`check_case`). A row's ``out`` must
 not exist afterwards or, when the row pre-creates it (``keep``), still hold its old bytes; no
@@ -27,7 +27,7 @@ import pytest
 
 from hrc_sim.human.mocap.generator import generate_sessions
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OLD = b"old output, must survive"
 
 
