@@ -1,19 +1,10 @@
 """Physics mode: the closed-loop MuJoCo referee of the packaging env.
 
-One job: for an episode (a phase of a session) and the action taken at a decision, play the
-phase twice in :class:`hrc_sim.closed_loop.ClosedLoopWorld`, the robot committing to the action
-at the decision time (proactive) and the reactive plan acting at the phase's event, and report
-``saved_s = reactive completion - proactive completion``, both measured in physics.
-
-Only what matters is simulated: the robot stands at home until the decision, so the proactive
-run starts at the decision time; the reactive run starts ``REACTIVE_LEAD_S`` before the
-annotated event and depends only on the episode, so it is cached. ``wait`` at the last decision
-is the reactive plan itself: saved 0 by construction (the reactive run still gives the fluency
-metrics). Worlds (one MuJoCo scene per session) are kept for the last few sessions; every world
-shares one skill planner and its plan cache.
-
-Scoring what the referee measured (:func:`envs.evaluation.evaluate_physics`, ``python -m
-hrc_sim.evaluate --mode physics``) lives in :mod:`envs.evaluation` with every other score.
+For an episode and the action taken at a decision, :class:`PhysicsReferee` plays the phase twice
+in :class:`hrc_sim.closed_loop.ClosedLoopWorld` (the action committed at the decision time, and
+the reactive plan acting at the event, cached per episode) and reports ``saved_s = reactive
+completion - proactive completion``. Scoring lives in :mod:`hrc_sim.envs.evaluation`; the
+referee's rules: docs/design.md §4.
 """
 
 from __future__ import annotations

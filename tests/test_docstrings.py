@@ -14,14 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("hrc_sim", "envs", "agents")
 MAX_MODULE_DOC_LINES = 10
 
-LONG_MODULE_DOCS = {
-    "hrc_sim/closed_loop/__init__.py": "the closed loop is being rewritten; its prose moves then",
-    "hrc_sim/robot/safety.py": "the safety monitor is being rewritten with the closed loop",
-    "hrc_sim/robot/guard.py": "the safety layer is being rewritten with the closed loop",
-    "hrc_sim/robot/executor.py": "the executor is being rewritten with the safety layer",
-    "hrc_sim/robot/measure.py": "moves with the safety layer's rewrite",
-    "envs/physics.py": "the referee is rewritten with the closed loop",
-}
+LONG_MODULE_DOCS: dict[str, str] = {}
 """Modules whose long docstring is shortened by work in progress there, with the reason; an
 entry whose module is already short fails the test, so the list only shrinks."""
 

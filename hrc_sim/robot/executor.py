@@ -1,19 +1,9 @@
 """Runs planned joint paths and gripper commands on YuMi in MuJoCo physics (``mj_step``).
 
-The arms are driven only through their position actuators. A path is time-scaled (trapezoidal
-profile of the path parameter, which is the path's own lower-bound time, so that ``speed = 1``
-moves the slowest joint of every step at its axis speed limit); the actuator setpoint is the
-reference plus a velocity feed-forward ``(kv + damping) / kp * qd_ref``, which turns the servo's
-``kp (ctrl - q) - kv qd`` into a PD tracker ``kp (q_ref - q) + kv (qd_ref - qd)``.
-
-The grippers behave like ABB's smart gripper: position moves ramp the setpoint at no more than
-``GRIPPER_MAX_SPEED``; a *grip* closes at that speed until both fingers touch something, then
-commands full closure, which the actuator's force range turns into the rated grip force. Nothing
-is welded or teleported: whatever the fingers hold, they hold by contact and friction.
-
-Every phase ends on the physical state (arrived and slow, fingers stopped on the object, ...), and
-all times are simulated time (``data.time``). The executor records the largest ratio
-``|qvel| / VMAX`` of any arm joint while it runs.
+The arms are driven only through their position actuators, each path time-scaled with a velocity
+feed-forward; the grippers ramp like ABB's smart gripper and hold by contact and friction. Every
+phase ends on the physical state, in simulated time. A :class:`Governor` (the safety layer) may
+set the rate of every step. Details: docs/design.md §17.
 """
 
 from __future__ import annotations

@@ -1,35 +1,11 @@
 """The safety layer in the skill executor: ISO/TS 15066 power and force limiting and yielding.
 
-One job: choose the path rate of every physics step of the robot's tracked paths (the
-:class:`hrc_sim.robot.executor.Governor` of the closed-loop executor), from what the
-:class:`~hrc_sim.robot.safety.SafetyMonitor` measured after the last step:
-
-- **PFL.** Near a body region the robot's speed at the nearest geom, at the path's planned
-  rate, is found from the geom's Jacobian (``|J_p qd| + |J_r qd| r_bound``: no point of the geom
-  moves faster); the rate is cut so that it stays within the clearance profile
-  (:meth:`~hrc_sim.robot.pfl.SafetyConfig.speed_cap`) of the region's permissible speed
-  less the person's own speed there. The cap applies at once.
-- **Yielding.** The tool (each gripper geom's bounding sphere, and one of the largest item's
-  size about the TCP) along the next
-  ``lookahead_s`` of the path, sampled by forward kinematics, against the person's geoms
-  (capsules, spheres, ellipsoids by their largest axis): closer than ``yield_clearance_m`` and
-  the robot holds (the rate ramps to 0), until the stretch is clear by the resume margin. A hold
-  lasts at most ``hold_max_s``: then the robot goes on under the PFL cap (without subtracting
-  the person's speed, so it always creeps on) and holds again only once the path was clear.
-- **Waiting outside the person's work.** A path that ends where the robot will wait for the
-  person's event (:attr:`SafetyLayer.waits_at`) holds while the tool at its end would be
-  within ``wait_clearance_m`` of the person.
-- **Backing away.** While it holds and the person comes within ``backoff_clearance_m`` (or
-  within ``wait_clearance_m`` while it waits at a path's end for the person's event: it waits
-  outside the person's working space), the robot goes back along the path it came by; where
-  that gains no distance (at the path's start), a single arm above the boxes leaves its path
-  toward its home posture, its TCP kept from dipping (never both arms, which may hold the box
-  together), and rejoins the path once the person is clear.
-
-Nobody near (the separation beyond every distance above), the rate is exactly 1: the executor
-then plays the planned setpoints bit for bit. Holds while the robot moves are recorded with
-their start and length; waiting for the event is not a hold. The constants are in
-docs/facts.md section 13.
+:class:`SafetyLayer` is the executor's :class:`~hrc_sim.robot.executor.Governor`: from what the
+:class:`~hrc_sim.robot.safety.SafetyMonitor` measured after the last step it chooses the rate of
+every physics step along the tracked paths: capped near a body region at its permissible speed,
+held while the next stretch of path or the waiting pose is near the person, backing away (or a
+single arm leaving its path) when the person comes close. Nobody near, the rate is exactly 1.
+The rules: docs/design.md §18; constants and sources: docs/facts.md §13.
 """
 
 from __future__ import annotations

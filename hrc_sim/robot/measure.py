@@ -1,21 +1,9 @@
-"""Measure YuMi's skill durations in MuJoCo physics and write the durations file.
+"""Measure YuMi's skill durations in MuJoCo physics: the durations file of the timing rewards.
 
-``python -m hrc_sim.measure --trials N --seed S --out durations.json [--jobs J]``
-
-Runs every skill variant of :data:`hrc_sim.work.timing.SKILL_VARIANTS` over N randomized trials
-(item
-poses jittered in their bins, the box jittered at its position; see
-:mod:`hrc_sim.robot.episodes`), shows a progress bar, writes the schema-1 durations file
-atomically (with both reward tables), and prints the durations table and the fixed and timing
-reward tables side by side. The same seed gives the same file. The shipped default
-(``hrc_sim/data/durations.json``) is this command with ``--trials 20 --seed 0``.
-
-Per variant: ``mean_s``, ``std_s``, ``min_s``, ``max_s`` over the successful trials (simulated
-seconds from the skill's start until the physical state says it is done); ``trials`` and
-``successes``; ``lower_bound_s``, the mean over those trials of the time-optimal traversal of the
-same joint paths under the axis speed limits (plus the gripper's travel at its top speed where
-it moves alone); ``max_speed_ratio``, the largest ``|qvel| / limit`` of any arm joint seen in any
-trial.
+:func:`measure` runs every skill variant of :data:`hrc_sim.work.timing.SKILL_VARIANTS` over N
+jittered trials (:mod:`hrc_sim.robot.episodes`), optionally in worker processes, and summarises
+them per variant into a :class:`~hrc_sim.work.timing.DurationTable` (``python -m
+hrc_sim.measure`` writes it). The fields and the shipped file: docs/design.md §17.
 """
 
 from __future__ import annotations

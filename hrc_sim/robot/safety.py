@@ -1,54 +1,10 @@
-"""Human-robot separation and contact in the closed loop, with ISO/TS 15066 speed-and-separation
-monitoring (SSM).
+"""The safety monitor: robot-person separation, contacts and their force, after every physics step.
 
-One job: after every physics step, the distance between YuMi's collision geoms and the person's
-geoms, the robot-person contacts and their force (ISO/TS 15066 Annex A's transient model, see
-below; not ``mj_contactForce``: the person does not collide in the physics), and whether the
-separation is below the protective separation distance of ISO/TS 15066; summed per run into
-:class:`SafetyFigures`.
-
-How it stays cheap (``benchmarks/studies/safety.py`` measures the overhead)
-    At every suit frame (the person moves only then) a broad phase bounds every robot-person
-    geom pair from below by its bounding spheres (``|c_r - c_p| - r_r - r_p``, one matrix
-    product) and takes the exact distance (``mj_geomDistance``) of the :data:`MAX_EXACT` pairs
-    with the smallest bounds; those within :data:`PAIR_SLACK` of the closest are the candidates,
-    and every physics step until the next frame takes the exact distance of the candidates only
-    (typically one to three pairs); while the robot holds still (no joint faster than
-    :data:`STILL_RAD_S`) between frames nothing moves, and the step reuses the distances. The
-    separation is thus the exact distance of the pairs
-    that the bounds rank closest; a closer pair outside them would need a sphere bound beyond
-    the fifth smallest while being the nearest (long capsules whose spheres are loose), which
-    the test against all pairs bounds (tests/test_safety.py). Beyond :data:`HORIZON_M` the
-    separation is not needed exactly (it is above every band and every protective distance).
-
-Contacts are geometric: a robot-person contact is a step with the separation at zero or below
-(``mj_geomDistance`` is signed: negative while the geoms overlap). The person is a recording,
-so it does not collide in the physics (:mod:`hrc_sim.human.playback.person`): a body that never
-yields
-would push the arm aside and change what the referee measures (tried: in 3 of 4 proactive
-episodes the robot touched the person and the time saved moved by up to 0.07 s), and the
-constraint force of an unyielding body against a position servo is no contact force (2.8 kN
-peaks). The force of a contact is instead ISO/TS 15066 Annex A's transient-contact model: the
-energy of the robot's effective mass at its speed goes into the spring of the body region hit,
-
-    F = v_rel sqrt(k mu),   mu = (1 / m_H + 1 / m_R)^-1,   m_R = M / 2 + m_L   (eq. A.5, A.6)
-
-with ``m_H`` and ``k`` the region's effective mass and spring constant (Table A.3, per geom of
-the person in :data:`BODY_REGIONS`), ``M`` the moving mass of the arm that touches (from the
-model) and ``v_rel`` the relative speed of the two geoms that touch (the robot geom's from the
-physics, the person geom's from its last two suit frames). The largest force over all contact
-steps is reported.
-
-The protective separation distance of ISO/TS 15066:2016's speed and separation monitoring
-(clause 5.5.4), ``S_p = S_h + S_r + S_s + C + Z_d + Z_r``, taken at constant speeds::
-
-    S_p = v_h (T_r + T_s) + v_r T_r + S_s + C + Z_d + Z_r,   T_s = v_r / a_s,  S_s = v_r^2 / (2 a_s)
-
-with ``v_r`` the robot's measured TCP speed (the faster of the two arms; the standard asks for
-the speed towards the person, the full speed is the conservative reading), braking at constant
-deceleration ``a_s``. The constants and where they come from are below.
-
-Sources: docs/facts.md section 13 ([MN17], [VEO], [13855], [A3-k], [A3-m] below).
+:class:`SafetyMonitor` measures the distance between YuMi's collision geoms and the person's
+(a broad phase per suit frame, exact distances of the few closest pairs per step), counts the
+contacts with ISO/TS 15066 Annex A's transient force of each, checks the separation against the
+protective separation distance of speed and separation monitoring, and sums a run into
+:class:`SafetyFigures`. The models and why: docs/design.md §18; constants: docs/facts.md §13.
 """
 
 from __future__ import annotations
@@ -87,7 +43,7 @@ cell with a coarser sensor adds ISO 13855's C for that sensor's detection capabi
 SENSOR_UNCERTAINTY = 0.06
 """Z_d, m: the position uncertainty of the person ([VEO], [MN17]: the sensing system's
 measurement uncertainty). Our value: the retargeted body is the measurement, and the
-retargeting is within 6 cm at its worst (max error on the real CMU clips, issue 16)."""
+retargeting is within 6 cm at its worst (max error on the real CMU clips)."""
 ROBOT_UNCERTAINTY = 0.003
 """Z_r, m: the robot's position uncertainty ([VEO], [MN17]). Our value: ABB's repeatability
 (0.02 mm, docs/facts.md) plus the servo tracking, which the executor holds within 0.005 rad
