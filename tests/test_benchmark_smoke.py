@@ -54,8 +54,8 @@ NOT_RUN = {
                   "end-to-end runs; bench_sweep plumbing as learning.py",
     "leaderboard": "trains a DRQN run with its three baselines and an SB3 DQN, then runs 16 "
                    "evaluate commands per split (~6 min tiny on 2 cores); its arithmetic is "
-                   "tests/test_leaderboard.py's, its commands' tests/test_policy_module.py's "
-                   "and test_compare.py's",
+                   "tests/test_leaderboard.py's, its commands' tests/app/test_policy_module.py's "
+                   "and tests/app/test_compare.py's",
     "motion": "prints only; its realism half needs ../shared/mocap/cmu (realism.py is run on the "
               "shipped clips instead); its generation is the data sets the others generate",
     "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); bench_sweep "

@@ -8,7 +8,7 @@ to catch a regression, not so tight that another mujoco patch release or CPU fai
 same numbers came out under OpenBLAS's Haswell and Prescott kernels.
 
 If the session generator or the skills change on purpose, regenerate the file with
-``MUJOCO_GL=egl python tests/test_referee_regression.py`` and say why in the commit.
+``MUJOCO_GL=egl python tests/envs/test_physics_regression.py`` and say why in the commit.
 """
 
 from __future__ import annotations
@@ -58,7 +58,7 @@ def fixed_plays(folder: Path, cache: Path) -> list[dict]:
     return rows
 
 
-EXPECTED_PATH = Path(__file__).parent / "data" / "referee_regression.json"
+EXPECTED_PATH = Path(__file__).parents[1] / "data" / "referee_regression.json"
 
 
 def _close(a, b, key: str = "") -> bool:
