@@ -497,8 +497,10 @@ def test_benchmark_usage_names_the_script_as_typed():
     assert res.stdout.startswith("usage: python benchmarks/speed/retarget_speed.py")
 
 
-def test_readme_entry_points_list_annotate_and_the_sweep_format():
-    rows = [line for line in (ROOT / "README.md").read_text().splitlines()
+def test_the_command_table_lists_annotate_and_the_sweep_format():
+    """docs/usage.md's command table (the README links it) names annotate and the sweep's
+    config format."""
+    rows = [line for line in (ROOT / "docs" / "usage.md").read_text().splitlines()
             if line.startswith("| `python -m hrc_sim.")]
     assert any(r.startswith("| `python -m hrc_sim.mocap annotate") for r in rows)
     sweep = next(r for r in rows if r.startswith("| `python -m hrc_sim.sweep"))
