@@ -463,6 +463,13 @@ def test_adapt_documents_every_flag():
     assert not bare
 
 
+def test_render_documents_every_flag():
+    from hrc_sim.app.render import build_parser
+
+    bare = [a.option_strings for a in build_parser()._actions if not a.help]
+    assert not bare
+
+
 def test_retarget_help_names_the_rigs_not_an_internal_table(capsys):
     text = _help("retarget", capsys)
     assert "SOURCE_MAPPINGS" not in text and "Mixamo" in text and "Xsens MVN" in text

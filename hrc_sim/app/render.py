@@ -14,6 +14,7 @@ import contextlib
 import dataclasses
 import math
 import os
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -359,6 +360,12 @@ def setup(policy: str | None, checkpoint: Path | None, session: int, split: str 
         kw = env_kwargs(load_run_config(run))
         require_complete(run, allow_unfinished, RenderError)
         reward, sessions, data_seed = kw["reward"], int(kw["sessions"]), int(kw["seed"])
+        if data is not None and (kw["data"] is None
+                                 or Path(data).resolve() != Path(kw["data"]).resolve()):
+            from hrc_sim.app.evaluate import describe_data
+
+            print(f"note: filming {run} on {data}, not on the data it was trained on "
+                  f"({describe_data(kw)})", file=sys.stderr, flush=True)
         data, durations, motion = data or kw["data"], kw["durations"], kw["motion"]
     folder = _session_folder(data, sessions, data_seed, motion, split)
     split_sessions = load_sessions(data=str(folder), split=split)
@@ -392,20 +399,26 @@ def build_parser() -> argparse.ArgumentParser:
     """The command's arguments."""
     p = _Parser(prog="python -m hrc_sim.render", description=main.__doc__)
     who = p.add_mutually_exclusive_group(required=True)
-    who.add_argument("--policy", choices=REFERENCE_POLICIES)
+    who.add_argument("--policy", choices=REFERENCE_POLICIES,
+                     help="a reference policy (oracle, reactive or random)")
     who.add_argument("--checkpoint", type=Path, help="a training run runs/<name> (or its .pt)")
     p.add_argument("--session", type=int, required=True, help="index in the split's sessions")
-    p.add_argument("--split", choices=("train", "test", "all", "novel"), default="test")
+    p.add_argument("--split", choices=("train", "test", "all", "novel"), default="test",
+                   help="the sessions --session counts in (default: test, the held-out partners)")
     p.add_argument("--data", default=None, help="a folder of session_*.bvh/.json (default: the "
                    "synthetic set; a checkpoint's own data set)")
     p.add_argument("--seconds", type=float, default=None, help="only the first S seconds")
     p.add_argument("--camera", default="overview", help="a camera of hrc_sim.cell.scene: "
                    "overview (default) or robot")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
-    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--width", type=int, default=640,
+                   help=f"video width in pixels, even, 16..{MAX_WIDTH} (default 640)")
+    p.add_argument("--height", type=int, default=480,
+                   help=f"video height in pixels, even, 16..{MAX_HEIGHT} (default 480)")
+    p.add_argument("--fps", type=float, default=30.0,
+                   help="frames per second of simulated time, 1..100 (default 30)")
     p.add_argument("--seed", type=int, default=0, help="seed of the random policy")
-    p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4")
+    p.add_argument("--out", type=Path, required=True, metavar="rollout.mp4",
+                   help="the MP4 to write (written whole or not at all)")
     p.add_argument("--gif", action="store_true", help="also write a small GIF beside the MP4")
     p.add_argument("--allow-unfinished", action="store_true",
                    help="film a run whose training did not finish (no metrics.json)")

@@ -7,6 +7,8 @@ scene); the MP4 is read back with imageio-ffmpeg.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import imageio
 import numpy as np
 import pytest
@@ -170,6 +172,25 @@ def test_bad_session_and_checkpoint(rollout, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert "out of range" in err[0] and "not a training run" in err[1] and len(err) == 2
     assert not out.exists()
+
+
+def test_a_run_filmed_on_other_data_says_so(tiny_run, capsys, tmp_path):
+    """--data other than the checkpoint's own: a note names both before the work."""
+    import json
+    import shutil
+
+    trained_on = Path(json.loads((tiny_run / "config.json").read_text())["data"])
+    other = tmp_path / "other"
+    shutil.copytree(trained_on, other)
+    out = tmp_path / "x.mp4"
+    assert R.main(["--checkpoint", str(tiny_run), "--session", "99", "--data", str(other),
+                   "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("note: filming") and str(other) in err[0] and str(trained_on) in err[0]
+    assert "out of range" in err[1] and not out.exists()
+    assert R.main(["--checkpoint", str(tiny_run), "--session", "99", "--data", str(trained_on),
+                   "--out", str(out), "--no-progress"]) == 1
+    assert "note:" not in capsys.readouterr().err  # its own data: no note
 
 
 def test_no_opengl_is_one_line(monkeypatch, capsys, tmp_path):
