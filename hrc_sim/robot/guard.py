@@ -81,6 +81,8 @@ class SafetyLayer:
         m, cfg = monitor.model, self.cfg
         self._floor_z = layout.table_top + max(bt.size[2] for bt in layout.box_types) \
             + cfg.evade_floor_m
+        self._boxes = np.array(list(layout.box_positions.values()))  # (x, y) of each
+        self._box_half = max(max(bt.size[:2]) for bt in layout.box_types) / 2.0
         self.model, self.data = m, monitor.data
         self._fk = mujoco.MjData(m)
         dt = float(m.opt.timestep)
@@ -145,6 +147,7 @@ class SafetyLayer:
         self._delta = self._lift = np.zeros(14)  # the evasion's blend and its lift
         self._grid, self._dip = np.zeros(1), np.zeros(1)
         self._leave_key: tuple[int, int] | None = None
+        self._low_key, self._low = None, False  # see _back_low
         self._leave_ok = False
 
     # -- the executor's Governor -----------------------------------------------------------
@@ -155,7 +158,7 @@ class SafetyLayer:
         self._seen = {}
         self._sigma = 1.0
         self._evade, self._evade_v = 0.0, 0.0
-        self._block_key = self._cap_key = None
+        self._block_key = self._cap_key = self._low_key = None
 
     def idle(self, track: Track) -> bool:
         """At the path's end and nobody within the watched distance."""
@@ -177,7 +180,7 @@ class SafetyLayer:
         evade = False
         if held or (track.waiting and sep < near):
             want = -cfg.backoff_rate if sep < near and p > 0 else 0.0
-            if want < 0 and not self._retreat_gains(track, p):
+            if want < 0 and (not self._retreat_gains(track, p) or self._back_low(track, p)):
                 want = 0.0  # the way back does not get farther from the person
             evade = sep < near and want == 0.0 and self._may_leave(track, p)
         if evade or self._evade > 0.0:
@@ -329,6 +332,24 @@ class SafetyLayer:
         clear = self.cfg.wait_clearance_m + (self.cfg.resume_margin_m if self._since else 0.0)
         key = (self.monitor.frame_time, "arrive", id(track))
         return self._distance(track, [track.end], key) < clear
+
+    def _back_low(self, track: Track, p: float) -> bool:
+        """Going ``lookahead_s`` back along ``track`` takes a TCP lower, to below the evasion
+        floor over a box position: backing would go deeper into the box the person reaches in."""
+        at = max(int(p), 0)
+        key = (id(track), at // self.cfg.check_stride)
+        if self._low_key != key:
+            fk, tcp = self._fk, []
+            for k in (max(at - self._ahead, 0), at):
+                fk.qpos[:] = self.data.qpos
+                fk.qpos[self._qadr] = track.q_ref[k]
+                mujoco.mj_kinematics(self.model, fk)
+                tcp.append([fk.site_xpos[self._tcp[s]].copy() for s in track.sides])
+            self._low_key, self._low = key, any(
+                b[2] < min(n[2], self._floor_z) and bool(np.any(np.all(
+                    np.abs(self._boxes - b[:2]) <= self._box_half, axis=1)))
+                for b, n in zip(*tcp, strict=True))
+        return self._low
 
     def _retreat_gains(self, track: Track, p: float) -> bool:
         """Going ``lookahead_s`` back along ``track`` takes the tool farther from the person."""

@@ -4,7 +4,8 @@ skills in the packaging scene with the humanoid posed at a skill's target, on it
 A hand at the release point makes the place skill hold (and the arm, held still with the hand
 near, rise off its path) until the hand leaves; a hand or a head
 on the carry path is passed at most at its region's permissible speed (ISO/TS 15066 Annex A);
-nobody near, the layer changes nothing, bit for bit.
+the way back from the way out of a box is not taken; nobody near, the layer changes nothing,
+bit for bit.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from hrc_sim.cell.scene import SceneOptions, build_spec
 from hrc_sim.closed_loop.stepping import SceneExecutor
 from hrc_sim.human.humanoid import humanoid_model
 from hrc_sim.human.playback.person import HUMAN_PREFIX, add_person
+from hrc_sim.robot.executor import Track
 from hrc_sim.robot.guard import SafetyLayer, payload_mass
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
 from hrc_sim.robot.safety import SafetyMonitor
@@ -249,3 +251,26 @@ def test_the_robot_waits_outside_the_hand_s_work_and_comes_back_when_it_leaves(s
     assert cell.executor.rejoin()
     assert track.p == track.end and track.offset is None
     assert cell.monitor.figures().contacts == 0
+
+
+def test_backing_away_does_not_take_the_gripper_deeper_into_the_box(skills):
+    """Back along the way up out of the box the gripper would go down where the person reaches:
+    the layer holds there instead. Back up the way into the box, or back down the way out of
+    a bin (the robot's side, not the person's), it may back away."""
+    cell = Cell(skills, True)
+    ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+    hover = cell.world.plan_end(READY, ctx)
+
+    def track(script, move: int, start=None) -> Track:
+        path = np.asarray(cell.world.plan(script, ctx, start).segments[move].path)
+        q = np.repeat(path, 16, axis=0)  # about 0.6 s of physics steps
+        return Track(q, np.zeros_like(q), q, q[-1], ("l",))
+
+    into_box, out_of_box, out_of_bin = track(PLACE, 0, hover), track(PLACE, 2, hover), \
+        track(READY, 3)
+    layer = cell.layer
+    assert cell.tcp_at(PLACE, ctx, 2, 0.0, hover)[2] < layer._floor_z  # it starts in the box
+    assert layer._back_low(out_of_box, out_of_box.end)
+    assert not layer._back_low(out_of_box, 0)  # nothing to go back along
+    assert not layer._back_low(into_box, into_box.end)
+    assert not layer._back_low(out_of_bin, out_of_bin.end)
