@@ -185,3 +185,21 @@ def check_case(case: Case, res: subprocess.CompletedProcess, work: Path) -> None
         leftovers = [p.name for p in out.parent.glob(f".{out.name}.*")] if out.parent.is_dir() \
             else []
         assert not leftovers, leftovers
+
+
+def one_line_tests(cases: list[Case]):
+    """The module fixture ``ran`` (every case of ``cases`` run once, four at a time) and the
+    parametrized check of each case, as the error files of every command use them:
+    ``ran, test_bad_input_gives_one_line_and_no_output = one_line_tests(CASES)``."""
+
+    @pytest.fixture(scope="module")
+    def ran(tmp_path_factory) -> tuple[Path, dict]:
+        work = work_folder(tmp_path_factory)
+        return work, run_cases(cases, work)
+
+    @pytest.mark.parametrize("case", cases, ids=[c.id for c in cases])
+    def test_bad_input_gives_one_line_and_no_output(case: Case, ran) -> None:
+        work, results = ran
+        check_case(case, results[case.id], work)
+
+    return ran, test_bad_input_gives_one_line_and_no_output

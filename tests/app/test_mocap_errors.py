@@ -4,13 +4,12 @@ traceback, no half-written output (:mod:`bad_inputs`)."""
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from hrc_sim.human.mocap import write_bvh
-from tests.app.bad_inputs import OLD, Case, check_case, run_cases, work_folder
+from tests.app.bad_inputs import OLD, Case, one_line_tests
 
 CASES: list[Case] = [
     Case("mocap-info-missing", "hrc_sim.mocap", ("info", "{d}/missing.bvh"),
@@ -37,16 +36,7 @@ CASES: list[Case] = [
 ]
 
 
-@pytest.fixture(scope="module")
-def ran(tmp_path_factory) -> tuple[Path, dict]:
-    work = work_folder(tmp_path_factory)
-    return work, run_cases(CASES, work)
-
-
-@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
-def test_bad_input_gives_one_line_and_no_output(case: Case, ran) -> None:
-    work, results = ran
-    check_case(case, results[case.id], work)
+ran, test_bad_input_gives_one_line_and_no_output = one_line_tests(CASES)
 
 
 def test_write_bvh_refuses_nan_and_keeps_the_old_file(tmp_path) -> None:
