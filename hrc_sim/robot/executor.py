@@ -121,6 +121,8 @@ class Track:
         waiting: the robot waits at the path's end for the person's event (:meth:`Executor.dwell`).
         offset: added to the setpoints while the governor keeps the arm off the path (its
             evasion toward home; None: on the path).
+        stop_at: the setpoints while the governor stops the arms where they are (a braking
+            stop, then standstill there; None: on the reference).
     """
 
     q_ref: np.ndarray
@@ -132,6 +134,7 @@ class Track:
     sigma: float = 1.0
     waiting: bool = False
     offset: np.ndarray | None = None
+    stop_at: np.ndarray | None = None
 
     @property
     def end(self) -> int:
@@ -308,7 +311,9 @@ class Executor:
             sigma = g.rate(self, track, p)
             q = min(max(p + sigma, 0.0), float(end))
             off = track.offset
-            if off is None and not shifted and sigma == 1.0 and q == int(q) and q != p:
+            if track.stop_at is not None:
+                d.ctrl[act] = track.stop_at
+            elif off is None and not shifted and sigma == 1.0 and q == int(q) and q != p:
                 d.ctrl[act] = track.ctrl[int(q)]
             elif off is not None or shifted or q != p or sigma != track.sigma:
                 k = int(q)
@@ -318,7 +323,7 @@ class Executor:
                                                                       - track.qd_ref[k]))))
                 if off is not None:
                     d.ctrl[act] += off
-            shifted = off is not None
+            shifted = off is not None or track.stop_at is not None
             p, track.p, track.sigma = q, q, sigma
             self.step()
             n += 1

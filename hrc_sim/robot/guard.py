@@ -28,6 +28,11 @@ is taken once per frame."""
 PFL_PAIRS = 8
 """Person geoms whose nearest robot geom the PFL cap checks at every step (the closest by
 their sphere bounds at the last suit frame)."""
+STOP_RAD_S = 0.02
+"""rad/s: a hold whose arm joints all move slower than this is at rest (0.01 m/s at YuMi's
+0.56 m reach)."""
+BRAKE_DAMPING = 2.0
+"""The braking stop's extra damping, in units of the servo's own (kv plus joint damping)."""
 FREE, HOLDING, BACKING = "free", "holding for the person", "backing away from the person"
 
 
@@ -149,6 +154,7 @@ class SafetyLayer:
         self._leave_key: tuple[int, int] | None = None
         self._low_key, self._low = None, False  # see _back_low
         self._leave_ok = False
+        self._stop_moving = False
 
     # -- the executor's Governor -----------------------------------------------------------
 
@@ -190,10 +196,27 @@ class SafetyLayer:
         if cap is not None and abs(s) > cap:
             s = math.copysign(cap, s)
         self._sigma = s
+        self._stop_where(track, s)
         self._leave_path(track, p, evade, sep >= near)
         self.state = BACKING if s < 0 or self._evade_v > 0.0 else HOLDING if held \
             or self._evade > 0.0 else limited or FREE
         return s
+
+    def _stop_where(self, track: Track, s: float) -> None:
+        """Brought to rate 0 while still moving, the arms stop where they are rather than
+        being pulled back to the reference they overshot: setpoints that add damping
+        (``q - BRAKE_DAMPING ff qd``) until every joint is slower than :data:`STOP_RAD_S`, then
+        standstill at the position reached (``track.stop_at``); back on the reference as soon
+        as the rate is not 0."""
+        if s != 0.0 or track.offset is not None:
+            track.stop_at, self._stop_moving = None, False
+            return
+        qd = self.data.qvel[self._dadr]
+        if float(np.abs(qd).max()) >= STOP_RAD_S:
+            self._stop_moving = True  # braking
+            track.stop_at = self.data.qpos[self._qadr] - BRAKE_DAMPING * self._ff * qd
+        elif self._stop_moving:  # at rest: standstill where the braking ended
+            track.stop_at, self._stop_moving = self.data.qpos[self._qadr].copy(), False
 
     def _may_leave(self, track: Track, p: float) -> bool:
         """``track`` moves one arm, whose TCP at index ``p`` is above the evasion floor."""

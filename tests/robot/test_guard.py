@@ -274,3 +274,47 @@ def test_backing_away_does_not_take_the_gripper_deeper_into_the_box(skills):
     assert not layer._back_low(out_of_box, 0)  # nothing to go back along
     assert not layer._back_low(into_box, into_box.end)
     assert not layer._back_low(out_of_bin, out_of_bin.end)
+
+
+@pytest.mark.parametrize("stop_where", [True, False])
+def test_a_hard_stop_leaves_the_arm_at_rest_where_it_stopped(skills, stop_where):
+    """The PFL cap falling to 0 in the middle of the carry (as a hand coming at the gripper
+    faster than its permissible speed makes it): the arm is at rest within 60 ms and stays so.
+    Without the braking stop (``stop_where`` False) the arm overshoots the frozen reference
+    and creeps back to it at several cm/s for over 0.1 s, where a hand striking it counts as
+    a contact while the robot moves."""
+    cell = Cell(skills, True)
+    layer, dofs = cell.layer, cell.executor.dadr
+    ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+    trace: list[tuple[float, float, float]] = []  # (time, rate, fastest arm joint)
+    stop_at: list[float] = []
+    capped = layer._frame_cap
+
+    def frame_cap(track, p, away):
+        if not stop_at and float(np.abs(cell.data.qvel[dofs]).max()) > 2.0:
+            stop_at.append(float(cell.data.time))  # the carry at speed
+        if stop_at and cell.data.time < stop_at[0] + 0.4:
+            return 0.0, "limited to 0.00 m/s for hand"
+        return capped(track, p, away)
+
+    layer._frame_cap = frame_cap
+    update = layer.monitor.update
+
+    def near() -> None:  # the person reported near, so that the layer governs every step
+        update()
+        layer.monitor.separation_m = min(layer.monitor.separation_m, 0.5)
+
+    layer.monitor.update = near
+    if not stop_where:
+        layer._stop_where = lambda track, s: None
+    cell.watch.append(lambda: trace.append((float(cell.data.time), cell.executor.track.sigma,
+                                            float(np.abs(cell.data.qvel[dofs]).max()))))
+    cell.executor.governor = layer
+    assert cell.world.run(READY, ctx).success  # on again after the 0.4 s stop
+    t0 = stop_at[0]
+    late = [v for t, s, v in trace if 0.06 <= t - t0 <= 0.3]
+    assert trace and len(late) > 100 and all(s == 0.0 for t, s, v in trace if 0.02 < t - t0 < 0.4)
+    if stop_where:
+        assert max(late) < 0.02
+    else:
+        assert max(late) > 0.05
