@@ -18,10 +18,13 @@ torch.set_num_threads(1)
 
 @pytest.fixture(scope="module")
 def sessions(tmp_path_factory) -> Path:
+    """Eight short sessions (one box each, at most one bubble): p6 and p7 are the test split,
+    and each run below encodes about a third of the windows that full-length sessions hold."""
     out = tmp_path_factory.mktemp("sessions")
     res = subprocess.run([sys.executable, "-m", "hrc_sim.mocap", "generate", "--sessions", "8",
-                          "--seed", "3", "--out", str(out)], capture_output=True, text=True,
-                         timeout=120)
+                          "--seed", "3", "--second-box-prob", "0", "--max-bubbles", "1",
+                          "--bubble-prob", "0.3", "--workers", "1", "--no-progress",
+                          "--out", str(out)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     return out
 
