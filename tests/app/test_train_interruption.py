@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from hrc_sim.human.mocap.generator import generate_sessions
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ["--iterations", "4", "--updates-per-iteration", "4", "--batch-size", "32",
@@ -64,6 +64,17 @@ def _kill_when(cmd: list[str], env: dict[str, str], ready, delay_s: float) -> No
         proc.stderr.close()
 
 
+@pytest.fixture(scope="module")
+def sessions(tmp_path_factory) -> Path:
+    """Eight short sessions (one box each, at most one bubble; p6 and p7 the test split), read
+    only: a run on them spends as long between its first checkpoint and its metrics as on
+    full-length ones, and a third as long encoding before."""
+    data = tmp_path_factory.mktemp("sessions")
+    generate_sessions(8, 3, data, GeneratorConfig(second_box_prob=0.0, max_bubbles=1,
+                                                  bubble_prob=0.3), workers=1)
+    return data
+
+
 def _without_wall(path: Path) -> str:
     doc = json.loads(path.read_text())
     for key in ("wall_s", "vae", "vae_s"):  # timing, and where the VAE came from
@@ -71,9 +82,8 @@ def _without_wall(path: Path) -> str:
     return json.dumps(doc, indent=1)
 
 
-def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path: Path) -> None:
-    data = tmp_path / "sessions"
-    generate_sessions(8, 3, data, workers=1)
+def test_sigkill_then_resume_matches_an_uninterrupted_run(sessions: Path, tmp_path: Path) -> None:
+    data = sessions
     env = _env(tmp_path)
     full = tmp_path / "full"
     _finish(_cmd(data, full), env)
@@ -95,14 +105,14 @@ def test_sigkill_then_resume_matches_an_uninterrupted_run(tmp_path: Path) -> Non
     assert not [p.name for p in cut.glob(".*tmp*")]
 
 
-def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(tmp_path, monkeypatch):
+def test_stop_between_vae_and_first_checkpoint_resumes_to_the_same_metrics(sessions, tmp_path,
+                                                                           monkeypatch):
     """vae.pt finished but no checkpoint yet: ``--resume`` reuses the VAE, same result."""
     from hrc_sim import agents
     from hrc_sim.app.train import TrainConfig, train
 
     torch.set_num_threads(1)
-    data = tmp_path / "sessions"
-    generate_sessions(8, 3, data, workers=1)
+    data = sessions
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
 
     def cfg(out: Path, **over) -> TrainConfig:
