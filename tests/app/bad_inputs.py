@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hrc_sim.human.mocap.generator import generate_sessions
+from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
 
 ROOT = Path(__file__).resolve().parents[2]
 OLD = b"old output, must survive"
@@ -107,14 +107,20 @@ def _durations(d: Path) -> None:
     (d / "dur_trunc.json").write_text(json.dumps(good)[:500])
 
 
+SHORT = GeneratorConfig(second_box_prob=0.0, max_bubbles=1, bubble_prob=0.3)
+"""Sessions of one box and at most one bubble: every command that reads them (to validate, or
+up to the write it refuses) parses a third of the frames of full-length ones."""
+
+
 def work_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A folder of good and bad inputs for every command, built once per test session."""
+    """A folder of good and bad inputs for every command, built once per test session (once per
+    pytest-xdist worker)."""
     d = tmp_path_factory.getbasetemp() / "bad_inputs"
     if (d / "ready").is_file():
         return d
     shutil.rmtree(d, ignore_errors=True)
     d.mkdir()
-    generate_sessions(8, 3, d / "sess", workers=1)
+    generate_sessions(8, 3, d / "sess", SHORT, workers=1)
     good = (d / "sess" / "session_0000.bvh").read_bytes()
     (d / "good.bvh").write_bytes(good)
     _mutated_bvh(d, good)
