@@ -109,7 +109,7 @@ def _durations(d: Path) -> None:
 
 SHORT = GeneratorConfig(second_box_prob=0.0, max_bubbles=1, bubble_prob=0.3)
 """Sessions of one box and at most one bubble: every command that reads them (to validate, or
-up to the write it refuses) parses a third of the frames of full-length ones."""
+up to the write it refuses) parses 40% of the frames that full-length ones hold."""
 
 
 def work_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
