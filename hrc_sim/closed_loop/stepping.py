@@ -10,7 +10,6 @@ import threading
 from collections.abc import Callable
 
 import mujoco
-import numpy as np
 
 from hrc_sim.assets.yumi import GRIPPER_MAX_SPEED
 from hrc_sim.robot.executor import Executor
@@ -79,14 +78,12 @@ class SceneExecutor(Executor):
     def step(self, n: int = 1) -> None:
         """As :meth:`Executor.step`, with the person and the scanner in every substep."""
         rate = GRIPPER_MAX_SPEED * self.dt
-        ctrl, qvel, dadr, inv_vmax = self.data.ctrl, self.data.qvel, self.dadr, self._inv_vmax
+        ctrl, substep, note_speed = self.data.ctrl, self._substep, self._note_speed
         grips = [(self.grip_act[s], self.grip_target[s]) for s in self.grip_act]
         for _ in range(n):
             for a, target in grips:
                 c = ctrl[a]
                 if c != target:
                     ctrl[a] = c + min(max(target - c, -rate), rate)
-            self._substep()
-            ratio = float((np.abs(qvel[dadr]) * inv_vmax).max())
-            if ratio > self.max_speed_ratio:
-                self.max_speed_ratio = ratio
+            substep()
+            note_speed()

@@ -214,17 +214,27 @@ class ClosedLoopWorld:
         them once per frame instead of every substep changes nothing the physics sees (a carried
         prop moves on with the velocity written at the frame); it halves the cost of a step.
         """
-        p, d = self.player, self.data
+        d = self.data
         t = float(d.time)
-        frame = t >= self._next_frame - 1e-9
-        new = p.kinematics(t) if frame else []
+        if t >= self._next_frame - 1e-9:
+            self._frame_step(t)
+        else:
+            mujoco.mj_step(self.model, d)
+            self.safety.update()
+        robot = self._robot
+        if robot is not None and d.time >= self._tick_end - 1e-9 and \
+                threading.current_thread() is robot.thread:
+            robot.hand_back()
+
+    def _frame_step(self, t: float) -> None:
+        """:meth:`_substep` at a suit frame (at clip time ``t``)."""
+        p, d = self.player, self.data
+        new = p.kinematics(t)
         mujoco.mj_step(self.model, d)
-        if frame:
-            self.safety.person_moved()
+        self.safety.person_moved()
         self.safety.update()
-        if frame:
-            self._next_frame = (math.floor(t * p.fps + 1e-6) + 1) / p.fps
-            new += p.scanner.update(d, float(d.time), p.free_boxes())
+        self._next_frame = (math.floor(t * p.fps + 1e-6) + 1) / p.fps
+        new += p.scanner.update(d, float(d.time), p.free_boxes())
         if new:
             self._events += new
             if self._event is None:
@@ -233,10 +243,6 @@ class ClosedLoopWorld:
                     if e.kind in closing:
                         self._event = e
                         break
-        robot = self._robot
-        if robot is not None and d.time >= self._tick_end - 1e-9 and \
-                threading.current_thread() is robot.thread:
-            robot.hand_back()
 
     def step(self) -> Tick:
         """Advance one control step (robot program, person, physics); then the controller."""

@@ -9,7 +9,7 @@ set the rate of every step. Details: docs/design.md §17.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import mujoco
@@ -135,11 +135,20 @@ class Track:
     waiting: bool = False
     offset: np.ndarray | None = None
     stop_at: np.ndarray | None = None
+    _deltas: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def end(self) -> int:
         """The index of the path's last setpoint."""
         return len(self.ctrl) - 1
+
+    def deltas(self) -> tuple[np.ndarray, np.ndarray]:
+        """``q_ref``'s and ``qd_ref``'s change from each index to the next (0 at the end), for
+        the setpoints between indices (taken once per path)."""
+        if self._deltas is None:
+            self._deltas = (np.diff(self.q_ref, axis=0, append=self.q_ref[-1:]),
+                            np.diff(self.qd_ref, axis=0, append=self.qd_ref[-1:]))
+        return self._deltas
 
 
 class Governor(Protocol):
@@ -192,12 +201,34 @@ class Executor:
         self.tcp = {s: m.site(TCP_SITES[s]).id for s in SIDES}
         self.grip_target = {s: float(data.ctrl[self.grip_act[s]]) for s in SIDES}
         self.grip_mode = {s: "position" for s in SIDES}
-        self.max_speed_ratio = 0.0
         self._inv_vmax = 1.0 / VMAX
+        # the arm joints' speeds, tracked on the window of dofs that holds them (a view)
+        lo, hi = int(self.dadr.min()), int(self.dadr.max()) + 1
+        self._arm_qvel, self._in_window = data.qvel[lo:hi], self.dadr - lo
+        self._speed, self._speed_buf = np.zeros(hi - lo), np.zeros(hi - lo)
+        self.max_speed_ratio = 0.0
         self.governor: Governor | None = None  # the safety layer (None: paths as planned)
         self.track: Track | None = None  # the last path followed under the governor
 
     # -- state ------------------------------------------------------------------------------
+
+    @property
+    def max_speed_ratio(self) -> float:
+        """The largest ``|qvel| / VMAX`` of any arm joint after a step since it was last set.
+
+        Each step keeps every joint's largest ``|qvel|`` (one ufunc call); the ratio is taken
+        when read: scaling by ``1 / VMAX`` is monotonic, so it is the per-step maximum's."""
+        peak = float((self._speed[self._in_window] * self._inv_vmax).max())
+        return max(self._speed_floor, peak)
+
+    @max_speed_ratio.setter
+    def max_speed_ratio(self, value: float) -> None:
+        self._speed_floor = float(value)
+        self._speed[:] = 0.0
+
+    def _note_speed(self) -> None:
+        """Keep every joint's largest speed of the step just taken (see max_speed_ratio)."""
+        np.fmax(self._speed, np.abs(self._arm_qvel, out=self._speed_buf), out=self._speed)
 
     def arm_q(self) -> np.ndarray:
         """Arm joint angles (14,) in ``ARM_ORDER``."""
@@ -255,7 +286,7 @@ class Executor:
         """
         m, d = self.model, self.data
         rate = GRIPPER_MAX_SPEED * self.dt
-        ctrl, qvel, dadr, inv_vmax = d.ctrl, d.qvel, self.dadr, self._inv_vmax
+        ctrl, note_speed = d.ctrl, self._note_speed
         grips = [(self.grip_act[s], self.grip_target[s]) for s in SIDES]
         for _ in range(n):
             for a, target in grips:
@@ -263,9 +294,7 @@ class Executor:
                 if c != target:
                     ctrl[a] = c + min(max(target - c, -rate), rate)
             mujoco.mj_step(m, d)
-            ratio = float((np.abs(qvel[dadr]) * inv_vmax).max())
-            if ratio > self.max_speed_ratio:
-                self.max_speed_ratio = ratio
+            note_speed()
         check_stable(d, "robot executor")  # MuJoCo resets the data on a NaN: never go on
 
     def set_gripper(self, side: str, opening: float) -> None:
@@ -305,27 +334,26 @@ class Executor:
         """Step along ``track`` at the governor's rates: to its end (``steps`` None), or for
         ``steps`` physics steps. At the planned rate (1) on whole indices the setpoints are
         exactly :meth:`follow`'s, so a governor that never intervenes changes nothing."""
-        g, d, act, ff = self.governor, self.data, self.arm_act, self.feedforward
+        g, ctrl, act, ff = self.governor, self.data.ctrl, self.arm_act, self.feedforward
         end, p, n, shifted = track.end, track.p, 0, False
+        q_ref, qd_ref, setpoints, step = track.q_ref, track.qd_ref, track.ctrl, self.step
         while (p < end or track.offset is not None) if steps is None else (n < steps):
             sigma = g.rate(self, track, p)
             q = min(max(p + sigma, 0.0), float(end))
-            off = track.offset
-            if track.stop_at is not None:
-                d.ctrl[act] = track.stop_at
+            off, stop = track.offset, track.stop_at
+            if stop is not None:
+                ctrl[act] = stop
             elif off is None and not shifted and sigma == 1.0 and q == int(q) and q != p:
-                d.ctrl[act] = track.ctrl[int(q)]
+                ctrl[act] = setpoints[int(q)]
             elif off is not None or shifted or q != p or sigma != track.sigma:
                 k = int(q)
-                f, k1 = q - k, min(k + 1, end)
-                d.ctrl[act] = (track.q_ref[k] + f * (track.q_ref[k1] - track.q_ref[k])
-                               + ff * (sigma * (track.qd_ref[k] + f * (track.qd_ref[k1]
-                                                                      - track.qd_ref[k]))))
-                if off is not None:
-                    d.ctrl[act] += off
-            shifted = off is not None or track.stop_at is not None
+                f = q - k
+                dq, dqd = track.deltas()
+                x = q_ref[k] + f * dq[k] + ff * (sigma * (qd_ref[k] + f * dqd[k]))
+                ctrl[act] = x if off is None else x + off
+            shifted = off is not None or stop is not None
             p, track.p, track.sigma = q, q, sigma
-            self.step()
+            step()
             n += 1
             if on_step is not None:
                 on_step()
