@@ -439,8 +439,7 @@ class SafetyLayer:
         d, mon = self.data, self.monitor
         if self._near_at != mon.frame_time:  # the person's geoms within reach of the robot
             self._near_at = mon.frame_time
-            low = mon.bounds.reshape(len(mon.robot), len(mon.person)).min(axis=0)
-            self._near_geoms = np.flatnonzero(low < self.watch_m)
+            self._near_geoms = np.flatnonzero(mon.nearest[1] < self.watch_m)
         j = self._near_geoms
         c = d.geom_xpos[self._pg[j]]
         axis = d.geom_xmat[self._pg[j]][:, 6:9]  # the local z axis: the capsule's
@@ -458,9 +457,7 @@ class SafetyLayer:
         mon = self.monitor
         if self._pairs_at != mon.frame_time:
             self._pairs_at = mon.frame_time
-            bounds = mon.bounds.reshape(len(mon.robot), len(mon.person))
-            rows = bounds.argmin(axis=0)
-            low = bounds[rows, np.arange(len(mon.person))]
+            rows, low = mon.nearest
             order = [j for j in np.argsort(low)[:PFL_PAIRS].tolist()
                      if low[j] < self._free_person[j]]
             self._near = [(int(mon.robot[rows[j]]), int(mon.person[j])) for j in order]

@@ -67,6 +67,9 @@ STILL_CONTACT_M_S = 0.02
 """m/s: a contact whose robot geom moves slower than this at its first step is the person's
 walking into a still robot (counted apart from contacts while the robot moves)."""
 
+_SITE = mujoco.mjtObj.mjOBJ_SITE
+_MAX, _MIN, _SUM = np.maximum.reduce, np.minimum.reduce, np.add.reduce
+
 BODY_REGIONS: dict[str, str] = {
     "head": "skull", "lowerneck": "neck", "upperneck": "neck", "lclavicle": "back",
     "rclavicle": "back", "upperback": "back", "thorax": "chest", "lowerback": "abdomen",
@@ -225,12 +228,19 @@ class SafetyMonitor:
         self._tcp = [model.site(TCP_SITES[s]).id for s in SIDES]
         self._dt = float(model.opt.timestep)
         self._vel = np.zeros(6)
+        # views of data's arrays (its buffers stay put for its lifetime)
+        self._xpos = data.geom_xpos
+        self._robot_qvel = data.qvel[self._robot_dofs]
+        if not isinstance(self._robot_dofs, slice):  # a copy: take it at every check
+            self._robot_qvel = None
+        self._columns = np.arange(len(self.person))
         self.reset()
 
     def reset(self) -> None:
         """Start a new run's figures (and a new broad phase)."""
         self._cands: list[tuple[int, int]] = []
         self.bounds = np.full(len(self.robot) * len(self.person), HORIZON_M)
+        self._nearest_of: np.ndarray | None = None  # the bounds that ``_nearest`` is of
         self._frame_due = True
         self._p_pos: np.ndarray | None = None  # the person's geom centres at the last frame
         self._p_time = math.nan
@@ -270,6 +280,17 @@ class SafetyMonitor:
         i = self._slot[g_person]
         return float(np.linalg.norm(new[i] - old[i])) / dt
 
+    @property
+    def nearest(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per person geom (in :attr:`person`'s order), at the last suit frame: the row of
+        the robot geom with the smallest sphere bound (an index into :attr:`robot`) and that
+        bound (the column minima of :attr:`bounds`; taken once per frame, for the layer)."""
+        if self._nearest_of is not self.bounds:
+            bounds = self.bounds.reshape(len(self.robot), len(self.person))
+            rows = bounds.argmin(axis=0)
+            self._nearest, self._nearest_of = (rows, bounds[rows, self._columns]), self.bounds
+        return self._nearest
+
     def person_moved(self) -> None:
         """The person's pose was written: the next check starts with a broad phase."""
         self._frame_due = True
@@ -277,16 +298,24 @@ class SafetyMonitor:
     def _broad_phase(self) -> None:
         """Candidate pairs until the next suit frame (see the module docstring)."""
         d = self.data
-        pos = d.geom_xpos[self._person_rows].copy()
+        pos = self._xpos[self._person_rows].copy()
         t = float(d.time) - self._dt  # the positions are those the last step started from
         if self._p_pos is not None and t > self._p_time + 1e-9:
             self._p_motion = (pos, self._p_pos, t - self._p_time)
         self._p_pos, self._p_time = pos, t
-        rob = d.geom_xpos[self.robot]
-        sq = (rob * rob).sum(1)[:, None] + (pos * pos).sum(1) - 2.0 * (rob @ pos.T)
-        flat = (np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq) - self._radii).ravel()
-        self.bounds = flat  # (robot x person) lower bounds of the pairs' distances, this frame
+        rob = self._xpos[self.robot]
+        # |c_r - c_p|^2 = |c_r|^2 + |c_p|^2 - 2 c_r.c_p; the factor -2 goes into the (3 x
+        # person) operand (exact: a power of two), the sums happen in place
+        sq = _SUM(rob * rob, 1)[:, None] + _SUM(pos * pos, 1)
+        sq += rob @ (-2.0 * pos.T)
+        np.maximum(sq, 0.0, out=sq)
+        np.sqrt(sq, out=sq)
+        sq -= self._radii
+        self.bounds = flat = sq.ravel()  # (robot x person) lower bounds, this frame
         self._frame_due = False
+        if not flat.size or _MIN(flat) >= HORIZON_M:  # no pair within the horizon
+            self._cands = []
+            return
         order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
                  else np.arange(flat.size))
         n_p, m = len(self.person), self.model
@@ -318,11 +347,12 @@ class SafetyMonitor:
 
     def _tcp_speed(self) -> float:
         """The faster TCP's linear speed (m/s), as ``mj_objectVelocity`` gives it."""
-        m, d, vel, site = self.model, self.data, self._vel, mujoco.mjtObj.mjOBJ_SITE
+        m, d, vel, velocity = self.model, self.data, self._vel, mujoco.mj_objectVelocity
         v = 0.0
         for s in self._tcp:
-            mujoco.mj_objectVelocity(m, d, site, s, vel, 0)
-            v = max(v, math.sqrt(vel[3] ** 2 + vel[4] ** 2 + vel[5] ** 2))
+            velocity(m, d, _SITE, s, vel, 0)
+            _, _, _, x, y, z = vel.tolist()
+            v = max(v, math.sqrt(x ** 2 + y ** 2 + z ** 2))
         return v
 
     def _relative_speed(self, g_robot: int, g_person: int) -> float:
@@ -338,8 +368,10 @@ class SafetyMonitor:
     def _robot_still(self) -> bool:
         """No robot joint moved measurably in the last step (the person moves only at frames,
         so then every distance is the last step's)."""
-        return not self._has_dofs or float(np.abs(self.data.qvel[self._robot_dofs]).max()) \
-            < STILL_RAD_S
+        if not self._has_dofs:
+            return True
+        v = self._robot_qvel if self._robot_qvel is not None else self.data.qvel[self._robot_dofs]
+        return _MAX(v) < STILL_RAD_S and -_MIN(v) < STILL_RAD_S  # |v| < STILL_RAD_S throughout
 
     def update(self) -> None:
         """Check the state of the last physics step (call right after ``mj_step``: the
