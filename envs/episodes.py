@@ -9,12 +9,17 @@ the fast mode is fast.
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from py_trees.common import Status
 
+from hrc_sim.util.atomic import atomic_path
 from hrc_sim.work.behavior import BT_DIM, bt_state
 from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.work.task import decision_frames as decision_grid
@@ -65,6 +70,8 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
     episodes: list[Episode] = []
     for s_idx, session in enumerate(sessions):
         known: Truth | None = None  # what the barcode told the robot in this session
+        per_session = SessionRewards(reward, session) if hasattr(reward, "episode_rewards") \
+            else None
         n_frames = session.frames.shape[0]
         for p_idx, phase in enumerate(session.phases):
             kind: PhaseKind = phase["kind"]
@@ -75,8 +82,13 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                 known = None
             if frames.size:
                 t_b = event - frames / session.fps
-                rewards = np.array([[reward.reward(kind, truth, a, tb) for a in range(N_ACTIONS)]
-                                    for tb in t_b], dtype=np.float32)
+                if per_session is not None:
+                    rewards = per_session.phase(p_idx, kind, truth, start, event,
+                                                frames / session.fps)
+                else:
+                    rewards = np.array([[reward.reward(kind, truth, a, tb)
+                                         for a in range(N_ACTIONS)] for tb in t_b],
+                                       dtype=np.float32)
                 stage = "box" if kind == "box" else "after_box"
                 bts = [bt_state(stage, known.box_type if known else None,
                                 known.position if known else None,
@@ -86,7 +98,65 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                                         rewards, np.stack(bts)))
             if kind == "box":
                 known = truth
+        if per_session is not None:
+            per_session.save()
     return episodes
+
+
+class SessionRewards:
+    """A session-dependent reward model's rewards (``episode_rewards``, e.g.
+    :class:`hrc_sim.robot.holds.SafeTimingReward`) of one session's phases, cached on disk
+    under a hash of the session's frames and phases and the model's ``fingerprint``."""
+
+    def __init__(self, reward: Any, session: Session) -> None:
+        self.reward, self.session = reward, session
+        digest = hashlib.blake2b(np.ascontiguousarray(session.frames).tobytes(), digest_size=16)
+        digest.update(json.dumps(session.phases, sort_keys=True, default=str).encode())
+        digest.update(reward.fingerprint.encode())
+        self.path = rewards_cache_dir() / f"{digest.hexdigest()}.npz"
+        self._capsules: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._new: dict[str, np.ndarray] = {}
+        self._cached: dict[str, np.ndarray] = {}
+        if self.path.is_file():
+            try:
+                with np.load(self.path) as z:
+                    self._cached = {k: z[k] for k in z.files}
+            except (OSError, ValueError):
+                self.path.unlink(missing_ok=True)
+
+    def phase(self, index: int, kind: PhaseKind, truth: Truth, start_s: float, event_s: float,
+              decisions_s: np.ndarray) -> np.ndarray:
+        """(D, A) float32: the phase's rewards, from the cache or computed."""
+        key = f"phase{index}"
+        got = self._cached.get(key)
+        if got is not None and got.shape == (len(decisions_s), N_ACTIONS):
+            return got
+        if self._capsules is None:
+            from hrc_sim.human.mocap.capsules import body_capsules
+
+            self._capsules = body_capsules(self.session.frames)
+        out = self.reward.episode_rewards(self._capsules, self.session.fps, kind, truth,
+                                          start_s, event_s, decisions_s)
+        self._new[key] = out
+        return out
+
+    def save(self) -> None:
+        """Write the phases computed now (with the cached ones) atomically; a cache that
+        cannot be written only costs the computation next time."""
+        if not self._new:
+            return
+        try:
+            with atomic_path(self.path, suffix=".npz") as tmp:
+                np.savez(tmp, **{**self._cached, **self._new})
+        except OSError:
+            pass
+
+
+def rewards_cache_dir() -> Path:
+    """Where session-dependent rewards are cached (``$HRC_SIM_CACHE/rewards``)."""
+    from hrc_sim.human.mocap.dataset import cache_root
+
+    return cache_root() / "rewards"
 
 
 def windows(session: Session, episode: Episode,

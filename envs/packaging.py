@@ -22,6 +22,22 @@ MODES = ("fast", "physics")
 FRAME_BOUND_M = 20.0  # joint positions lie inside the room (metres from the robot)
 
 
+REWARDS = ("timing", "fixed", "safe-timing")
+"""The reward models by name: the measured durations (person-independent), the paper's
+Table 1, and the measured durations less the safety layer's holds predicted for each session
+(:class:`hrc_sim.robot.holds.SafeTimingReward`)."""
+
+
+def reward_model(name: str, durations: str | None = None) -> RewardModel:
+    """The reward model ``name`` (:data:`REWARDS`), on the shipped durations or ``durations``."""
+    if name != "safe-timing":
+        return make_reward_model(name, durations)
+    from hrc_sim.robot.holds import SafeTimingReward
+    from hrc_sim.robot.sweep import load_sweeps
+
+    return SafeTimingReward(make_reward_model("timing", durations), load_sweeps())
+
+
 def action_index(action: Any) -> int:
     """``action`` as an index of the action space: an integer (Python, numpy, or a 0-d integer
     array) in 0..5. A bool, a float (2.5 is not action 2) or an index out of range is refused
@@ -187,7 +203,7 @@ class PackagingEnv(gym.Env):
         else:
             self.referee = None
         self.mode = mode
-        self.reward_model = (make_reward_model(reward, durations) if isinstance(reward, str)
+        self.reward_model = (reward_model(reward, durations) if isinstance(reward, str)
                              else reward)
         if session_list is None:
             from hrc_sim.envs.data import load_sessions

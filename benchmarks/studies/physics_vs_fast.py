@@ -1,12 +1,14 @@
 """Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
 
     python benchmarks/studies/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
-        [--out DIR] [--publish]
+        [--reward timing|safe-timing] [--safety pfl|off] [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
 action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
-env's precomputed ``TimingReward``; the physics reward is
+env's precomputed ``--reward`` (``TimingReward``, or ``SafeTimingReward`` with the safety layer's
+holds predicted per session, the one to compare with the referee's layer on); the physics
+reward is
 :meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
 real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
 On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
@@ -14,7 +16,8 @@ On a shared machine the wall clock counts other people's work too: ``real_time_f
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
 retargeting left out: the warm referee; the target is >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
-Writes ``physics_vs_fast.json`` (summary, trials, failures) into ``--out`` (``--publish``:
+Writes ``physics_vs_fast.json`` (``physics_vs_fast_safe-timing.json`` for that reward: summary,
+trials, failures) into ``--out`` (``--publish``:
 ``benchmarks/results/``).
 
 ``--timestep``, ``--iterations`` and ``--solver`` (see ``hrc_sim/app/physics_options.py``) run
@@ -33,7 +36,7 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app.physics_options import add_arguments, apply
-from hrc_sim.envs.packaging import PackagingEnv
+from hrc_sim.envs.packaging import REWARDS, PackagingEnv
 from hrc_sim.envs.physics import PhysicsError, PhysicsReferee
 from hrc_sim.work.task import ACTION_NAMES, outcome
 
@@ -50,12 +53,16 @@ def main() -> None:
     parser.add_argument("--sessions", type=int, default=200,
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
+    parser.add_argument("--reward", choices=REWARDS, default="timing",
+                        help="the fast model compared: timing (person-independent, default) or "
+                             "safe-timing (the safety layer's holds predicted per session; "
+                             "compare it with --safety pfl)")
     O.add_arguments(parser, "physics_vs_fast", what="physics_vs_fast.json")
     add_arguments(parser)
     args = parser.parse_args()
     dest = O.outputs(args)
     options = apply(args)
-    env = PackagingEnv(split="test", sessions=args.sessions)
+    env = PackagingEnv(split="test", sessions=args.sessions, reward=args.reward)
     referee = PhysicsReferee(safety=args.safety)
     rng = np.random.default_rng(args.seed)
     order = rng.permutation(len(env.episodes))
@@ -77,7 +84,9 @@ def main() -> None:
         rows.append({"episode": int(idx), "session": env.sessions[ep.session].name,
                      "phase": ep.kind, "row": row.robot, "action": ACTION_NAMES[a],
                      "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
-                     "abs_err_s": abs(play["fast_s"] - play["saved_s"])})
+                     "abs_err_s": abs(play["fast_s"] - play["saved_s"]),
+                     "contacts": play["runs"][0].safety.contacts,
+                     "holds": play["holds"]})
         r = rows[-1]
         print(f"{len(rows):3d} ep {idx:4d} {ep.kind:6s} {ACTION_NAMES[a]:8s} t_b {r['t_b']:5.2f}  "
               f"fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
@@ -94,7 +103,8 @@ def main() -> None:
                "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
                "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
-               "sessions": args.sessions, "safety": args.safety,
+               "sessions": args.sessions, "safety": args.safety, "reward": args.reward,
+               "episodes_with_contact": int(sum(r["contacts"] > 0 for r in rows)),
                "target_mean_err_s": TARGET_MEAN_ERR_S,
                "target_rtf": TARGET_RTF,
                "physics_options": options}
@@ -107,7 +117,9 @@ def main() -> None:
     print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
           f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
           f"{'PASS' if ok else 'FAIL'}")
-    dest.write_json("physics_vs_fast.json", {"summary": summary, "trials": rows,
+    name = "physics_vs_fast.json" if args.reward == "timing" else \
+        f"physics_vs_fast_{args.reward}.json"
+    dest.write_json(name, {"summary": summary, "trials": rows,
                                              "failures": failures})
     print(dest.describe())
 

@@ -36,7 +36,7 @@ def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.Argu
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any other TrainConfig override of every job (JSON value), e.g. "
                         "--set vae_windows=1000")
-    p.add_argument("--reward", choices=("timing", "fixed"), default=None,
+    p.add_argument("--reward", choices=("timing", "fixed", "safe-timing"), default=None,
                    help="reward model of training (default: the sweep config's)")
     p.add_argument("--jobs", type=int, default=None, help="parallel local processes")
     p.add_argument("--executor", choices=("process", "ray"), default="process")

@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--safety", choices=SAFETY_MODES, default=None,
                         help="with --mode physics: pfl (default), the safety layer's ISO/TS 15066 "
                         "power and force limiting and yielding; off, the robot as planned")
-    parser.add_argument("--reward", choices=("timing", "fixed"), default=None,
+    parser.add_argument("--reward", choices=("timing", "fixed", "safe-timing"), default=None,
                         help="default: a checkpoint's run's, else timing")
     parser.add_argument("--data", type=Path, default=None,
                         help="a folder of .bvh/.json sessions or annotated recordings "

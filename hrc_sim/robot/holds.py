@@ -1,0 +1,308 @@
+"""The safety layer's holds predicted without physics: swept tool against the recorded person.
+
+The person's motion does not depend on the robot, so for one phase of one session and one skill
+variant, the time the skill ends is a function of the time it starts alone. :class:`PhaseClock`
+computes that function for every start on a 40 ms grid at once: the skill's swept tool
+(:mod:`hrc_sim.robot.sweep`) against the person's capsules
+(:mod:`hrc_sim.human.mocap.capsules`) gives where the layer holds (the tool's next stretch within
+the yield clearance; the carry to the waiting pose while that pose is within the wait
+clearance), and a backward pass over the skill's samples gives each start's end, the hold bound
+included. :func:`program_delay` chains the skills of the robot's program for an action (as the
+closed-loop world runs them) into the completion time lost to the layer. The rules it keeps and
+those it leaves out: docs/design.md §19.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from hrc_sim.robot.pfl import SafetyConfig
+from hrc_sim.robot.sweep import FRAME_S, SweptSkill
+from hrc_sim.work.task import ACTIONS, PhaseKind, Truth
+from hrc_sim.work.timing import (
+    TimingReward,
+    place_variant,
+    ready_variant,
+    reroute_variant,
+    return_variant,
+)
+
+MODEL_VERSION = 1
+"""Bumped when the rules below change (a key of the env's reward cache)."""
+GRID_S = 0.04
+"""The model's time step: the layer's check stride (20 physics steps of 2 ms)."""
+HOLD_COST_S = 0.1
+"""What a hold costs beyond its length: the rate's ramp down and up again (``ramp_s``)."""
+REJOIN_S = 1.4
+"""The way back onto the path after the robot backed away from the person while it waited at
+the pose it waits at: the median gap between the wait and the next skill in the referee's runs
+with the layer (docs/design.md §19)."""
+FAR_M = 0.6
+"""Frames whose person is this far from a skill's whole sweep are not checked sample by sample
+(beyond every clearance of the layer, the widest 0.48 m)."""
+WINDOW_AFTER_S = 16.0
+"""The clock's window runs this long past the event: the longest program after it (a return, a
+ready and a place, about 9.5 s) and its holds; later starts are not held."""
+REACTIVE_LEAD_S = 0.3
+"""The reactive program starts this long before the event (as the physics referee's)."""
+
+
+def sphere_capsule_gaps(spheres: np.ndarray, a: np.ndarray, b: np.ndarray,
+                        radius: np.ndarray) -> np.ndarray:
+    """The smallest gap (m) between each sample's spheres and each frame's capsules.
+
+    Args:
+        spheres: (K, S, 4) centres and radii; ``a``, ``b``: (T, C, 3) capsule ends;
+            ``radius``: (C,).
+
+    Returns:
+        (K, T) float32: min over spheres and capsules of surface distance (negative inside).
+    """
+    k_n, s_n = spheres.shape[:2]
+    t_n, c_n = a.shape[:2]
+    c = spheres[:, :, :3].reshape(-1, 3).astype(np.float32)  # (KS, 3)
+    a2, ab = a.reshape(-1, 3), (b - a).reshape(-1, 3)  # (TC, 3)
+    ab2 = np.maximum((ab * ab).sum(1), 1e-12)
+    # |c - a - t ab|^2 with t = clip((c - a).ab / |ab|^2): every term a matrix product
+    cab = c @ ab.T - (a2 * ab).sum(1)  # (c - a).ab, (KS, TC)
+    t = np.clip(cab / ab2, 0.0, 1.0)
+    sq = (c * c).sum(1)[:, None] - 2.0 * (c @ a2.T) + (a2 * a2).sum(1) \
+        - 2.0 * t * cab + t * t * ab2
+    gap = np.sqrt(np.maximum(sq, 0.0)).reshape(k_n, s_n, t_n, c_n) - radius \
+        - spheres[:, :, 3, None, None]
+    return gap.min(axis=(1, 3)).astype(np.float32)
+
+
+def _ahead_min(gaps: np.ndarray, ahead: int) -> np.ndarray:
+    """Row k: the min of rows k .. k + ``ahead`` (the stretch of path the layer checks)."""
+    out = gaps.copy()
+    for j in range(1, ahead + 1):
+        np.minimum(out[:-j], gaps[j:], out=out[:-j])
+    return out
+
+
+def finish_frames(blocked: np.ndarray, bound: int, cost: float) -> np.ndarray:
+    """``F[t]``: the grid frame a skill started at grid frame ``t`` ends at (float), from
+    ``blocked`` (K, T): the layer holds at sample k in frame t. A hold lasts until the first
+    frame unblocked, at most ``bound`` frames, and costs ``cost`` frames more; past the last
+    frame nothing blocks."""
+    k_n, t_n = blocked.shape
+    frames = np.arange(t_n + 1, dtype=np.float64)
+    f = frames.copy()  # F after the last sample: it ends where it is
+    for k in range(k_n - 1, -1, -1):
+        free = np.where(~blocked[k], np.arange(t_n), t_n)
+        first = np.minimum.accumulate(free[::-1])[::-1]  # the first unblocked frame >= t
+        go = np.minimum(first, np.arange(t_n) + bound)
+        nxt = go + 1
+        after = np.where(nxt <= t_n, f[np.minimum(nxt, t_n)], f[t_n] + (nxt - t_n))
+        held = go > np.arange(t_n)
+        f[:t_n] = after + np.where(held, cost, 0.0)
+        f[t_n] = f[t_n] + 1.0
+    return f
+
+
+@dataclass
+class PhaseClock:
+    """The end time of each skill variant from any start time, in one phase window of one
+    session (see the module docstring).
+
+    Args:
+        sweeps: every variant's swept tool.
+        capsules: ``(a, b, radius)`` of the person over the session's frames at ``fps``.
+        fps: the suit's frame rate.
+        window: (first, last) clip seconds the skills may run in.
+        config: the layer's clearances and bound.
+    """
+
+    sweeps: Mapping[str, SweptSkill]
+    capsules: tuple[np.ndarray, np.ndarray, np.ndarray]
+    fps: float
+    window: tuple[float, float]
+    config: SafetyConfig = SafetyConfig()
+
+    def __post_init__(self) -> None:
+        a, b, r = self.capsules
+        t0, t1 = self.window
+        self._n = max(int(math.ceil((t1 - t0) / GRID_S)), 1)
+        idx = np.clip(np.round((t0 + GRID_S * np.arange(self._n)) * self.fps).astype(int),
+                      0, len(a) - 1)
+        self._a, self._b, self._r = a[idx], b[idx], r
+        self._ends: dict[str, np.ndarray] = {}
+        self._ahead: dict[str, np.ndarray] = {}
+        self._waits: dict[str, np.ndarray] = {}
+        self._stride = max(1, int(round(GRID_S / FRAME_S)))
+
+    def _frame(self, t: float) -> float:
+        return (t - self.window[0]) / GRID_S
+
+    def _gaps(self, spheres: np.ndarray) -> np.ndarray:
+        """:func:`sphere_capsule_gaps` on the frames where the person comes within
+        :data:`FAR_M` of the spheres' bounding sphere; elsewhere that bound's gap."""
+        centre = spheres[:, :, :3].reshape(-1, 3).mean(axis=0)
+        reach = float((np.linalg.norm(spheres[:, :, :3] - centre, axis=2)
+                       + spheres[:, :, 3]).max())
+        bound = sphere_capsule_gaps(np.array([[[*centre, reach]]], np.float32), self._a,
+                                    self._b, self._r)[0]
+        near = np.flatnonzero(bound < FAR_M)
+        out = np.repeat(bound[None], len(spheres), axis=0)
+        if len(near):
+            out[:, near] = sphere_capsule_gaps(spheres, self._a[near], self._b[near], self._r)
+        return out
+
+    def wait_gap(self, variant: str) -> np.ndarray:
+        """(T,) the person's gap to the tool at the end of ``variant`` (where it waits)."""
+        if variant not in self._waits:
+            self._waits[variant] = self._gaps(self.sweeps[variant].spheres[-1:])[0]
+        return self._waits[variant]
+
+    def ahead_gap(self, variant: str) -> np.ndarray:
+        """(K, T): the person's gap to the tool along the stretch of ``variant`` the layer
+        checks from each sample (``lookahead_s``), at each frame."""
+        if variant not in self._ahead:
+            samples = self.sweeps[variant].spheres[::self._stride]
+            ahead = max(1, int(round(self.config.lookahead_s / GRID_S)))
+            self._ahead[variant] = _ahead_min(self._gaps(samples), ahead)
+        return self._ahead[variant]
+
+    def _finish(self, variant: str, waits: bool) -> np.ndarray:
+        key = f"{variant}:{waits}"
+        if key not in self._ends:
+            cfg, sw = self.config, self.sweeps[variant]
+            clear = cfg.yield_clearance_m + cfg.resume_margin_m / 2.0
+            blocked = self.ahead_gap(variant) < clear
+            if waits:  # it does not go to wait where the person works
+                last = sw.last_path[::self._stride]
+                near = self.wait_gap(variant) < cfg.wait_clearance_m + cfg.resume_margin_m / 2
+                blocked = blocked | (last[:, None] & near[None, :])
+            bound = int(round(cfg.hold_max_s / GRID_S))
+            self._ends[key] = finish_frames(blocked, bound, HOLD_COST_S / GRID_S)
+        return self._ends[key]
+
+    def end(self, variant: str, start_s: float, waits: bool = False) -> float:
+        """When ``variant`` started at ``start_s`` ends (clip s), holds included; ``waits``:
+        the robot will wait for the person's event where it ends (it holds the path there
+        while that pose is within the wait clearance of the person)."""
+        f = self._finish(variant, waits)
+        x = self._frame(start_s)
+        if x >= len(f) - 1:  # past the window: nobody holds it
+            return start_s + self.nominal(variant)
+        i = max(int(math.floor(x)), 0)
+        return self.window[0] + GRID_S * (f[i] + (x - i)) + (
+            self.nominal(variant) - GRID_S * math.ceil(len(self.sweeps[variant].spheres)
+                                                     / self._stride))
+
+    def nominal(self, variant: str) -> float:
+        """The variant's swept duration (nobody near)."""
+        return self.sweeps[variant].duration_s
+
+    def backed_away(self, variant: str, at_s: float) -> bool:
+        """The person within the wait clearance of the pose ``variant`` ends at, at ``at_s``:
+        the robot waiting there has backed away and must come back."""
+        g = self.wait_gap(variant)
+        i = int(round(self._frame(at_s)))
+        cfg = self.config
+        return 0 <= i < len(g) and bool(g[i] < cfg.wait_clearance_m + cfg.resume_margin_m)
+
+
+def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phase: PhaseKind,
+                truth: Truth, action: int | None, start_s: float, event_s: float) -> float:
+    """When the robot's program for ``action`` (None: the reactive one) started at
+    ``start_s`` ends, as :class:`hrc_sim.closed_loop.world.ClosedLoopWorld` runs it; with
+    ``clock`` None, nobody holds it (the swept durations alone)."""
+
+    def run(variant: str, t: float, waits: bool = False) -> float:
+        return t + sweeps[variant].duration_s if clock is None else clock.end(variant, t, waits)
+
+    need = None if phase == "wrap" else (truth.box_type, truth.position)
+    box = None if phase == "box" else (truth.box_type, truth.position)
+
+    def fulfil(t: float, held: tuple[int, str] | None) -> float:
+        if need is None:
+            if held is not None:
+                t = run(return_variant(held[0]), t)
+            return run("lift", t)
+        k, p = need
+        if held is not None and held[0] != k:
+            t, held = run(return_variant(held[0]), t), None
+        if held is None:
+            t = run(ready_variant(k, p), t)
+        elif held[1] != p:
+            t = run(reroute_variant(held[1], p), t)
+        return run(place_variant(k, p), t)
+
+    if action is None:
+        return fulfil(max(start_s, event_s), None)
+    a = ACTIONS[action]
+    if a.kind == "lift":
+        if box is None:
+            return fulfil(max(start_s, event_s), None)
+        t = run("lift", start_s)
+        if need is None:
+            return max(t, event_s)
+        return fulfil(run("unlift", max(t, event_s)), None)
+    k, p = int(a.item), str(a.position)
+    if box is not None:
+        p = box[1]
+    v = ready_variant(k, p)
+    t = run(v, start_s, waits=True)
+    if t < event_s:
+        t = event_s + (REJOIN_S if clock is not None and clock.backed_away(v, event_s) else 0.0)
+    return fulfil(t, (k, p))
+
+
+def program_delay(clock: PhaseClock, phase: PhaseKind, truth: Truth, action: int,
+                  decision_s: float, event_s: float) -> float:
+    """Seconds the layer costs the proactive program beyond what it costs the reactive one
+    (the change of the time saved: ``saved_safe = saved - delay``); 0 for ``wait``."""
+    if ACTIONS[action].kind == "wait":
+        return 0.0
+    sw = clock.sweeps
+    pro = program_end(clock, sw, phase, truth, action, decision_s, event_s) - program_end(
+        None, sw, phase, truth, action, decision_s, event_s)
+    start = event_s - REACTIVE_LEAD_S
+    rea = program_end(clock, sw, phase, truth, None, start, event_s) - program_end(
+        None, sw, phase, truth, None, start, event_s)
+    return float(pro - rea)
+
+
+class SafeTimingReward:
+    """The timing rewards (:class:`hrc_sim.work.timing.TimingReward`) less what the safety
+    layer's holds cost the proactive program beyond the reactive one, per session and decision
+    (:func:`program_delay`): ``reward = timing - delay``. Its ``reward`` alone (no session) is
+    the person-independent one; :meth:`episode_rewards` is what the env's episodes use."""
+
+    name = "safe-timing"
+
+    def __init__(self, timing: TimingReward, sweeps: Mapping[str, SweptSkill],
+                 config: SafetyConfig | None = None) -> None:
+        self.timing, self.sweeps, self.config = timing, sweeps, config or SafetyConfig()
+        self.cap, self.reward, self.rows = timing.cap, timing.reward, timing.rows
+        digest = hashlib.blake2b(digest_size=16)
+        for v, sw in sweeps.items():
+            digest.update(v.encode() + np.ascontiguousarray(sw.spheres).tobytes()
+                          + sw.last_path.tobytes())
+        digest.update(json.dumps(timing.durations.to_dict(), sort_keys=True).encode())
+        digest.update(repr((self.config, GRID_S, HOLD_COST_S, REJOIN_S, FAR_M, WINDOW_AFTER_S,
+                            REACTIVE_LEAD_S, MODEL_VERSION, np.__version__)).encode())
+        self.fingerprint = digest.hexdigest()
+        """What the rewards depend on besides the session (the env's cache key)."""
+
+    def episode_rewards(self, capsules: tuple[np.ndarray, np.ndarray, np.ndarray], fps: float,
+                        phase: PhaseKind, truth: Truth, start_s: float, event_s: float,
+                        decisions_s: np.ndarray) -> np.ndarray:
+        """(D, A) float32: every action's reward at each decision of one phase."""
+        clock = PhaseClock(self.sweeps, capsules, fps, (start_s, event_s + WINDOW_AFTER_S),
+                           self.config)
+        out = np.zeros((len(decisions_s), len(ACTIONS)), dtype=np.float32)
+        for i, d in enumerate(decisions_s):
+            t_b = event_s - float(d)
+            for a in range(1, len(ACTIONS)):
+                out[i, a] = self.timing.reward(phase, truth, a, t_b) - program_delay(
+                    clock, phase, truth, a, float(d), event_s)
+        return out
