@@ -30,13 +30,32 @@ def main(argv: list[str] | None = None) -> int:
                         "scene, so it never intervenes) or off")
     parser.add_argument("--show", type=Path, metavar="DURATIONS",
                         help="only print the tables of an existing durations file")
+    parser.add_argument("--sweeps", type=Path, metavar="FILE",
+                        help="instead, sweep every skill's moving tool once (nobody near) and "
+                        "write FILE (.npz; the shipped one: hrc_sim/data/sweeps.npz), what the "
+                        "safe-timing rewards check against the person")
     args = parser.parse_args(argv)
+    if args.sweeps is not None:
+        return run_cli(lambda: _sweep(args.sweeps, args.seed))
     if args.show is None:
         if args.trials < 1:
             parser.error("--trials must be >= 1")
         if args.jobs < 1:
             parser.error("--jobs must be >= 1")
     return run_cli(lambda: _show(args.show) if args.show is not None else _measure(args))
+
+
+def _sweep(path: Path, seed: int) -> int:
+    from hrc_sim.robot.sweep import save_sweeps, sweep_skills
+
+    if path.is_dir():
+        raise MeasureError(f"{path}: is a folder; --sweeps takes the .npz file to write")
+    check_writable(path)
+    sweeps = sweep_skills(seed)
+    save_sweeps(path, sweeps)
+    print(f"wrote {path}: {len(sweeps)} skill variants, "
+          f"{sum(len(s.spheres) for s in sweeps.values())} samples of 10 ms")
+    return 0
 
 
 def _show(path: Path) -> int:

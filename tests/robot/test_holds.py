@@ -1,0 +1,103 @@
+"""hrc_sim.robot.holds: the safety layer's holds predicted from the swept tool and the person."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hrc_sim.human.mocap.capsules import body_capsules
+from hrc_sim.robot.holds import (
+    GRID_S,
+    HOLD_COST_S,
+    PhaseClock,
+    SafeTimingReward,
+    finish_frames,
+    program_delay,
+    sphere_capsule_gaps,
+)
+from hrc_sim.robot.sweep import load_sweeps
+from hrc_sim.work.task import N_ACTIONS, Truth
+from hrc_sim.work.timing import TimingReward
+from tests.human.mocap.test_capsules import rest_pose
+
+FPS = 100.0
+
+
+@pytest.fixture(scope="module")
+def sweeps():
+    return load_sweeps()
+
+
+def test_gaps_are_the_sphere_to_segment_distances():
+    rng = np.random.default_rng(0)
+    spheres = rng.uniform(-1, 1, (6, 2, 4)).astype(np.float32)
+    spheres[..., 3] = 0.05
+    a = rng.uniform(-1, 1, (7, 3, 3)).astype(np.float32)
+    b = a + rng.uniform(-0.3, 0.3, (7, 3, 3)).astype(np.float32)
+    r = np.array([0.04, 0.06, 0.1], np.float32)
+    want = np.full((6, 7), np.inf)
+    for k, s, t, c in np.ndindex(6, 2, 7, 3):
+        ab = b[t, c] - a[t, c]
+        u = np.clip(np.dot(spheres[k, s, :3] - a[t, c], ab) / np.dot(ab, ab), 0, 1)
+        d = np.linalg.norm(spheres[k, s, :3] - a[t, c] - u * ab) - r[c] - spheres[k, s, 3]
+        want[k, t] = min(want[k, t], d)
+    assert np.allclose(sphere_capsule_gaps(spheres, a, b, r), want, atol=1e-5)
+
+
+def test_finish_frames_holds_until_clear_or_the_bound():
+    blocked = np.zeros((3, 10), bool)
+    blocked[1, 2:5] = True  # sample 1 is held in frames 2, 3 and 4
+    f = finish_frames(blocked, bound=50, cost=0.5)
+    assert f[0] == 3.0  # started at 0: sample 1 at frame 1, clear; done at 3
+    assert f[1] == 7.5  # started at 1: held at sample 1 from frame 2 to 4, on at 5, done at 7
+    assert f[5] == 8.0 and f[9] == 12.0  # after the hold, and past the window: unheld
+    bounded = finish_frames(blocked, bound=2, cost=0.5)
+    assert bounded[1] == 6.5  # the hold ends at its bound (frame 4) instead
+
+
+FAR = np.array([4.0, 3.0, 1.0])
+
+
+def person(n: int, hand_at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+    """``n`` frames of the rest pose far from the robot; ``hand_at``: its left arm reaching down
+    from above to that point (wrist 0.12 m above it, the hand's capsule through it)."""
+    frames = rest_pose() - rest_pose()[0, 0] + FAR.astype(np.float32)
+    if hand_at is not None:
+        for joint, up in ((3, 0.6), (4, 0.35), (5, 0.12)):  # shoulder, elbow, wrist
+            frames[0, joint] = hand_at + np.array([0.0, 0.0, up])
+    return body_capsules(np.repeat(frames, n, axis=0))
+
+
+def test_nobody_near_gives_the_timing_rewards_exactly(sweeps):
+    timing = TimingReward.default()
+    far = person(4000)
+    truth = Truth(2, "L", "bubble")
+    decisions = np.arange(0.25, 9.9, 0.25)
+    for phase in ("box", "bubble", "wrap"):
+        got = SafeTimingReward(timing, sweeps).episode_rewards(far, FPS, phase, truth, 0.0,
+                                                                 10.0, decisions)
+        want = np.array([[timing.reward(phase, truth, a, 10.0 - d) for a in range(N_ACTIONS)]
+                         for d in decisions], np.float32)
+        assert np.array_equal(got, want), phase
+
+
+def test_a_hand_where_the_robot_would_wait_holds_its_carry_there_until_it_leaves(sweeps):
+    v = "ready_item2_L"
+    hover = sweeps[v].spheres[-1, -1, :3]
+    a, b, r = person(4000, hover)
+    far = person(4000)
+    leave = 6.0
+    n = int(leave * FPS)
+    a[n:], b[n:] = far[0][n:], far[1][n:]  # the hand leaves at 6 s
+    clock = PhaseClock(sweeps, (a, b, r), FPS, (0.0, 30.0))
+    last = sweeps[v].last_path.sum() * 0.01  # the carry to the pose it waits at
+    assert clock.end(v, 0.0, waits=True) == pytest.approx(leave + last + HOLD_COST_S,
+                                                          abs=2 * GRID_S)
+    assert clock.end(v, 10.0, waits=True) == pytest.approx(10.0 + clock.nominal(v), abs=1e-9)
+    # what that costs the proactive program (item2_L, the right action) against the reactive
+    # one, which starts at the event with the hand gone: nothing if the held ready still ends
+    # before the event, its lateness past the event otherwise
+    truth = Truth(2, "L", "bubble")
+    assert program_delay(clock, "box", truth, 3, 0.25, 8.0) == pytest.approx(0.0, abs=1e-9)
+    late = program_delay(clock, "box", truth, 3, 3.0, 6.2)
+    assert late == pytest.approx(leave + last + HOLD_COST_S - 6.2, abs=2 * GRID_S)
