@@ -18,6 +18,7 @@ import numpy as np
 from hrc_sim.assets.yumi import HOME_KEYFRAME, SIDES, TCP_SITES
 from hrc_sim.cell.layout import DEFAULT_LAYOUT, Layout
 from hrc_sim.robot.executor import Executor, Track
+from hrc_sim.robot.grippers import payload_mass, tool_spheres
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
 from hrc_sim.robot.planner import SIDE_SLICE, VMAX
 from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
@@ -34,36 +35,6 @@ STOP_RAD_S = 0.02
 BRAKE_DAMPING = 2.0
 """The braking stop's extra damping, in units of the servo's own (kv plus joint damping)."""
 FREE, HOLDING, BACKING = "free", "holding for the person", "backing away from the person"
-
-
-def payload_mass(model: mujoco.MjModel) -> float:
-    """m_L of eq. A.5 (kg): the heaviest item, or half the heaviest box (each arm carries half
-    of it in the lift), of the model; 0 without either."""
-    masses = [0.0]
-    for b in range(model.nbody):
-        name = model.body(b).name
-        if name.startswith("item"):
-            masses.append(float(model.body_mass[b]))
-        elif name.startswith("box") and name[3:].isdigit():
-            masses.append(float(model.body_mass[b]) / 2.0)
-    return max(masses)
-
-
-def tool_spheres(model: mujoco.MjModel, robot: np.ndarray, side: str) -> tuple[np.ndarray, float]:
-    """``side``'s gripper as few spheres: its base's collision geoms (ids; each by its bounding
-    radius) and one about the TCP holding the fingers (open: the model's default pose) and the
-    largest item they may hold (its radius, m)."""
-    base = model.body(f"gripper_{side}_base").id
-    fingers = [b for b in range(model.nbody)
-               if model.body(b).name.startswith(f"gripper_{side}") and b != base]
-    d = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, d)
-    tcp = d.site_xpos[model.site(TCP_SITES[side]).id]
-    finger_geoms = robot[np.isin(model.geom_bodyid[robot], fingers)]
-    items = [g for g in range(model.ngeom) if model.geom(g).name.startswith("item")]
-    reach = [float(np.linalg.norm(d.geom_xpos[g] - tcp) + model.geom_rbound[g])
-             for g in finger_geoms]
-    return robot[model.geom_bodyid[robot] == base], max([*reach, *model.geom_rbound[items]])
 
 
 class SafetyLayer:

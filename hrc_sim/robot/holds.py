@@ -1,15 +1,11 @@
 """The safety layer's holds predicted without physics: swept tool against the recorded person.
 
-The person's motion does not depend on the robot, so for one phase of one session and one skill
-variant, the time the skill ends is a function of the time it starts alone. :class:`PhaseClock`
-computes that function for every start on a 40 ms grid at once: the skill's swept tool
-(:mod:`hrc_sim.robot.sweep`) against the person's capsules
-(:mod:`hrc_sim.human.mocap.capsules`) gives where the layer holds (the tool's next stretch within
-the yield clearance; the carry to the waiting pose while that pose is within the wait
-clearance), and a backward pass over the skill's samples gives each start's end, the hold bound
-included. :func:`program_delay` chains the skills of the robot's program for an action (as the
-closed-loop world runs them) into the completion time lost to the layer. The rules it keeps and
-those it leaves out: docs/design.md §19.
+The person's motion does not depend on the robot, so in one phase of one session a skill's end is
+a function of its start alone. :class:`PhaseClock` computes it for every start on a 40 ms grid at
+once, from the skill's swept tool (:mod:`hrc_sim.robot.sweep`) against the person's capsules
+(:mod:`hrc_sim.human.mocap.capsules`); :func:`program_delay` chains the skills of the robot's
+program for an action into the completion time the layer costs; :class:`SafeTimingReward` takes
+that off the timing rewards. The rules kept and those left out: docs/design.md §19.
 """
 
 from __future__ import annotations

@@ -18,7 +18,8 @@ import numpy as np
 from hrc_sim.assets.yumi import SIDES, TCP_SITES
 from hrc_sim.robot.episodes import episode_specs, run_episode
 from hrc_sim.robot.executor import Executor
-from hrc_sim.robot.guard import SafetyLayer, tool_spheres
+from hrc_sim.robot.grippers import tool_spheres
+from hrc_sim.robot.guard import SafetyLayer
 from hrc_sim.robot.safety import SafetyMonitor, robot_geoms
 from hrc_sim.robot.skills import SkillWorld
 from hrc_sim.util.atomic import atomic_path

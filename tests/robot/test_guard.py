@@ -22,7 +22,8 @@ from hrc_sim.closed_loop.stepping import SceneExecutor
 from hrc_sim.human.humanoid import humanoid_model
 from hrc_sim.human.playback.person import HUMAN_PREFIX, add_person
 from hrc_sim.robot.executor import Track
-from hrc_sim.robot.guard import SafetyLayer, payload_mass
+from hrc_sim.robot.grippers import payload_mass
+from hrc_sim.robot.guard import SafetyLayer
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
 from hrc_sim.robot.safety import SafetyMonitor
 from hrc_sim.robot.skills import SkillWorld
