@@ -8,6 +8,7 @@ set the rate of every step. Details: docs/design.md §17.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -30,6 +31,7 @@ from hrc_sim.util.stability import check_stable
 SETTLE_JOINT_TOL = 0.005  # rad: every joint this close to its planned end: the arm has arrived
 SETTLE_SPEED = 0.05  # rad/s, every arm joint slower than this: the arm has stopped
 CHECK_EVERY = 5  # physics steps between checks of the (costlier) end conditions
+SPEED_ROWS = 256  # steps whose joint speeds are kept before they are reduced to the largest
 ACCEL_LIMITS = 8.0 * VMAX  # rad/s^2: the reference reaches an axis' top speed in 0.125 s at best
 
 
@@ -59,12 +61,12 @@ def rate_profile(path: np.ndarray, speed: float, ramp_s: float, smooth_s: float,
     cap[1:-1] = np.minimum(cap[1:-1], corner)
     cap[0] = cap[-1] = 0.0
     accel = speed / ramp_s
-    rate = cap.copy()
+    rate, t = cap.tolist(), times.tolist()  # Python floats: the same IEEE operations, faster
     for i in range(1, n):  # forward: accelerate at most ``accel``
-        rate[i] = min(rate[i], np.sqrt(rate[i - 1] ** 2 + 2.0 * accel * times[i - 1]))
+        rate[i] = min(rate[i], math.sqrt(rate[i - 1] ** 2 + 2.0 * accel * t[i - 1]))
     for i in range(n - 2, -1, -1):  # backward: brake at most ``accel``
-        rate[i] = min(rate[i], np.sqrt(rate[i + 1] ** 2 + 2.0 * accel * times[i]))
-    return s_pts, rate
+        rate[i] = min(rate[i], math.sqrt(rate[i + 1] ** 2 + 2.0 * accel * t[i]))
+    return s_pts, np.array(rate)
 
 
 def time_scale(path: np.ndarray, speed: float, ramp_s: float, dt: float,
@@ -202,10 +204,12 @@ class Executor:
         self.grip_target = {s: float(data.ctrl[self.grip_act[s]]) for s in SIDES}
         self.grip_mode = {s: "position" for s in SIDES}
         self._inv_vmax = 1.0 / VMAX
-        # the arm joints' speeds, tracked on the window of dofs that holds them (a view)
+        # the arm joints' speeds: the window of dofs that holds them (a view of qvel), copied
+        # after every step into rows that are reduced when full or when the ratio is read
         lo, hi = int(self.dadr.min()), int(self.dadr.max()) + 1
         self._arm_qvel, self._in_window = data.qvel[lo:hi], self.dadr - lo
-        self._speed, self._speed_buf = np.zeros(hi - lo), np.zeros(hi - lo)
+        self._speed, self._speeds = np.zeros(hi - lo), np.zeros((SPEED_ROWS, hi - lo))
+        self._noted = 0
         self.max_speed_ratio = 0.0
         self.governor: Governor | None = None  # the safety layer (None: paths as planned)
         self.track: Track | None = None  # the last path followed under the governor
@@ -216,8 +220,10 @@ class Executor:
     def max_speed_ratio(self) -> float:
         """The largest ``|qvel| / VMAX`` of any arm joint after a step since it was last set.
 
-        Each step keeps every joint's largest ``|qvel|`` (one ufunc call); the ratio is taken
-        when read: scaling by ``1 / VMAX`` is monotonic, so it is the per-step maximum's."""
+        The steps' joint speeds are kept and reduced to every joint's largest ``|qvel|`` in
+        batches; the ratio is taken when read: scaling by ``1 / VMAX`` is monotonic, so it is
+        the largest of the steps' ratios."""
+        self._reduce_speeds()
         peak = float((self._speed[self._in_window] * self._inv_vmax).max())
         return max(self._speed_floor, peak)
 
@@ -225,10 +231,21 @@ class Executor:
     def max_speed_ratio(self, value: float) -> None:
         self._speed_floor = float(value)
         self._speed[:] = 0.0
+        self._noted = 0
 
     def _note_speed(self) -> None:
-        """Keep every joint's largest speed of the step just taken (see max_speed_ratio)."""
-        np.fmax(self._speed, np.abs(self._arm_qvel, out=self._speed_buf), out=self._speed)
+        """Keep the joint speeds of the step just taken (see :attr:`max_speed_ratio`)."""
+        n = self._noted
+        self._speeds[n] = self._arm_qvel
+        self._noted = n + 1
+        if n + 1 == SPEED_ROWS:
+            self._reduce_speeds()
+
+    def _reduce_speeds(self) -> None:
+        if self._noted:
+            rows = np.abs(self._speeds[:self._noted])
+            np.fmax(self._speed, np.fmax.reduce(rows, axis=0), out=self._speed)
+            self._noted = 0
 
     def arm_q(self) -> np.ndarray:
         """Arm joint angles (14,) in ``ARM_ORDER``."""

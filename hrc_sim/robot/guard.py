@@ -23,6 +23,8 @@ from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
 from hrc_sim.robot.planner import SIDE_SLICE, VMAX
 from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
 
+_SUM, _MIN, _MAX = np.add.reduce, np.minimum.reduce, np.maximum.reduce
+
 FRAME_STEPS = 5
 """Physics steps per suit frame (10 ms at 2 ms): the person moves once per frame, and the cap
 is taken once per frame."""
@@ -63,6 +65,7 @@ class SafetyLayer:
         self._fk = mujoco.MjData(m)
         dt = float(m.opt.timestep)
         self._ramp = dt / cfg.ramp_s
+        self._dt = dt
         self._frame_steps = FRAME_STEPS
         self._travel = cfg.top_speed_m_s * FRAME_STEPS * dt  # the most a frame brings it closer
         self._ahead = max(1, int(round(cfg.lookahead_s / dt)))
@@ -74,6 +77,7 @@ class SafetyLayer:
         self._v_max: dict[tuple[int, str], float] = {}
         self._tcp = {s: m.site(TCP_SITES[s]).id for s in SIDES}
         self._tool = {s: tool_spheres(m, monitor.robot, s) for s in SIDES}
+        self._layouts: dict[tuple[str, ...], tuple[np.ndarray, ...]] = {}
         reach = max(max([*m.geom_rbound[g], held]) for g, held in self._tool.values())
         self.free_m = cfg.free_beyond_m(slowest)
         # per person geom: where its region's cap passes the top speed (and a frame's travel)
@@ -93,6 +97,7 @@ class SafetyLayer:
         self._radius = np.where(kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID, size.max(axis=1),
                                 size[:, 0])
         self._rb = m.geom_rbound[pg]
+        self._rbound = m.geom_rbound
         self._jacp, self._jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
         self.reset()
 
@@ -104,6 +109,7 @@ class SafetyLayer:
         self._since: float | None = None  # the hold now began then
         self._bound = False  # a hold reached its bound; no new one until the path was clear
         self._points: dict[int, np.ndarray] = {}
+        self._heads: dict[tuple[int, ...], np.ndarray] = {}
         self._seen: dict[tuple, float] = {}
         self._sigma = 1.0
         self._pairs_at = math.nan
@@ -111,6 +117,7 @@ class SafetyLayer:
         self._cap_key: tuple | None = None
         self._near_at = math.nan
         self._near_geoms = np.zeros(0, dtype=int)
+        self._near_parts: tuple[np.ndarray, ...] = (self._near_geoms,) * 4
         self._spheres_at = math.nan
         self._block_key: tuple | None = None
         self._block = False
@@ -121,6 +128,7 @@ class SafetyLayer:
         self._evade_v = 0.0
         self._evade_at = math.nan  # when the arm left the path
         self._delta = self._lift = np.zeros(14)  # the evasion's blend and its lift
+        self._top = self.cfg.evade_speed * float(np.min(VMAX / 1e-9))  # its top rate
         self._grid, self._dip = np.zeros(1), np.zeros(1)
         self._leave_key: tuple[int, int] | None = None
         self._low_key, self._low = None, False  # see _back_low
@@ -132,6 +140,7 @@ class SafetyLayer:
     def begin(self, track: Track) -> None:
         """A new path: its sampled points are computed when first needed."""
         self._points = {}
+        self._heads = {}
         self._seen = {}
         self._sigma = 1.0
         self._evade, self._evade_v = 0.0, 0.0
@@ -183,7 +192,7 @@ class SafetyLayer:
             track.stop_at, self._stop_moving = None, False
             return
         qd = self.data.qvel[self._dadr]
-        if float(np.abs(qd).max()) >= STOP_RAD_S:
+        if _MAX(qd) >= STOP_RAD_S or -_MIN(qd) >= STOP_RAD_S:  # max |qd| >= STOP_RAD_S
             self._stop_moving = True  # braking
             track.stop_at = self.data.qpos[self._qadr] - BRAKE_DAMPING * self._ff * qd
         elif self._stop_moving:  # at rest: standstill where the braking ended
@@ -217,9 +226,7 @@ class SafetyLayer:
         back = self._evade > 0.0 and not out and (clear or self._bound)
         if self._evade == 0.0 and not out:
             return
-        delta = self._delta
-        top = self.cfg.evade_speed * float(np.min(VMAX / np.maximum(np.abs(delta), 1e-9)))
-        dt = float(self.model.opt.timestep)
+        delta, top, dt = self._delta, self._top, self._dt
         target = top if out else -top if back else 0.0
         step = top * dt / self.cfg.ramp_s
         v = self._evade_v
@@ -229,7 +236,10 @@ class SafetyLayer:
         if f <= 0.0:
             self._evade, self._evade_v, track.offset = 0.0, 0.0, None
             return
-        self._evade, self._evade_v = f, v if f < most else 0.0
+        v = v if f < most else 0.0
+        if f == self._evade and v == self._evade_v and track.offset is not None:
+            return  # the same share and speed: the same setpoints
+        self._evade, self._evade_v = f, v
         lift = float(np.interp(f, self._grid, self._dip)) * self._lift
         track.offset = delta * f + lift + self._ff * delta * self._evade_v
 
@@ -242,6 +252,8 @@ class SafetyLayer:
         q = track.q_ref[min(max(int(p), 0), track.end)]
         self._delta = np.zeros_like(q)
         self._delta[sl] = self._home[sl] - q[sl]
+        self._top = self.cfg.evade_speed * float(np.min(VMAX / np.maximum(np.abs(self._delta),
+                                                                          1e-9)))
         fk, m = self._fk, self.model
         fk.qpos[:] = self.data.qpos
         self._grid = np.arange(0.0, self.cfg.evade_share + 1e-9, 0.05)
@@ -363,11 +375,21 @@ class SafetyLayer:
         if key not in self._seen:
             if len(self._seen) > 8:
                 self._seen.clear()
-            pts = np.concatenate([self._sample(track, k) for k in idx]) if len(idx) > 1 \
-                else self._sample(track, idx[0])
+            pts = self._samples(track, idx)
             bound = self._sphere_distance(pts) if enough < math.inf else -math.inf
             self._seen[key] = bound if bound >= enough else self._person_distance(pts)
         return self._seen[key]
+
+    def _samples(self, track: Track, idx: list[int]) -> np.ndarray:
+        """:meth:`_sample` of every index of ``idx`` in one array; all but the last are kept
+        together for the path (a stretch's grid of samples recurs at every frame)."""
+        if len(idx) == 1:
+            return self._sample(track, idx[0])
+        head = tuple(idx[:-1])
+        pts = self._heads.get(head)
+        if pts is None:
+            pts = self._heads[head] = np.concatenate([self._sample(track, k) for k in head])
+        return np.concatenate([pts, self._sample(track, idx[-1])])
 
     def _sphere_distance(self, pts: np.ndarray) -> float:
         """The smallest distance from the spheres ``pts`` (n, 4) to the person's geoms'
@@ -375,28 +397,49 @@ class SafetyLayer:
         if self._spheres_at != self.monitor.frame_time:  # the person's spheres this frame
             self._spheres_at = self.monitor.frame_time
             c = self.data.geom_xpos[self._pg]
-            self._c, self._cc = c.T.copy(), (c * c).sum(1)
+            self._c, self._cc = -2.0 * c.T, _SUM(c * c, 1)  # -2: as the monitor's bounds
         if not len(self._pg):
             return HORIZON_M
         x = pts[:, :3]
-        sq = (x * x).sum(1)[:, None] + self._cc - 2.0 * (x @ self._c)
-        gap = np.sqrt(np.maximum(sq, 0.0, out=sq), out=sq) - self._rb - pts[:, 3:4]
-        return float(gap.min())
+        sq = np.add.outer(_SUM(x * x, 1), self._cc)
+        sq += x @ self._c
+        np.maximum(sq, 0.0, out=sq)
+        np.sqrt(sq, out=sq)
+        sq -= self._rb
+        sq -= pts[:, 3:4]
+        return float(_MIN(sq, axis=None))
 
     def _sample(self, track: Track, k: int) -> np.ndarray:
         """(n, 4): the tool's spheres (centre, radius) of the moving arms at index ``k``."""
-        if k not in self._points:
-            fk, m = self._fk, self.model
+        pts = self._points.get(k)
+        if pts is None:
+            fk = self._fk
             fk.qpos[:] = self.data.qpos
             fk.qpos[self._qadr] = track.q_ref[k]
-            mujoco.mj_kinematics(m, fk)
-            rows = []
-            for s in track.sides:
-                geoms, held = self._tool[s]
-                rows += [[*fk.geom_xpos[g], m.geom_rbound[g]] for g in geoms]
-                rows.append([*fk.site_xpos[self._tcp[s]], held])
-            self._points[k] = np.array(rows)
-        return self._points[k]
+            mujoco.mj_kinematics(self.model, fk)
+            geoms, at_geoms, sites, at_sites, radii = self._tool_rows(track.sides)
+            pts = self._points[k] = np.empty((len(radii), 4))
+            pts[at_geoms, :3] = fk.geom_xpos[geoms]
+            pts[at_sites, :3] = fk.site_xpos[sites]
+            pts[:, 3] = radii
+        return pts
+
+    def _tool_rows(self, sides: tuple[str, ...]) -> tuple[np.ndarray, ...]:
+        """The layout of :meth:`_sample`'s rows for the arms ``sides``: per arm its base's
+        geoms (each by its bounding radius), then its TCP (the held radius)."""
+        if sides not in self._layouts:
+            geoms, at_geoms, sites, at_sites, radii = [], [], [], [], []
+            for s in sides:
+                ids, held = self._tool[s]
+                at_geoms += range(len(radii), len(radii) + len(ids))
+                geoms += ids.tolist()
+                radii += self._rbound[ids].tolist()
+                at_sites.append(len(radii))
+                sites.append(self._tcp[s])
+                radii.append(held)
+            self._layouts[sides] = (np.array(geoms, dtype=int), np.array(at_geoms, dtype=int),
+                                    np.array(sites), np.array(at_sites), np.array(radii))
+        return self._layouts[sides]
 
     def bind(self, executor: Executor) -> None:
         """Take the executor's joint addresses (:meth:`Executor.use` calls it)."""
@@ -410,15 +453,21 @@ class SafetyLayer:
         d, mon = self.data, self.monitor
         if self._near_at != mon.frame_time:  # the person's geoms within reach of the robot
             self._near_at = mon.frame_time
-            self._near_geoms = np.flatnonzero(mon.nearest[1] < self.watch_m)
-        j = self._near_geoms
-        c = d.geom_xpos[self._pg[j]]
-        axis = d.geom_xmat[self._pg[j]][:, 6:9]  # the local z axis: the capsule's
+            j = self._near_geoms = np.flatnonzero(mon.nearest[1] < self.watch_m)
+            self._near_parts = (self._pg[j], -self._half[j], self._half[j], self._radius[j])
+        g, lo, hi, radius = self._near_parts
+        if not len(g) or not len(pts):
+            return HORIZON_M
+        c = d.geom_xpos[g]
+        axis = d.geom_xmat[g][:, 6:9]  # the local z axis: the capsule's
         rel = pts[:, None, :3] - c[None]
-        half = self._half[j]
-        t = np.clip(np.einsum("ngk,gk->ng", rel, axis), -half, half)
-        gap = np.linalg.norm(rel - t[..., None] * axis, axis=2) - self._radius[j]
-        return float((gap - pts[:, 3:4]).min()) if gap.size else HORIZON_M
+        t = np.einsum("ngk,gk->ng", rel, axis)
+        np.minimum(np.maximum(t, lo, out=t), hi, out=t)  # np.clip's values
+        off = rel - t[..., None] * axis
+        gap = np.sqrt(_SUM(off * off, 2))  # np.linalg.norm's, axis 2
+        gap -= radius
+        gap -= pts[:, 3:4]
+        return float(_MIN(gap, axis=None))
 
     # -- power and force limiting -----------------------------------------------------------
 
@@ -479,9 +528,13 @@ class SafetyLayer:
         faster the geom moves now than its reference: the servo catching up a lag)."""
         m, d, jp, jr = self.model, self.data, self._jacp, self._jacr
         mujoco.mj_jacGeom(m, d, jp, jr, g_robot)
-        r = m.geom_rbound[g_robot]
+        r = self._rbound[g_robot]
         jp, jr = jp[:, self._dadr], jr[:, self._dadr]
         qv = d.qvel[self._dadr]
-        now = float(np.linalg.norm(jp @ qv) + np.linalg.norm(jr @ qv) * r)
-        nominal = float(np.linalg.norm(jp @ qd) + np.linalg.norm(jr @ qd) * r)
+        # |v| as np.linalg.norm takes it (the square root of the dot product), without its
+        # overhead
+        lin, ang = jp @ qv, jr @ qv
+        now = float(math.sqrt(lin.dot(lin)) + math.sqrt(ang.dot(ang)) * r)
+        lin, ang = jp @ qd, jr @ qd
+        nominal = float(math.sqrt(lin.dot(lin)) + math.sqrt(ang.dot(ang)) * r)
         return nominal, max(now - abs(self._sigma) * nominal, 0.0)

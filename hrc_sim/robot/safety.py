@@ -230,6 +230,8 @@ class SafetyMonitor:
         self._vel = np.zeros(6)
         # views of data's arrays (its buffers stay put for its lifetime)
         self._xpos = data.geom_xpos
+        self._both = np.concatenate([self.robot, self.person])
+        self._robot_ids, self._person_ids = self.robot.tolist(), self.person.tolist()
         self._robot_qvel = data.qvel[self._robot_dofs]
         if not isinstance(self._robot_dofs, slice):  # a copy: take it at every check
             self._robot_qvel = None
@@ -298,15 +300,17 @@ class SafetyMonitor:
     def _broad_phase(self) -> None:
         """Candidate pairs until the next suit frame (see the module docstring)."""
         d = self.data
-        pos = self._xpos[self._person_rows].copy()
+        nr = len(self.robot)
+        both = self._xpos[self._both]  # the robot's geom centres, then the person's
+        rob, pos = both[:nr], both[nr:]
         t = float(d.time) - self._dt  # the positions are those the last step started from
         if self._p_pos is not None and t > self._p_time + 1e-9:
             self._p_motion = (pos, self._p_pos, t - self._p_time)
         self._p_pos, self._p_time = pos, t
-        rob = self._xpos[self.robot]
         # |c_r - c_p|^2 = |c_r|^2 + |c_p|^2 - 2 c_r.c_p; the factor -2 goes into the (3 x
         # person) operand (exact: a power of two), the sums happen in place
-        sq = _SUM(rob * rob, 1)[:, None] + _SUM(pos * pos, 1)
+        norms = _SUM(both * both, 1)
+        sq = np.add.outer(norms[:nr], norms[nr:])
         sq += rob @ (-2.0 * pos.T)
         np.maximum(sq, 0.0, out=sq)
         np.sqrt(sq, out=sq)
@@ -319,11 +323,11 @@ class SafetyMonitor:
         order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
                  else np.arange(flat.size))
         n_p, m = len(self.person), self.model
-        robot, person, geom_distance = self.robot, self.person, mujoco.mj_geomDistance
+        robot, person, geom_distance = self._robot_ids, self._person_ids, mujoco.mj_geomDistance
         pairs, dist = [], []
-        for k in order.tolist():
-            if flat[k] < HORIZON_M:
-                a, b = int(robot[k // n_p]), int(person[k % n_p])
+        for k, bound in zip(order.tolist(), flat[order].tolist(), strict=True):
+            if bound < HORIZON_M:
+                a, b = robot[k // n_p], person[k % n_p]
                 pairs.append((a, b))
                 dist.append(geom_distance(m, d, a, b, HORIZON_M, None))
         if not pairs:
@@ -378,7 +382,10 @@ class SafetyMonitor:
         positions in ``data`` are then those the step started from)."""
         dt = self._dt
         self._sim += dt
-        if not self._frame_due and self._still and self._robot_still():
+        if not self._frame_due and not self._cands:
+            sep, v = self.separation_m, 0.0  # nothing within the horizon until the next frame
+            self._still = True
+        elif not self._frame_due and self._still and self._robot_still():
             sep, v = self.separation_m, 0.0  # nothing moved: the same distances
         else:
             sep = self.separation_m = self._separation()
