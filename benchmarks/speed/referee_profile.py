@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import time
+import types
 from collections.abc import Callable
 from typing import Any
 
@@ -69,13 +70,10 @@ class _Counters:
 def _instrument(c: _Counters) -> None:
     """Wrap the parts where the referee calls them (the world's ``mj_step`` only: the planner's
     and the retargeter's MuJoCo calls are not physics steps)."""
-    step = c.wrap("mj_step", mujoco.mj_step)
-
-    class _Mujoco:  # the world module's ``mujoco`` with a counted mj_step
-        def __getattr__(self, name: str) -> Any:
-            return step if name == "mj_step" else getattr(mujoco, name)
-
-    world_module.mujoco = _Mujoco()
+    counted = types.ModuleType("mujoco")  # the world module's ``mujoco`` with a counted mj_step
+    counted.__dict__.update(mujoco.__dict__)
+    counted.mj_step = c.wrap("mj_step", mujoco.mj_step)
+    world_module.mujoco = counted
     safety.SafetyMonitor.update = c.wrap("safety monitor", safety.SafetyMonitor.update)
     guard.SafetyLayer.rate = c.wrap("safety layer", guard.SafetyLayer.rate)
     planner.Planner.plan = c.wrap("IK planning", planner.Planner.plan)

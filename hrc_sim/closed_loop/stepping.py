@@ -74,15 +74,16 @@ class SceneExecutor(Executor):
                  substep: Callable[[], None]) -> None:
         super().__init__(model, data)
         self._substep = substep
+        self._grip_rate = GRIPPER_MAX_SPEED * self.dt
+        self._grips = list(self.grip_act.items())
 
     def step(self, n: int = 1) -> None:
         """As :meth:`Executor.step`, with the person and the scanner in every substep."""
-        rate = GRIPPER_MAX_SPEED * self.dt
-        ctrl, substep, note_speed = self.data.ctrl, self._substep, self._note_speed
-        grips = [(self.grip_act[s], self.grip_target[s]) for s in self.grip_act]
+        rate, ctrl, targets = self._grip_rate, self.data.ctrl, self.grip_target
+        substep, note_speed = self._substep, self._note_speed
         for _ in range(n):
-            for a, target in grips:
-                c = ctrl[a]
+            for s, a in self._grips:
+                c, target = ctrl[a], targets[s]
                 if c != target:
                     ctrl[a] = c + min(max(target - c, -rate), rate)
             substep()

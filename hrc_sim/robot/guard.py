@@ -111,6 +111,7 @@ class SafetyLayer:
         self._points: dict[int, np.ndarray] = {}
         self._heads: dict[tuple[int, ...], np.ndarray] = {}
         self._seen: dict[tuple, float] = {}
+        self._short = False  # the last sphere bound fell short of its ``enough``
         self._sigma = 1.0
         self._pairs_at = math.nan
         self._near: list[tuple[int, int]] = []
@@ -376,8 +377,17 @@ class SafetyLayer:
             if len(self._seen) > 8:
                 self._seen.clear()
             pts = self._samples(track, idx)
-            bound = self._sphere_distance(pts) if enough < math.inf else -math.inf
-            self._seen[key] = bound if bound >= enough else self._person_distance(pts)
+            # the bound first, unless it fell short last time (then the exact distance is
+            # taken anyway; a bound at least ``enough`` stands for a distance at least as far,
+            # the same answer to every clearance below ``enough``)
+            bound = self._sphere_distance(pts) if enough < math.inf and not self._short \
+                else -math.inf
+            if bound >= enough:
+                self._seen[key] = bound
+            else:
+                self._seen[key] = exact = self._person_distance(pts)
+                if enough < math.inf:
+                    self._short = exact < enough
         return self._seen[key]
 
     def _samples(self, track: Track, idx: list[int]) -> np.ndarray:

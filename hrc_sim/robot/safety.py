@@ -280,7 +280,8 @@ class SafetyMonitor:
             return 0.0
         new, old, dt = self._p_motion
         i = self._slot[g_person]
-        return float(np.linalg.norm(new[i] - old[i])) / dt
+        v = new[i] - old[i]
+        return math.sqrt(v.dot(v)) / dt  # np.linalg.norm's value, without its overhead
 
     @property
     def nearest(self) -> tuple[np.ndarray, np.ndarray]:
