@@ -34,6 +34,8 @@ from hrc_sim.robot.safety import HORIZON_M, SafetyMonitor
 from hrc_sim.robot.waypoints import LIFT, PLACE, READY, REROUTE, RETURN, UNLIFT, Script
 from hrc_sim.work.task import ACTION_NAMES, ACTIONS, DECISION_FRAMES, WAIT
 
+SCANNER_EVENT = "barcode_read"  # the only event the scanner reports (a rewind resets it)
+
 
 def shared_skills(layout: Layout = DEFAULT_LAYOUT) -> SkillWorld:
     """A :class:`SkillWorld` whose planner and plan cache the closed-loop worlds share."""
@@ -106,7 +108,6 @@ class ClosedLoopWorld:
         self._phase = 0
         self._activities: list[Activity] = []
         self._event: PlaybackEvent | None = None
-        self._events: list[PlaybackEvent] = []
         self._skill: str | None = None
         self._action = ACTION_NAMES[WAIT]
         self._decision: float | None = None
@@ -176,7 +177,7 @@ class ClosedLoopWorld:
             self.guard.reset()
         self._phase = phase_index
         self._start = float(start_s)
-        self._activities, self._events = [], []
+        self._activities = []
         self._event, self._skill, self._completion, self._decision = None, None, None, None
         self._action = ACTION_NAMES[WAIT]
         self._reactive_completion = reactive_completion_s
@@ -208,7 +209,8 @@ class ClosedLoopWorld:
     # ------------------------------------------------------------------ stepping
     def _substep(self) -> None:
         """One physics step: ``mj_step``; at each suit frame also the person's pose, the carried
-        props (their poses, grasps and put-downs) and the scanner.
+        props (their poses, grasps and put-downs) and, until a box phase's barcode read, the
+        scanner (nothing else uses what it reports; a rewind resets it).
 
         The person and what they carry do not collide with anything while carried, so writing
         them once per frame instead of every substep changes nothing the physics sees (a carried
@@ -234,15 +236,14 @@ class ClosedLoopWorld:
         self.safety.person_moved()
         self.safety.update()
         self._next_frame = (math.floor(t * p.fps + 1e-6) + 1) / p.fps
-        new += p.scanner.update(d, float(d.time), p.free_boxes())
-        if new:
-            self._events += new
-            if self._event is None:
-                closing = PHASE_EVENTS[self.phases[self._phase]["kind"]]
-                for e in new:
-                    if e.kind in closing:
-                        self._event = e
-                        break
+        if self._event is None:  # after it, nothing the person or the scanner does is used
+            closing = PHASE_EVENTS[self.phases[self._phase]["kind"]]
+            if SCANNER_EVENT in closing:  # the phase closes on what only the scanner reports
+                new += p.scanner.update(d, float(d.time), p.free_boxes())
+            for e in new:
+                if e.kind in closing:
+                    self._event = e
+                    break
 
     def step(self) -> Tick:
         """Advance one control step (robot program, person, physics); then the controller."""
