@@ -58,6 +58,9 @@ PAIR_SLACK = 0.03
 within this of the closest pair's (3 m/s of relative surface motion over the 10 ms frame)."""
 MAX_EXACT = 5
 """Exact distances taken per suit frame: the pairs with the smallest sphere bounds."""
+APART_SLACK = 1e-9
+"""m: what the rounding of the bounds (about 1e-15 m) may take off a pair kept beyond the
+horizon without its bounds (see :meth:`SafetyMonitor._still_apart`)."""
 STILL_RAD_S = 1e-3
 """rad/s (or m/s for the fingers): every robot joint slower than this in a step counts as still
 (at YuMi's 0.56 m reach, under 6 um per suit frame): the step reuses the last distances."""
@@ -236,12 +239,14 @@ class SafetyMonitor:
         if not isinstance(self._robot_dofs, slice):  # a copy: take it at every check
             self._robot_qvel = None
         self._columns = np.arange(len(self.person))
+        self._apart_bounds = np.full(len(self.robot) * len(self.person), HORIZON_M)
         self.reset()
 
     def reset(self) -> None:
         """Start a new run's figures (and a new broad phase)."""
         self._cands: list[tuple[int, int]] = []
         self.bounds = np.full(len(self.robot) * len(self.person), HORIZON_M)
+        self._apart: tuple[np.ndarray, float] | None = None  # see _still_apart
         self._nearest_of: np.ndarray | None = None  # the bounds that ``_nearest`` is of
         self._frame_due = True
         self._p_pos: np.ndarray | None = None  # the person's geom centres at the last frame
@@ -308,6 +313,10 @@ class SafetyMonitor:
         if self._p_pos is not None and t > self._p_time + 1e-9:
             self._p_motion = (pos, self._p_pos, t - self._p_time)
         self._p_pos, self._p_time = pos, t
+        self._frame_due = False
+        if self._still_apart(both):
+            self.bounds, self._cands = self._apart_bounds, []
+            return
         # |c_r - c_p|^2 = |c_r|^2 + |c_p|^2 - 2 c_r.c_p; the factor -2 goes into the (3 x
         # person) operand (exact: a power of two), the sums happen in place
         norms = _SUM(both * both, 1)
@@ -317,9 +326,13 @@ class SafetyMonitor:
         np.sqrt(sq, out=sq)
         sq -= self._radii
         self.bounds = flat = sq.ravel()  # (robot x person) lower bounds, this frame
-        self._frame_due = False
-        if not flat.size or _MIN(flat) >= HORIZON_M:  # no pair within the horizon
+        self._apart = None
+        if not flat.size:
             self._cands = []
+            return
+        low = float(_MIN(flat))
+        if low >= HORIZON_M:  # no pair within the horizon
+            self._apart, self._cands = (both, low), []
             return
         order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
                  else np.arange(flat.size))
@@ -337,6 +350,20 @@ class SafetyMonitor:
         best = min(dist)
         self._cands = [p for p, x in zip(pairs, dist, strict=True) if x < best + PAIR_SLACK
                        and x < HORIZON_M]
+
+    def _still_apart(self, both: np.ndarray) -> bool:
+        """Every pair is still beyond the horizon, by the last bounds taken beyond it: no
+        bound fell by more than the farthest move of a robot geom plus that of a person
+        geom since then (``both``: the geom centres now, as the broad phase gathers them)."""
+        if self._apart is None:
+            return False
+        then, low = self._apart
+        moved = then - both
+        moved *= moved
+        moved = _SUM(moved, 1)
+        nr = len(self.robot)
+        fall = math.sqrt(float(_MAX(moved[:nr]))) + math.sqrt(float(_MAX(moved[nr:])))
+        return low - fall >= HORIZON_M + APART_SLACK
 
     def _separation(self) -> float:
         """The exact separation (at most the horizon) and, in ``_pair``, the closest pair."""
