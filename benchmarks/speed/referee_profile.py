@@ -12,12 +12,15 @@ in a worker thread): ``mj_step``, ``SafetyMonitor.update``, ``SafetyLayer.rate``
 layer, ``--safety pfl``, the default), ``Planner.plan`` (mink IK) and
 ``ScenePlayer.kinematics`` (the person and the carried props, once per suit frame); the rest is
 the executor, the substep and the thread hand-overs. Printed per simulated second, with the
-real-time factor by process CPU time (issue 16 §2 asks >= 40x warm on one core): the
-``mj_step`` line alone bounds what any change outside the physics can reach, and the ratio of the
-two (issue 32 §4: at least 40% with the layer on) compares machines.
+real-time factor by process CPU time (target >= 40x warm on one core): the ``mj_step`` line
+alone bounds what any change outside the physics can reach, and the ratio of the two (target: at
+least 40% with the layer on) compares machines.
 
 cProfile is not used because its per-call overhead inflates the Python parts several times over.
-The wrappers cost about a microsecond per physics step (two clock reads per wrapped call).
+The counters cost something too: a clock read is a system call of about a microsecond, two per
+counted call, three counted calls per physics step with the layer on. Their cost per call is
+measured on an empty function (the CPU the process spends, and what the counter adds to the
+part it counts) and printed apart, with the ratio the referee would have without it.
 The figures go to ``referee_profile.json`` in ``--out`` (``--publish``: ``benchmarks/results/``).
 
 ``--timestep``, ``--iterations`` and ``--solver`` profile a scene with other MuJoCo options
@@ -47,10 +50,11 @@ PARTS = ("mj_step", "safety monitor", "safety layer", "IK planning", "person + p
 
 
 class _Counters:
-    """CPU seconds per part, counted only while ``on``."""
+    """CPU seconds and calls per part, counted only while ``on``."""
 
     def __init__(self) -> None:
         self.cpu = dict.fromkeys(PARTS, 0.0)
+        self.calls = dict.fromkeys(PARTS, 0)
         self.on = False
 
     def wrap(self, part: str, fn: Callable) -> Callable:
@@ -59,12 +63,32 @@ class _Counters:
         def counted(*args: Any, **kwargs: Any) -> Any:
             if not self.on:
                 return fn(*args, **kwargs)
+            self.calls[part] += 1
             t = clock()
             try:
                 return fn(*args, **kwargs)
             finally:
                 self.cpu[part] += clock() - t
         return counted
+
+
+
+def _counter_cost(n: int = 200_000) -> tuple[float, float]:
+    """The counters' own cost per call: (the process CPU seconds a counted call of an empty
+    function takes beyond the call itself, the seconds its counter adds to its part)."""
+    c = _Counters()
+    bare = lambda: None  # noqa: E731
+    empty = c.wrap("mj_step", bare)
+    c.on = True
+    t0 = time.process_time()
+    for _ in range(n):
+        empty()
+    spent = time.process_time() - t0
+    t0 = time.process_time()
+    for _ in range(n):
+        bare()
+    spent -= time.process_time() - t0
+    return spent / n, c.cpu["mj_step"] / n
 
 
 def _instrument(c: _Counters) -> None:
@@ -108,10 +132,17 @@ def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
         referee.close()
     parts = {k: v / sim * 1e3 for k, v in c.cpu.items()}
     parts["rest"] = (cpu - sum(c.cpu.values())) / sim * 1e3
+    per_call, in_part = _counter_cost()
+    counters = sum(c.calls.values()) * per_call
+    mj_step = c.cpu["mj_step"] - c.calls["mj_step"] * in_part
     return {"episodes": episodes, "plays_per_phase": plays, "sim_s": sim, "cpu_s": cpu,
             "real_time_factor_cpu": sim / cpu, "cpu_ms_per_sim_s": parts,
             "mj_step_bound": 1e3 / parts["mj_step"],
-            "share_of_bound": sim / cpu / (1e3 / parts["mj_step"]), "safety": layer}
+            "share_of_bound": sim / cpu / (1e3 / parts["mj_step"]), "safety": layer,
+            "counted_calls": c.calls,
+            "counters": {"us_per_call": per_call * 1e6, "us_in_part_per_call": in_part * 1e6,
+                         "cpu_ms_per_sim_s": counters / sim * 1e3,
+                         "share_of_bound_without": mj_step / (cpu - counters)}}
 
 
 def main() -> None:
@@ -134,8 +165,13 @@ def main() -> None:
           f"{res['real_time_factor_cpu']:.1f}x real time by CPU (target >= 40)")
     for k, v in res["cpu_ms_per_sim_s"].items():
         print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
-    print(f"mj_step alone allows {res['mj_step_bound']:.0f}x: the referee runs at "
-          f"{res['share_of_bound']:.0%} of it (safety {args.safety}; target >= 40%)")
+    print(f"mj_step alone allows {res['mj_step_bound']:.1f}x: the referee runs at "
+          f"{res['share_of_bound']:.1%} of it (safety {args.safety}; target >= 40%)")
+    cost = res["counters"]
+    print(f"the counters themselves: {cost['us_per_call']:.2f} us CPU per counted call "
+          f"({cost['us_in_part_per_call']:.2f} of it inside the part), "
+          f"{cost['cpu_ms_per_sim_s']:.1f} ms per simulated s; without them the referee would "
+          f"run at {cost['share_of_bound_without']:.1%} of mj_step's bound")
     dest.write_json("referee_profile.json", {**res, "physics_options": options})
     print(dest.describe())
 
