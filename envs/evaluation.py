@@ -138,11 +138,11 @@ def evaluate_physics(env: Any, policy: Callable, indices: np.ndarray,
     ``safety``: the safety layer's mode (``layer``: ``pfl`` or ``off``), the robot-person
     separation and contact figures
     (:class:`hrc_sim.robot.safety.SafetyFigures`) of every episode's policy run and of
-    its reactive run, and both summarized (:func:`~hrc_sim.robot.safety.summarize_safety`).
+    its reactive run, and both summarized (:func:`~hrc_sim.robot.safety_summary.summarize_safety`).
     A progress bar (:func:`hrc_sim.util.cli.progress_bar`) counts the episodes, seconds each.
     """
     from hrc_sim.envs.physics import PhysicsReferee  # heavy: the MuJoCo cell with robot and human
-    from hrc_sim.robot.safety import summarize_safety
+    from hrc_sim.robot.safety_summary import summarize_safety
 
     referee = env.referee if getattr(env, "referee", None) is not None else PhysicsReferee(
         safety=safety)

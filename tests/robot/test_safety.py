@@ -21,9 +21,9 @@ from hrc_sim.robot.safety import (
     HORIZON_M,
     SafetyMonitor,
     protective_distance,
-    summarize_safety,
     transient_force,
 )
+from hrc_sim.robot.safety_summary import summarize_safety
 
 BOX_HALF = (0.1, 0.2, 0.3)
 SPHERE_R = 0.05
