@@ -18,10 +18,10 @@ from typing import Any
 
 from hrc_sim.closed_loop import REACTIVE, ClosedLoopWorld, PhaseRun, shared_skills
 from hrc_sim.envs.episodes import Episode, Session
+from hrc_sim.robot.holds import REACTIVE_LEAD_S
 from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.work.task import ACTION_NAMES, WAIT
 
-REACTIVE_LEAD_S = 0.3  # the reactive run starts this long before the annotated event
 KEEP_WORLDS = 4  # sessions whose scenes stay built
 
 

@@ -46,7 +46,7 @@ WINDOW_AFTER_S = 16.0
 """The clock's window runs this long past the event: the longest program after it (a return, a
 ready and a place, about 9.5 s) and its holds; later starts are not held."""
 REACTIVE_LEAD_S = 0.3
-"""The reactive program starts this long before the event (as the physics referee's)."""
+"""The reactive program starts this long before the event (the physics referee's, envs.physics)."""
 
 
 def sphere_capsule_gaps(spheres: np.ndarray, a: np.ndarray, b: np.ndarray,
