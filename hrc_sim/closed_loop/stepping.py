@@ -12,7 +12,7 @@ from collections.abc import Callable
 import mujoco
 
 from hrc_sim.assets.yumi import GRIPPER_MAX_SPEED
-from hrc_sim.robot.executor import Executor
+from hrc_sim.robot.executor import SPEED_ROWS, Executor
 
 
 class Abort(BaseException):
@@ -80,11 +80,14 @@ class SceneExecutor(Executor):
     def step(self, n: int = 1) -> None:
         """As :meth:`Executor.step`, with the person and the scanner in every substep."""
         rate, ctrl, targets = self._grip_rate, self.data.ctrl, self.grip_target
-        substep, note_speed = self._substep, self._note_speed
+        substep, speeds, arm_qvel = self._substep, self._speeds, self._arm_qvel
         for _ in range(n):
             for s, a in self._grips:
                 c, target = ctrl[a], targets[s]
                 if c != target:
                     ctrl[a] = c + min(max(target - c, -rate), rate)
             substep()
-            note_speed()
+            speeds[self._noted] = arm_qvel  # Executor._note_speed, inline
+            self._noted += 1
+            if self._noted == SPEED_ROWS:
+                self._reduce_speeds()

@@ -353,10 +353,11 @@ class Executor:
         exactly :meth:`follow`'s, so a governor that never intervenes changes nothing."""
         g, ctrl, act, ff = self.governor, self.data.ctrl, self.arm_act, self.feedforward
         end, p, n, shifted = track.end, track.p, 0, False
-        q_ref, qd_ref, setpoints, step = track.q_ref, track.qd_ref, track.ctrl, self.step
+        q_ref, qd_ref, setpoints, step, last = track.q_ref, track.qd_ref, track.ctrl, self.step, \
+            float(track.end)
         while (p < end or track.offset is not None) if steps is None else (n < steps):
             sigma = g.rate(self, track, p)
-            q = min(max(p + sigma, 0.0), float(end))
+            q = min(max(p + sigma, 0.0), last)
             off, stop = track.offset, track.stop_at
             if stop is not None:
                 ctrl[act] = stop
