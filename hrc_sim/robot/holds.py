@@ -252,18 +252,28 @@ def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phas
     return fulfil(t, (k, p))
 
 
+def _layer_cost(clock: PhaseClock, phase: PhaseKind, truth: Truth, action: int | None,
+                start_s: float, event_s: float) -> float:
+    """Seconds the layer adds to the program for ``action`` (None: the reactive one)."""
+    sw = clock.sweeps
+    return program_end(clock, sw, phase, truth, action, start_s, event_s) - program_end(
+        None, sw, phase, truth, action, start_s, event_s)
+
+
+def reactive_delay(clock: PhaseClock, phase: PhaseKind, truth: Truth, event_s: float) -> float:
+    """Seconds the layer costs the reactive program (one value per phase)."""
+    return _layer_cost(clock, phase, truth, None, event_s - REACTIVE_LEAD_S, event_s)
+
+
 def program_delay(clock: PhaseClock, phase: PhaseKind, truth: Truth, action: int,
-                  decision_s: float, event_s: float) -> float:
+                  decision_s: float, event_s: float, reactive: float | None = None) -> float:
     """Seconds the layer costs the proactive program beyond what it costs the reactive one
-    (the change of the time saved: ``saved_safe = saved - delay``); 0 for ``wait``."""
+    (the change of the time saved: ``saved_safe = saved - delay``); 0 for ``wait``.
+    ``reactive``: :func:`reactive_delay`, when the caller has it already."""
     if ACTIONS[action].kind == "wait":
         return 0.0
-    sw = clock.sweeps
-    pro = program_end(clock, sw, phase, truth, action, decision_s, event_s) - program_end(
-        None, sw, phase, truth, action, decision_s, event_s)
-    start = event_s - REACTIVE_LEAD_S
-    rea = program_end(clock, sw, phase, truth, None, start, event_s) - program_end(
-        None, sw, phase, truth, None, start, event_s)
+    pro = _layer_cost(clock, phase, truth, action, decision_s, event_s)
+    rea = reactive_delay(clock, phase, truth, event_s) if reactive is None else reactive
     return float(pro - rea)
 
 
@@ -295,10 +305,11 @@ class SafeTimingReward:
         """(D, A) float32: every action's reward at each decision of one phase."""
         clock = PhaseClock(self.sweeps, capsules, fps, (start_s, event_s + WINDOW_AFTER_S),
                            self.config)
+        rea = reactive_delay(clock, phase, truth, event_s)
         out = np.zeros((len(decisions_s), len(ACTIONS)), dtype=np.float32)
         for i, d in enumerate(decisions_s):
             t_b = event_s - float(d)
             for a in range(1, len(ACTIONS)):
                 out[i, a] = self.timing.reward(phase, truth, a, t_b) - program_delay(
-                    clock, phase, truth, a, float(d), event_s)
+                    clock, phase, truth, a, float(d), event_s, rea)
         return out
