@@ -98,11 +98,9 @@ class _Recorder:
             rows.append([*d.site_xpos[self._tcp[s]], held])
         self.frames.append(np.array(rows, dtype=np.float32))
         track = self._executor.track if self._executor is not None else None
-        if track is not self._track:
-            self._track = track
-            self.paths.append((self.paths[-1] + 1) if self.paths else 0)
-        else:
-            self.paths.append(self.paths[-1] if self.paths else 0)
+        last = self.paths[-1] if self.paths else -1
+        self.paths.append(last + 1 if track is not self._track or last < 0 else last)
+        self._track = track
 
 
 def _moving(spheres: np.ndarray, tools: dict[str, tuple[np.ndarray, float]]) -> np.ndarray:
