@@ -31,18 +31,47 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any
 
 import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app.physics_options import add_arguments, apply
+from hrc_sim.app.trial_pool import PhysicsTrials, play_physics
+from hrc_sim.app.trial_pool import add_arguments as add_pool_arguments
+from hrc_sim.app.trial_pool import check_arguments as check_pool_arguments
 from hrc_sim.envs.packaging import REWARDS, PackagingEnv
-from hrc_sim.envs.physics import PhysicsError, PhysicsReferee
+from hrc_sim.envs.physics import PhysicsError
 from hrc_sim.work.task import ACTION_NAMES, outcome
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0
 TARGET_WARM_RTF = 40.0  # the referee warm, on one core (CPU-time factor)
+
+
+def pick_trials(env: PackagingEnv, seed: int) -> list[tuple[int, int, int]]:
+    """Every test episode in a seeded order, each with its random decision and proactive action
+    ``(episode, decision, action)``: the first ``--episodes`` played ones are the trials."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for idx in rng.permutation(len(env.episodes)):
+        ep = env.episodes[int(idx)]
+        i = int(rng.integers(ep.n_decisions))
+        a = int(rng.integers(1, len(ACTION_NAMES)))
+        out.append((int(idx), i, a))
+    return out
+
+
+def trial_row(env: PackagingEnv, idx: int, a: int, play: dict[str, Any]) -> dict[str, Any]:
+    """One trial's row from its physics play (:meth:`PhysicsReferee.play`'s dict)."""
+    ep = env.episodes[idx]
+    row = outcome(ep.kind, ep.truth, a)
+    return {"episode": idx, "session": env.sessions[ep.session].name,
+            "phase": ep.kind, "row": row.robot, "action": ACTION_NAMES[a],
+            "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
+            "abs_err_s": abs(play["fast_s"] - play["saved_s"]),
+            "contacts": play["runs"][0].safety.contacts,
+            "holds": play["holds"]}
 
 
 def main() -> None:
@@ -59,55 +88,56 @@ def main() -> None:
                              "compare it with --safety pfl)")
     O.add_arguments(parser, "physics_vs_fast", what="physics_vs_fast.json")
     add_arguments(parser)
+    add_pool_arguments(parser)
     args = parser.parse_args()
+    check_pool_arguments(parser, args)
     dest = O.outputs(args)
     options = apply(args)
-    env = PackagingEnv(split="test", sessions=args.sessions, reward=args.reward)
-    referee = PhysicsReferee(safety=args.safety)
-    rng = np.random.default_rng(args.seed)
-    order = rng.permutation(len(env.episodes))
-    rows, failures = [], []
-    t0, c0 = time.perf_counter(), time.process_time()
-    for idx in order:
-        if len(rows) >= args.episodes:
-            break
-        ep = env.episodes[int(idx)]
-        i = int(rng.integers(ep.n_decisions))
-        a = int(rng.integers(1, len(ACTION_NAMES)))
-        try:
-            play = referee.play(ep, env.sessions[ep.session], i, a)
-        except PhysicsError as exc:
-            failures.append({"episode": int(idx), "action": ACTION_NAMES[a], "error": str(exc)})
-            print(f"FAILED episode {idx}: {exc}")
-            continue
-        row = outcome(ep.kind, ep.truth, a)
-        rows.append({"episode": int(idx), "session": env.sessions[ep.session].name,
-                     "phase": ep.kind, "row": row.robot, "action": ACTION_NAMES[a],
-                     "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
-                     "abs_err_s": abs(play["fast_s"] - play["saved_s"]),
-                     "contacts": play["runs"][0].safety.contacts,
-                     "holds": play["holds"]})
-        r = rows[-1]
-        print(f"{len(rows):3d} ep {idx:4d} {ep.kind:6s} {ACTION_NAMES[a]:8s} t_b {r['t_b']:5.2f}  "
-              f"fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
-              f"|err| {r['abs_err_s']:.3f}  ({r['row']})", flush=True)
-    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-    referee.close()
+    env_kwargs = {"sessions": args.sessions, "reward": args.reward}
+    env = PackagingEnv(split="test", **env_kwargs)
+    spec = PhysicsTrials(env_kwargs, options)
+    picks = pick_trials(env, args.seed)
+    rows, failures, report = [], [], {}
+    t0 = time.perf_counter()
+    start = 0
+    while len(rows) < args.episodes and start < len(picks):  # a failed trial: play the next
+        batch = picks[start:start + args.episodes - len(rows)]
+        start += len(batch)
+
+        def record(k: int, play: dict | PhysicsError, batch: list = batch) -> None:
+            idx, _, a = batch[k]
+            if isinstance(play, PhysicsError):
+                failures.append({"episode": idx, "action": ACTION_NAMES[a], "error": str(play)})
+                print(f"FAILED episode {idx}: {play}")
+                return
+            rows.append(trial_row(env, idx, a, play))
+            r = rows[-1]
+            print(f"{len(rows):3d} ep {idx:4d} {r['phase']:6s} {r['action']:8s} t_b "
+                  f"{r['t_b']:5.2f}  fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
+                  f"|err| {r['abs_err_s']:.3f}  ({r['row']})", flush=True)
+
+        run = play_physics(env, [(args.safety, *t) for t in batch], spec, args.workers,
+                           args.executor, args.address, on_result=record)
+        for k, v in run.report.items():
+            report[k] = report.get(k, 0.0) + v
+    wall, cpu = time.perf_counter() - t0, report["play_cpu_s"]
+    sim_s = report["sim_s"]
     err = np.array([r["abs_err_s"] for r in rows])
-    rtf = referee.sim_s / wall
+    rtf = sim_s / wall
     summary = {"episodes": len(rows), "failures": len(failures),
                "abs_err_mean_s": float(err.mean()), "abs_err_median_s": float(np.median(err)),
                "abs_err_p90_s": float(np.percentile(err, 90)), "abs_err_max_s": float(err.max()),
                "signed_err_mean_s": float(np.mean([r["physics_s"] - r["fast_s"] for r in rows])),
-               "sim_s": referee.sim_s, "wall_s": wall, "real_time_factor": rtf,
-               "real_time_factor_runs_only": referee.sim_s / referee.wall_s,
-               "real_time_factor_runs_only_cpu": referee.sim_s / max(referee.cpu_s, 1e-9),
-               "cpu_s": cpu, "real_time_factor_cpu": referee.sim_s / cpu,
+               "sim_s": sim_s, "wall_s": wall, "real_time_factor": rtf,
+               "real_time_factor_runs_only": sim_s / report["wall_s"],
+               "real_time_factor_runs_only_cpu": sim_s / max(report["cpu_s"], 1e-9),
+               "cpu_s": cpu, "real_time_factor_cpu": sim_s / cpu,
                "sessions": args.sessions, "safety": args.safety, "reward": args.reward,
                "episodes_with_contact": int(sum(r["contacts"] > 0 for r in rows)),
                "target_mean_err_s": TARGET_MEAN_ERR_S,
                "target_rtf": TARGET_RTF,
-               "physics_options": options}
+               "physics_options": options,
+               "executor": args.executor, "workers": args.workers}
     print(json.dumps(summary, indent=1))
     ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
     print(f"referee warm (runs only, world builds left out): "

@@ -35,10 +35,13 @@ from typing import Any
 import numpy as np
 
 from hrc_sim.app import bench_outputs as O
+from hrc_sim.app.trial_pool import PhysicsTrials, PlayedReferee, play_physics
+from hrc_sim.app.trial_pool import add_arguments as add_pool_arguments
+from hrc_sim.app.trial_pool import check_arguments as check_pool_arguments
 from hrc_sim.envs.evaluation import evaluate_physics, pick_episodes
 from hrc_sim.envs.packaging import PackagingEnv
 from hrc_sim.envs.physics import PhysicsReferee
-from hrc_sim.envs.policies import POLICIES
+from hrc_sim.envs.policies import POLICIES, run_episode
 from hrc_sim.robot import guard as G
 from hrc_sim.robot import safety as S
 
@@ -183,6 +186,79 @@ def _print(label: str, r: dict[str, Any]) -> None:
           flush=True)
 
 
+class _Timers:
+    """The monitor's and the layer's CPU counters, installed where the trials are played."""
+
+    def __init__(self) -> None:
+        self.monitor = _Timed(S.SafetyMonitor, "update")
+        self.layer = _Timed(G.SafetyLayer, "rate")
+
+    def start(self) -> None:
+        self.monitor.install()
+        self.layer.install()
+
+    def report(self) -> dict[str, float]:
+        return {"monitor_cpu_s": self.monitor.cpu_s, "updates": self.monitor.calls,
+                "layer_cpu_s": self.layer.cpu_s, "layer_calls": self.layer.calls}
+
+
+def _overhead(counts: dict[str, float], cpu: float, sim: float) -> dict[str, float]:
+    """The monitor's and the layer's share of the referee's CPU seconds ``cpu``."""
+    return {"monitor_cpu_s": counts["monitor_cpu_s"], "layer_cpu_s": counts["layer_cpu_s"],
+            "referee_cpu_s": cpu, "updates": int(counts["updates"]),
+            "layer_calls": int(counts["layer_calls"]),
+            "share": counts["monitor_cpu_s"] / cpu, "layer_share": counts["layer_cpu_s"] / cpu,
+            "us_per_step": 1e6 * counts["monitor_cpu_s"] / max(counts["updates"], 1),
+            "layer_us_per_step": 1e6 * counts["layer_cpu_s"] / max(counts["layer_calls"], 1),
+            "sim_s": sim}
+
+
+def _serial(args: argparse.Namespace, env: PackagingEnv, env_kwargs: dict[str, Any],
+            policies: dict[str, Any], indices: np.ndarray) -> tuple[dict, dict]:
+    """Every mode and policy played in this process, one referee per mode."""
+    timers = _Timers()
+    timers.start()
+    layers: dict[str, Any] = {}
+    c0, sim = time.process_time(), 0.0
+    for mode in args.safety.split(","):
+        env.referee = PhysicsReferee(safety=mode)
+        results: dict[str, Any] = {}
+        for name, policy in policies.items():
+            results[name] = _play(env, policy, indices, args.seed)
+            _print(f"{name} [{mode}]", results[name])
+        env.referee.close()
+        sim += env.referee.sim_s
+        layers[mode] = {"policies": results}
+    return layers, _overhead(timers.report(), time.process_time() - c0, sim)
+
+
+def _pooled(args: argparse.Namespace, env: PackagingEnv, env_kwargs: dict[str, Any],
+            policies: dict[str, Any], indices: np.ndarray) -> tuple[dict, dict]:
+    """The plays of every mode and policy made by ``--workers`` (hrc_sim.app.trial_pool), then
+    scored here as :func:`_serial` scores them (each policy's choices are those of its seeded
+    generator, whatever the physics gives)."""
+    modes = args.safety.split(",")
+    trials: list[tuple[str, int, int, int]] = []
+    for policy in policies.values():
+        rng = np.random.default_rng(args.seed)  # as evaluate_physics draws them
+        for idx in indices:
+            _, i, a = run_episode(env.episodes[int(idx)], policy, rng)
+            trials += [(m, int(idx), int(i), int(a)) for m in modes]
+    trials = list(dict.fromkeys(trials))
+    print(f"{len(trials)} physics plays on {args.workers} {args.executor} workers", flush=True)
+    run = play_physics(env, trials, PhysicsTrials(env_kwargs, hooks=_Timers()), args.workers,
+                       args.executor, args.address)
+    layers: dict[str, Any] = {}
+    for mode in modes:
+        env.referee = PlayedReferee(env, mode, trials, run.results, run.report[f"sim_s:{mode}"])
+        results: dict[str, Any] = {}
+        for name, policy in policies.items():
+            results[name] = _play(env, policy, indices, args.seed)
+            _print(f"{name} [{mode}]", results[name])
+        layers[mode] = {"policies": results}
+    return layers, _overhead(run.report, run.report["play_cpu_s"], run.report["sim_s"])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
@@ -200,7 +276,9 @@ def main() -> None:
     parser.add_argument("--section-only", action="store_true",
                         help="only rewrite the page's block from the safety.json there")
     O.add_arguments(parser, "safety", what="safety.json and the page's block")
+    add_pool_arguments(parser)
     args = parser.parse_args()
+    check_pool_arguments(parser, args)
     dest = O.outputs(args)
     command = (f"python benchmarks/studies/safety.py --episodes {args.episodes} --seed {args.seed}"
                + (f" --sessions {args.sessions}" if args.sessions != 200 else "")
@@ -212,38 +290,21 @@ def main() -> None:
         doc = json.loads((dest.folder / "safety.json").read_text())
         dest.write_section("safety", section(doc, command))
         return
-    timer, layer_timer = _Timed(S.SafetyMonitor, "update"), _Timed(G.SafetyLayer, "rate")
-    timer.install()
-    layer_timer.install()
-    env = PackagingEnv(split="test", **_data_of(args))
+    env_kwargs = _data_of(args)
+    env = PackagingEnv(split="test", **env_kwargs)
     policies: dict[str, Any] = {name: POLICIES[name] for name in ("reactive", "oracle", "random")}
     if args.run is not None:
         from hrc_sim.app.pipeline import LearnerPolicy
 
         policies[f"learner:{args.run.name}"] = LearnerPolicy(args.run, env)
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
-    layers: dict[str, Any] = {}
-    c0, sim = time.process_time(), 0.0
-    for mode in args.safety.split(","):
-        env.referee = PhysicsReferee(safety=mode)
-        results: dict[str, Any] = {}
-        for name, policy in policies.items():
-            results[name] = _play(env, policy, indices, args.seed)
-            _print(f"{name} [{mode}]", results[name])
-        env.referee.close()
-        sim += env.referee.sim_s
-        layers[mode] = {"policies": results}
-    cpu = time.process_time() - c0
-    overhead = {"monitor_cpu_s": timer.cpu_s, "layer_cpu_s": layer_timer.cpu_s,
-                "referee_cpu_s": cpu, "updates": timer.calls, "layer_calls": layer_timer.calls,
-                "share": timer.cpu_s / cpu, "layer_share": layer_timer.cpu_s / cpu,
-                "us_per_step": 1e6 * timer.cpu_s / max(timer.calls, 1),
-                "layer_us_per_step": 1e6 * layer_timer.cpu_s / max(layer_timer.calls, 1),
-                "sim_s": sim}
-    print(f"monitor: {timer.cpu_s:.1f} s CPU of {cpu:.1f} s ({100 * overhead['share']:.0f}%), "
-          f"{overhead['us_per_step']:.1f} us per physics step; layer {layer_timer.cpu_s:.1f} s "
-          f"({100 * overhead['layer_share']:.0f}%)")
+    play = _serial if args.workers == 1 and args.executor == "process" else _pooled
+    layers, overhead = play(args, env, env_kwargs, policies, indices)
+    print(f"monitor: {overhead['monitor_cpu_s']:.1f} s CPU of {overhead['referee_cpu_s']:.1f} s "
+          f"({100 * overhead['share']:.0f}%), {overhead['us_per_step']:.1f} us per physics step; "
+          f"layer {overhead['layer_cpu_s']:.1f} s ({100 * overhead['layer_share']:.0f}%)")
     result = {"episodes": [int(i) for i in indices], "layers": layers, "overhead": overhead,
+              "executor": args.executor, "workers": args.workers,
               "constants": {"human_speed_m_s": S.HUMAN_SPEED,
                             "reaction_time_s": S.REACTION_TIME_S,
                             "stop_decel_m_s2": S.STOP_DECEL, "intrusion_c_m": S.INTRUSION_C,

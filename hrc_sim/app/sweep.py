@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from hrc_sim.app.config import config_json, with_added_settings
-from hrc_sim.app.processes import Stopped, run_in_processes, stop_on_signals
+from hrc_sim.app.executors import check_executor, import_ray, run_calls
+from hrc_sim.app.processes import Stopped, stop_on_signals
 from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS
 from hrc_sim.app.sweep_config import (  # noqa: F401  (the config's names, re-exported)
     CONFIG_FORMAT,
@@ -117,8 +118,7 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
 
     A failing job does not stop the others: its record holds ``status: "failed"`` and the error.
     """
-    if executor not in ("process", "ray"):
-        raise ValueError(f"unknown executor {executor!r}; expected process or ray")
+    check_executor(executor)
     check_writable(sweep.out, folder=True)
     sweep.out.mkdir(parents=True, exist_ok=True)
     cpus = os.cpu_count() or 1
@@ -152,15 +152,26 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
         write_json_atomic(sweep.summary_path, _summary(sweep, records))
 
     try:
-        if todo and executor == "process":
+        if todo:
             t0 = time.perf_counter()
-            calls = [(_run_local, (job, str(sweep.out / job.name), threads, state == "partial"))
-                     for job, state in todo]
+            if executor == "process":
+                calls = [(_run_local, (job, str(sweep.out / job.name), threads, state == "partial"))
+                         for job, state in todo]
+
+                def on_done(i: int, result: Any, exc: BaseException | None) -> None:
+                    finished(todo[i][0], t0, result, exc)
+            else:
+                import_ray()  # before the partial runs are read: the one-line error first
+                calls = [(_run_shipped, (job, 1, _shipped_files(sweep.out / job.name)
+                                         if state == "partial" else {})) for job, state in todo]
+
+                def on_done(i: int, shipped: Any, exc: BaseException | None) -> None:
+                    # a cancelled job shipped nothing back, so a rerun starts it afresh
+                    if exc is None:
+                        _write_files(sweep.out / todo[i][0].name, shipped["files"])
+                    finished(todo[i][0], t0, None if exc else shipped["result"], exc)
             # a stop (SIGTERM/SIGINT under main, Ctrl-C) ends every worker before it propagates
-            run_in_processes(calls, min(n_jobs, len(todo)),
-                             lambda i, result, exc: finished(todo[i][0], t0, result, exc))
-        elif todo:
-            _run_ray(sweep, todo, address, finished)
+            run_calls(calls, executor, min(n_jobs, len(todo)), on_done, address)
     finally:
         bar.close()
     summary = _summary(sweep, records)
@@ -168,48 +179,9 @@ def run_sweep(sweep: Sweep, executor: str = "process", jobs: int | None = None,
     return summary
 
 
-def _run_ray(sweep: Sweep, todo: list[tuple[Job, str]], address: str | None,
-             finished: Callable) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise ValueError("--executor ray needs Ray: pip install 'hrc_sim[ray]'") from None
-    started = not ray.is_initialized()
-    if started:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
-    cpus_per_job = 1
-    remote = ray.remote(num_cpus=cpus_per_job)(_run_shipped)
-    t0 = time.perf_counter()
-    refs = {}
-    for job, state in todo:
-        folder = sweep.out / job.name
-        files = ({str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*")
-                  if p.is_file()} if state == "partial" else {})
-        refs[remote.remote(job, cpus_per_job, files)] = job
-    pending = list(refs)
-    try:
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            job = refs[done[0]]
-            try:
-                shipped = ray.get(done[0])
-            except Exception as exc:  # a failed task re-raises its error here
-                finished(job, t0, None, exc)
-                continue
-            _write_files(sweep.out / job.name, shipped["files"])
-            finished(job, t0, shipped["result"], None)
-    except BaseException:
-        # a stop (SIGTERM/SIGINT as Stopped, Ctrl-C) or a driver error: kill the unfinished
-        # tasks (force: their workers end) and a local instance this call started (a connected
-        # cluster stays up); a cancelled job shipped nothing back, so a rerun starts it afresh
-        for ref in pending:
-            try:
-                ray.cancel(ref, force=True)
-            except Exception:  # finished meanwhile: nothing to end
-                pass
-        if started:
-            ray.shutdown()
-        raise
+def _shipped_files(folder: Path) -> dict[str, bytes]:
+    """A partial run's files, shipped to a remote worker to resume from."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
 
 
 def load_results(sweep: Sweep) -> list[tuple[Job, dict[str, Any]]]:
