@@ -585,12 +585,17 @@ def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
                           "person + props", "rest"}
     assert all(_finite(v, 0.0) for k, v in parts.items() if k != "rest")
     assert parts["mj_step"] > 1.0 and parts["safety monitor"] > 0.1
-    assert sum(parts.values()) * doc["sim_s"] / 1e3 == pytest.approx(doc["cpu_s"], rel=1e-6)
+    counted = doc["counters"]["cpu_s"]  # the counted pass; the bare warm pass is ``cpu_s``
+    assert sum(parts.values()) * doc["sim_s"] / 1e3 == pytest.approx(counted, rel=1e-6)
     assert doc["real_time_factor_cpu"] == pytest.approx(doc["sim_s"] / doc["cpu_s"])
-    assert doc["mj_step_bound"] == pytest.approx(1e3 / parts["mj_step"])
+    assert doc["mj_step_cpu_s"] < parts["mj_step"] * doc["sim_s"] / 1e3  # less its counter
+    assert doc["mj_step_bound"] == pytest.approx(doc["sim_s"] / doc["mj_step_cpu_s"])
     assert doc["safety"] == "pfl" and parts["safety layer"] > 0.0
     assert doc["share_of_bound"] == pytest.approx(doc["real_time_factor_cpu"]
                                                   / doc["mj_step_bound"])
+    first = doc["first_plays"]  # the same plays, before their plans were cached
+    assert first["share_of_bound"] == pytest.approx(doc["mj_step_cpu_s"] / first["cpu_s"])
+    assert 0.0 < first["share_of_bound"] < 1.0 and 0.0 < doc["share_of_bound"] < 1.0
     assert _finite(doc["sim_s"], 5.0) and doc["physics_options"] == {}
 
 

@@ -5,13 +5,15 @@
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
 
 For each test episode index given, its session's world is built and the reactive runs of all of
-its phases are played first (warm: scene built, reactive runs cached); then ``--plays`` random
-decisions and actions per phase are played and timed. Each part is wrapped in a
-``time.thread_time`` counter, the CPU time of the thread that runs it (the robot's program runs
-in a worker thread): ``mj_step``, ``SafetyMonitor.update``, ``SafetyLayer.rate`` (the safety
-layer, ``--safety pfl``, the default), ``Planner.plan`` (mink IK) and
-``ScenePlayer.kinematics`` (the person and the carried props, once per suit frame); the rest is
-the executor, the substep and the thread hand-overs. Printed per simulated second, with the
+its phases are played first (scene built, reactive runs cached); then ``--plays`` random
+decisions and actions per phase are played three times, with the same results each time: first
+(the skill contexts no earlier play used are planned), counted, and warm without counters (every
+plan cached, as in any long run: the real-time factor and the share). In the counted pass each
+part is wrapped in a ``time.thread_time`` counter, the CPU time of the thread that runs it (the
+robot's program runs in a worker thread): ``mj_step``, ``SafetyMonitor.update``,
+``SafetyLayer.rate`` (the safety layer, ``--safety pfl``, the default), ``Planner.plan`` (mink
+IK) and ``ScenePlayer.kinematics`` (the person and the carried props, once per suit frame); the
+rest is the executor, the substep and the thread hand-overs. Printed per simulated second, with the
 real-time factor by process CPU time (target >= 40x warm on one core): the ``mj_step`` line
 alone bounds what any change outside the physics can reach, and the ratio of the two (target: at
 least 40% with the layer on) compares machines.
@@ -20,7 +22,7 @@ cProfile is not used because its per-call overhead inflates the Python parts sev
 The counters cost something too: a clock read is a system call of about a microsecond, two per
 counted call, three counted calls per physics step with the layer on. Their cost per call is
 measured on an empty function (the CPU the process spends, and what the counter adds to the
-part it counts) and printed apart, with the ratio the referee would have without it.
+part it counts) and printed apart; ``mj_step``'s bound is taken without its counter's cost.
 The figures go to ``referee_profile.json`` in ``--out`` (``--publish``: ``benchmarks/results/``).
 
 ``--timestep``, ``--iterations`` and ``--solver`` profile a scene with other MuJoCo options
@@ -30,6 +32,7 @@ The figures go to ``referee_profile.json`` in ``--out`` (``--publish``: ``benchm
 from __future__ import annotations
 
 import argparse
+import math
 import time
 import types
 from collections.abc import Callable
@@ -91,27 +94,46 @@ def _counter_cost(n: int = 200_000) -> tuple[float, float]:
     return spent / n, c.cpu["mj_step"] / n
 
 
-def _instrument(c: _Counters) -> None:
+def _instrument(c: _Counters) -> Callable[[], None]:
     """Wrap the parts where the referee calls them (the world's ``mj_step`` only: the planner's
-    and the retargeter's MuJoCo calls are not physics steps)."""
+    and the retargeter's MuJoCo calls are not physics steps); returns what unwraps them."""
     counted = types.ModuleType("mujoco")  # the world module's ``mujoco`` with a counted mj_step
     counted.__dict__.update(mujoco.__dict__)
     counted.mj_step = c.wrap("mj_step", mujoco.mj_step)
+    saved = [(world_module, "mujoco", world_module.mujoco)]
+    parts = [(safety.SafetyMonitor, "update", "safety monitor"),
+             (guard.SafetyLayer, "rate", "safety layer"), (planner.Planner, "plan", "IK planning"),
+             (player.ScenePlayer, "kinematics", "person + props")]
     world_module.mujoco = counted
-    safety.SafetyMonitor.update = c.wrap("safety monitor", safety.SafetyMonitor.update)
-    guard.SafetyLayer.rate = c.wrap("safety layer", guard.SafetyLayer.rate)
-    planner.Planner.plan = c.wrap("IK planning", planner.Planner.plan)
-    player.ScenePlayer.kinematics = c.wrap("person + props", player.ScenePlayer.kinematics)
+    for owner, name, part in parts:
+        saved.append((owner, name, getattr(owner, name)))
+        setattr(owner, name, c.wrap(part, getattr(owner, name)))
+
+    def restore() -> None:
+        for owner, name, fn in saved:
+            setattr(owner, name, fn)
+    return restore
+
+
+def _play(referee: PhysicsReferee, env: PackagingEnv, plays: list) -> tuple[float, float, list]:
+    """Play every (session, jobs) of ``plays``: (simulated s, process CPU s, their saved_s)."""
+    sim = cpu = 0.0
+    saved = []
+    for s, jobs in plays:
+        s0, c0 = referee.sim_s, time.process_time()
+        saved += [referee.play(e, env.sessions[s], i, a)["saved_s"] for e, i, a in jobs]
+        cpu += time.process_time() - c0
+        sim += referee.sim_s - s0
+    return sim, cpu, saved
 
 
 def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
             layer: str = "pfl") -> dict[str, Any]:
-    """Play the warm plays and return the CPU per part (see the module docstring)."""
+    """Play the plays three times and return the CPU per part (see the module docstring)."""
     c = _Counters()
-    _instrument(c)
     env = PackagingEnv(split="test", sessions=sessions)
     referee = PhysicsReferee(safety=layer)
-    sim = cpu = 0.0
+    todo = []
     try:
         for index in episodes:
             s = env.episodes[index].session
@@ -119,30 +141,37 @@ def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
             for e in mine:
                 referee.reactive(e, env.sessions[s])
             rng = np.random.default_rng(seed)
-            jobs = [(e, int(rng.integers(e.n_decisions)), int(rng.integers(1, 6)))
-                    for e in mine for _ in range(plays)]
-            c.on = True
-            s0, c0 = referee.sim_s, time.process_time()
-            for e, i, a in jobs:
-                referee.play(e, env.sessions[s], i, a)
-            cpu += time.process_time() - c0
-            sim += referee.sim_s - s0
+            todo.append((s, [(e, int(rng.integers(e.n_decisions)), int(rng.integers(1, 6)))
+                             for e in mine for _ in range(plays)]))
+        sim, first_cpu, saved = _play(referee, env, todo)  # new skill contexts are planned
+        restore = _instrument(c)
+        c.on = True
+        try:
+            again = _play(referee, env, todo)
+        finally:
             c.on = False
+            restore()
+        bare = _play(referee, env, todo)
     finally:
         referee.close()
+    if not again[2] == bare[2] == saved or not math.isclose(again[0], sim, rel_tol=1e-9) \
+            or not math.isclose(bare[0], sim, rel_tol=1e-9):  # sim_s: a sum of clock deltas
+        raise RuntimeError("the plays did not repeat exactly: the passes are not comparable")
+    counted_cpu, cpu = again[1], bare[1]
     parts = {k: v / sim * 1e3 for k, v in c.cpu.items()}
-    parts["rest"] = (cpu - sum(c.cpu.values())) / sim * 1e3
+    parts["rest"] = (counted_cpu - sum(c.cpu.values())) / sim * 1e3
     per_call, in_part = _counter_cost()
     counters = sum(c.calls.values()) * per_call
-    mj_step = c.cpu["mj_step"] - c.calls["mj_step"] * in_part
+    mj_step = c.cpu["mj_step"] - c.calls["mj_step"] * in_part  # without its counter's cost
     return {"episodes": episodes, "plays_per_phase": plays, "sim_s": sim, "cpu_s": cpu,
-            "real_time_factor_cpu": sim / cpu, "cpu_ms_per_sim_s": parts,
-            "mj_step_bound": 1e3 / parts["mj_step"],
-            "share_of_bound": sim / cpu / (1e3 / parts["mj_step"]), "safety": layer,
-            "counted_calls": c.calls,
-            "counters": {"us_per_call": per_call * 1e6, "us_in_part_per_call": in_part * 1e6,
-                         "cpu_ms_per_sim_s": counters / sim * 1e3,
-                         "share_of_bound_without": mj_step / (cpu - counters)}}
+            "real_time_factor_cpu": sim / cpu, "mj_step_cpu_s": mj_step,
+            "mj_step_bound": sim / mj_step, "share_of_bound": mj_step / cpu, "safety": layer,
+            "first_plays": {"cpu_s": first_cpu, "real_time_factor_cpu": sim / first_cpu,
+                            "share_of_bound": mj_step / first_cpu},
+            "cpu_ms_per_sim_s": parts, "counted_calls": c.calls,
+            "counters": {"cpu_s": counted_cpu, "us_per_call": per_call * 1e6,
+                         "us_in_part_per_call": in_part * 1e6,
+                         "cpu_ms_per_sim_s": counters / sim * 1e3}}
 
 
 def main() -> None:
@@ -160,18 +189,23 @@ def main() -> None:
     options = apply(args)
     res = profile([int(x) for x in args.episodes.split(",")], args.plays,
                   sessions=args.sessions, layer=args.safety)
-    total = sum(res["cpu_ms_per_sim_s"].values())
-    print(f"{res['sim_s']:.1f} s simulated in {res['cpu_s']:.2f} CPU s: "
-          f"{res['real_time_factor_cpu']:.1f}x real time by CPU (target >= 40)")
-    for k, v in res["cpu_ms_per_sim_s"].items():
-        print(f"  {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
-    print(f"mj_step alone allows {res['mj_step_bound']:.1f}x: the referee runs at "
-          f"{res['share_of_bound']:.1%} of it (safety {args.safety}; target >= 40%)")
-    cost = res["counters"]
-    print(f"the counters themselves: {cost['us_per_call']:.2f} us CPU per counted call "
-          f"({cost['us_in_part_per_call']:.2f} of it inside the part), "
-          f"{cost['cpu_ms_per_sim_s']:.1f} ms per simulated s; without them the referee would "
-          f"run at {cost['share_of_bound_without']:.1%} of mj_step's bound")
+    counted = res["counters"]
+    parts = res["cpu_ms_per_sim_s"]
+    total = sum(parts.values())
+    print(f"{res['sim_s']:.1f} s simulated, each play three times (safety {args.safety}):")
+    print(f"  first: {res['first_plays']['cpu_s']:.2f} CPU s, "
+          f"{res['first_plays']['real_time_factor_cpu']:.1f}x real time by CPU (new skill "
+          f"contexts planned)")
+    print(f"  counted, {counted['cpu_s']:.2f} CPU s (the counters cost "
+          f"{counted['us_per_call']:.2f} us per call, "
+          f"{counted['cpu_ms_per_sim_s']:.1f} ms per simulated s):")
+    for k, v in parts.items():
+        print(f"    {k:15s} {v:5.1f} ms CPU per simulated s ({v / total:4.0%})")
+    print(f"  warm, uncounted: {res['cpu_s']:.2f} CPU s, {res['real_time_factor_cpu']:.1f}x "
+          f"real time by CPU (target >= 40)")
+    print(f"mj_step alone allows {res['mj_step_bound']:.1f}x: the warm referee runs at "
+          f"{res['share_of_bound']:.1%} of it, the first plays at "
+          f"{res['first_plays']['share_of_bound']:.1%} (target >= 40%)")
     dest.write_json("referee_profile.json", {**res, "physics_options": options})
     print(dest.describe())
 

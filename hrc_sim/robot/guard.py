@@ -160,6 +160,9 @@ class SafetyLayer(Evasion):
                 and track.offset is None:
             self.state = FREE
             return 1.0
+        if self._steady(track, p, sep):
+            self.state = FREE
+            return 1.0
         cfg, s = self.cfg, self._sigma
         held = self._held(track, p, sep)
         want = 1.0 if p < track.end else 0.0
@@ -183,6 +186,20 @@ class SafetyLayer(Evasion):
         self.state = BACKING if s < 0 or self._evade_v > 0.0 else HOLDING if held \
             or self._evade > 0.0 else limited or FREE
         return s
+
+    def _steady(self, track: Track, p: float, sep: float) -> bool:
+        """On the path at the full rate, nothing held, left or braking, and this frame's
+        verdicts for the stretch at ``p`` (not blocked) and for the cap (none) already taken:
+        :meth:`rate` would change nothing and give 1."""
+        if p >= track.end or self._since is not None or self._sigma != 1.0 or self._bound \
+                or self._evade != 0.0 or self._evade_v != 0.0 or track.waiting \
+                or track.offset is not None or track.stop_at is not None or self._stop_moving:
+            return False
+        now, tid = self.monitor.frame_time, id(track)
+        return (sep >= self.watch_m or (not self._block and self._block_key == (
+            now, tid, max(int(p), 0) // self.cfg.check_stride, True, id(self.waits_at)))) \
+            and (sep >= self.free_m or (self._cap_key == (now, tid, False)
+                                        and self._cap_now[0] is None))
 
     def _stop_where(self, track: Track, s: float) -> None:
         """Brought to rate 0 while still moving, the arms stop where they are rather than
@@ -414,7 +431,7 @@ class SafetyLayer(Evasion):
         if self._pairs_at != mon.frame_time:
             self._pairs_at = mon.frame_time
             rows, low = mon.nearest
-            order = [j for j in np.argsort(low)[:PFL_PAIRS].tolist()
+            order = [j for j in low.argsort()[:PFL_PAIRS].tolist()
                      if low[j] < self._free_person[j]]
             self._near = [(int(mon.robot[rows[j]]), int(mon.person[j])) for j in order]
         return self._near

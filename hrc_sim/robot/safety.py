@@ -50,6 +50,7 @@ ROBOT_UNCERTAINTY = 0.003
 (SETTLE_JOINT_TOL) at YuMi's 0.56 m reach, about 3 mm."""
 BANDS_M = (0.5, 0.2)
 """The separations whose time below is reported, m."""
+_BAND0, _BAND1 = BANDS_M  # nested: the second is inside the first
 HORIZON_M = 1.0
 """Above this the separation is not computed exactly (it exceeds every band and the protective
 distance at YuMi's top TCP speed, about 0.68 m)."""
@@ -334,7 +335,7 @@ class SafetyMonitor:
         if low >= HORIZON_M:  # no pair within the horizon
             self._apart, self._cands = (both, low), []
             return
-        order = (np.argpartition(flat, MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
+        order = (flat.argpartition(MAX_EXACT - 1)[:MAX_EXACT] if flat.size > MAX_EXACT
                  else np.arange(flat.size))
         n_p, m = len(self.person), self.model
         robot, person, geom_distance = self._robot_ids, self._person_ids, mujoco.mj_geomDistance
@@ -425,10 +426,11 @@ class SafetyMonitor:
             return
         if sep < self._min:
             self._min = sep
-        below = self._below
-        for i, band in enumerate(BANDS_M):
-            if sep < band:
-                below[i] += dt
+        if sep < _BAND0:
+            below = self._below
+            below[0] += dt
+            if sep < _BAND1:
+                below[1] += dt
         if v > self._vmax:
             self._vmax = v
         sp = self.protective_m = protective_distance(v)

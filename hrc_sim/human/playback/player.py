@@ -137,6 +137,9 @@ class ScenePlayer:
         self.stop_s = f1 / fps - 1.0 / fps
         self._objects = sorted({c.body for c in self.carries} | {"box1", "box2", "tape"})
         self._jnt = {b: self.model.joint(f"{b}_free").id for b in self._objects + self.sheets}
+        self._adr = {b: (int(self.model.jnt_qposadr[j]), int(self.model.jnt_dofadr[j]))
+                     for b, j in self._jnt.items()}  # per free body: its qpos and dof address
+        self._body_id: dict[str, int] = {}
         self._geoms = {b: np.nonzero(self.model.geom_bodyid == self.model.body(b).id)[0]
                        for b in self._jnt}
         self._contype = self.model.geom_contype.copy()
@@ -176,8 +179,7 @@ class ScenePlayer:
         return float(self.data.time)
 
     def _free_adr(self, body: str) -> tuple[int, int]:
-        j = self._jnt[body]
-        return int(self.model.jnt_qposadr[j]), int(self.model.jnt_dofadr[j])
+        return self._adr[body]
 
     def _set_pose(self, body: str, pos: np.ndarray, quat: np.ndarray,
                   vel: np.ndarray | None = None) -> None:
@@ -307,7 +309,9 @@ class ScenePlayer:
         for b, mode in self.mode.items():
             if mode[0] == "in_box":
                 _, box, rel_p, rel_q = mode
-                bid = self.model.body(box).id
+                bid = self._body_id.get(box)
+                if bid is None:
+                    bid = self._body_id[box] = self.model.body(box).id
                 p, q = np.empty(3), np.empty(4)
                 mujoco.mju_mulPose(p, q, self.data.xpos[bid], self.data.xquat[bid], rel_p, rel_q)
                 self._set_pose(b, p, q)
