@@ -61,6 +61,9 @@ NOT_RUN = {
     "motion_learning": "a v1 and a v2 run per seed (two data sets, two trainings); bench_sweep "
                        "plumbing as learning.py",
     "paper_fig5": "a 2-value grid of trainings; bench_sweep plumbing as learning.py",
+    "trial_pool_speedup": "reruns physics_vs_fast per executor and worker count (a local Ray "
+                          "instance among them); physics_vs_fast on process and Ray workers is "
+                          "tests/app/test_trial_pool.py's",
     "reward_sources": "two reward models x seeds of trainings plus physics episodes; bench_sweep "
                       "plumbing as learning.py",
 }
