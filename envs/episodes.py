@@ -54,6 +54,9 @@ class Episode:
     t_b: np.ndarray  # (D,) float: event_s - decision time
     rewards: np.ndarray  # (D, A) float32: reward of each action at decision i (wait = 0)
     bt: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, BT_DIM)))
+    contacts: np.ndarray | None = field(repr=False, default=None)
+    """(D, A) bool: the action taken at decision i ends in a robot-person contact, where the
+    reward model forecasts contacts (``episode_contacts``); None elsewhere."""
 
     @property
     def n_decisions(self) -> int:
@@ -82,9 +85,12 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                 known = None
             if frames.size:
                 t_b = event - frames / session.fps
+                contacts = None
                 if per_session is not None:
                     rewards = per_session.phase(p_idx, kind, truth, start, event,
                                                 frames / session.fps)
+                    contacts = per_session.contacts(p_idx, kind, truth, start, event,
+                                                    frames / session.fps)
                 else:
                     rewards = np.array([[reward.reward(kind, truth, a, tb)
                                          for a in range(N_ACTIONS)] for tb in t_b],
@@ -95,7 +101,7 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                                 Status.INVALID if i == 0 else Status.FAILURE)
                        for i in range(frames.size)]
                 episodes.append(Episode(s_idx, p_idx, kind, truth, start, event, frames, t_b,
-                                        rewards, np.stack(bts)))
+                                        rewards, np.stack(bts), contacts))
             if kind == "box":
                 known = truth
         if per_session is not None:
@@ -127,7 +133,21 @@ class SessionRewards:
     def phase(self, index: int, kind: PhaseKind, truth: Truth, start_s: float, event_s: float,
               decisions_s: np.ndarray) -> np.ndarray:
         """(D, A) float32: the phase's rewards, from the cache or computed."""
-        key = f"phase{index}"
+        return self._get(f"phase{index}", self.reward.episode_rewards, kind, truth, start_s,
+                         event_s, decisions_s)
+
+    def contacts(self, index: int, kind: PhaseKind, truth: Truth, start_s: float,
+                 event_s: float, decisions_s: np.ndarray) -> np.ndarray | None:
+        """(D, A) bool: the phase's contact forecast (cached like the rewards), or None where
+        the model has none (no ``episode_contacts``)."""
+        compute = getattr(self.reward, "episode_contacts", None)
+        if compute is None:
+            return None
+        return self._get(f"contact{index}", compute, kind, truth, start_s, event_s,
+                         decisions_s).astype(bool)
+
+    def _get(self, key: str, compute: Any, kind: PhaseKind, truth: Truth, start_s: float,
+             event_s: float, decisions_s: np.ndarray) -> np.ndarray:
         got = self._cached.get(key)
         if got is not None and got.shape == (len(decisions_s), N_ACTIONS):
             return got
@@ -135,8 +155,8 @@ class SessionRewards:
             from hrc_sim.human.mocap.capsules import body_capsules
 
             self._capsules = body_capsules(self.session.frames)
-        out = self.reward.episode_rewards(self._capsules, self.session.fps, kind, truth,
-                                          start_s, event_s, decisions_s)
+        out = compute(self._capsules, self.session.fps, kind, truth, start_s, event_s,
+                      decisions_s)
         self._new[key] = out
         return out
 

@@ -15,9 +15,11 @@ import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from hrc_sim.robot import contact_forecast as cf
 from hrc_sim.robot.pfl import SafetyConfig
 from hrc_sim.robot.sweep import FRAME_S, SweptSkill
 from hrc_sim.work.task import ACTIONS, PhaseKind, Truth
@@ -116,6 +118,7 @@ class PhaseClock:
         config: the layer's clearances and bound.
     """
 
+    grid_s: ClassVar[float] = GRID_S
     sweeps: Mapping[str, SweptSkill]
     capsules: tuple[np.ndarray, np.ndarray, np.ndarray]
     fps: float
@@ -131,6 +134,9 @@ class PhaseClock:
         self._a, self._b, self._r = a[idx], b[idx], r
         self._ends: dict[str, np.ndarray] = {}
         self._ahead: dict[str, np.ndarray] = {}
+        self._tool: dict[str, np.ndarray] = {}
+        self.memo: dict[object, object] = {}
+        """Caches of the models built on this clock (:mod:`hrc_sim.robot.contact_forecast`)."""
         self._waits: dict[str, np.ndarray] = {}
         self._stride = max(1, int(round(GRID_S / FRAME_S)))
 
@@ -157,13 +163,19 @@ class PhaseClock:
             self._waits[variant] = self._gaps(self.sweeps[variant].spheres[-1:])[0]
         return self._waits[variant]
 
+    def tool_gap(self, variant: str) -> np.ndarray:
+        """(K, T): the person's gap to the tool at each grid sample of ``variant``, at each
+        frame."""
+        if variant not in self._tool:
+            self._tool[variant] = self._gaps(self.sweeps[variant].spheres[::self._stride])
+        return self._tool[variant]
+
     def ahead_gap(self, variant: str) -> np.ndarray:
         """(K, T): the person's gap to the tool along the stretch of ``variant`` the layer
         checks from each sample (``lookahead_s``), at each frame."""
         if variant not in self._ahead:
-            samples = self.sweeps[variant].spheres[::self._stride]
             ahead = max(1, int(round(self.config.lookahead_s / GRID_S)))
-            self._ahead[variant] = _ahead_min(self._gaps(samples), ahead)
+            self._ahead[variant] = _ahead_min(self.tool_gap(variant), ahead)
         return self._ahead[variant]
 
     def _finish(self, variant: str, waits: bool) -> np.ndarray:
@@ -207,13 +219,18 @@ class PhaseClock:
 
 
 def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phase: PhaseKind,
-                truth: Truth, action: int | None, start_s: float, event_s: float) -> float:
+                truth: Truth, action: int | None, start_s: float, event_s: float,
+                trace: list[tuple[str, float, float, bool]] | None = None) -> float:
     """When the robot's program for ``action`` (None: the reactive one) started at
     ``start_s`` ends, as :class:`hrc_sim.closed_loop.world.ClosedLoopWorld` runs it; with
-    ``clock`` None, nobody holds it (the swept durations alone)."""
+    ``clock`` None, nobody holds it (the swept durations alone). ``trace``: each skill run is
+    appended to it as (variant, start, end, waits)."""
 
     def run(variant: str, t: float, waits: bool = False) -> float:
-        return t + sweeps[variant].duration_s if clock is None else clock.end(variant, t, waits)
+        end = t + sweeps[variant].duration_s if clock is None else clock.end(variant, t, waits)
+        if trace is not None:
+            trace.append((variant, t, end, waits))
+        return end
 
     need = None if phase == "wrap" else (truth.box_type, truth.position)
     box = None if phase == "box" else (truth.box_type, truth.position)
@@ -277,6 +294,17 @@ def program_delay(clock: PhaseClock, phase: PhaseKind, truth: Truth, action: int
     return float(pro - rea)
 
 
+def program_contact(clock: PhaseClock, phase: PhaseKind, truth: Truth, action: int,
+                    start_s: float, event_s: float) -> bool:
+    """Whether the robot's program for ``action`` started at ``start_s`` touches the person
+    (:func:`hrc_sim.robot.contact_forecast.trace_contact`); False for ``wait``."""
+    if ACTIONS[action].kind == "wait":
+        return False
+    trace: list[tuple[str, float, float, bool]] = []
+    program_end(clock, clock.sweeps, phase, truth, action, start_s, event_s, trace=trace)
+    return cf.trace_contact(clock, phase, trace, event_s)
+
+
 class SafeTimingReward:
     """The timing rewards (:class:`hrc_sim.work.timing.TimingReward`) less what the safety
     layer's holds cost the proactive program beyond the reactive one, per session and decision
@@ -293,18 +321,44 @@ class SafeTimingReward:
         for v, sw in sweeps.items():
             digest.update(v.encode() + np.ascontiguousarray(sw.spheres).tobytes()
                           + sw.last_path.tobytes())
+            if sw.body is not None:
+                digest.update(np.ascontiguousarray(sw.body).tobytes())
         digest.update(json.dumps(timing.durations.to_dict(), sort_keys=True).encode())
         digest.update(repr((self.config, GRID_S, HOLD_COST_S, REJOIN_S, FAR_M, WINDOW_AFTER_S,
                             REACTIVE_LEAD_S, MODEL_VERSION, np.__version__)).encode())
+        digest.update(repr((cf.HOLD_CONTACT_M, cf.STILL_CONTACT_M, cf.SEEN_M)).encode())
         self.fingerprint = digest.hexdigest()
-        """What the rewards depend on besides the session (the env's cache key)."""
+        """What the rewards and contacts depend on besides the session (the env's cache key)."""
+        self._last: tuple[tuple, PhaseClock] | None = None
+
+    def phase_clock(self, capsules: tuple[np.ndarray, np.ndarray, np.ndarray], fps: float,
+                    start_s: float, event_s: float) -> PhaseClock:
+        """The phase's :class:`PhaseClock` (the last one is kept: the rewards and the contacts
+        of a phase share its gaps)."""
+        key = (capsules[0], fps, start_s, event_s)  # the array itself: kept, never reused
+        last = self._last
+        if last is None or last[0][0] is not capsules[0] or last[0][1:] != key[1:]:
+            self._last = (key, PhaseClock(self.sweeps, capsules, fps,
+                                          (start_s, event_s + WINDOW_AFTER_S), self.config))
+        return self._last[1]
+
+    def episode_contacts(self, capsules: tuple[np.ndarray, np.ndarray, np.ndarray], fps: float,
+                         phase: PhaseKind, truth: Truth, start_s: float, event_s: float,
+                         decisions_s: np.ndarray) -> np.ndarray:
+        """(D, A) bool: whether each action taken at each decision of one phase ends in a
+        robot-person contact (:func:`program_contact`)."""
+        clock = self.phase_clock(capsules, fps, start_s, event_s)
+        out = np.zeros((len(decisions_s), len(ACTIONS)), dtype=bool)
+        for i, d in enumerate(decisions_s):
+            for a in range(1, len(ACTIONS)):
+                out[i, a] = program_contact(clock, phase, truth, a, float(d), event_s)
+        return out
 
     def episode_rewards(self, capsules: tuple[np.ndarray, np.ndarray, np.ndarray], fps: float,
                         phase: PhaseKind, truth: Truth, start_s: float, event_s: float,
                         decisions_s: np.ndarray) -> np.ndarray:
         """(D, A) float32: every action's reward at each decision of one phase."""
-        clock = PhaseClock(self.sweeps, capsules, fps, (start_s, event_s + WINDOW_AFTER_S),
-                           self.config)
+        clock = self.phase_clock(capsules, fps, start_s, event_s)
         rea = reactive_delay(clock, phase, truth, event_s)
         out = np.zeros((len(decisions_s), len(ACTIONS)), dtype=np.float32)
         for i, d in enumerate(decisions_s):

@@ -9,10 +9,12 @@ of the arms each skill moves. ``python -m hrc_sim.measure --sweeps FILE`` writes
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 from hrc_sim.assets.yumi import SIDES, TCP_SITES
@@ -29,6 +31,13 @@ FRAME_S = 0.01
 """Seconds between recorded samples (the suit's frame, and the layer's check of the person)."""
 MOVED_M = 0.01
 """An arm whose TCP moves farther than this during a skill is one the skill moves."""
+BODY_EVERY = 4
+"""The arm's body spheres are kept every this many samples (every 40 ms: the safe timing
+model's grid)."""
+BODY_LINKS = ("yumi_link_3", "yumi_link_4", "yumi_link_5", "yumi_link_6", "yumi_link_7",
+              "gripper")
+"""The bodies of an arm whose collision geoms the body spheres stand for (the links from the
+elbow on, and the gripper with its fingers: what the person's hands reach over the table)."""
 DEFAULT_SWEEPS = Path(__file__).parents[1] / "data" / "sweeps.npz"
 
 
@@ -46,15 +55,55 @@ class SweptSkill:
             :data:`FRAME_S` from the skill's start to its end.
         last_path: (n,) bool: the samples on the skill's last tracked path (for ``ready``,
             the carry to the pose it waits at).
+        body: (ceil(n / BODY_EVERY), B, 4) float32: the moving arms' collision geoms as
+            spheres within them (:func:`geom_spheres`), every :data:`BODY_EVERY` samples;
+            the contact forecast (:mod:`hrc_sim.robot.contact_forecast`) checks these.
     """
 
     variant: str
     spheres: np.ndarray
     last_path: np.ndarray
+    body: np.ndarray | None = None
 
     @property
     def duration_s(self) -> float:
         return len(self.spheres) * FRAME_S
+
+
+def geom_spheres(model: mujoco.MjModel, geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                                      np.ndarray]:
+    """Spheres that fill each geom of ``geoms`` (cylinders, capsules, boxes) about its axis:
+    the geom each belongs to (N,), its centre in the geom's frame (N, 3) and its radius (N,),
+    spaced by their radius. A box's radius is its smallest half-size (its middle one for a
+    plate); a cylinder's and a capsule's is theirs (a disc's spheres stick out of its faces)."""
+    ids, offsets, radii = [], [], []
+    for g in geoms:
+        size, kind = model.geom_size[g], int(model.geom_type[g])
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            order = np.argsort(size)
+            rho = size[order[1]] if size[order[0]] < size[order[1]] / 2 else size[order[0]]
+            axes = [np.linspace(-max(size[i] - rho, 0.0), max(size[i] - rho, 0.0),
+                                int(math.ceil(2 * max(size[i] - rho, 0.0) / rho)) + 1)
+                    if size[i] > rho else np.zeros(1) for i in range(3)]
+            pts = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+        else:  # cylinder or capsule along z: radius size[0], half-length size[1]
+            rho = size[0]
+            half = size[1] if kind == mujoco.mjtGeom.mjGEOM_CAPSULE else max(size[1] - rho, 0.0)
+            z = np.linspace(-half, half, int(math.ceil(2 * half / rho)) + 1)
+            pts = np.stack([np.zeros_like(z), np.zeros_like(z), z], -1)
+        ids += [g] * len(pts)
+        offsets.append(pts)
+        radii += [float(rho)] * len(pts)
+    return np.array(ids), np.concatenate(offsets), np.array(radii)
+
+
+def arm_body_geoms(model: mujoco.MjModel, side: str) -> np.ndarray:
+    """``side``'s collision geoms of :data:`BODY_LINKS`."""
+    robot = robot_geoms(model)
+    names = [model.body(b).name for b in model.geom_bodyid[robot]]
+    keep = [any(n == f"{link}_{side}" or n.startswith(f"{link}_{side}_") for link in BODY_LINKS)
+            for n in names]
+    return robot[np.array(keep, bool)]
 
 
 class _Recorder:
@@ -65,6 +114,8 @@ class _Recorder:
         m = world.model
         self.model, self.data = m, world.data
         self.tools = {s: tool_spheres(m, robot_geoms(m), s) for s in SIDES}
+        self.bodies = {s: geom_spheres(m, arm_body_geoms(m, s)) for s in SIDES}
+        self.body: list[np.ndarray] = []  # per frame: both arms' body spheres
         self._tcp = {s: m.site(TCP_SITES[s]).id for s in SIDES}
         self._every = max(1, int(round(FRAME_S / m.opt.timestep)))
         self._count = 0
@@ -97,22 +148,39 @@ class _Recorder:
             rows += [[*d.geom_xpos[g], m.geom_rbound[g]] for g in geoms]
             rows.append([*d.site_xpos[self._tcp[s]], held])
         self.frames.append(np.array(rows, dtype=np.float32))
+        body = []
+        for s in SIDES:
+            ids, off, rad = self.bodies[s]
+            centre = d.geom_xpos[ids] + np.einsum("nij,nj->ni", d.geom_xmat[ids].reshape(-1, 3, 3),
+                                                  off)
+            body.append(np.column_stack([centre, rad]))
+        self.body.append(np.concatenate(body).astype(np.float32))
         track = self._executor.track if self._executor is not None else None
         last = self.paths[-1] if self.paths else -1
         self.paths.append(last + 1 if track is not self._track or last < 0 else last)
         self._track = track
 
 
-def _moving(spheres: np.ndarray, tools: dict[str, tuple[np.ndarray, float]]) -> np.ndarray:
-    """The rows of the arms whose TCP moved more than :data:`MOVED_M` over ``spheres``."""
-    keep, row = [], 0
+def _moving(spheres: np.ndarray, tools: dict[str, tuple[np.ndarray, float]]) -> list[str]:
+    """The arms whose TCP moved more than :data:`MOVED_M` over ``spheres``."""
+    moved, row = [], 0
     for s in SIDES:
         n = len(tools[s][0]) + 1
         tcp = spheres[:, row + n - 1, :3]
         if float(np.linalg.norm(tcp - tcp[0], axis=1).max()) > MOVED_M:
-            keep += range(row, row + n)
+            moved.append(s)
         row += n
-    return spheres[:, keep]
+    return moved
+
+
+def _rows(sides: list[str], counts: dict[str, int]) -> list[int]:
+    """The rows of ``sides`` in a recorded frame whose arms have ``counts`` rows each."""
+    keep, row = [], 0
+    for s in SIDES:
+        if s in sides:
+            keep += range(row, row + counts[s])
+        row += counts[s]
+    return keep
 
 
 def sweep_skills(seed: int = 0) -> dict[str, SweptSkill]:
@@ -143,8 +211,12 @@ def sweep_skills(seed: int = 0) -> dict[str, SweptSkill]:
             paths = np.array(rec.paths[a:b])
             moving = np.flatnonzero(np.diff(paths, prepend=paths[0] - 1))  # each path's first
             last = paths == paths[moving[-1]] if len(moving) else np.ones(len(paths), bool)
-            sweeps[variant] = SweptSkill(variant, _moving(np.stack(rec.frames[a:b]), rec.tools),
-                                         last)
+            frames = np.stack(rec.frames[a:b])
+            moved = _moving(frames, rec.tools)
+            tool = _rows(moved, {s: len(rec.tools[s][0]) + 1 for s in SIDES})
+            body = _rows(moved, {s: len(rec.bodies[s][0]) for s in SIDES})
+            sweeps[variant] = SweptSkill(variant, frames[:, tool], last,
+                                         np.stack(rec.body[a:b:BODY_EVERY])[:, body])
     missing = [v for v in SKILL_VARIANTS if v not in sweeps]
     if missing:
         raise SweepError(f"no sweep of {', '.join(missing)}")
@@ -155,7 +227,9 @@ def save_sweeps(path: str | os.PathLike[str], sweeps: dict[str, SweptSkill]) -> 
     """Write the sweeps as one compressed ``.npz`` (atomically)."""
     with atomic_path(Path(path)) as tmp, open(tmp, "wb") as fh:
         np.savez_compressed(fh, **{v: s.spheres for v, s in sweeps.items()},
-                            **{f"{v}.last_path": s.last_path for v, s in sweeps.items()})
+                            **{f"{v}.last_path": s.last_path for v, s in sweeps.items()},
+                            **{f"{v}.body": s.body.astype(np.float16) for v, s in sweeps.items()
+                               if s.body is not None})
 
 
 def load_sweeps(path: str | os.PathLike[str] = DEFAULT_SWEEPS) -> dict[str, SweptSkill]:
@@ -163,7 +237,9 @@ def load_sweeps(path: str | os.PathLike[str] = DEFAULT_SWEEPS) -> dict[str, Swep
     path = Path(path)
     try:
         with np.load(path) as z:
-            sweeps = {v: SweptSkill(v, z[v].astype(np.float32), z[f"{v}.last_path"].astype(bool))
+            sweeps = {v: SweptSkill(v, z[v].astype(np.float32), z[f"{v}.last_path"].astype(bool),
+                                    z[f"{v}.body"].astype(np.float32)
+                                    if f"{v}.body" in z.files else None)
                       for v in z.files if "." not in v}
     except (OSError, ValueError, KeyError) as exc:
         raise SweepError(f"{path}: cannot read sweeps ({exc})") from None
