@@ -48,3 +48,5 @@ def test_measure_sweeps_remakes_the_shipped_file(tmp_path):
         assert made[v].spheres.shape == shipped[v].spheres.shape, v
         assert np.abs(made[v].spheres - shipped[v].spheres).max() < 1e-3, v
         assert np.array_equal(made[v].last_path, shipped[v].last_path), v
+        assert made[v].body.shape == shipped[v].body.shape, v  # shipped as float16
+        assert np.abs(made[v].body - shipped[v].body).max() < 2e-3, v
