@@ -7,8 +7,9 @@
 For each test episode index given, its session's world is built and the reactive runs of all of
 its phases are played first (scene built, reactive runs cached); then ``--plays`` random
 decisions and actions per phase are played three times, with the same results each time: first
-(the skill contexts no earlier play used are planned), counted, and warm without counters (every
-plan cached, as in any long run: the real-time factor and the share). In the counted pass each
+(the skill contexts no earlier play used are planned), then counted and warm without counters in
+turns, play by play, so that both see the same load (every plan cached, as in any long run; the
+uncounted plays give the real-time factor and the share). In the counted pass each
 part is wrapped in a ``time.thread_time`` counter, the CPU time of the thread that runs it (the
 robot's program runs in a worker thread): ``mj_step``, ``SafetyMonitor.update``,
 ``SafetyLayer.rate`` (the safety layer, ``--safety pfl``, the default), ``Planner.plan`` (mink
@@ -115,16 +116,13 @@ def _instrument(c: _Counters) -> Callable[[], None]:
     return restore
 
 
-def _play(referee: PhysicsReferee, env: PackagingEnv, plays: list) -> tuple[float, float, list]:
-    """Play every (session, jobs) of ``plays``: (simulated s, process CPU s, their saved_s)."""
-    sim = cpu = 0.0
-    saved = []
-    for s, jobs in plays:
-        s0, c0 = referee.sim_s, time.process_time()
-        saved += [referee.play(e, env.sessions[s], i, a)["saved_s"] for e, i, a in jobs]
-        cpu += time.process_time() - c0
-        sim += referee.sim_s - s0
-    return sim, cpu, saved
+def _play(referee: PhysicsReferee, env: PackagingEnv, s: int, job: tuple) -> tuple[float, float,
+                                                                                     float]:
+    """Play one job of session ``s``: (simulated s, process CPU s, its saved_s)."""
+    e, i, a = job
+    s0, c0 = referee.sim_s, time.process_time()
+    saved = referee.play(e, env.sessions[s], i, a)["saved_s"]
+    return referee.sim_s - s0, time.process_time() - c0, saved
 
 
 def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
@@ -141,22 +139,27 @@ def profile(episodes: list[int], plays: int, seed: int = 0, sessions: int = 200,
             for e in mine:
                 referee.reactive(e, env.sessions[s])
             rng = np.random.default_rng(seed)
-            todo.append((s, [(e, int(rng.integers(e.n_decisions)), int(rng.integers(1, 6)))
-                             for e in mine for _ in range(plays)]))
-        sim, first_cpu, saved = _play(referee, env, todo)  # new skill contexts are planned
-        restore = _instrument(c)
-        c.on = True
-        try:
-            again = _play(referee, env, todo)
-        finally:
-            c.on = False
-            restore()
-        bare = _play(referee, env, todo)
+            todo += [(s, (e, int(rng.integers(e.n_decisions)), int(rng.integers(1, 6))))
+                     for e in mine for _ in range(plays)]
+        first = [_play(referee, env, s, job) for s, job in todo]  # new contexts are planned
+        again, bare = [], []
+        for s, job in todo:  # counted and bare in turns, so that both see the same load
+            restore = _instrument(c)
+            c.on = True
+            try:
+                again.append(_play(referee, env, s, job))
+            finally:
+                c.on = False
+                restore()
+            bare.append(_play(referee, env, s, job))
     finally:
         referee.close()
-    if not again[2] == bare[2] == saved or not math.isclose(again[0], sim, rel_tol=1e-9) \
-            or not math.isclose(bare[0], sim, rel_tol=1e-9):  # sim_s: a sum of clock deltas
-        raise RuntimeError("the plays did not repeat exactly: the passes are not comparable")
+    for runs in (again, bare):
+        if [x[2] for x in runs] != [x[2] for x in first] or not all(
+                math.isclose(a[0], b[0], rel_tol=1e-6) for a, b in zip(first, runs, strict=True)):
+            raise RuntimeError("the plays did not repeat exactly: the passes do not compare")
+    sim, first_cpu, _ = (sum(x) for x in zip(*first, strict=True))
+    again, bare = (tuple(sum(x) for x in zip(*runs, strict=True)) for runs in (again, bare))
     counted_cpu, cpu = again[1], bare[1]
     parts = {k: v / sim * 1e3 for k, v in c.cpu.items()}
     parts["rest"] = (counted_cpu - sum(c.cpu.values())) / sim * 1e3
