@@ -44,11 +44,43 @@ with the layer (docs/design.md §19)."""
 FAR_M = 0.6
 """Frames whose person is this far from a skill's whole sweep are not checked sample by sample
 (beyond every clearance of the layer, the widest 0.48 m)."""
+CHUNK = 8
+"""Grid samples of a sweep bounded together where the far frames are skipped
+(:meth:`PhaseClock._gaps`)."""
 WINDOW_AFTER_S = 16.0
 """The clock's window runs this long past the event: the longest program after it (a return, a
 ready and a place, about 9.5 s) and its holds; later starts are not held."""
 REACTIVE_LEAD_S = 0.3
 """The reactive program starts this long before the event (the physics referee's, envs.physics)."""
+
+
+def capsule_terms(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The per-frame terms of :func:`sphere_capsule_gaps` for capsules ``a``-``b`` ((T, C, 3)),
+    capsule-major ((C, T, ...)): start, axis, |axis|^2, start.axis, |start|^2."""
+    a2 = np.ascontiguousarray(a.transpose(1, 0, 2))
+    ab = np.ascontiguousarray((b - a).transpose(1, 0, 2))
+    return a2, ab, np.maximum((ab * ab).sum(2), 1e-12), (a2 * ab).sum(2), (a2 * a2).sum(2)
+
+
+def terms_gaps(spheres: np.ndarray, terms: tuple[np.ndarray, ...],
+               radius: np.ndarray) -> np.ndarray:
+    """:func:`sphere_capsule_gaps` from :func:`capsule_terms` (the frames' terms computed once
+    for every set of spheres)."""
+    a2, ab, ab2, a2ab, a2sq = terms
+    k_n, s_n = spheres.shape[:2]
+    c_n, t_n = ab2.shape
+    c = spheres[:, :, :3].reshape(-1, 3).astype(np.float32)  # (KS, 3)
+    # |c - a - t ab|^2 with t = clip((c - a).ab / |ab|^2): every term a matrix product
+    ab2, a2sq = ab2.reshape(-1), a2sq.reshape(-1)
+    cab = c @ ab.reshape(-1, 3).T - a2ab.reshape(-1)  # (c - a).ab, (KS, CT)
+    t = np.clip(cab / ab2, 0.0, 1.0)
+    sq = (c * c).sum(1)[:, None] - 2.0 * (c @ a2.reshape(-1, 3).T) + a2sq \
+        - 2.0 * t * cab + t * t * ab2
+    gap = np.sqrt(np.maximum(sq, 0.0)).reshape(k_n, s_n, c_n, t_n)
+    gap -= radius[:, None]
+    near = gap.min(axis=2)  # (K, S, T): over capsules, along contiguous rows of frames
+    near -= spheres[:, :, 3, None]
+    return near.min(axis=1).astype(np.float32)
 
 
 def sphere_capsule_gaps(spheres: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -62,19 +94,7 @@ def sphere_capsule_gaps(spheres: np.ndarray, a: np.ndarray, b: np.ndarray,
     Returns:
         (K, T) float32: min over spheres and capsules of surface distance (negative inside).
     """
-    k_n, s_n = spheres.shape[:2]
-    t_n, c_n = a.shape[:2]
-    c = spheres[:, :, :3].reshape(-1, 3).astype(np.float32)  # (KS, 3)
-    a2, ab = a.reshape(-1, 3), (b - a).reshape(-1, 3)  # (TC, 3)
-    ab2 = np.maximum((ab * ab).sum(1), 1e-12)
-    # |c - a - t ab|^2 with t = clip((c - a).ab / |ab|^2): every term a matrix product
-    cab = c @ ab.T - (a2 * ab).sum(1)  # (c - a).ab, (KS, TC)
-    t = np.clip(cab / ab2, 0.0, 1.0)
-    sq = (c * c).sum(1)[:, None] - 2.0 * (c @ a2.T) + (a2 * a2).sum(1) \
-        - 2.0 * t * cab + t * t * ab2
-    gap = np.sqrt(np.maximum(sq, 0.0)).reshape(k_n, s_n, t_n, c_n) - radius \
-        - spheres[:, :, 3, None, None]
-    return gap.min(axis=(1, 3)).astype(np.float32)
+    return terms_gaps(spheres, capsule_terms(a, b), radius)
 
 
 def _ahead_min(gaps: np.ndarray, ahead: int) -> np.ndarray:
@@ -132,6 +152,7 @@ class PhaseClock:
         idx = np.clip(np.round((t0 + GRID_S * np.arange(self._n)) * self.fps).astype(int),
                       0, len(a) - 1)
         self._a, self._b, self._r = a[idx], b[idx], r
+        self._terms = capsule_terms(self._a, self._b)
         self._ends: dict[str, np.ndarray] = {}
         self._ahead: dict[str, np.ndarray] = {}
         self._tool: dict[str, np.ndarray] = {}
@@ -144,17 +165,24 @@ class PhaseClock:
         return (t - self.window[0]) / GRID_S
 
     def _gaps(self, spheres: np.ndarray) -> np.ndarray:
-        """:func:`sphere_capsule_gaps` on the frames where the person comes within
-        :data:`FAR_M` of the spheres' bounding sphere; elsewhere that bound's gap."""
-        centre = spheres[:, :, :3].reshape(-1, 3).mean(axis=0)
-        reach = float((np.linalg.norm(spheres[:, :, :3] - centre, axis=2)
-                       + spheres[:, :, 3]).max())
-        bound = sphere_capsule_gaps(np.array([[[*centre, reach]]], np.float32), self._a,
-                                    self._b, self._r)[0]
-        near = np.flatnonzero(bound < FAR_M)
-        out = np.repeat(bound[None], len(spheres), axis=0)
-        if len(near):
-            out[:, near] = sphere_capsule_gaps(spheres, self._a[near], self._b[near], self._r)
+        """:func:`sphere_capsule_gaps`, chunk by chunk of :data:`CHUNK` samples, on the frames
+        where the person comes within :data:`FAR_M` of the chunk's bounding sphere; elsewhere
+        that bound's gap (at least :data:`FAR_M`, beyond every threshold the model compares a
+        gap with, so every verdict is the exact gaps'; a sub-block of the matrix products gives
+        the same bits)."""
+        out = np.empty((len(spheres), len(self._a)), np.float32)
+        terms = self._terms
+        for lo in range(0, len(spheres), CHUNK):
+            part = spheres[lo:lo + CHUNK]
+            centre = part[:, :, :3].reshape(-1, 3).mean(axis=0)
+            reach = float((np.linalg.norm(part[:, :, :3] - centre, axis=2)
+                           + part[:, :, 3]).max())
+            bound = terms_gaps(np.array([[[*centre, reach]]], np.float32), terms, self._r)[0]
+            near = np.flatnonzero(bound < FAR_M)
+            out[lo:lo + CHUNK] = bound
+            if len(near):
+                out[lo:lo + CHUNK, near] = terms_gaps(
+                    part, tuple(x[:, near] for x in terms), self._r)
         return out
 
     def wait_gap(self, variant: str) -> np.ndarray:
