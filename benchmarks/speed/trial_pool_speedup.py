@@ -6,13 +6,15 @@
 
 Each config ``EXECUTOR:WORKERS`` runs ``benchmarks/studies/physics_vs_fast.py`` with those flags
 (``--executor``, ``--workers``; ray: a local Ray instance started by the run) as a user runs it,
-the configs taking turns ``--repeats`` times, so that a change of the machine's load falls on
-all of them. Per config: the median wall time of the whole command (start-up, the data set's
-loading, the workers' start and their world builds included) and of its trial loop (the
-summary's ``wall_s``), the speed-up against ``process:1`` (the serial path), and whether its
-trials are the serial run's bit for bit. The load average before each run is recorded: on a
-shared machine the other users' work is in every figure. Writes ``trial_pool_speedup.json``
-into ``--out`` and the ``trial_pool_speedup`` block of ``docs/results/physics_vs_fast.md``
+after one untimed serial run (it fills the caches: the data set, the reward's predictions, the
+retargeted clips), the configs taking turns ``--repeats`` times, so that a change of the
+machine's load falls on all of them. Per config: the median wall time of the whole command
+(start-up, the data set's loading, the workers' start and their world builds included) and of
+its trial loop (the summary's ``wall_s``), the speed-up against ``process:1`` (the serial path),
+the plays' CPU seconds summed over the workers (the summary's ``cpu_s``), and whether its trials
+are the serial run's bit for bit. The load average before each run is recorded: on a shared
+machine the other users' work is in every figure. Writes ``trial_pool_speedup.json`` into
+``--out`` and the ``trial_pool_speedup`` block of ``docs/results/physics_vs_fast.md``
 (``--publish``: ``benchmarks/results/`` and that page).
 """
 
@@ -63,6 +65,7 @@ def run_once(args: argparse.Namespace, executor: str, workers: int, folder: Path
             else f"physics_vs_fast_{args.reward}.json")
     doc = json.loads((folder / name).read_text())
     return {"wall_s": wall, "loop_wall_s": doc["summary"]["wall_s"], "load_1min": load,
+            "cpu_s": doc["summary"]["cpu_s"],
             "summary": doc["summary"], "trials": doc["trials"], "failures": doc["failures"]}
 
 
@@ -70,24 +73,30 @@ def section(result: dict[str, Any]) -> str:
     """The page's block of a measurement."""
     rows = "\n".join(
         f"| {c['executor']} | {c['workers']} | {c['wall_s']:.1f} | {c['loop_wall_s']:.1f} | "
-        f"{c['speedup']:.2f}x | {'yes' if c['identical'] else 'NO'} |"
+        f"{c['cpu_s']:.1f} | {c['cpu_s'] / c['loop_wall_s']:.2f} | {c['speedup']:.2f}x | "
+        f"{'yes' if c['identical'] else 'NO'} |"
         for c in result["configs"])
     loads = [r["load_1min"] for c in result["configs"] for r in c["runs"]]
     return f"""## Workers: the trial pool's speed-up (`benchmarks/speed/trial_pool_speedup.py`)
 
 `{result['command']}`: `physics_vs_fast.py --episodes {result['episodes']} --reward
 {result['reward']} --safety {result['safety']}` with `--executor` and `--workers` as below, the
-configs taking turns, {result['repeats']} runs each (medians). The command's wall time counts its
-start, the data set's loading and, on workers, their start and their own world builds; the
-trial loop is the summary's `wall_s`. Speed-up: the serial command's wall time over this one's.
-Identical: the trials equal the serial run's, every number bit for bit.
+configs taking turns after an untimed serial run, {result['repeats']} runs each (medians). The
+command's wall time counts its start, the data set's loading and, on workers, their start and
+their own world builds; the trial loop is the summary's `wall_s`. Speed-up: the serial command's
+wall time over this one's. Play CPU: the summary's `cpu_s`, the CPU seconds of the plays summed
+over the workers; cores used: that over the trial loop's wall time. Identical: the trials equal
+the serial run's, every number bit for bit.
 
-| executor | workers | command wall [s] | trial loop [s] | speed-up | identical |
-| --- | --- | --- | --- | --- | --- |
+| executor | workers | command wall [s] | trial loop [s] | play CPU [s] | cores used | speed-up \
+| identical |
+| --- | --- | --- | --- | --- | --- | --- | --- |
 {rows}
 
 On this machine's {result['cpus']} cores, shared with other work: the 1-minute load average
-before the runs was {min(loads):.1f} to {max(loads):.1f}.
+before the runs was {min(loads):.1f} to {max(loads):.1f}. The plays' CPU is about the same on every
+config, the same work split differently; the wall time falls only as far as free cores allow
+("cores used"), and a Ray run adds the start of its local instance.
 """
 
 
@@ -113,6 +122,9 @@ def main() -> None:
     dest = O.outputs(args)
     runs: dict[tuple[str, int], list[dict]] = {c: [] for c in args.configs}
     with tempfile.TemporaryDirectory(prefix="trial_pool_speedup_") as tmp:
+        # untimed: the first run fills the caches (data set, reward predictions, retargeting)
+        warm = run_once(args, "process", 1, Path(tmp) / "warmup")
+        print(f"warm-up run (process:1, not counted): {warm['wall_s']:.1f} s", flush=True)
         for rep in range(args.repeats):
             for executor, workers in args.configs:
                 r = run_once(args, executor, workers, Path(tmp) / f"{executor}{workers}_{rep}")
@@ -126,10 +138,12 @@ def main() -> None:
         wall = statistics.median(r["wall_s"] for r in rs)
         configs.append({"executor": executor, "workers": workers, "wall_s": wall,
                         "loop_wall_s": statistics.median(r["loop_wall_s"] for r in rs),
+                        "cpu_s": statistics.median(r["cpu_s"] for r in rs),
                         "speedup": serial_wall / wall,
                         "identical": all(r["trials"] == base["trials"]
                                          and r["failures"] == base["failures"] for r in rs),
-                        "runs": [{k: r[k] for k in ("wall_s", "loop_wall_s", "load_1min")}
+                        "runs": [{k: r[k] for k in ("wall_s", "loop_wall_s", "cpu_s",
+                                                    "load_1min")}
                                  for r in rs]})
     command = ("python benchmarks/speed/trial_pool_speedup.py"
                + (f" --episodes {args.episodes}" if args.episodes != 20 else "")
@@ -141,7 +155,7 @@ def main() -> None:
                   if args.configs != _configs(CONFIGS) else ""))
     result = {"command": command, "episodes": args.episodes, "repeats": args.repeats,
               "sessions": args.sessions, "reward": args.reward, "safety": args.safety,
-              "cpus": os.cpu_count(), "configs": configs}
+              "cpus": os.cpu_count(), "warmup_wall_s": warm["wall_s"], "configs": configs}
     for c in configs:
         print(f"{c['executor']}:{c['workers']}: {c['wall_s']:.1f} s, {c['speedup']:.2f}x, "
               f"identical {c['identical']}")

@@ -3,6 +3,7 @@
     python benchmarks/studies/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
         [--reward timing|safe-timing] [--safety pfl|off] [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
+        [--executor process|ray] [--workers N] [--address HOST:PORT]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
 action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
@@ -24,6 +25,11 @@ trials, failures) into ``--out`` (``--publish``:
 the referee on a scene with other MuJoCo options, to ask what a cheaper physics step would
 change; the defaults leave the shipped scene as it is. The summary's ``physics_options`` says
 which were overridden.
+
+``--workers N`` plays the trials on N local processes (``--executor process``) or Ray tasks
+(``--executor ray``, ``--address`` a cluster's), a session's trials on one worker
+(:mod:`hrc_sim.app.trial_pool`); the trials are the serial run's bit for bit, and the wall
+clock then counts the workers' start and world builds. The summary says which ran them.
 """
 
 from __future__ import annotations

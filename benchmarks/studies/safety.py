@@ -3,6 +3,7 @@ does acting early bring the robot closer to the person, and what does the layer 
 
     python benchmarks/studies/safety.py [--episodes 20] [--seed 0] [--run runs/NAME]
         [--safety pfl,off] [--sessions 200] [--out DIR] [--publish] [--section-only]
+        [--executor process|ray] [--workers N] [--address HOST:PORT]
 
 Each ``--safety`` mode (default both: ``pfl``, the layer of :mod:`hrc_sim.robot.guard`,
 and ``off``) plays every policy on the same episodes with its own referee. Per policy and mode:
@@ -19,6 +20,10 @@ separation and of the time below 0.5 m, contacts, and moments below the ISO/TS 1
 distance. The monitor's cost is measured too: the CPU seconds spent in
 :meth:`SafetyMonitor.update` (and in the layer's :meth:`SafetyLayer.rate`) against the referee's
 CPU seconds.
+
+``--workers N`` (``--executor process|ray``, ``--address``: :mod:`hrc_sim.app.trial_pool`)
+plays every distinct physics play of every mode and policy on N workers, a session's on one,
+and scores them here: the same tables; the monitor's and the layer's costs are the workers'.
 
 Writes ``safety.json`` and the ``safety`` block of its page into ``--out``
 (``--publish``: ``benchmarks/results/safety.json`` and ``docs/results/safety.md``).
