@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hrc_sim.human.mocap.capsules import body_capsules
+from hrc_sim.human.mocap.capsules import CAPSULES, body_capsules
+from hrc_sim.human.mocap.skeleton import ROKOKO21
 from hrc_sim.robot.holds import (
     GRID_S,
     HOLD_COST_S,
@@ -63,8 +64,9 @@ def person(n: int, hand_at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     from above to that point (wrist 0.12 m above it, the hand's capsule through it)."""
     frames = rest_pose() - rest_pose()[0, 0] + FAR.astype(np.float32)
     if hand_at is not None:
-        for joint, up in ((3, 0.6), (4, 0.35), (5, 0.12)):  # shoulder, elbow, wrist
-            frames[0, joint] = hand_at + np.array([0.0, 0.0, up])
+        names = list(ROKOKO21.names)
+        for joint, up in (("l_upper_arm", 0.6), ("l_forearm", 0.35), ("l_hand", 0.12)):
+            frames[0, names.index(joint)] = hand_at + np.array([0.0, 0.0, up])
     return body_capsules(np.repeat(frames, n, axis=0))
 
 
@@ -84,7 +86,15 @@ def test_nobody_near_gives_the_timing_rewards_exactly(sweeps):
 def test_a_hand_where_the_robot_would_wait_holds_its_carry_there_until_it_leaves(sweeps):
     v = "ready_item2_L"
     hover = sweeps[v].spheres[-1, -1, :3]
-    a, b, r = person(4000, hover)
+    # the left hand 0.3 m past the pose, beyond where the carry comes from: within the wait
+    # clearance of the pose, beyond the yield clearance of the path; the head, the torso and the
+    # right arm beyond both
+    a, b, r = person(4000, hover + np.array([0.3, 0.0, 0.0]))
+    part = {c.name: float(sphere_capsule_gaps(sweeps[v].spheres[-1:], a[:1, [j]], b[:1, [j]],
+                                              r[[j]])[0, 0]) for j, c in enumerate(CAPSULES)}
+    cfg = PhaseClock.config
+    assert cfg.yield_clearance_m + 0.05 < part["l_hand"] < cfg.wait_clearance_m - 0.2
+    assert min(g for k, g in part.items() if not k.startswith("l_")) > cfg.wait_clearance_m
     far = person(4000)
     leave = 6.0
     n = int(leave * FPS)
@@ -94,6 +104,8 @@ def test_a_hand_where_the_robot_would_wait_holds_its_carry_there_until_it_leaves
     assert clock.end(v, 0.0, waits=True) == pytest.approx(leave + last + HOLD_COST_S,
                                                           abs=2 * GRID_S)
     assert clock.end(v, 10.0, waits=True) == pytest.approx(10.0 + clock.nominal(v), abs=1e-9)
+    # a ready that does not wait there is not held: the hand is off its path
+    assert clock.end(v, 0.0) == pytest.approx(clock.nominal(v), abs=1e-9)
     # what that costs the proactive program (item2_L, the right action) against the reactive
     # one, which starts at the event with the hand gone: nothing if the held ready still ends
     # before the event, its lateness past the event otherwise
