@@ -577,6 +577,23 @@ def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
     assert s["real_time_factor_runs_only_cpu"] >= s["real_time_factor_cpu"]  # builds excluded
 
 
+def test_physics_vs_fast_compares_the_contact_verdicts(bench_env, tmp_path):
+    """Safe timing against the layer on: every trial carries the referee's contact verdict and
+    the fast model's, and the summary's agreement is their share of equal verdicts."""
+    run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "3",
+               "--reward", "safe-timing", "--safety", "pfl", "--out", tmp_path)
+    doc = json.loads((tmp_path / "physics_vs_fast_safe-timing.json").read_text())
+    s, rows = doc["summary"], doc["trials"]
+    assert s["reward"] == "safe-timing" and s["safety"] == "pfl" and len(rows) == 3
+    for r in rows:
+        assert isinstance(r["predicted_contact"], bool) and r["contact"] == (r["contacts"] > 0)
+        assert 0 <= r["still_contacts"] <= r["contacts"]
+    same = sum(r["predicted_contact"] == r["contact"] for r in rows)
+    assert s["contact_agreement"] == pytest.approx(same / 3)
+    assert s["contact_missed"] + s["contact_false"] == 3 - same
+    assert s["target_contact_agreement"] == 0.95
+
+
 def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
     """Warm plays of one test session (the safety layer on): the parts add up to the CPU the
     plays took, the layer's among them, and the share of the mj_step bound is reported."""

@@ -52,6 +52,7 @@ from hrc_sim.work.task import ACTION_NAMES, outcome
 
 TARGET_MEAN_ERR_S = 0.3
 TARGET_RTF = 10.0
+TARGET_CONTACT_AGREEMENT = 0.95  # the same verdict (contact or none) as the referee
 TARGET_WARM_RTF = 40.0  # the referee warm, on one core (CPU-time factor)
 
 
@@ -68,8 +69,11 @@ def pick_trials(env: PackagingEnv, seed: int) -> list[tuple[int, int, int]]:
     return out
 
 
-def trial_row(env: PackagingEnv, idx: int, a: int, play: dict[str, Any]) -> dict[str, Any]:
-    """One trial's row from its physics play (:meth:`PhysicsReferee.play`'s dict)."""
+def trial_row(env: PackagingEnv, idx: int, i: int, a: int, play: dict[str, Any],
+              ) -> dict[str, Any]:
+    """One trial's row from its physics play (:meth:`PhysicsReferee.play`'s dict) of action
+    ``a`` at decision ``i``: the contact verdict (the played run has a contact, moving or with
+    the person into a still robot) beside the fast model's (None where it predicts none)."""
     ep = env.episodes[idx]
     row = outcome(ep.kind, ep.truth, a)
     return {"episode": idx, "session": env.sessions[ep.session].name,
@@ -77,7 +81,23 @@ def trial_row(env: PackagingEnv, idx: int, a: int, play: dict[str, Any]) -> dict
             "t_b": play["t_b"], "fast_s": play["fast_s"], "physics_s": play["saved_s"],
             "abs_err_s": abs(play["fast_s"] - play["saved_s"]),
             "contacts": play["runs"][0].safety.contacts,
+            "still_contacts": play["runs"][0].safety.still_contacts,
+            "contact": play["runs"][0].safety.contacts > 0,
+            "predicted_contact": None if ep.contacts is None else bool(ep.contacts[i, a]),
             "holds": play["holds"]}
+
+
+def contact_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """How often the fast model's contact verdict is the referee's (where it gives one)."""
+    known = [r for r in rows if r["predicted_contact"] is not None]
+    if not known:
+        return {}
+    return {"contact_agreement": float(np.mean([r["predicted_contact"] == r["contact"]
+                                                for r in known])),
+            "episodes_with_predicted_contact": int(sum(r["predicted_contact"] for r in known)),
+            "contact_missed": int(sum(r["contact"] and not r["predicted_contact"] for r in known)),
+            "contact_false": int(sum(r["predicted_contact"] and not r["contact"] for r in known)),
+            "target_contact_agreement": TARGET_CONTACT_AGREEMENT}
 
 
 def main() -> None:
@@ -111,12 +131,12 @@ def main() -> None:
         start += len(batch)
 
         def record(k: int, play: dict | PhysicsError, batch: list = batch) -> None:
-            idx, _, a = batch[k]
+            idx, i, a = batch[k]
             if isinstance(play, PhysicsError):
                 failures.append({"episode": idx, "action": ACTION_NAMES[a], "error": str(play)})
                 print(f"FAILED episode {idx}: {play}")
                 return
-            rows.append(trial_row(env, idx, a, play))
+            rows.append(trial_row(env, idx, i, a, play))
             r = rows[-1]
             print(f"{len(rows):3d} ep {idx:4d} {r['phase']:6s} {r['action']:8s} t_b "
                   f"{r['t_b']:5.2f}  fast {r['fast_s']:+6.2f}  physics {r['physics_s']:+6.2f}  "
@@ -140,6 +160,7 @@ def main() -> None:
                "cpu_s": cpu, "real_time_factor_cpu": sim_s / cpu,
                "sessions": args.sessions, "safety": args.safety, "reward": args.reward,
                "episodes_with_contact": int(sum(r["contacts"] > 0 for r in rows)),
+               **contact_summary(rows),
                "target_mean_err_s": TARGET_MEAN_ERR_S,
                "target_rtf": TARGET_RTF,
                "physics_options": options,
@@ -153,6 +174,10 @@ def main() -> None:
     print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
           f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
           f"{'PASS' if ok else 'FAIL'}")
+    if "contact_agreement" in summary:
+        print(f"contact verdict as the referee's in {summary['contact_agreement']:.1%} of the "
+              f"trials (target >= {TARGET_CONTACT_AGREEMENT:.0%}): "
+              f"{summary['contact_missed']} missed, {summary['contact_false']} false")
     name = "physics_vs_fast.json" if args.reward == "timing" else \
         f"physics_vs_fast_{args.reward}.json"
     dest.write_json(name, {"summary": summary, "trials": rows,
