@@ -31,16 +31,22 @@ from hrc_sim.work.timing import (
     return_variant,
 )
 
-MODEL_VERSION = 1
+MODEL_VERSION = 2
 """Bumped when the rules below change (a key of the env's reward cache)."""
 GRID_S = 0.04
 """The model's time step: the layer's check stride (20 physics steps of 2 ms)."""
 HOLD_COST_S = 0.1
 """What a hold costs beyond its length: the rate's ramp down and up again (``ramp_s``)."""
-REJOIN_S = 1.4
-"""The way back onto the path after the robot backed away from the person while it waited at
-the pose it waits at: the median gap between the wait and the next skill in the referee's runs
-with the layer (docs/design.md §19)."""
+CLEAR_AFTER_S = {"box": 0.54, "bubble": 0.19, "wrap": 0.19}
+"""Per phase: how long after its event the person is beyond the back-off clearance (and the
+resume margin) of an arm that backed away while it waited, so that the arm comes back: in the
+referee's runs within 0.03 s of these in all 64 (wrap: no such run; the bubble's)."""
+EVADE_RETURN_S = 0.53
+"""The arm's way back from its evasion (``evade_share`` of the way home) onto its path, with
+the rate's ramps: 0.63-0.65 s in the referee's runs, less the carry's settling the sweeps hold."""
+STAY_REJOIN_S = 0.3
+"""Where backing along the carry gains nothing, the arm leaves its path at the pose it waits at:
+what its way back costs beyond :data:`EVADE_RETURN_S` (0.2-0.5 s in the referee's runs)."""
 FAR_M = 0.6
 """Frames whose person is this far from a skill's whole sweep are not checked sample by sample
 (beyond every clearance of the layer, the widest 0.48 m)."""
@@ -237,6 +243,25 @@ class PhaseClock:
         """The variant's swept duration (nobody near)."""
         return self.sweeps[variant].duration_s
 
+    def rejoin(self, phase: PhaseKind, variant: str, wait_s: float, event_s: float) -> float:
+        """Seconds from the event until the robot that waited at the end of ``variant`` (from
+        ``wait_s``) and backed away is back where it waited (0 if it did not back away): the
+        person clears the arm (:data:`CLEAR_AFTER_S`), the arm comes back from its evasion
+        (:data:`EVADE_RETURN_S`) and replays the carry it backed along; where the way back did
+        not gain when the person first came within the wait clearance, it left the path where it
+        waited (:data:`STAY_REJOIN_S`)."""
+        if not self.backed_away(variant, event_s):
+            return 0.0
+        g, cfg = self.tool_gap(variant), self.config
+        k = g.shape[0] - 1
+        back = max(k - max(1, int(round(cfg.lookahead_s / GRID_S))), 0)
+        i0 = max(int(round(self._frame(wait_s))), 0)
+        i1 = min(int(round(self._frame(event_s))) + 1, g.shape[1])
+        near = np.flatnonzero(g[k, i0:i1] < cfg.wait_clearance_m)
+        gains = not len(near) or bool(g[back, i0 + near[0]] > g[k, i0 + near[0]])
+        carry = float(self.sweeps[variant].last_path.sum()) * FRAME_S
+        return CLEAR_AFTER_S[phase] + EVADE_RETURN_S + (carry if gains else STAY_REJOIN_S)
+
     def backed_away(self, variant: str, at_s: float) -> bool:
         """The person within the wait clearance of the pose ``variant`` ends at, at ``at_s``:
         the robot waiting there has backed away and must come back."""
@@ -293,7 +318,7 @@ def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phas
     v = ready_variant(k, p)
     t = run(v, start_s, waits=True)
     if t < event_s:
-        t = event_s + (REJOIN_S if clock is not None and clock.backed_away(v, event_s) else 0.0)
+        t = event_s + (clock.rejoin(phase, v, t, event_s) if clock is not None else 0.0)
     return fulfil(t, (k, p))
 
 
@@ -352,8 +377,9 @@ class SafeTimingReward:
             if sw.body is not None:
                 digest.update(np.ascontiguousarray(sw.body).tobytes())
         digest.update(json.dumps(timing.durations.to_dict(), sort_keys=True).encode())
-        digest.update(repr((self.config, GRID_S, HOLD_COST_S, REJOIN_S, FAR_M, WINDOW_AFTER_S,
-                            REACTIVE_LEAD_S, MODEL_VERSION, np.__version__)).encode())
+        digest.update(repr((self.config, GRID_S, HOLD_COST_S, CLEAR_AFTER_S, EVADE_RETURN_S,
+                            STAY_REJOIN_S, FAR_M, WINDOW_AFTER_S, REACTIVE_LEAD_S, MODEL_VERSION,
+                            np.__version__)).encode())
         digest.update(repr((cf.HOLD_CONTACT_M, cf.STILL_CONTACT_M, cf.SEEN_M)).encode())
         self.fingerprint = digest.hexdigest()
         """What the rewards and contacts depend on besides the session (the env's cache key)."""

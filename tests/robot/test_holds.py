@@ -8,12 +8,16 @@ import pytest
 from hrc_sim.human.mocap.capsules import CAPSULES, body_capsules
 from hrc_sim.human.mocap.skeleton import ROKOKO21
 from hrc_sim.robot.holds import (
+    CLEAR_AFTER_S,
+    EVADE_RETURN_S,
     GRID_S,
     HOLD_COST_S,
+    STAY_REJOIN_S,
     PhaseClock,
     SafeTimingReward,
     finish_frames,
     program_delay,
+    program_end,
     sphere_capsule_gaps,
 )
 from hrc_sim.robot.sweep import load_sweeps
@@ -113,3 +117,32 @@ def test_a_hand_where_the_robot_would_wait_holds_its_carry_there_until_it_leaves
     assert program_delay(clock, "box", truth, 3, 0.25, 8.0) == pytest.approx(0.0, abs=1e-9)
     late = program_delay(clock, "box", truth, 3, 3.0, 6.2)
     assert late == pytest.approx(leave + last + HOLD_COST_S - 6.2, abs=2 * GRID_S)
+
+
+def test_a_robot_that_backed_away_at_the_event_comes_back_after_the_person_clears_it(sweeps):
+    v, truth = "ready_item2_L", Truth(2, "L", "bubble")
+    sw = sweeps[v]
+    pose, carry = sw.spheres[-1, -1, :3], sw.last_path.sum() * 0.01
+    k = len(sw.spheres[::4]) - 1
+    back = sw.spheres[(k - 10) * 4, -1, :3]  # where lookahead_s back along the carry takes it
+
+    def clock_with(hand):  # the hand there from 4 s on (the ready ended at 2 s, the event 5 s)
+        a, b, r = person(1000, hand)
+        far = person(1000)
+        a[:400], b[:400] = far[0][:400], far[1][:400]
+        return PhaseClock(sweeps, (a, b, r), FPS, (0.0, 9.0))
+
+    assert clock_with(None).rejoin("box", v, 2.0, 5.0) == 0.0  # nobody near: no way back
+    # the hand past the pose: backing along the carry gains, so it backed to the carry's start,
+    # left the path there and replays the carry once the person is clear
+    gains = clock_with(pose + np.array([0.3, 0.0, 0.0]))
+    want = CLEAR_AFTER_S["box"] + EVADE_RETURN_S + carry
+    assert gains.rejoin("box", v, 2.0, 5.0) == pytest.approx(want, abs=1e-6)
+    trace: list = []
+    program_end(gains, sweeps, "box", truth, 3, 0.0, 5.0, trace=trace)
+    assert trace[0][2] < 5.0 and trace[1][1] == pytest.approx(5.0 + want, abs=1e-6)
+    # the hand above the way back: backing would not gain, the arm left its path where it waits
+    stays = clock_with(back + np.array([0.0, 0.0, 0.25]))
+    assert stays.rejoin("box", v, 2.0, 5.0) == pytest.approx(
+        CLEAR_AFTER_S["box"] + EVADE_RETURN_S + STAY_REJOIN_S, abs=1e-6)
+    assert stays.rejoin("bubble", v, 2.0, 5.0) < stays.rejoin("box", v, 2.0, 5.0)
