@@ -100,6 +100,24 @@ def contact_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "target_contact_agreement": TARGET_CONTACT_AGREEMENT}
 
 
+def _print_verdicts(summary: dict[str, Any]) -> None:
+    """The summary and its verdicts against the targets, on stdout."""
+    print(json.dumps(summary, indent=1))
+    rtf = summary["real_time_factor"]
+    ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
+    print(f"referee warm (runs only, world builds left out): "
+          f"{summary['real_time_factor_runs_only']:.1f}x real time by the wall clock, "
+          f"{summary['real_time_factor_runs_only_cpu']:.1f}x by CPU time (target >= "
+          f"{TARGET_WARM_RTF:.0f} on one core)")
+    print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
+          f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
+          f"{'PASS' if ok else 'FAIL'}")
+    if "contact_agreement" in summary:
+        print(f"contact verdict as the referee's in {summary['contact_agreement']:.1%} of the "
+              f"trials (target >= {TARGET_CONTACT_AGREEMENT:.0%}): "
+              f"{summary['contact_missed']} missed, {summary['contact_false']} false")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -165,19 +183,7 @@ def main() -> None:
                "target_rtf": TARGET_RTF,
                "physics_options": options,
                "executor": args.executor, "workers": args.workers}
-    print(json.dumps(summary, indent=1))
-    ok = summary["abs_err_mean_s"] <= TARGET_MEAN_ERR_S and rtf >= TARGET_RTF
-    print(f"referee warm (runs only, world builds left out): "
-          f"{summary['real_time_factor_runs_only']:.1f}x real time by the wall clock, "
-          f"{summary['real_time_factor_runs_only_cpu']:.1f}x by CPU time (target >= "
-          f"{TARGET_WARM_RTF:.0f} on one core)")
-    print(f"mean |fast - physics| {summary['abs_err_mean_s']:.3f} s (target <= "
-          f"{TARGET_MEAN_ERR_S}); real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}): "
-          f"{'PASS' if ok else 'FAIL'}")
-    if "contact_agreement" in summary:
-        print(f"contact verdict as the referee's in {summary['contact_agreement']:.1%} of the "
-              f"trials (target >= {TARGET_CONTACT_AGREEMENT:.0%}): "
-              f"{summary['contact_missed']} missed, {summary['contact_false']} false")
+    _print_verdicts(summary)
     name = "physics_vs_fast.json" if args.reward == "timing" else \
         f"physics_vs_fast_{args.reward}.json"
     dest.write_json(name, {"summary": summary, "trials": rows,
