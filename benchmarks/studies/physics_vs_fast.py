@@ -17,7 +17,8 @@ On a shared machine the wall clock counts other people's work too: ``real_time_f
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
 retargeting left out: the warm referee; the target is >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
-Writes ``physics_vs_fast.json`` (``physics_vs_fast_safe-timing.json`` for that reward: summary,
+Writes ``physics_vs_fast.json`` (``physics_vs_fast_safe-timing.json`` for that reward, with
+``_seed{N}`` before ``.json`` for another ``--seed`` than 0: summary,
 trials, failures) into ``--out`` (``--publish``:
 ``benchmarks/results/``).
 
@@ -177,6 +178,7 @@ def main() -> None:
                "real_time_factor_runs_only_cpu": sim_s / max(report["cpu_s"], 1e-9),
                "cpu_s": cpu, "real_time_factor_cpu": sim_s / cpu,
                "sessions": args.sessions, "safety": args.safety, "reward": args.reward,
+               "seed": args.seed,
                "episodes_with_contact": int(sum(r["contacts"] > 0 for r in rows)),
                **contact_summary(rows),
                "target_mean_err_s": TARGET_MEAN_ERR_S,
@@ -184,10 +186,9 @@ def main() -> None:
                "physics_options": options,
                "executor": args.executor, "workers": args.workers}
     _print_verdicts(summary)
-    name = "physics_vs_fast.json" if args.reward == "timing" else \
-        f"physics_vs_fast_{args.reward}.json"
-    dest.write_json(name, {"summary": summary, "trials": rows,
-                                             "failures": failures})
+    name = "physics_vs_fast" + ("" if args.reward == "timing" else f"_{args.reward}") + (
+        "" if args.seed == 0 else f"_seed{args.seed}")
+    dest.write_json(f"{name}.json", {"summary": summary, "trials": rows, "failures": failures})
     print(dest.describe())
 
 
