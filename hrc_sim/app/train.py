@@ -249,9 +249,10 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
     test_episodes = test_env.episodes
     e2e = {} if tuner is None else tuner.final_metrics()  # re-encodes the test split first
     qs = episode_q_values(learner.agent.online, lat.test, [e.bt for e in test_episodes])
-    rewards = [float(e.rewards[i, a]) for e, q in zip(test_episodes, qs, strict=True)
-               for i, a in [greedy_choice(q)]]
+    choices = [greedy_choice(q) for q in qs]
+    rewards = [float(e.rewards[i, a]) for e, (i, a) in zip(test_episodes, choices, strict=True)]
     held = summarize(rewards, [e.kind for e in test_episodes])
+    forecast = all(e.contacts is not None for e in test_episodes)  # safe timing's forecast
     ref = reference_scores(test_episodes, cfg.seed + 3)
     oracle = ref["oracle"]["mean_reward_s"]
     return {
@@ -263,6 +264,8 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
         "random_mean_reward_s": ref["random"]["mean_reward_s"],
         "reactive_mean_reward_s": ref["reactive"]["mean_reward_s"],
         "fraction_of_oracle": held["mean_reward_s"] / oracle if oracle else 0.0,
+        "heldout_contacts": int(sum(bool(e.contacts[i, a]) for e, (i, a) in zip(
+            test_episodes, choices, strict=True))) if forecast else None,
         "reward_model": train_env.reward_model.name,
         "train_episodes": len(train_env.episodes),
         "curve": [{k: v for k, v in p.items()} for p in learner.state.curve],
@@ -352,8 +355,11 @@ def _train_or_tell_how_to_resume(cfg: TrainConfig) -> int:
 
 
 def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
+    contacts = metrics.get("heldout_contacts")
+    seen = "" if contacts is None else (
+        f", robot-person contact forecast in {contacts} of {metrics['heldout_episodes']}")
     print(f"held-out mean time saved per phase: {metrics['heldout_mean_reward_s']:+.3f} s "
           f"± {metrics['heldout_ci95_s']:.3f} (oracle {metrics['oracle_mean_reward_s']:+.3f}, "
-          f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0) in "
+          f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0){seen} in "
           f"{metrics['wall_s']:.0f} s -> {cfg.out}")
     return 0

@@ -55,11 +55,28 @@ def test_tiny_run_writes_every_output_and_is_deterministic(sessions, tmp_path):
     assert [p["iteration"] for p in saved["curve"]] == [1, 2, 3]
     assert saved["curve"][0]["epsilon"] == 1.0 and saved["reactive_mean_reward_s"] == 0.0
     assert saved["oracle_mean_reward_s"] > 1.0 > saved["random_mean_reward_s"]
+    assert saved["heldout_contacts"] is None  # the fixed table forecasts no contacts
     assert json.loads((run / "config.json").read_text())["latent_dim"] == 4
     m2 = train(_cfg(sessions, tmp_path / "b"))
     assert _strip(m1) == _strip(m2)
     m3 = train(_cfg(sessions, tmp_path / "c", seed=1))
     assert _strip(m3)["curve"] != _strip(m1)["curve"]
+
+
+def test_a_safe_timing_run_counts_the_contacts_its_choices_forecast(sessions, tmp_path, capsys):
+    """Under safe timing the held-out episodes carry the contact forecast: the run counts the
+    episodes whose greedy choice has one (at most every one of them),
+    writes it to metrics.json and prints it in its final line."""
+    from hrc_sim.app.train import _report
+
+    cfg = _cfg(sessions, tmp_path / "safe", reward="safe-timing")
+    m = train(cfg)
+    saved = json.loads((tmp_path / "safe" / "metrics.json").read_text())
+    n = saved["heldout_contacts"]
+    assert isinstance(n, int) and 0 <= n <= saved["heldout_episodes"] and n == m["heldout_contacts"]
+    assert saved["reward_model"] == "safe-timing"
+    _report(cfg, m)
+    assert f"contact forecast in {n} of {saved['heldout_episodes']}" in capsys.readouterr().out
 
 
 def test_the_vae_cache_is_reused_only_for_the_same_windows_settings_and_seed(
