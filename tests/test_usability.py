@@ -198,7 +198,7 @@ def test_sweep_checks_out_first(read_only, tmp_path, monkeypatch, capsys):
     config = tmp_path / "s.json"
     config.write_text(json.dumps({"name": "s", "out": str(read_only / "jobs"),
                                   "grid": {"lstm_hidden": [8]}}))
-    _no_work(monkeypatch, "hrc_sim.app.sweep.run_in_processes")
+    _no_work(monkeypatch, "hrc_sim.app.executors.run_in_processes")
     _one_error(capsys, sweep.main([str(config)]), f"{read_only}/jobs", "cannot be written")
 
 
@@ -368,8 +368,8 @@ def test_sweep_vae_pretraining_and_retargeting_count_their_steps(bars, tmp_path,
     import numpy as np
 
     from hrc_sim.agents import VAEConfig, VAETrainConfig
+    from hrc_sim.app import executors, sweep
     from hrc_sim.app import retarget as retarget_cmd
-    from hrc_sim.app import sweep
     from hrc_sim.app.config import TrainConfig
     from hrc_sim.app.vae_cache import cached_or_pretrained_vae
     from hrc_sim.human.mocap import ROKOKO21
@@ -382,7 +382,7 @@ def test_sweep_vae_pretraining_and_retargeting_count_their_steps(bars, tmp_path,
         for i in range(len(calls)):
             on_done(i, {"heldout_mean_reward_s": 0.0, "wall_s": 1.0}, None)
 
-    monkeypatch.setattr(sweep, "run_in_processes", run_in_processes)
+    monkeypatch.setattr(executors, "run_in_processes", run_in_processes)
     assert sweep.main([str(config)]) == 0
     assert ["sweep jobs", 2, 2] in bars.made
 

@@ -156,10 +156,16 @@ def test_physics_trials_on_two_processes_are_the_serial_ones_bit_for_bit(serial)
         referee.play(ep, env.sessions[ep.session], i, 0)
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def _free_ports(n: int) -> list[int]:
+    """``n`` distinct free ports (all bound at once, so that none is handed out twice)."""
+    socks = [socket.socket() for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 @pytest.fixture
@@ -175,11 +181,11 @@ def ray_cluster(cache):
     env = {k: v for k, v in os.environ.items() if k != "RAY_AUTH_TOKEN"}
     env.update({"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(temp / "token"),
                 "MUJOCO_GL": "egl", "PYTHONUNBUFFERED": "1"})
-    port = _free_port()
+    port, client, dashboard, agent = _free_ports(4)
     cmd = [str(ray_cli), "start", "--head", "--node-ip-address", "127.0.0.1", "--port", str(port),
            "--num-cpus", "2", "--include-dashboard", "false", "--disable-usage-stats",
-           "--ray-client-server-port", str(_free_port()), "--dashboard-port", str(_free_port()),
-           "--dashboard-agent-listen-port", str(_free_port()), "--temp-dir", str(temp / "r"),
+           "--ray-client-server-port", str(client), "--dashboard-port", str(dashboard),
+           "--dashboard-agent-listen-port", str(agent), "--temp-dir", str(temp / "r"),
            "--block"]
     log = open(temp / "ray.log", "w")
     # --block: the processes of this cluster stay in its own process group, ended below (not
@@ -218,10 +224,10 @@ def test_the_benchmark_through_a_ray_cluster_gives_the_serial_trials(serial, ben
            "--out", str(tmp_path)]
     out = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
-    doc = json.loads((tmp_path / "physics_vs_fast.json").read_text())
+    doc = json.loads((tmp_path / f"physics_vs_fast_seed{SEED}.json").read_text())
     assert doc["summary"]["executor"] == "ray" and doc["summary"]["workers"] == 2
-    rows = [bench.trial_row(penv, idx, a, p) for (_, idx, _, a), p in zip(trials, run.results,
-                                                                           strict=True)]
+    rows = [bench.trial_row(penv, idx, i, a, p) for (_, idx, i, a), p in zip(trials, run.results,
+                                                                              strict=True)]
     assert doc["trials"] == json.loads(json.dumps(rows[:3])) and doc["failures"] == []
 
 
