@@ -20,6 +20,7 @@ import numpy as np
 from py_trees.common import Status
 
 from hrc_sim.util.atomic import atomic_path
+from hrc_sim.util.cli import progress_bar
 from hrc_sim.work.behavior import BT_DIM, bt_state
 from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.work.task import decision_frames as decision_grid
@@ -69,8 +70,11 @@ def _truth(raw: dict) -> Truth:
 
 def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                    decision_frames: int = DECISION_FRAMES) -> list[Episode]:
-    """All episodes with at least one decision before their event, in session order."""
+    """All episodes with at least one decision before their event, in session order (a
+    per-session reward model's first build, which takes minutes, draws a bar)."""
     episodes: list[Episode] = []
+    bar = progress_bar(len(sessions), f"{getattr(reward, 'name', 'reward')} rewards",
+                       unit="session", enabled=hasattr(reward, "episode_rewards"))
     for s_idx, session in enumerate(sessions):
         known: Truth | None = None  # what the barcode told the robot in this session
         per_session = SessionRewards(reward, session) if hasattr(reward, "episode_rewards") \
@@ -106,6 +110,8 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                 known = truth
         if per_session is not None:
             per_session.save()
+        bar.update(1)
+    bar.close()
     return episodes
 
 

@@ -314,7 +314,7 @@ def bars(monkeypatch) -> _Bars:
     for module in ("hrc_sim.human.mocap.generator", "hrc_sim.envs.data", "hrc_sim.envs.evaluation",
                    "hrc_sim.app.pipeline", "hrc_sim.app.adaptation", "hrc_sim.app.baselines",
                    "hrc_sim.app.sweep", "hrc_sim.app.render", "hrc_sim.app.vae_cache",
-                   "hrc_sim.human.retarget"):
+                   "hrc_sim.human.retarget", "hrc_sim.envs.episodes"):
         monkeypatch.setattr(f"{module}.progress_bar", rec)
     return rec
 
@@ -328,6 +328,22 @@ def test_generating_and_reading_sessions_count_them(bars, tmp_path, monkeypatch)
     generate_sessions(2, 0, tmp_path / "s", cfg, workers=1)
     load_sessions(tmp_path / "s", "all")
     assert bars.made == [["generating sessions", 2, 2], ["reading all sessions", 2, 2]]
+
+
+def test_the_safe_timing_rewards_count_their_sessions(bars, tmp_path, monkeypatch):
+    """The per-session reward model's build (minutes on the default set) draws a bar; the
+    table models build at once and draw none that shows."""
+    from hrc_sim.envs.data import load_sessions
+    from hrc_sim.envs.episodes import build_episodes
+    from hrc_sim.envs.packaging import reward_model
+    from hrc_sim.human.mocap.generator import GeneratorConfig, generate_sessions
+
+    monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "cache"))
+    cfg = GeneratorConfig(second_box_prob=0.0, max_bubbles=1, bubble_prob=0.0)
+    generate_sessions(1, 0, tmp_path / "s", cfg, workers=1)
+    sessions = load_sessions(tmp_path / "s", "all")
+    assert build_episodes(sessions, reward_model("safe-timing"))
+    assert bars.made[-1] == ["safe-timing rewards", 1, 1]
 
 
 def test_physics_evaluation_counts_its_episodes(bars, tmp_path, capsys):
