@@ -5,15 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hrc_sim.human.mocap.capsules import body_capsules
-from hrc_sim.human.mocap.skeleton import ROKOKO21
 from hrc_sim.robot.contact_forecast import STILL_CONTACT_M, held_gap, paired_gaps, still_gap
 from hrc_sim.robot.holds import PhaseClock, SafeTimingReward, program_contact
 from hrc_sim.robot.sweep import load_sweeps
 from hrc_sim.work.task import N_ACTIONS, Truth
 from hrc_sim.work.timing import TimingReward
-from tests.human.mocap.test_capsules import rest_pose
-from tests.robot.test_holds import FAR, FPS
+from tests.robot.test_holds import FPS, sphere_segment_gap
+from tests.robot.test_holds import person as holds_person
 
 ITEM1_L, LIFT = 1, 5
 
@@ -21,12 +19,7 @@ ITEM1_L, LIFT = 1, 5
 def person(n: int, hand_at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """``n`` frames of the rest pose far from the robot; ``hand_at``: its left arm reaching down
     from above onto that point (the hand's capsule, on along the forearm, through it)."""
-    frames = rest_pose() - rest_pose()[0, 0] + FAR.astype(np.float32)
-    if hand_at is not None:
-        names = list(ROKOKO21.names)
-        for joint, up in (("l_upper_arm", 0.6), ("l_forearm", 0.35), ("l_hand", 0.08)):
-            frames[0, names.index(joint)] = hand_at + np.array([0.0, 0.0, up])
-    return body_capsules(np.repeat(frames, n, axis=0))
+    return holds_person(n, hand_at, wrist_up=0.08)
 
 
 @pytest.fixture(scope="module")
@@ -43,10 +36,7 @@ def test_paired_gaps_are_each_poses_sphere_to_segment_distance():
     r = np.array([0.05, 0.12], np.float32)
     want = np.full(5, np.inf)
     for p, s, c in np.ndindex(5, 3, 2):
-        ab = b[p, c] - a[p, c]
-        u = np.clip(np.dot(spheres[p, s, :3] - a[p, c], ab) / np.dot(ab, ab), 0, 1)
-        d = np.linalg.norm(spheres[p, s, :3] - a[p, c] - u * ab) - r[c] - spheres[p, s, 3]
-        want[p] = min(want[p], d)
+        want[p] = min(want[p], sphere_segment_gap(spheres[p, s], a[p, c], b[p, c], r[c]))
     assert np.allclose(paired_gaps(spheres, a, b, r), want, atol=1e-5)
 
 

@@ -42,10 +42,7 @@ def test_gaps_are_the_sphere_to_segment_distances():
     r = np.array([0.04, 0.06, 0.1], np.float32)
     want = np.full((6, 7), np.inf)
     for k, s, t, c in np.ndindex(6, 2, 7, 3):
-        ab = b[t, c] - a[t, c]
-        u = np.clip(np.dot(spheres[k, s, :3] - a[t, c], ab) / np.dot(ab, ab), 0, 1)
-        d = np.linalg.norm(spheres[k, s, :3] - a[t, c] - u * ab) - r[c] - spheres[k, s, 3]
-        want[k, t] = min(want[k, t], d)
+        want[k, t] = min(want[k, t], sphere_segment_gap(spheres[k, s], a[t, c], b[t, c], r[c]))
     assert np.allclose(sphere_capsule_gaps(spheres, a, b, r), want, atol=1e-5)
 
 
@@ -63,15 +60,24 @@ def test_finish_frames_holds_until_clear_or_the_bound():
 FAR = np.array([4.0, 3.0, 1.0])
 
 
-def person(n: int, hand_at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+def person(n: int, hand_at: np.ndarray | None = None, wrist_up: float = 0.12,
+           ) -> tuple[np.ndarray, ...]:
     """``n`` frames of the rest pose far from the robot; ``hand_at``: its left arm reaching down
-    from above to that point (wrist 0.12 m above it, the hand's capsule through it)."""
+    from above to that point (wrist ``wrist_up`` above it, the hand's capsule through it)."""
     frames = rest_pose() - rest_pose()[0, 0] + FAR.astype(np.float32)
     if hand_at is not None:
         names = list(ROKOKO21.names)
-        for joint, up in (("l_upper_arm", 0.6), ("l_forearm", 0.35), ("l_hand", 0.12)):
+        for joint, up in (("l_upper_arm", 0.6), ("l_forearm", 0.35), ("l_hand", wrist_up)):
             frames[0, names.index(joint)] = hand_at + np.array([0.0, 0.0, up])
     return body_capsules(np.repeat(frames, n, axis=0))
+
+
+def sphere_segment_gap(sphere: np.ndarray, a: np.ndarray, b: np.ndarray, r: float) -> float:
+    """The gap between a sphere (centre, radius) and the capsule of radius ``r`` on a-b, the
+    slow way: the reference of the vectorised gaps."""
+    ab = b - a
+    u = np.clip(np.dot(sphere[:3] - a, ab) / np.dot(ab, ab), 0, 1)
+    return float(np.linalg.norm(sphere[:3] - a - u * ab) - r - sphere[3])
 
 
 def test_nobody_near_gives_the_timing_rewards_exactly(sweeps):
