@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from hrc_sim.robot.contact_forecast import STILL_CONTACT_M, held_gap, paired_gaps, still_gap
 from hrc_sim.robot.holds import PhaseClock, SafeTimingReward, program_contact
-from hrc_sim.robot.sweep import load_sweeps
 from hrc_sim.work.task import N_ACTIONS, Truth
 from hrc_sim.work.timing import TimingReward
 from tests.robot.test_holds import FPS, sphere_segment_gap
@@ -20,11 +18,6 @@ def person(n: int, hand_at: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
     """``n`` frames of the rest pose far from the robot; ``hand_at``: its left arm reaching down
     from above onto that point (the hand's capsule, on along the forearm, through it)."""
     return holds_person(n, hand_at, wrist_up=0.08)
-
-
-@pytest.fixture(scope="module")
-def sweeps():
-    return load_sweeps()
 
 
 def test_paired_gaps_are_each_poses_sphere_to_segment_distance():

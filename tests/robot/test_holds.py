@@ -20,17 +20,11 @@ from hrc_sim.robot.holds import (
     program_end,
     sphere_capsule_gaps,
 )
-from hrc_sim.robot.sweep import load_sweeps
 from hrc_sim.work.task import N_ACTIONS, Truth
 from hrc_sim.work.timing import TimingReward
 from tests.human.mocap.test_capsules import rest_pose
 
 FPS = 100.0
-
-
-@pytest.fixture(scope="module")
-def sweeps():
-    return load_sweeps()
 
 
 def test_gaps_are_the_sphere_to_segment_distances():
