@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
+import os
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +23,7 @@ import numpy as np
 from py_trees.common import Status
 
 from hrc_sim.util.atomic import atomic_path
-from hrc_sim.util.cli import progress_bar
+from hrc_sim.util.cli import progress_bar, progress_shown
 from hrc_sim.work.behavior import BT_DIM, bt_state
 from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.work.task import decision_frames as decision_grid
@@ -71,10 +74,13 @@ def _truth(raw: dict) -> Truth:
 def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                    decision_frames: int = DECISION_FRAMES) -> list[Episode]:
     """All episodes with at least one decision before their event, in session order (a
-    per-session reward model's first build, which takes minutes, draws a bar)."""
+    per-session reward model's first build, which takes minutes, draws a bar; it runs on
+    every core where many sessions are new: :func:`fill_session_rewards`)."""
     episodes: list[Episode] = []
+    filled = hasattr(reward, "episode_rewards") and fill_session_rewards(
+        reward, sessions, decision_frames)
     bar = progress_bar(len(sessions), f"{getattr(reward, 'name', 'reward')} rewards",
-                       unit="session", enabled=hasattr(reward, "episode_rewards"))
+                       unit="session", enabled=hasattr(reward, "episode_rewards") and not filled)
     for s_idx, session in enumerate(sessions):
         known: Truth | None = None  # what the barcode told the robot in this session
         per_session = SessionRewards(reward, session) if hasattr(reward, "episode_rewards") \
@@ -115,17 +121,56 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
     return episodes
 
 
+PARALLEL_FROM = 8
+"""New sessions from which :func:`fill_session_rewards` starts worker processes (each costs
+seconds to start)."""
+
+
+def _fill_one(reward: Any, session: Session, decision_frames: int) -> None:
+    """Worker: one session's rewards built, which writes them to the cache."""
+    with progress_shown(False):
+        build_episodes([session], reward, decision_frames)
+
+
+def fill_session_rewards(reward: Any, sessions: Sequence[Session],
+                         decision_frames: int = DECISION_FRAMES) -> bool:
+    """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
+    (spawned, one BLAS thread each), with a bar; False (nothing done) where fewer than
+    :data:`PARALLEL_FROM` are new, on one core, or inside a daemon worker (the caller's
+    loop builds them)."""
+    todo = [s for s in sessions if not session_rewards_path(reward, s).is_file()]
+    workers = min(len(todo), os.cpu_count() or 1)
+    if len(todo) < PARALLEL_FROM or workers < 2 or multiprocessing.current_process().daemon:
+        return False
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    bar = progress_bar(len(todo), f"{getattr(reward, 'name', 'reward')} rewards",
+                       unit="session")
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for done in [pool.submit(_fill_one, reward, s, decision_frames) for s in todo]:
+            done.result()
+            bar.update(1)
+    bar.close()
+    return True
+
+
+def session_rewards_path(reward: Any, session: Session) -> Path:
+    """The cache file of ``session``'s rewards under ``reward``: a hash of the session's frames
+    and phases and the model's ``fingerprint``."""
+    digest = hashlib.blake2b(np.ascontiguousarray(session.frames).tobytes(), digest_size=16)
+    digest.update(json.dumps(session.phases, sort_keys=True, default=str).encode())
+    digest.update(reward.fingerprint.encode())
+    return rewards_cache_dir() / f"{digest.hexdigest()}.npz"
+
+
 class SessionRewards:
     """A session-dependent reward model's rewards (``episode_rewards``, e.g.
     :class:`hrc_sim.robot.holds.SafeTimingReward`) of one session's phases, cached on disk
-    under a hash of the session's frames and phases and the model's ``fingerprint``."""
+    (:func:`session_rewards_path`)."""
 
     def __init__(self, reward: Any, session: Session) -> None:
         self.reward, self.session = reward, session
-        digest = hashlib.blake2b(np.ascontiguousarray(session.frames).tobytes(), digest_size=16)
-        digest.update(json.dumps(session.phases, sort_keys=True, default=str).encode())
-        digest.update(reward.fingerprint.encode())
-        self.path = rewards_cache_dir() / f"{digest.hexdigest()}.npz"
+        self.path = session_rewards_path(reward, session)
         self._capsules: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._new: dict[str, np.ndarray] = {}
         self._cached: dict[str, np.ndarray] = {}

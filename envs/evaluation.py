@@ -67,11 +67,11 @@ def evaluate_episodes(env: Any, policy: Callable, indices: np.ndarray,
 
 
 def reference_scores(episodes: Sequence[Episode], seed: int) -> dict[str, dict[str, Any]]:
-    """:func:`summarize` of the reactive, random and oracle policies on ``episodes`` (each
+    """:func:`summarize` of the reactive, random, oracle and best policies on ``episodes`` (each
     played with its own generator seeded ``seed``)."""
     kinds = [e.kind for e in episodes]
     out = {}
-    for name in ("reactive", "random", "oracle"):
+    for name in ("reactive", "random", "oracle", "best"):
         prng = np.random.default_rng(seed)
         out[name] = summarize([run_episode(e, POLICIES[name], prng)[0] for e in episodes], kinds)
     return out

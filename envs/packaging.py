@@ -22,20 +22,20 @@ MODES = ("fast", "physics")
 FRAME_BOUND_M = 20.0  # joint positions lie inside the room (metres from the robot)
 
 
-REWARDS = ("timing", "fixed", "safe-timing")
-"""The reward models by name: the measured durations (person-independent), the paper's
-Table 1, and the measured durations less the safety layer's holds predicted for each session
-(:class:`hrc_sim.robot.holds.SafeTimingReward`)."""
+REWARDS = ("timing", "nominal-timing", "fixed")
+"""The reward models by name: the measured durations less the safety layer's holds predicted
+for each session (:class:`hrc_sim.robot.holds.SafeTimingReward`, the default), the measured
+durations of the robot alone, nobody near (person-independent), and the paper's Table 1."""
 
 
 def reward_model(name: str, durations: str | None = None) -> RewardModel:
     """The reward model ``name`` (:data:`REWARDS`), on the shipped durations or ``durations``."""
-    if name != "safe-timing":
+    if name != "timing":
         return make_reward_model(name, durations)
     from hrc_sim.robot.holds import SafeTimingReward
     from hrc_sim.robot.sweep import load_sweeps
 
-    return SafeTimingReward(make_reward_model("timing", durations), load_sweeps())
+    return SafeTimingReward(make_reward_model("nominal-timing", durations), load_sweeps())
 
 
 def action_index(action: Any) -> int:
@@ -118,8 +118,10 @@ class PackagingEnv(gym.Env):
     Seconds saved (positive) or lost (negative) against the reactive plan, paid once, at the
     step that ends the episode; every earlier (wait) step earns 0, and waiting until the event
     earns 0. The reward model is ``reward="timing"`` (the default: durations of YuMi's skills
-    measured in physics) or ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of
-    3.5 to 4.5 s); see :mod:`hrc_sim.work.timing`. In ``mode="physics"`` the reward is what the
+    measured in physics, less the safety layer's holds forecast against this session's person;
+    :mod:`hrc_sim.robot.holds`), ``"nominal-timing"`` (the same durations with nobody near) or
+    ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of 3.5 to 4.5 s); see
+    :mod:`hrc_sim.work.timing`. In ``mode="physics"`` the reward is what the
     closed-loop MuJoCo referee measures instead.
 
     ## Starting State
@@ -161,7 +163,8 @@ class PackagingEnv(gym.Env):
     env = gym.make("hrc_sim/Packaging-v0", reward="timing", split="train")
     ```
 
-    - ``reward``: ``"timing"``, ``"fixed"`` or a :class:`hrc_sim.work.timing.RewardModel`.
+    - ``reward``: ``"timing"``, ``"nominal-timing"``, ``"fixed"`` or a
+      :class:`hrc_sim.work.timing.RewardModel`.
     - ``split``: ``"train"``, ``"test"`` or ``"all"`` (partners split apart).
     - ``data``: None for the default synthetic data set, generated and cached on first use, or
       a folder of ``session_*.bvh`` files with a ``.json`` annotation beside each.

@@ -1,9 +1,11 @@
-"""Reference policies over precomputed episodes: reactive, random and oracle.
+"""Reference policies over precomputed episodes: reactive, random, oracle and best.
 
 Each maps (episode, decision index, rng) to an action. ``reactive`` always waits (it scores 0 by
 construction); ``random`` takes a uniformly random action at every decision (so it usually acts
-early); ``oracle`` knows the truth and takes the right action at the first decision, an upper
-bound on what any learner can save.
+early); ``oracle`` knows the truth and takes the right action at the first decision; ``best``
+reads the episode's reward table and takes its best (decision, action) with no forecast contact,
+an upper bound on what any learner can earn under that reward model (the oracle, where acting
+first is never held up).
 """
 
 from __future__ import annotations
@@ -33,8 +35,25 @@ def oracle(ep: Episode, i: int, rng: np.random.Generator) -> int:
     return correct_action(ep.kind, ep.truth)
 
 
+def best_choice(ep: Episode) -> tuple[int, int]:
+    """The episode's highest-earning (decision, action) among those without a forecast contact
+    (the first of ties); ``(last decision, wait)`` where none earns more than waiting."""
+    earned = np.where(ep.contacts, -np.inf, ep.rewards) if ep.contacts is not None \
+        else np.asarray(ep.rewards, dtype=float)
+    i, a = np.unravel_index(int(np.argmax(earned)), earned.shape)
+    if not earned[i, a] > 0.0:
+        return ep.n_decisions - 1, WAIT
+    return int(i), int(a)
+
+
+def best(ep: Episode, i: int, rng: np.random.Generator) -> int:
+    """The action of :func:`best_choice` at its decision, wait before it."""
+    at, action = best_choice(ep)
+    return action if i == at else WAIT
+
+
 POLICIES: dict[str, EpisodePolicy] = {"reactive": reactive, "random": random_policy,
-                                      "oracle": oracle}
+                                      "oracle": oracle, "best": best}
 
 
 def run_episode(ep: Episode, policy: EpisodePolicy, rng: np.random.Generator) -> tuple[float, int,

@@ -79,8 +79,8 @@ MODULES: dict[str, str] = {
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
        "paper_fig4", "paper_fig6", "phase_diagnosis", "physics_vs_fast", "playback_speed",
-       "realism", "referee_profile", "render_speed", "retarget_speed", "safety", "scene_speed",
-       "soak", "style_probe")
+       "realism", "referee_profile", "render_speed", "retarget_speed", "safe_rewards", "safety",
+       "scene_speed", "soak", "style_probe")
 """Scripts run tiny by a test below."""
 
 TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
@@ -331,7 +331,7 @@ def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, p
     assert "1 finished, 0 to run" in res.stdout + res.stderr
     doc = json.loads((runs / "paper_fig4.json").read_text())
     assert _is_png(runs / "paper_fig4.png")
-    assert doc["full_protocol"] is False and doc["reward_model"] == "timing"
+    assert doc["full_protocol"] is False and doc["reward_model"] == "nominal-timing"
     (cfg,) = doc["configs"]
     assert (cfg["latent_dim"], cfg["lstm_hidden"], cfg["seeds"]) == (4, 8, 1)
     assert cfg["heldout_mean_s"] == pytest.approx(learning["heldout_mean_s"])
@@ -556,12 +556,13 @@ def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
     """Two random proactive plays of an 8-session set's test split, the safety layer off: the
     referee's saved time agrees with the reward model (the skills' durations with nobody near)
     within the benchmark's target, and the factors are reported.
-    Run without --out (from a working folder of its own), as issue 30 ran it when it overwrote
-    the published results/physics_vs_fast.json: the JSON lands in the default folder."""
+    Run without --out (from a working folder of its own): the JSON lands in the default
+    folder, not over the published one."""
     with tracked_untouched("benchmarks", "README.md"):
         run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "2",
-                   "--safety", "off", cwd=tmp_path)
-    out = tmp_path / "runs" / "benchmarks" / "physics_vs_fast" / "physics_vs_fast.json"
+                   "--reward", "nominal-timing", "--safety", "off", cwd=tmp_path)
+    out = (tmp_path / "runs" / "benchmarks" / "physics_vs_fast"
+           / "physics_vs_fast_nominal-timing.json")
     doc = json.loads(out.read_text())
     s = doc["summary"]
     assert s["episodes"] == 2 and s["failures"] == 0 and s["sessions"] == 8
@@ -578,13 +579,14 @@ def test_physics_vs_fast_plays_random_actions_in_physics(bench_env, tmp_path):
 
 
 def test_physics_vs_fast_compares_the_contact_verdicts(bench_env, tmp_path):
-    """Safe timing against the layer on: every trial carries the referee's contact verdict and
-    the fast model's, and the summary's agreement is their share of equal verdicts."""
+    """The (safe) timing rewards against the layer on: every trial carries the referee's
+    contact verdict and the fast model's, and the summary's agreement is their share of equal
+    verdicts."""
     run_script(bench_env, "physics_vs_fast", "--sessions", "8", "--episodes", "3",
-               "--reward", "safe-timing", "--safety", "pfl", "--out", tmp_path)
-    doc = json.loads((tmp_path / "physics_vs_fast_safe-timing.json").read_text())
+               "--safety", "pfl", "--out", tmp_path)
+    doc = json.loads((tmp_path / "physics_vs_fast.json").read_text())
     s, rows = doc["summary"], doc["trials"]
-    assert s["reward"] == "safe-timing" and s["safety"] == "pfl" and len(rows) == 3
+    assert s["reward"] == "timing" and s["safety"] == "pfl" and len(rows) == 3
     for r in rows:
         assert isinstance(r["predicted_contact"], bool) and r["contact"] == (r["contacts"] > 0)
         assert 0 <= r["still_contacts"] <= r["contacts"]
@@ -653,6 +655,43 @@ def test_safety_compares_the_policies_in_physics(bench_env, tmp_path):
     assert 0.0 < ov["share"] < 1.0 and ov["updates"] > 1000 and _finite(ov["us_per_step"], 0.1)
     assert 0.0 < ov["layer_share"] < ov["share"] + 0.5 and ov["layer_calls"] > 100
     assert doc["constants"]["human_speed_m_s"] == S.HUMAN_SPEED
+
+
+TINY_TRAIN_FLAGS = ("--iterations 1 --sessions 8 --vae-windows 64 --vae-epochs 1 --latent-dim 4 "
+                    "--lstm-hidden 8 --updates-per-iteration 2 --batch-size 16 "
+                    "--episodes-per-iteration 8 --curve-episodes 4 --threads 1")
+"""``python -m hrc_sim.train`` flags that make a run take seconds."""
+
+
+def test_safe_rewards_judges_every_row_in_physics(bench_env, tmp_path):
+    """One seed of each learner (trained here, tiny), its supervised baselines, the reactive
+    robot and the safe oracle, on two episodes with the layer on: every row has its figures,
+    the reactive robot saves nothing; a rerun reuses the finished runs and gives the same
+    figures."""
+    work = tmp_path / "work"
+    args = ("--seeds", "1", "--episodes", "2", "--safety", "pfl", "--work", work,
+            "--train-args", TINY_TRAIN_FLAGS, "--baseline-args", "--updates 5 --n-samples 2",
+            "--out", tmp_path)
+    first = run_script(bench_env, "safe_rewards", *args, timeout=600)
+    assert "train timing_s0" in first.stdout and "train nominal-timing_s0" in first.stdout
+    doc = json.loads((tmp_path / "safe_rewards.json").read_text())
+    rows = doc["modes"]["pfl"]
+    assert set(doc["modes"]) == {"pfl"} and doc["baseline_method"] in ("bootstrap", "dropout",
+                                                                         "both")
+    assert list(rows)[:4] == ["reactive", "safe oracle (best)", "learner, timing rewards",
+                              "learner, nominal-timing rewards"] and len(rows) == 5
+    assert rows["reactive"]["time_saved_s"] == pytest.approx(0.0, abs=1e-9)
+    for r in rows.values():
+        assert r["plays"] == 2 and 0 <= r["episodes_moving_contact"] <= 2
+        assert _finite(r["time_saved_s"], -15, 10) and _finite(r["h_idle"], 0.0, 1.0)
+        assert _finite(r["hold_s_per_episode"], 0.0, 30.0) and r["peak_force_ratio"] >= 0.0
+    assert set(doc["verdicts"]) == {"of_best", "of_best_met", "over_nominal_s",
+                                    "over_nominal_met"}
+    assert "| safe oracle (best) |" in section_of(tmp_path, "safe_rewards")
+    assert _is_png(tmp_path / "safe_rewards.png")
+    again = run_script(bench_env, "safe_rewards", *args, timeout=600)
+    assert "$ " not in again.stdout  # nothing trained twice
+    assert json.loads((tmp_path / "safe_rewards.json").read_text())["modes"] == doc["modes"]
 
 
 def test_playback_speed_reports_every_annotated_event(bench_env, tmp_path):

@@ -330,7 +330,7 @@ def test_generating_and_reading_sessions_count_them(bars, tmp_path, monkeypatch)
     assert bars.made == [["generating sessions", 2, 2], ["reading all sessions", 2, 2]]
 
 
-def test_the_safe_timing_rewards_count_their_sessions(bars, tmp_path, monkeypatch):
+def test_the_timing_rewards_count_their_sessions(bars, tmp_path, monkeypatch):
     """The per-session reward model's build (minutes on the default set) draws a bar; the
     table models build at once and draw none that shows."""
     from hrc_sim.envs.data import load_sessions
@@ -342,8 +342,8 @@ def test_the_safe_timing_rewards_count_their_sessions(bars, tmp_path, monkeypatc
     cfg = GeneratorConfig(second_box_prob=0.0, max_bubbles=1, bubble_prob=0.0)
     generate_sessions(1, 0, tmp_path / "s", cfg, workers=1)
     sessions = load_sessions(tmp_path / "s", "all")
-    assert build_episodes(sessions, reward_model("safe-timing"))
-    assert bars.made[-1] == ["safe-timing rewards", 1, 1]
+    assert build_episodes(sessions, reward_model("timing"))
+    assert bars.made[-1] == ["timing rewards", 1, 1]
 
 
 def test_physics_evaluation_counts_its_episodes(bars, tmp_path, capsys):

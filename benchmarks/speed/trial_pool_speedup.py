@@ -1,7 +1,7 @@
 """The trial pool's speed-up: physics_vs_fast on 1 and 2 workers, local processes and Ray.
 
     python benchmarks/speed/trial_pool_speedup.py [--episodes 20] [--repeats 2]
-        [--configs process:1,process:2,ray:1,ray:2] [--sessions 200] [--reward safe-timing]
+        [--configs process:1,process:2,ray:1,ray:2] [--sessions 200] [--reward timing]
         [--safety pfl] [--out DIR] [--publish]
 
 Each config ``EXECUTOR:WORKERS`` runs ``benchmarks/studies/physics_vs_fast.py`` with those flags
@@ -108,7 +108,7 @@ def main() -> None:
     parser.add_argument("--configs", default=CONFIGS,
                         help="EXECUTOR:WORKERS, comma-separated (default: %(default)s)")
     parser.add_argument("--sessions", type=int, default=200)
-    parser.add_argument("--reward", choices=("timing", "safe-timing"), default="safe-timing")
+    parser.add_argument("--reward", choices=("timing", "nominal-timing"), default="timing")
     parser.add_argument("--safety", choices=("pfl", "off"), default="pfl")
     O.add_arguments(parser, "physics_vs_fast", default=O.RUNS / "trial_pool_speedup",
                     what="trial_pool_speedup.json and the page's block")
@@ -149,7 +149,7 @@ def main() -> None:
                + (f" --episodes {args.episodes}" if args.episodes != 20 else "")
                + (f" --repeats {args.repeats}" if args.repeats != 2 else "")
                + (f" --sessions {args.sessions}" if args.sessions != 200 else "")
-               + (f" --reward {args.reward}" if args.reward != "safe-timing" else "")
+               + (f" --reward {args.reward}" if args.reward != "timing" else "")
                + (f" --safety {args.safety}" if args.safety != "pfl" else "")
                + (f" --configs {','.join(f'{e}:{w}' for e, w in args.configs)}"
                   if args.configs != _configs(CONFIGS) else ""))

@@ -1,15 +1,15 @@
 """Fast mode vs the physics referee: |fast - physics| over random actions at random decisions.
 
     python benchmarks/studies/physics_vs_fast.py [--episodes 30] [--seed 0] [--sessions 200]
-        [--reward timing|safe-timing] [--safety pfl|off] [--out DIR] [--publish]
+        [--reward timing|nominal-timing] [--safety pfl|off] [--out DIR] [--publish]
         [--timestep S] [--iterations N] [--solver newton|cg|pgs]
         [--executor process|ray] [--workers N] [--address HOST:PORT]
 
 Each trial: a random test episode (distinct), a random decision in it and a random proactive
 action (``wait`` is left out: it is 0 in both modes by construction). The fast reward is the
-env's precomputed ``--reward`` (``TimingReward``, or ``SafeTimingReward`` with the safety layer's
-holds predicted per session, the one to compare with the referee's layer on); the physics
-reward is
+env's precomputed ``--reward`` (``SafeTimingReward``, the safety layer's holds predicted per
+session, the one to compare with the referee's layer on; or ``TimingReward``, nobody near, the
+one to compare with ``--safety off``); the physics reward is
 :meth:`envs.physics.PhysicsReferee.play`'s ``saved_s``. Targets: mean |fast - physics| <= 0.3 s;
 real-time factor (simulated / wall seconds, world builds and reactive runs included) >= 10.
 On a shared machine the wall clock counts other people's work too: ``real_time_factor_cpu``
@@ -17,7 +17,7 @@ On a shared machine the wall clock counts other people's work too: ``real_time_f
 ``real_time_factor_runs_only_cpu`` the referee's runs alone by CPU time (world builds and
 retargeting left out: the warm referee; the target is >= 40). The first run
 also retargets each session once (cached on disk); run twice to time the referee alone.
-Writes ``physics_vs_fast.json`` (``physics_vs_fast_safe-timing.json`` for that reward, with
+Writes ``physics_vs_fast.json`` (``physics_vs_fast_nominal-timing.json`` for that reward, with
 ``_seed{N}`` before ``.json`` for another ``--seed`` than 0: summary,
 trials, failures) into ``--out`` (``--publish``:
 ``benchmarks/results/``).
@@ -128,9 +128,9 @@ def main() -> None:
                         help="sessions of the default synthetic data set (its test split is "
                              "played; default: the 200 every figure uses)")
     parser.add_argument("--reward", choices=REWARDS, default="timing",
-                        help="the fast model compared: timing (person-independent, default) or "
-                             "safe-timing (the safety layer's holds predicted per session; "
-                             "compare it with --safety pfl)")
+                        help="the fast model compared: timing (the safety layer's holds "
+                             "predicted per session, default; compare it with --safety pfl) or "
+                             "nominal-timing (nobody near; compare it with --safety off)")
     O.add_arguments(parser, "physics_vs_fast", what="physics_vs_fast.json")
     add_arguments(parser)
     add_pool_arguments(parser)

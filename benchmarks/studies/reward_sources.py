@@ -1,12 +1,12 @@
-"""Does the paper's fixed reward table mislead the learner? Train with it and with the timing
-rewards (durations measured in physics), evaluate both policies under the timing rewards.
+"""Does the paper's fixed reward table mislead the learner? Train with it and with the nominal
+timing rewards (durations measured in physics, nobody near), evaluate both policies under them.
 
     python benchmarks/studies/reward_sources.py                 # 5 seeds each, the paper's protocol
     python benchmarks/studies/reward_sources.py --seeds 2 --iterations 5 --sessions 24 \\
         --set vae_windows=1000                            # a reduced check
 
-Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | timing x seeds; the timing runs
-are the default runs shared with Figs. 4-6 in ``runs/paper``). Each trained policy (greedy
+Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | nominal-timing x seeds; the
+timing runs are the runs shared with Figs. 4-6 in ``runs/paper``). Each trained policy (greedy
 over its Q-values) is scored on the test partners' episodes under both reward models: time saved
 per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and wrong-position
 rates; the physics referee (robot and humanoid in closed loop) plays the first
@@ -89,7 +89,7 @@ def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
     from hrc_sim.envs.packaging import PackagingEnv
 
     rc = json.loads((sweep.out / results[0][0].name / CONFIG).read_text())
-    kw = {**env_kwargs(rc), "reward": "timing"}
+    kw = {**env_kwargs(rc), "reward": "nominal-timing"}
     timing_env = PackagingEnv(split="test", **kw)
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
     penv = PackagingEnv(split="test", mode="physics", **kw)
@@ -102,7 +102,7 @@ def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
                "under_timing": _strip(score_choices(timing_env.episodes, choices)),
                "under_fixed": _strip(score_choices(fixed_env.episodes, choices)),
                "physics": evaluate_physics(penv, LearnerPolicy(run, penv), np.arange(n_phys))}
-        evals[job.overrides["reward"]].append(row)
+        evals["fixed" if job.overrides["reward"] == "fixed" else "timing"].append(row)
     oracle = float(np.mean([e.rewards[0].max() for e in timing_env.episodes]))
     return evals, n_phys, oracle
 

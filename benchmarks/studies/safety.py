@@ -264,6 +264,15 @@ def _pooled(args: argparse.Namespace, env: PackagingEnv, env_kwargs: dict[str, A
     return layers, _overhead(run.report, run.report["play_cpu_s"], run.report["sim_s"])
 
 
+def play_policies(args: argparse.Namespace, env: PackagingEnv, env_kwargs: dict[str, Any],
+                  policies: dict[str, Any], indices: np.ndarray) -> tuple[dict, dict]:
+    """Every ``args.safety`` mode and policy played on the episodes ``indices``: per mode, each
+    policy's :func:`_play`; and the monitor's and the layer's cost. In this process
+    (``--workers 1``) or on the trial pool."""
+    play = _serial if args.workers == 1 and args.executor == "process" else _pooled
+    return play(args, env, env_kwargs, policies, indices)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=20)
@@ -303,8 +312,7 @@ def main() -> None:
 
         policies[f"learner:{args.run.name}"] = LearnerPolicy(args.run, env)
     indices = pick_episodes(len(env.episodes), args.episodes, args.seed)
-    play = _serial if args.workers == 1 and args.executor == "process" else _pooled
-    layers, overhead = play(args, env, env_kwargs, policies, indices)
+    layers, overhead = play_policies(args, env, env_kwargs, policies, indices)
     print(f"monitor: {overhead['monitor_cpu_s']:.1f} s CPU of {overhead['referee_cpu_s']:.1f} s "
           f"({100 * overhead['share']:.0f}%), {overhead['us_per_step']:.1f} us per physics step; "
           f"layer {overhead['layer_cpu_s']:.1f} s ({100 * overhead['layer_share']:.0f}%)")

@@ -61,7 +61,8 @@ def probe(sessions: list[Session], vae, t_bs: tuple[float, ...]) -> dict:
     """Box-type probe accuracies on the test partners at each t_b (latent and raw window)."""
     from hrc_sim.agents import encode_windows
 
-    eps = [e for e in build_episodes(sessions, make_reward_model("timing")) if e.kind == "box"]
+    nominal = make_reward_model("nominal-timing")
+    eps = [e for e in build_episodes(sessions, nominal) if e.kind == "box"]
     test = np.array([sessions[e.session].partner in TEST_PARTNERS for e in eps])
     y = np.array([e.truth.box_type == 1 for e in eps], dtype=float)
     out = {"box_episodes_train": int((~test).sum()), "box_episodes_test": int(test.sum())}

@@ -21,6 +21,7 @@ import numpy as np
 
 from hrc_sim.app import bench_outputs as O
 from hrc_sim.app.sweep import Sweep, load_results, parse_sweep, run_sweep
+from hrc_sim.envs.packaging import REWARDS
 
 HERE = O.HERE
 RESULTS_DIR = O.RESULTS_DIR
@@ -36,7 +37,7 @@ def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.Argu
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any other TrainConfig override of every job (JSON value), e.g. "
                         "--set vae_windows=1000")
-    p.add_argument("--reward", choices=("timing", "fixed", "safe-timing"), default=None,
+    p.add_argument("--reward", choices=REWARDS, default=None,
                    help="reward model of training (default: the sweep config's)")
     p.add_argument("--jobs", type=int, default=None, help="parallel local processes")
     p.add_argument("--executor", choices=("process", "ray"), default="process")

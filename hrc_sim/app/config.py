@@ -19,9 +19,10 @@ class TrainConfig:
     """Run folder for config.json, metrics.json, checkpoints, the curve and TensorBoard events."""
     seed: int = 0
     """Seed of the networks, exploration and replay sampling."""
-    reward: Literal["timing", "fixed", "safe-timing"] = "timing"
-    """Reward model: durations measured in physics (timing), the paper's Table 1 (fixed), or the
-    durations less the safety layer's holds predicted per session (safe-timing)."""
+    reward: Literal["timing", "nominal-timing", "fixed"] = "timing"
+    """Reward model: durations measured in physics less the safety layer's holds forecast per
+    session (timing), the same durations with nobody near (nominal-timing), or the paper's
+    Table 1 (fixed)."""
     latent_dim: int = 16
     """Size of the VAE latent (the paper swept it)."""
     lstm_hidden: int = 64

@@ -17,6 +17,7 @@ from typing import Any
 from hrc_sim.app.protocol import protocol_record
 from hrc_sim.app.run import CHECKPOINT, env_kwargs, load_run_config, require_finished, run_folder
 from hrc_sim.envs.evaluation import evaluate_episodes, pick_episodes
+from hrc_sim.envs.packaging import REWARDS
 from hrc_sim.human.mocap.styles import DEFAULT_MOTION, MOTION_STYLES
 from hrc_sim.robot.pfl import DEFAULT_SAFETY, SAFETY_MODES
 from hrc_sim.util.atomic import check_writable, write_json_atomic
@@ -30,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     """Evaluate a reference policy or a trained checkpoint."""
     parser = HelpParser(prog="python -m hrc_sim.evaluate", description=main.__doc__)
     who = parser.add_mutually_exclusive_group(required=True)
-    who.add_argument("--policy", choices=("reactive", "random", "oracle"),
+    who.add_argument("--policy", choices=("reactive", "random", "oracle", "best"),
                      help="a reference policy")
     who.add_argument("--checkpoint", type=Path, help="a run folder runs/<name> (or its "
                      "checkpoint.pt, or a supervised_<method>.pt of it)")
@@ -48,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--safety", choices=SAFETY_MODES, default=None,
                         help="with --mode physics: pfl (default), the safety layer's ISO/TS 15066 "
                         "power and force limiting and yielding; off, the robot as planned")
-    parser.add_argument("--reward", choices=("timing", "fixed", "safe-timing"), default=None,
+    parser.add_argument("--reward", choices=REWARDS, default=None,
                         help="default: a checkpoint's run's, else timing")
     parser.add_argument("--data", type=Path, default=None,
                         help="a folder of .bvh/.json sessions or annotated recordings "

@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sweeps", type=Path, metavar="FILE",
                         help="instead, sweep every skill's moving tool once (nobody near) and "
                         "write FILE (.npz; the shipped one: hrc_sim/data/sweeps.npz), what the "
-                        "safe-timing rewards check against the person")
+                        "timing rewards check against the person")
     args = parser.parse_args(argv)
     if args.sweeps is not None:
         return run_cli(lambda: _sweep(args.sweeps, args.seed))

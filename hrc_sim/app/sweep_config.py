@@ -25,7 +25,7 @@ The config file (JSON, or TOML with the same keys), e.g. benchmarks/sweeps/paper
   {
     "name": "fig4",
     "out": "runs/paper",
-    "base": {"reward": "timing"},
+    "base": {"reward": "nominal-timing"},
     "grid": {"latent_dim": [8, 16, 32], "lstm_hidden": [32, 64, 128]},
     "seeds": [0, 1, 2, 3, 4]
   }

@@ -264,6 +264,7 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
         "random_mean_reward_s": ref["random"]["mean_reward_s"],
         "reactive_mean_reward_s": ref["reactive"]["mean_reward_s"],
         "fraction_of_oracle": held["mean_reward_s"] / oracle if oracle else 0.0,
+        "best_mean_reward_s": ref["best"]["mean_reward_s"],
         "heldout_contacts": int(sum(bool(e.contacts[i, a]) for e, (i, a) in zip(
             test_episodes, choices, strict=True))) if forecast else None,
         "reward_model": train_env.reward_model.name,
@@ -359,7 +360,8 @@ def _report(cfg: TrainConfig, metrics: dict[str, Any]) -> int:
     seen = "" if contacts is None else (
         f", robot-person contact forecast in {contacts} of {metrics['heldout_episodes']}")
     print(f"held-out mean time saved per phase: {metrics['heldout_mean_reward_s']:+.3f} s "
-          f"± {metrics['heldout_ci95_s']:.3f} (oracle {metrics['oracle_mean_reward_s']:+.3f}, "
+          f"± {metrics['heldout_ci95_s']:.3f} (best {metrics['best_mean_reward_s']:+.3f}, "
+          f"oracle {metrics['oracle_mean_reward_s']:+.3f}, "
           f"random {metrics['random_mean_reward_s']:+.3f}, reactive 0){seen} in "
           f"{metrics['wall_s']:.0f} s -> {cfg.out}")
     return 0

@@ -364,7 +364,7 @@ class SafeTimingReward:
     (:func:`program_delay`): ``reward = timing - delay``. Its ``reward`` alone (no session) is
     the person-independent one; :meth:`episode_rewards` is what the env's episodes use."""
 
-    name = "safe-timing"
+    name = "timing"
 
     def __init__(self, timing: TimingReward, sweeps: Mapping[str, SweptSkill],
                  config: SafetyConfig | None = None) -> None:

@@ -267,7 +267,7 @@ class TimingReward(_CapReward):
     """Table 1's structure with caps from measured durations, and the finish-then-fix form
     ``sign * cap - max(T_first - t_b, 0)`` (docs/design.md §12)."""
 
-    name = "timing"
+    name = "nominal-timing"
 
     def __init__(self, durations: DurationTable) -> None:
         self.durations = durations
@@ -338,11 +338,13 @@ class TimingReward(_CapReward):
 
 
 def make_reward_model(name: str, durations: str | os.PathLike[str] | None = None) -> RewardModel:
-    """``"fixed"`` or ``"timing"`` (shipped durations, or the file ``durations``)."""
+    """``"fixed"`` or ``"nominal-timing"`` (shipped durations, or the file ``durations``), the
+    models that need nothing of the person; ``"timing"``, the safe one, is built by
+    :func:`hrc_sim.envs.packaging.reward_model`."""
     if name == "fixed":
         return FixedTableReward()
-    if name == "timing":
+    if name == "nominal-timing":
         if durations is None:
             return TimingReward.default()
         return TimingReward(DurationTable.load(durations))
-    raise ValueError(f"unknown reward model {name!r}; expected 'timing' or 'fixed'")
+    raise ValueError(f"unknown reward model {name!r}; expected 'nominal-timing' or 'fixed'")

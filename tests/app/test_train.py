@@ -63,18 +63,18 @@ def test_tiny_run_writes_every_output_and_is_deterministic(sessions, tmp_path):
     assert _strip(m3)["curve"] != _strip(m1)["curve"]
 
 
-def test_a_safe_timing_run_counts_the_contacts_its_choices_forecast(sessions, tmp_path, capsys):
-    """Under safe timing the held-out episodes carry the contact forecast: the run counts the
-    episodes whose greedy choice has one (at most every one of them),
+def test_a_timing_run_counts_the_contacts_its_choices_forecast(sessions, tmp_path, capsys):
+    """Under the (safe) timing rewards the held-out episodes carry the contact forecast: the
+    run counts the episodes whose greedy choice has one (at most every one of them),
     writes it to metrics.json and prints it in its final line."""
     from hrc_sim.app.train import _report
 
-    cfg = _cfg(sessions, tmp_path / "safe", reward="safe-timing")
+    cfg = _cfg(sessions, tmp_path / "safe", reward="timing")
     m = train(cfg)
     saved = json.loads((tmp_path / "safe" / "metrics.json").read_text())
     n = saved["heldout_contacts"]
     assert isinstance(n, int) and 0 <= n <= saved["heldout_episodes"] and n == m["heldout_contacts"]
-    assert saved["reward_model"] == "safe-timing"
+    assert saved["reward_model"] == "timing"
     _report(cfg, m)
     assert f"contact forecast in {n} of {saved['heldout_episodes']}" in capsys.readouterr().out
 

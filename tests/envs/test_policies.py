@@ -29,3 +29,28 @@ def test_random_policy_is_worse_than_oracle(env):
     rand = np.mean([run_episode(ep, random_policy, rng)[0] for ep in env.episodes * 20])
     orc = np.mean([run_episode(ep, oracle, rng)[0] for ep in env.episodes])
     assert rand < orc - 2.0
+
+
+def test_best_takes_the_best_decision_and_action_without_a_forecast_contact(env):
+    """On the fixed table (no forecast) ``best`` earns the table's maximum, the oracle's; where
+    the forecast marks that entry a contact it takes the next best; where nothing earns more
+    than waiting it waits."""
+    from dataclasses import replace
+
+    from hrc_sim.envs.policies import best, best_choice
+    from hrc_sim.work.task import WAIT
+
+    rng = np.random.default_rng(0)
+    for ep in env.episodes:
+        assert run_episode(ep, best, rng)[0] == pytest.approx(float(ep.rewards.max()))
+        assert run_episode(ep, best, rng)[0] == pytest.approx(run_episode(ep, oracle, rng)[0])
+    ep = env.episodes[0]
+    i, a = best_choice(ep)
+    marked = np.zeros(ep.rewards.shape, dtype=bool)
+    marked[i, a] = True
+    second = np.sort(np.where(marked, -np.inf, ep.rewards), axis=None)[-1]
+    reward, at, action = run_episode(replace(ep, contacts=marked), best, rng)
+    assert reward == pytest.approx(float(second)) and (at, action) != (i, a)
+    losing = replace(ep, rewards=np.minimum(ep.rewards, 0.0) - 1.0 * (ep.rewards != 0))
+    assert best_choice(losing) == (ep.n_decisions - 1, WAIT)
+    assert run_episode(losing, best, rng) == (0.0, ep.n_decisions - 1, WAIT)
