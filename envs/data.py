@@ -20,6 +20,7 @@ from hrc_sim.envs.episodes import Session
 from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 from hrc_sim.util.atomic import atomic_path
 from hrc_sim.util.cli import progress_bar
+from hrc_sim.util.pool import fill_workers, spawn_pool
 
 SPLITS = ("train", "test", "all", "novel")
 
@@ -107,6 +108,7 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
         raise DataError(f"{folder}: no session of the {split!r} split"
                         + (_too_few(sessions, split, motion)
                            if data is None and split in ("train", "test") else ""))
+    _parse_new(chosen, split)
     out = []
     bar = progress_bar(len(chosen), f"reading {split} sessions", unit="session")
     for f in chosen:
@@ -133,6 +135,42 @@ def frames_cache_dir() -> Path:
     return cache_root() / "frames"
 
 
+PARSE_PARALLEL_FROM = 8
+"""New sessions from which :func:`_parse_new` parses on worker processes."""
+
+
+def _parse_one(bvh: str) -> None:
+    """Worker: one session's frames parsed into the cache."""
+    from hrc_sim.human.mocap import load_session
+
+    _cached_frames(Path(bvh), load_session)
+
+
+def _parse_new(files: list[Path], split: str) -> None:
+    """Parse the sessions of ``files`` whose frames are not cached on one worker per core
+    (:func:`hrc_sim.util.pool.fill_workers`: none for a few); a bad session stops it with its
+    own one-line error."""
+    todo = [f for f in files if not frames_cache_path(f).is_file()]
+    workers = fill_workers(len(todo), PARSE_PARALLEL_FROM)
+    if not workers:
+        return
+    bar = progress_bar(len(todo), f"parsing {split} sessions", unit="session")
+    with spawn_pool(workers) as pool:
+        for done in [pool.submit(_parse_one, str(f)) for f in todo]:
+            done.result()
+            bar.update(1)
+    bar.close()
+
+
+def frames_cache_path(bvh: Path) -> Path:
+    """The frame cache file of ``bvh``: a hash of its bytes, its annotation's and the numpy
+    version that computes the frames."""
+    digest = hashlib.blake2b(bvh.read_bytes(), digest_size=16)
+    digest.update(bvh.with_suffix(".json").read_text().encode())
+    digest.update(f"numpy {np.__version__}".encode())
+    return frames_cache_dir() / f"{digest.hexdigest()}.npz"
+
+
 def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dict]]:
     """Suit frames (T, 21, 3) float32 in the cell at 100 fps, their fps, and the phases.
 
@@ -149,10 +187,7 @@ def _cached_frames(bvh: Path, load_session) -> tuple[np.ndarray, float, list[dic
 
     ann_path = bvh.with_suffix(".json")
     ann_text = ann_path.read_text()
-    digest = hashlib.blake2b(bvh.read_bytes(), digest_size=16)
-    digest.update(ann_text.encode())
-    digest.update(f"numpy {np.__version__}".encode())
-    cached = frames_cache_dir() / f"{digest.hexdigest()}.npz"
+    cached = frames_cache_path(bvh)
     if cached.is_file():
         try:
             with np.load(cached) as z:

@@ -11,10 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
-import os
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,6 +21,7 @@ from py_trees.common import Status
 
 from hrc_sim.util.atomic import atomic_path
 from hrc_sim.util.cli import progress_bar, progress_shown
+from hrc_sim.util.pool import fill_workers, spawn_pool
 from hrc_sim.work.behavior import BT_DIM, bt_state
 from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.work.task import decision_frames as decision_grid
@@ -135,18 +133,16 @@ def _fill_one(reward: Any, session: Session, decision_frames: int) -> None:
 def fill_session_rewards(reward: Any, sessions: Sequence[Session],
                          decision_frames: int = DECISION_FRAMES) -> bool:
     """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
-    (spawned, one BLAS thread each), with a bar; False (nothing done) where fewer than
-    :data:`PARALLEL_FROM` are new, on one core, or inside a daemon worker (the caller's
-    loop builds them)."""
+    (:func:`hrc_sim.util.pool.spawn_pool`), with a bar; False (nothing done) where
+    :func:`hrc_sim.util.pool.fill_workers` starts none (fewer than :data:`PARALLEL_FROM`
+    new, one core: the caller's loop builds them)."""
     todo = [s for s in sessions if not session_rewards_path(reward, s).is_file()]
-    workers = min(len(todo), os.cpu_count() or 1)
-    if len(todo) < PARALLEL_FROM or workers < 2 or multiprocessing.current_process().daemon:
+    workers = fill_workers(len(todo), PARALLEL_FROM)
+    if not workers:
         return False
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
     bar = progress_bar(len(todo), f"{getattr(reward, 'name', 'reward')} rewards",
                        unit="session")
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with spawn_pool(workers) as pool:
         for done in [pool.submit(_fill_one, reward, s, decision_frames) for s in todo]:
             done.result()
             bar.update(1)

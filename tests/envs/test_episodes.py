@@ -61,7 +61,7 @@ def test_new_session_rewards_are_built_on_worker_processes_as_in_this_one(tmp_pa
     model = SafeTimingReward(TimingReward.default(), load_sweeps())
     sessions = [_session(i) for i in range(3)]
     monkeypatch.setattr(E, "PARALLEL_FROM", 2)
-    monkeypatch.setattr(E.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr("hrc_sim.util.pool.os.cpu_count", lambda: 2)
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "alone"))
     alone = [build_episodes([s], model) for s in sessions]  # one new session: no workers
     monkeypatch.setenv("HRC_SIM_CACHE", str(tmp_path / "pool"))

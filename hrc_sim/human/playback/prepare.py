@@ -8,19 +8,17 @@ file; what was finished stays cached.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
 from collections.abc import Sequence
-from concurrent.futures import FIRST_EXCEPTION, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_EXCEPTION, wait
 from dataclasses import dataclass
 from pathlib import Path
 
 from hrc_sim.human.playback.errors import PlaybackError
 from hrc_sim.human.playback.motion import cache_path, session_motion
 from hrc_sim.util.cli import progress_bar
-
-_ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+from hrc_sim.util.pool import spawn_pool
 
 
 @dataclass(frozen=True)
@@ -49,14 +47,6 @@ def _one(bvh: str, cache_dir: str | None) -> tuple[int, bool, float]:
     return len(result.qpos), cached, time.process_time() - c0
 
 
-def _pool(jobs: int) -> ProcessPoolExecutor:
-    """Worker processes started fresh (spawn), each with one BLAS thread: ``jobs`` processes
-    use ``jobs`` cores, and no thread of the parent (a MuJoCo or torch pool) is inherited."""
-    for var in _ONE_THREAD:
-        os.environ.setdefault(var, "1")
-    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"))
-
-
 def prepare_sessions(bvhs: Sequence[str | os.PathLike], jobs: int = 1,
                      cache_dir: str | os.PathLike | None = None,
                      progress: bool = True) -> Prepared:
@@ -79,7 +69,7 @@ def prepare_sessions(bvhs: Sequence[str | os.PathLike], jobs: int = 1,
                 frames, cpu = frames + n, cpu + c
                 bar.update()
         else:
-            with _pool(min(jobs, len(todo))) as pool:
+            with spawn_pool(min(jobs, len(todo))) as pool:
                 pending = {pool.submit(_one, bvh, cdir) for bvh in todo}
                 while pending:
                     done, pending = wait(pending, return_when=FIRST_EXCEPTION)
