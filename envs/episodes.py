@@ -70,13 +70,15 @@ def _truth(raw: dict) -> Truth:
 
 
 def build_episodes(sessions: Sequence[Session], reward: RewardModel,
-                   decision_frames: int = DECISION_FRAMES) -> list[Episode]:
+                   decision_frames: int = DECISION_FRAMES, forecast: bool = True
+                   ) -> list[Episode]:
     """All episodes with at least one decision before their event, in session order (a
     per-session reward model's first build, which takes minutes, draws a bar; it runs on
-    every core where many sessions are new: :func:`fill_session_rewards`)."""
+    every core where many sessions are new: :func:`fill_session_rewards`). ``forecast``:
+    the model's contact forecast too, where it has one (``Episode.contacts``; else None)."""
     episodes: list[Episode] = []
     filled = hasattr(reward, "episode_rewards") and fill_session_rewards(
-        reward, sessions, decision_frames)
+        reward, sessions, decision_frames, forecast)
     bar = progress_bar(len(sessions), f"{getattr(reward, 'name', 'reward')} rewards",
                        unit="session", enabled=hasattr(reward, "episode_rewards") and not filled)
     for s_idx, session in enumerate(sessions):
@@ -98,7 +100,7 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
                     rewards = per_session.phase(p_idx, kind, truth, start, event,
                                                 frames / session.fps)
                     contacts = per_session.contacts(p_idx, kind, truth, start, event,
-                                                    frames / session.fps)
+                                                    frames / session.fps) if forecast else None
                 else:
                     rewards = np.array([[reward.reward(kind, truth, a, tb)
                                          for a in range(N_ACTIONS)] for tb in t_b],
@@ -124,14 +126,14 @@ PARALLEL_FROM = 8
 seconds to start)."""
 
 
-def _fill_one(reward: Any, session: Session, decision_frames: int) -> None:
+def _fill_one(reward: Any, session: Session, decision_frames: int, forecast: bool) -> None:
     """Worker: one session's rewards built, which writes them to the cache."""
     with progress_shown(False):
-        build_episodes([session], reward, decision_frames)
+        build_episodes([session], reward, decision_frames, forecast)
 
 
 def fill_session_rewards(reward: Any, sessions: Sequence[Session],
-                         decision_frames: int = DECISION_FRAMES) -> bool:
+                         decision_frames: int = DECISION_FRAMES, forecast: bool = True) -> bool:
     """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
     (:func:`hrc_sim.util.pool.spawn_pool`), with a bar; False (nothing done) where
     :func:`hrc_sim.util.pool.fill_workers` starts none (fewer than :data:`PARALLEL_FROM`
@@ -143,7 +145,8 @@ def fill_session_rewards(reward: Any, sessions: Sequence[Session],
     bar = progress_bar(len(todo), f"{getattr(reward, 'name', 'reward')} rewards",
                        unit="session")
     with spawn_pool(workers) as pool:
-        for done in [pool.submit(_fill_one, reward, s, decision_frames) for s in todo]:
+        for done in [pool.submit(_fill_one, reward, s, decision_frames, forecast)
+                     for s in todo]:
             done.result()
             bar.update(1)
     bar.close()

@@ -121,7 +121,8 @@ class PackagingEnv(gym.Env):
     measured in physics, less the safety layer's holds forecast against this session's person;
     :mod:`hrc_sim.robot.holds`), ``"nominal-timing"`` (the same durations with nobody near) or
     ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of 3.5 to 4.5 s); see
-    :mod:`hrc_sim.work.timing`. In ``mode="physics"`` the reward is what the
+    :mod:`hrc_sim.work.timing`. The timing model also forecasts each action's contacts
+    (``env.episodes[k].contacts``), on every split but ``"train"``, which trains on rewards. In ``mode="physics"`` the reward is what the
     closed-loop MuJoCo referee measures instead.
 
     ## Starting State
@@ -208,13 +209,15 @@ class PackagingEnv(gym.Env):
         self.mode = mode
         self.reward_model = (reward_model(reward, durations) if isinstance(reward, str)
                              else reward)
+        forecast = session_list is not None or split != "train"  # training reads rewards only
         if session_list is None:
             from hrc_sim.envs.data import load_sessions
 
             session_list = load_sessions(data=data, split=split, sessions=sessions, seed=seed,
                                          motion=motion)
         self.sessions = session_list
-        self.episodes: list[Episode] = build_episodes(self.sessions, self.reward_model)
+        self.episodes: list[Episode] = build_episodes(self.sessions, self.reward_model,
+                                                      forecast=forecast)
         if not self.episodes:
             raise ValueError("no episodes: every phase is shorter than one decision interval")
         n_joints = self.sessions[0].frames.shape[1]

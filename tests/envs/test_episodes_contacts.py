@@ -36,3 +36,5 @@ def test_episodes_carry_the_contact_forecast_and_its_cache(tmp_path, monkeypatch
     assert calls == ["box", "bubble", "wrap"]  # from the cache
     assert all(np.array_equal(a.contacts, b.contacts) for a, b in zip(first, again, strict=True))
     assert all(e.contacts is None for e in build_episodes([s], FixedTableReward()))
+    assert all(e.contacts is None for e in build_episodes([s], model, forecast=False))
+    assert calls == ["box", "bubble", "wrap"]  # not asked when not wanted
