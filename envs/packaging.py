@@ -122,8 +122,8 @@ class PackagingEnv(gym.Env):
     :mod:`hrc_sim.robot.holds`), ``"nominal-timing"`` (the same durations with nobody near) or
     ``"fixed"`` (the paper's Table 1, ``±min(t_b, cap)`` with caps of 3.5 to 4.5 s); see
     :mod:`hrc_sim.work.timing`. The timing model also forecasts each action's contacts
-    (``env.episodes[k].contacts``), on every split but ``"train"``, which trains on rewards. In ``mode="physics"`` the reward is what the
-    closed-loop MuJoCo referee measures instead.
+    (``env.episodes[k].contacts``), on every split but ``"train"``, which trains on rewards.
+    In ``mode="physics"`` the reward is what the closed-loop MuJoCo referee measures instead.
 
     ## Starting State
     A phase of a session of the split drawn uniformly with ``self.np_random``
