@@ -671,9 +671,10 @@ def test_safe_rewards_judges_every_row_in_physics(bench_env, tmp_path):
     work = tmp_path / "work"
     args = ("--seeds", "1", "--episodes", "2", "--safety", "pfl", "--work", work,
             "--train-args", TINY_TRAIN_FLAGS, "--baseline-args", "--updates 5 --n-samples 2",
-            "--out", tmp_path)
+            "--compare-size", "2", "4", "--out", tmp_path)
     first = run_script(bench_env, "safe_rewards", *args, timeout=600)
     assert "train timing_s0" in first.stdout and "train nominal-timing_s0" in first.stdout
+    assert "train timing_l2h4_s0" in first.stdout
     doc = json.loads((tmp_path / "safe_rewards.json").read_text())
     rows = doc["modes"]["pfl"]
     assert set(doc["modes"]) == {"pfl"} and doc["baseline_method"] in ("bootstrap", "dropout",
@@ -687,7 +688,13 @@ def test_safe_rewards_judges_every_row_in_physics(bench_env, tmp_path):
         assert _finite(r["hold_s_per_episode"], 0.0, 30.0) and r["peak_force_ratio"] >= 0.0
     assert set(doc["verdicts"]) == {"of_best", "of_best_met", "over_nominal_s",
                                     "over_nominal_met"}
-    assert "| safe oracle (best) |" in section_of(tmp_path, "safe_rewards")
+    sizes = doc["sizes"]
+    assert (sizes["other"]["latent_dim"], sizes["other"]["lstm_hidden"]) == (2, 4)
+    assert (sizes["default"]["latent_dim"], sizes["default"]["lstm_hidden"]) == (4, 8)
+    assert all(len(s["heldout_s"]) == 1 and _finite(s["mean_s"], -15, 10)
+               for s in sizes.values())
+    section = section_of(tmp_path, "safe_rewards")
+    assert "| safe oracle (best) |" in section and "| 2 x 4 |" in section
     assert _is_png(tmp_path / "safe_rewards.png")
     again = run_script(bench_env, "safe_rewards", *args, timeout=600)
     assert "$ " not in again.stdout  # nothing trained twice

@@ -56,23 +56,60 @@ def _run(cmd: list[str], what: str) -> None:
         raise SystemExit(f"error: {what} failed ({shlex.join(cmd)}, exit {done.returncode})")
 
 
+def _trained(run: Path, flags: list[str]) -> Path:
+    """``run`` trained by ``python -m hrc_sim.train flags`` unless finished (resumed if begun)."""
+    if not (run / "metrics.json").is_file():
+        resume = ["--resume"] if (run / "config.json").is_file() else []
+        _run([sys.executable, "-m", "hrc_sim.train", *flags, "--out", str(run), "--no-progress",
+              *resume], f"train {run.name}")
+    return run
+
+
 def trained_runs(args: argparse.Namespace) -> dict[str, list[Path]]:
     """``reward -> runs`` of every seed, trained (and the timing runs' baselines) unless
     finished in ``--work``."""
     runs: dict[str, list[Path]] = {r: [] for r in REWARDS}
     for reward in REWARDS:
         for seed in range(args.seeds):
-            run = args.work / f"{reward}_s{seed}"
-            if not (run / "metrics.json").is_file():
-                resume = ["--resume"] if (run / "config.json").is_file() else []
-                _run([sys.executable, "-m", "hrc_sim.train", "--reward", reward, "--seed",
-                      str(seed), "--out", str(run), "--no-progress",
-                      *shlex.split(args.train_args), *resume], f"train {run.name}")
+            run = _trained(args.work / f"{reward}_s{seed}", [
+                "--reward", reward, "--seed", str(seed), *shlex.split(args.train_args)])
             if reward == "timing" and not (run / "baselines.json").is_file():
                 _run([sys.executable, "-m", "hrc_sim.baselines", str(run), "--no-progress",
                       *shlex.split(args.baseline_args)], f"supervised baselines of {run.name}")
             runs[reward].append(run)
     return runs
+
+
+def size_comparison(args: argparse.Namespace, default: list[Path]) -> dict[str, Any]:
+    """The default learner on the timing rewards against ``--compare-size`` (trained as
+    ``timing_l{L}h{H}_s{S}``), fast and held out as each run's metrics.json scored it."""
+    latent, hidden = args.compare_size
+    other = [_trained(args.work / f"timing_l{latent}h{hidden}_s{seed}", [
+        *shlex.split(args.train_args), "--seed", str(seed), "--latent-dim", str(latent),
+        "--lstm-hidden", str(hidden)]) for seed in range(args.seeds)]
+
+    def fast(runs: list[Path]) -> dict[str, Any]:
+        ms = [json.loads((r / "metrics.json").read_text()) for r in runs]
+        x = [m["heldout_mean_reward_s"] for m in ms]
+        rc = json.loads((runs[0] / "config.json").read_text())
+        return {"latent_dim": rc["latent_dim"], "lstm_hidden": rc["lstm_hidden"],
+                "heldout_s": x, "mean_s": float(np.mean(x)), "ci95_s": ci95(x),
+                "best_s": ms[0]["best_mean_reward_s"], "wall_s": [m["wall_s"] for m in ms]}
+
+    return {"default": fast(default), "other": fast(other)}
+
+
+def size_table(sizes: dict[str, Any]) -> str:
+    """The markdown table of :func:`size_comparison`."""
+    lines = ["| latent x LSTM hidden | held-out, fast [s] | per seed [s] | of the safe oracle |",
+             "| --- | --- | --- | --- |"]
+    for key in ("default", "other"):
+        s = sizes[key]
+        seeds = ", ".join(f"{x:+.2f}" for x in s["heldout_s"])
+        lines.append(f"| {s['latent_dim']} x {s['lstm_hidden']}"
+                     f"{' (default)' if key == 'default' else ''} | {s['mean_s']:+.2f} ± "
+                     f"{s['ci95_s']:.2f} | {seeds} | {100 * s['mean_s'] / s['best_s']:.0f}% |")
+    return "\n".join(lines)
 
 
 def best_method(runs: list[Path]) -> tuple[str, dict[str, float]]:
@@ -205,6 +242,14 @@ region's limit.
 
 ![Time saved against contacts]({figure_link})
 
+### The learner's size
+
+The default learner against another size on the timing rewards, fast mode on all {result['heldout_episodes']} held-out
+episodes (each run's `metrics.json`; the safe oracle saves
+{result['sizes']['default']['best_s']:+.2f} s there; mean, Student-t 95% interval over the seeds):
+
+{size_table(result['sizes'])}
+
 With the layer on, the learner on the timing rewards saves {100 * v['of_best']:.0f}% of the
 safe oracle's time (target at least {100 * TARGET_OF_BEST:.0f}% with no contact over the force
 limit: {'met' if v['of_best_met'] else 'not met'}), {v['over_nominal_s']:+.2f} s against the
@@ -223,6 +268,10 @@ def main() -> None:
                         help="folder of the runs (reused when finished)")
     parser.add_argument("--train-args", default="",
                         help="more flags of python -m hrc_sim.train, e.g. '--iterations 5'")
+    parser.add_argument("--compare-size", type=int, nargs=2, default=(16, 64),
+                        metavar=("LATENT", "HIDDEN"),
+                        help="the learner size compared with the default on the timing rewards "
+                             "(fast, held out; default 16 64)")
     parser.add_argument("--baseline-args", default="",
                         help="more flags of python -m hrc_sim.baselines, e.g. '--updates 100'")
     O.add_arguments(parser, "safe_rewards", what="safe_rewards.json, .png and the page block")
@@ -234,6 +283,7 @@ def main() -> None:
         parser.error(f"--safety {args.safety!r}: expected pfl or pfl,off; --seeds >= 1")
     dest = O.outputs(args)
     runs = trained_runs(args)
+    sizes = size_comparison(args, runs["timing"])
     method, means = best_method(runs["timing"])
     from hrc_sim.app.run import env_kwargs, load_run_config
 
@@ -244,7 +294,8 @@ def main() -> None:
     layers, _ = play_policies(args, env, env_kw, policies, indices)
     result = {"command": _command(args), "episodes": len(indices), "seeds": args.seeds,
               "episode_indices": [int(i) for i in indices], "baseline_method": method,
-              "baseline_means_s": means,
+              "baseline_means_s": means, "sizes": sizes,
+              "heldout_episodes": len(env.episodes),
               "modes": {m: {row: row_figures(layers[m]["policies"], names)
                             for row, names in rows.items()} for m in ("pfl", "off")
                         if m in layers}}
@@ -262,6 +313,8 @@ def _command(args: argparse.Namespace) -> str:
             + (f" --episodes {args.episodes}" if args.episodes != 50 else "")
             + (f" --seed {args.seed}" if args.seed else "")
             + (f" --safety {args.safety}" if args.safety != "pfl,off" else "")
+            + (" --compare-size {} {}".format(*args.compare_size)
+               if tuple(args.compare_size) != (16, 64) else "")
             + (f" --train-args {shlex.quote(args.train_args)}" if args.train_args else "")
             + (f" --baseline-args {shlex.quote(args.baseline_args)}" if args.baseline_args
                else ""))

@@ -23,9 +23,10 @@ class TrainConfig:
     """Reward model: durations measured in physics less the safety layer's holds forecast per
     session (timing), the same durations with nobody near (nominal-timing), or the paper's
     Table 1 (fixed)."""
-    latent_dim: int = 16
-    """Size of the VAE latent (the paper swept it)."""
-    lstm_hidden: int = 64
+    latent_dim: int = 32
+    """Size of the VAE latent (the paper swept it; 32 x 128 is the best cell of Fig. 4 on
+    either reward model: docs/results/safe_rewards.md)."""
+    lstm_hidden: int = 128
     """LSTM hidden size of the Q-function (the paper swept it)."""
     iterations: int = 100
     """Training iterations (paper: 100)."""

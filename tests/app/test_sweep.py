@@ -100,7 +100,9 @@ def test_two_jobs_on_a_local_ray_instance(tiny_data, tmp_path):
 
 
 def test_job_names_drop_defaults_so_sweeps_share_jobs():
-    assert job_name({"latent_dim": 16, "lstm_hidden": 64, "seed": 2}) == "seed-2"
+    assert job_name({"latent_dim": 32, "lstm_hidden": 128, "seed": 2}) == "seed-2"
+    assert job_name({"latent_dim": 16, "lstm_hidden": 64, "seed": 2}) == \
+        "latent_dim-16_lstm_hidden-64_seed-2"
     assert job_name({"aux_weight": 0.0, "seed": 2}) == "seed-2"
     assert job_name({"aux_weight": 1, "reward": "fixed", "seed": 0}) == \
         "aux_weight-1_reward-fixed_seed-0"
