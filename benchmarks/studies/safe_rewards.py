@@ -244,9 +244,10 @@ region's limit.
 
 ### The learner's size
 
-The default learner against another size on the timing rewards, fast mode on all {result['heldout_episodes']} held-out
-episodes (each run's `metrics.json`; the safe oracle saves
-{result['sizes']['default']['best_s']:+.2f} s there; mean, Student-t 95% interval over the seeds):
+The default learner against another size on the timing rewards, fast mode on all
+{result['heldout_episodes']} held-out episodes (each run's `metrics.json`; the safe oracle
+saves {result['sizes']['default']['best_s']:+.2f} s there; mean, Student-t 95% interval over
+the seeds):
 
 {size_table(result['sizes'])}
 
