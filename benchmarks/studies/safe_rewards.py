@@ -164,7 +164,12 @@ def row_figures(played: dict[str, dict[str, Any]], names: list[str]) -> dict[str
             "peak_force_ratio": float(max(r["safety"]["peak_force_ratio"] for r in rs)),
             "hold_s_per_episode": float(np.mean([r["safety"]["hold_s"] for r in rs])) / episodes,
             "holds": int(sum(r["safety"]["holds"] for r in rs)),
-            "h_idle": float(np.mean([r["h_idle"] for r in rs]))}
+            "h_idle": float(np.mean([r["h_idle"] for r in rs])),
+            "over_force_limit": [{"policy": n, **{k: e[k] for k in ("episode", "session", "phase",
+                                                                     "action")},
+                                  "peak_force_ratio": e["policy"]["peak_force_ratio"]}
+                                 for n, r in zip(names, rs, strict=True) for e in r["episodes"]
+                                 if e["policy"]["contacts_over_force_limit"] > 0]}
 
 
 HEADER = ("| policy | time saved [s] | episodes with a contact while moving | over force limit "
@@ -223,12 +228,20 @@ def figure(result: dict[str, Any], dest: O.Outputs) -> str:
     return dest.link("safe_rewards.png")
 
 
+def _over_limit(rows: dict[str, dict[str, Any]]) -> str:
+    """The plays with a contact over the force limit, one line each (empty: none)."""
+    plays = [p for r in rows.values() for p in r["over_force_limit"]]
+    return "".join(f"\nOver the force limit: `{p['policy']}`, test episode {p['episode']} "
+                   f"({p['session']}, {p['phase']} phase, {p['action']}), "
+                   f"{p['peak_force_ratio']:.2f} x the region's limit.\n" for p in plays)
+
+
 def section(result: dict[str, Any], figure_link: str) -> str:
     """The page's block."""
     v = result["verdicts"]
     means = ", ".join(f"{m} {s:+.2f} s" for m, s in result["baseline_means_s"].items())
     blocks = [f"### Safety layer {'on' if mode == 'pfl' else 'off'} (`{mode}`)\n\n"
-              f"{table(rows)}" for mode, rows in result["modes"].items()]
+              f"{table(rows)}\n{_over_limit(rows)}" for mode, rows in result["modes"].items()]
     return f"""## Safety in the rewards (`benchmarks/studies/safe_rewards.py`)
 
 `{result['command']}`: {result['episodes']} test episodes (a seeded sample) judged in physics
