@@ -20,7 +20,7 @@ from hrc_sim.envs.episodes import Session
 from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 from hrc_sim.util.atomic import atomic_path
 from hrc_sim.util.cli import progress_bar
-from hrc_sim.util.pool import fill_workers, spawn_pool
+from hrc_sim.util.pool import fill_in_workers
 
 SPLITS = ("train", "test", "all", "novel")
 
@@ -148,18 +148,10 @@ def _parse_one(bvh: str) -> None:
 
 def _parse_new(files: list[Path], split: str) -> None:
     """Parse the sessions of ``files`` whose frames are not cached on one worker per core
-    (:func:`hrc_sim.util.pool.fill_workers`: none for a few); a bad session stops it with its
-    own one-line error."""
-    todo = [f for f in files if not frames_cache_path(f).is_file()]
-    workers = fill_workers(len(todo), PARSE_PARALLEL_FROM)
-    if not workers:
-        return
-    bar = progress_bar(len(todo), f"parsing {split} sessions", unit="session")
-    with spawn_pool(workers) as pool:
-        for done in [pool.submit(_parse_one, str(f)) for f in todo]:
-            done.result()
-            bar.update(1)
-    bar.close()
+    (:func:`hrc_sim.util.pool.fill_in_workers`: none for a few); a bad session stops it with
+    its own one-line error."""
+    todo = [(str(f),) for f in files if not frames_cache_path(f).is_file()]
+    fill_in_workers(_parse_one, todo, PARSE_PARALLEL_FROM, f"parsing {split} sessions")
 
 
 def frames_cache_path(bvh: Path) -> Path:

@@ -21,7 +21,7 @@ from py_trees.common import Status
 
 from hrc_sim.util.atomic import atomic_path
 from hrc_sim.util.cli import progress_bar, progress_shown
-from hrc_sim.util.pool import fill_workers, spawn_pool
+from hrc_sim.util.pool import fill_in_workers
 from hrc_sim.work.behavior import BT_DIM, bt_state
 from hrc_sim.work.task import DECISION_FRAMES, N_ACTIONS, PhaseKind, Truth
 from hrc_sim.work.task import decision_frames as decision_grid
@@ -135,22 +135,13 @@ def _fill_one(reward: Any, session: Session, decision_frames: int, forecast: boo
 def fill_session_rewards(reward: Any, sessions: Sequence[Session],
                          decision_frames: int = DECISION_FRAMES, forecast: bool = True) -> bool:
     """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
-    (:func:`hrc_sim.util.pool.spawn_pool`), with a bar; False (nothing done) where
-    :func:`hrc_sim.util.pool.fill_workers` starts none (fewer than :data:`PARALLEL_FROM`
-    new, one core: the caller's loop builds them)."""
-    todo = [s for s in sessions if not session_rewards_path(reward, s).is_file()]
-    workers = fill_workers(len(todo), PARALLEL_FROM)
-    if not workers:
-        return False
-    bar = progress_bar(len(todo), f"{getattr(reward, 'name', 'reward')} rewards",
-                       unit="session")
-    with spawn_pool(workers) as pool:
-        for done in [pool.submit(_fill_one, reward, s, decision_frames, forecast)
-                     for s in todo]:
-            done.result()
-            bar.update(1)
-    bar.close()
-    return True
+    (:func:`hrc_sim.util.pool.fill_in_workers`), with a bar; False (nothing done) where it
+    starts none (fewer than :data:`PARALLEL_FROM` new, one core: the caller's loop builds
+    them)."""
+    todo = [(reward, s, decision_frames, forecast) for s in sessions
+            if not session_rewards_path(reward, s).is_file()]
+    return fill_in_workers(_fill_one, todo, PARALLEL_FROM,
+                           f"{getattr(reward, 'name', 'reward')} rewards")
 
 
 def session_rewards_path(reward: Any, session: Session) -> Path:

@@ -8,7 +8,11 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from typing import Any
+
+from hrc_sim.util.cli import progress_bar
 
 ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 """The variables that hold a worker's BLAS to one thread (set where the caller has not)."""
@@ -31,4 +35,21 @@ def fill_workers(todo: int, least: int) -> int:
     return workers
 
 
-__all__ = ["ONE_THREAD", "fill_workers", "spawn_pool"]
+def fill_in_workers(job: Callable[..., None], todo: Sequence[tuple[Any, ...]], least: int,
+                    desc: str) -> bool:
+    """``job(*args)`` for every ``args`` of ``todo`` on :func:`fill_workers` spawned workers,
+    with a bar ``desc``; the first error is raised. False (nothing done) where it starts none:
+    the caller does the work itself."""
+    workers = fill_workers(len(todo), least)
+    if not workers:
+        return False
+    bar = progress_bar(len(todo), desc, unit="session")
+    with spawn_pool(workers) as pool:
+        for done in [pool.submit(job, *args) for args in todo]:
+            done.result()
+            bar.update(1)
+    bar.close()
+    return True
+
+
+__all__ = ["ONE_THREAD", "fill_in_workers", "fill_workers", "spawn_pool"]
