@@ -84,6 +84,7 @@ class EpisodeReplay:
         self._tables: list[np.ndarray | None] = []
         self._at_event: list[bool] = []
         self._sources: list[int] = []
+        self._lengths: list[int] = []
         self._n_steps = 0
 
     def __len__(self) -> int:
@@ -132,9 +133,11 @@ class EpisodeReplay:
         self._tables.append(table)
         self._at_event.append(bool(at_event))
         self._sources.append(int(source))
+        self._lengths.append(t)
         self._n_steps += t
         while self._n_steps > self.capacity_steps and len(self._obs) > 1:
-            self._n_steps -= len(self._obs.pop(0))
+            self._n_steps -= self._lengths.pop(0)
+            self._obs.pop(0)
             self._actions.pop(0)
             self._rewards.pop(0)
             self._terminal.pop(0)
@@ -165,8 +168,7 @@ class EpisodeReplay:
         if not self._obs:
             raise ValueError("EpisodeReplay.sample: the buffer is empty")
         order = rng.permutation(len(self._obs))
-        lengths = np.fromiter((len(self._obs[i]) for i in order), dtype=np.int64,
-                              count=len(order))
+        lengths = np.asarray(self._lengths, dtype=np.int64)[order]
         k = int(np.searchsorted(np.cumsum(lengths), batch_steps) + 1)
         return self._batch(order[: min(k, len(order))])
 
@@ -241,5 +243,6 @@ class EpisodeReplay:
             rep._tables.append(None if tables is None else tables[a:b].copy())
             rep._at_event.append(bool(at_event[e]))
             rep._sources.append(int(sources[e]))
+            rep._lengths.append(int(b - a))
             rep._n_steps += int(b - a)
         return rep

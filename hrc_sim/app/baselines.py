@@ -243,12 +243,12 @@ def run_baselines(run: Path, cfg: BaselineConfig | None = None, envs: tuple[Any,
     train_env, test_env = run_envs(rc) if envs is None else envs
     wins = (episode_windows(train_env), episode_windows(test_env))
     vae = load_run_vae(run)  # the RL learner's (fine-tuned, for an end-to-end run)
-    test_lat = encode_episodes(vae, wins[1], batch_size=256 if cfg.end_to_end else 1024)
+    test_lat = encode_episodes(vae, wins[1])
     encoder = None
     if cfg.end_to_end:  # each method fine-tunes its own copy of the pretrained VAE
         pretrained = load_run_vae(run, fine_tuned=False)
         encoder = (pretrained, *wins)
-        train_lat = (encode_episodes(pretrained, wins[0], batch_size=256)
+        train_lat = (encode_episodes(pretrained, wins[0])
                      if cfg.encoder_every > 1 else
                      # every update re-encodes its windows: the stored latents are never read
                      [np.zeros((len(w), vae.latent_dim), np.float32) for w in wins[0]])

@@ -21,9 +21,6 @@ from hrc_sim.app.config import TrainConfig
 from hrc_sim.app.learner import Latents, Learner
 from hrc_sim.app.pipeline import encode_episodes
 
-ENCODE_BATCH = 256
-"""Windows per encoder pass when re-encoding: 2.2x faster than 1024 on one core (cache)."""
-
 
 def _split(flat: torch.Tensor, like: list[np.ndarray]) -> list[np.ndarray]:
     bounds = np.cumsum([0, *(len(x) for x in like)])
@@ -74,8 +71,8 @@ class EndToEndTuner:
         lat, costs = self.lat, self.learner.state.costs
         t0 = time.perf_counter()
         old = np.concatenate(lat.train)
-        lat.train = encode_episodes(self.vae, self.train_win, batch_size=ENCODE_BATCH)
-        lat.test = encode_episodes(self.vae, self.test_win, batch_size=ENCODE_BATCH)
+        lat.train = encode_episodes(self.vae, self.train_win)
+        lat.test = encode_episodes(self.vae, self.test_win)
         self.learner.replay.replace_latents(lat.train)
         _add(costs, "refresh_s", time.perf_counter() - t0)
         _add(costs, "refreshes", 1)
@@ -108,7 +105,7 @@ class EndToEndTuner:
         report the costs and how far the encoder moved."""
         cfg = self.cfg
         t0 = time.perf_counter()
-        self.lat.test = encode_episodes(self.vae, self.test_win, batch_size=ENCODE_BATCH)
+        self.lat.test = encode_episodes(self.vae, self.test_win)
         costs = dict(self.learner.state.costs)
         _add(costs, "final_encode_s", time.perf_counter() - t0)
         return {"end_to_end": {

@@ -29,7 +29,19 @@ def episode_windows(env, episodes: Sequence[Episode] | None = None) -> list[np.n
             for e in eps]
 
 
-def encode_episodes(vae, wins: Sequence[np.ndarray], batch_size: int = 1024) -> list[np.ndarray]:
+ENCODE_BATCH = 256
+"""Windows per encoder pass. The latents are the same bits at any batch size (measured at 128
+to 1024); 256 keeps a pass's activations in cache: 3x faster than 1024 on the 2 cores."""
+
+
+Q_CHUNK = 64
+"""Episodes per LSTM pass of :func:`episode_q_values`. Sorted by length, a batch pads to its own
+longest (the lengths run from 10 to 100 decisions); the Q-values are the same bits as one
+padded batch of all, in half the time."""
+
+
+def encode_episodes(vae, wins: Sequence[np.ndarray],
+                    batch_size: int = ENCODE_BATCH) -> list[np.ndarray]:
     """Latent means (D, latent) per episode, encoded in one batched pass (the same batches
     whatever the progress bar: it counts chunks of eight of them)."""
     if not wins:
@@ -48,17 +60,19 @@ def encode_episodes(vae, wins: Sequence[np.ndarray], batch_size: int = 1024) -> 
 
 @torch.no_grad()
 def episode_q_values(net: torch.nn.Module, latents: Sequence[np.ndarray],
-                     bts: Sequence[np.ndarray], chunk: int = 512) -> list[np.ndarray]:
-    """Q (D, A) along each episode from the recurrent net, padded batches of ``chunk``."""
-    out: list[np.ndarray] = []
-    for start in range(0, len(latents), chunk):
-        obs = [np.concatenate([lat, bt], axis=1).astype(np.float32)
-               for lat, bt in zip(latents[start:start + chunk], bts[start:start + chunk],
-                                  strict=True)]
+                     bts: Sequence[np.ndarray], chunk: int = Q_CHUNK) -> list[np.ndarray]:
+    """Q (D, A) along each episode from the recurrent net, in padded batches of ``chunk``
+    episodes of similar length (each padded only to its batch's longest)."""
+    out: list[np.ndarray] = [np.empty(0)] * len(latents)
+    order = np.argsort([len(lat) for lat in latents], kind="stable")
+    for start in range(0, len(order), chunk):
+        idx = order[start:start + chunk]
+        obs = [np.concatenate([latents[k], bts[k]], axis=1).astype(np.float32) for k in idx]
         padded, _ = pad_sequences(obs)
         q, _ = net(torch.from_numpy(padded))
         q = q.numpy()
-        out.extend(q[i, :len(o)] for i, o in enumerate(obs))
+        for row, k in enumerate(idx):
+            out[k] = q[row, :len(obs[row])]
     return out
 
 

@@ -117,16 +117,17 @@ def finish_frames(blocked: np.ndarray, bound: int, cost: float) -> np.ndarray:
     frame unblocked, at most ``bound`` frames, and costs ``cost`` frames more; past the last
     frame nothing blocks."""
     k_n, t_n = blocked.shape
-    frames = np.arange(t_n + 1, dtype=np.float64)
-    f = frames.copy()  # F after the last sample: it ends where it is
+    ar = np.arange(t_n)
+    free = np.where(~blocked, ar, t_n)
+    first = np.minimum.accumulate(free[:, ::-1], axis=1)[:, ::-1]  # first unblocked frame >= t
+    nxt = np.minimum(first, ar + bound) + 1
+    inside = nxt <= t_n
+    at = np.minimum(nxt, t_n)
+    beyond = nxt - t_n
+    extra = np.where(nxt - 1 > ar, cost, 0.0)  # held: the hold's cost
+    f = np.arange(t_n + 1, dtype=np.float64)  # F after the last sample: it ends where it is
     for k in range(k_n - 1, -1, -1):
-        free = np.where(~blocked[k], np.arange(t_n), t_n)
-        first = np.minimum.accumulate(free[::-1])[::-1]  # the first unblocked frame >= t
-        go = np.minimum(first, np.arange(t_n) + bound)
-        nxt = go + 1
-        after = np.where(nxt <= t_n, f[np.minimum(nxt, t_n)], f[t_n] + (nxt - t_n))
-        held = go > np.arange(t_n)
-        f[:t_n] = after + np.where(held, cost, 0.0)
+        f[:t_n] = np.where(inside[k], f[at[k]], f[t_n] + beyond[k]) + extra[k]
         f[t_n] = f[t_n] + 1.0
     return f
 

@@ -48,3 +48,21 @@ def test_replay_samples_whole_episodes_with_correct_masks():
     for n in (4, 4, 4):
         small.add_episode(np.zeros((n, 2)), np.zeros(1), np.zeros(n), np.zeros(n))
     assert len(small) == 2 and small.n_steps == 8  # oldest episode evicted
+
+
+def test_replay_quota_counts_the_episodes_left_after_eviction():
+    """The batch quota reads each stored episode's own length, also once older ones are gone:
+    the 3-step episode first needs the 5-step one too to reach 5 steps, the 5-step one alone
+    does."""
+    rep = EpisodeReplay(latent_dim=1, bt_dim=1, capacity_steps=8)
+    for n in (4, 3, 5):  # the 4-step episode is evicted by the 5-step one
+        rep.add_episode(np.full((n, 1), n), np.zeros(1), np.zeros(n), np.zeros(n))
+    assert len(rep) == 2 and rep.n_steps == 8
+    rng = np.random.default_rng(3)
+    firsts = set()
+    for _ in range(20):
+        b = rep.sample(rng, batch_steps=5)
+        first = int(b.obs[0, 0, 0])
+        firsts.add(first)
+        assert len(b.obs) == (2 if first == 3 else 1)
+    assert firsts == {3, 5}

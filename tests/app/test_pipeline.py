@@ -52,3 +52,24 @@ def test_exploration_waits_past_a_greedy_action_only_when_it_waits():
     walks = [epsilon_greedy_walk(q, eps, rng, p) for _ in range(4000)]
     past_first = np.mean([i > 0 for i, _ in walks])
     assert past_first == pytest.approx(eps * (1 - p), abs=0.03)
+
+
+def test_q_values_in_length_sorted_batches_equal_one_pass_per_episode():
+    """Batching episodes of similar length (and padding each batch to its own longest) leaves
+    every episode's Q-values as its own pass gives them, in the caller's order."""
+    import torch
+
+    from hrc_sim.agents.qnet import RecurrentQNet
+    from hrc_sim.app.pipeline import episode_q_values
+
+    torch.manual_seed(0)
+    net = RecurrentQNet(latent_dim=4, bt_dim=2, n_actions=6, hidden=8, dense=8)
+    rng = np.random.default_rng(4)
+    lengths = [9, 3, 17, 3, 12, 1, 30]
+    lat = [rng.standard_normal((n, 4)).astype(np.float32) for n in lengths]
+    bts = [rng.standard_normal((n, 2)).astype(np.float32) for n in lengths]
+    batched = episode_q_values(net, lat, bts, chunk=3)
+    assert [len(q) for q in batched] == lengths
+    for q, la, bt in zip(batched, lat, bts, strict=True):
+        alone = episode_q_values(net, [la], [bt])[0]
+        np.testing.assert_allclose(q, alone, rtol=0, atol=1e-6)
