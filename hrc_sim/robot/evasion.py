@@ -56,6 +56,8 @@ class Evasion:
             return
         delta, top, dt = self._delta, self._top, self._dt
         target = top if out else -top if back else 0.0
+        if target:
+            target *= self._evasion_cap()
         step = top * dt / self.cfg.ramp_s
         v = self._evade_v
         v = target if abs(target - v) <= step else v + math.copysign(step, target - v)
@@ -70,6 +72,19 @@ class Evasion:
         self._evade, self._evade_v = f, v
         lift = float(np.interp(f, self._grid, self._dip)) * self._lift
         track.offset = delta * f + lift + self._ff * delta * self._evade_v
+
+    def _evasion_cap(self) -> float:
+        """The share of the evasion's top rate within the PFL caps this suit frame (1: none
+        binds): the arm leaving its path or coming back to it moves no faster near a body
+        region than a path does (:meth:`SafetyLayer._cap` of the evasion's joint speeds, the
+        person's own speed taken off)."""
+        if self.monitor.separation_m >= self.free_m:
+            return 1.0
+        key = (self.monitor.frame_time, self._evade_at)
+        if self._evade_cap_key != key:
+            rate, _ = self._cap(self._delta * self._top, lag=False)
+            self._evade_cap_key, self._evade_cap = key, 1.0 if rate is None else rate
+        return self._evade_cap
 
     def _plan_leave(self, track: Track, p: float) -> None:
         """The evasion from index ``p``: the blend toward home (``_delta``), the TCP's dip

@@ -129,6 +129,8 @@ class SafetyLayer(Evasion):
         self._evade = 0.0  # how far the arm is off its path toward home (0 on it, 1 at home)
         self._evade_v = 0.0
         self._evade_at = math.nan  # when the arm left the path
+        self._evade_cap_key: tuple | None = None  # see _evasion_cap
+        self._evade_cap = 1.0
         self._delta = self._lift = np.zeros(14)  # the evasion's blend and its lift
         self._top = self.cfg.evade_speed * float(np.min(VMAX / 1e-9))  # its top rate
         self._grid, self._dip = np.zeros(1), np.zeros(1)
@@ -437,25 +439,26 @@ class SafetyLayer(Evasion):
         return self._near
 
     def _frame_cap(self, track: Track, p: float, away: bool) -> tuple[float | None, str | None]:
-        """:meth:`_cap`, taken once per suit frame (and path, and direction)."""
+        """:meth:`_cap` of the planned joint speeds a frame ahead, taken once per suit frame
+        (and path, and direction)."""
         if self.monitor.separation_m >= self.free_m:
             return None, None
         key = (self.monitor.frame_time, id(track), away)
         if self._cap_key != key:
-            self._cap_key, self._cap_now = key, self._cap(track, p, away)
+            k = min(max(int(p) + self._frame_steps, 0), track.end)
+            self._cap_key, self._cap_now = key, self._cap(track.qd_ref[k], away)
         return self._cap_now
 
-    def _cap(self, track: Track, p: float, away: bool = False,
+    def _cap(self, qd: np.ndarray, away: bool = False, lag: bool = True,
              ) -> tuple[float | None, str | None]:
-        """The largest path rate within the PFL caps of the nearest pairs (None: none binds),
-        with the state text of the binding one, for the whole suit frame: each pair's distance
-        less what the robot can travel in a frame at its top speed, the planned joint speeds a
-        frame ahead. Backing ``away``, the person's own speed is not subtracted (moving with
-        the person lowers the relative speed)."""
+        """The largest rate of the joint speeds ``qd`` within the PFL caps of the nearest pairs
+        (None: none binds), with the state text of the binding one, for the whole suit frame:
+        each pair's distance less what the robot can travel in a frame at its top speed.
+        Backing ``away``, the person's own speed is not subtracted (moving with the person
+        lowers the relative speed); with ``lag``, the speed a geom has beyond its reference
+        (the servo catching up) is."""
         mon = self.monitor
         m, d, cfg = self.model, self.data, self.cfg
-        k = min(max(int(p) + self._frame_steps, 0), track.end)
-        qd = track.qd_ref[k]
         best, text, speed = math.inf, None, {}
         for g_r, g_p in self._pairs():
             dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, None) - self._travel
@@ -470,8 +473,8 @@ class SafetyLayer(Evasion):
                 cap = max(cap - mon.person_speed(g_p), 0.0)
             if g_r not in speed:
                 speed[g_r] = self._speeds(g_r, qd)
-            v, lag = speed[g_r]
-            cap = max(cap - lag, 0.0)
+            v, behind = speed[g_r]
+            cap = max(cap - behind, 0.0) if lag else cap
             if v > 1e-9 and cap / v < best:
                 best, text = cap / v, f"limited to {cap:.2f} m/s for {region.replace('_', ' ')}"
         return (best, text) if best < 1.0 else (None, None)

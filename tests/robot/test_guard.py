@@ -168,6 +168,43 @@ def test_a_hand_at_the_target_holds_the_robot_until_it_leaves(skills):
     assert 1.5 - 0.15 <= durations[True] - durations[False] <= 1.5 + 0.8
 
 
+def test_a_hand_shaking_faster_than_its_permissible_speed_keeps_the_arm_on_its_path(skills):
+    """The hand at the release point as above, shaking by 3 cm every suit frame (3 m/s, over
+    the hand's permissible 1.41 m/s): the PFL cap less the hand's own speed is 0, so the held
+    arm does not rise off its path toward the hand's way (a hand that strikes it strikes an
+    arm at rest); once the hand is gone the place goes on."""
+    cell = Cell(skills, True)
+    ctx = cell.world.context(2, "item2_0", "L", box_k=2)
+    assert cell.world.run(READY, ctx).success
+    hover = cell.world.plan_end(READY, ctx)
+    cell.pose(cell.tcp_at(PLACE, ctx, 0, 1.0, hover), "rhand")
+    human = [cell.model.body_mocapid[b] for b in range(cell.model.nbody)
+             if cell.model.body(b).name.startswith(HUMAN_PREFIX)
+             and cell.model.body_mocapid[b] >= 0]
+    rest = cell.data.mocap_pos[human].copy()
+    t_leave = float(cell.data.time) + 1.0
+    off_path: list[float] = []
+    steps = [0]
+
+    def shake(cell=cell) -> None:
+        steps[0] += 1
+        if cell.data.time >= t_leave:
+            if steps[0] % 5 == 0:
+                cell.data.mocap_pos[human] = rest + 3.0  # gone
+            return
+        if steps[0] % 5 == 0:  # a suit frame: the hand 3 cm to the other side
+            cell.data.mocap_pos[human] = rest + [0.03 * ((steps[0] // 5) % 2), 0.0, 0.0]
+        t = cell.executor.track
+        if t is not None and t.offset is not None:
+            off_path.append(float(np.abs(t.offset).max()))
+
+    cell.watch.append(shake)
+    place = cell.world.run(PLACE, ctx, start=hover)
+    assert place.success, place.reason
+    assert cell.layer.holds and cell.layer.holds[0][1] > 0.8  # held for the hand
+    assert max(off_path, default=0.0) < 0.05  # uncapped: 1.5 rad off the path, into the hand
+
+
 @pytest.mark.parametrize("body, region", [("rhand", "hand"), ("head", "skull")])
 def test_a_body_part_on_the_path_is_passed_within_its_permissible_speed(skills, body, region):
     """The hold bound short, so that the robot goes on past the body part under the PFL cap."""
