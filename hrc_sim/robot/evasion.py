@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from hrc_sim.robot.executor import Track
+from hrc_sim.robot.pfl import permissible_speed
 from hrc_sim.robot.planner import SIDE_SLICE, VMAX
 
 
@@ -57,7 +58,7 @@ class Evasion:
         delta, top, dt = self._delta, self._top, self._dt
         target = top if out else -top if back else 0.0
         if target:
-            target *= self._evasion_cap()
+            target *= self._evasion_cap(math.copysign(1.0, target))
         step = top * dt / self.cfg.ramp_s
         v = self._evade_v
         v = target if abs(target - v) <= step else v + math.copysign(step, target - v)
@@ -73,18 +74,42 @@ class Evasion:
         lift = float(np.interp(f, self._grid, self._dip)) * self._lift
         track.offset = delta * f + lift + self._ff * delta * self._evade_v
 
-    def _evasion_cap(self) -> float:
-        """The share of the evasion's top rate within the PFL caps this suit frame (1: none
-        binds): the arm leaving its path or coming back to it moves no faster near a body
-        region than a path does (:meth:`SafetyLayer._cap` of the evasion's joint speeds, the
-        person's own speed taken off)."""
-        if self.monitor.separation_m >= self.free_m:
+    def _evasion_cap(self, sign: float) -> float:
+        """The share of the evasion's top rate (``sign`` +1 leaving the path, -1 coming back)
+        within the PFL caps this suit frame (1: none binds): a robot geom that the evasion
+        takes toward a near person geom closes in no faster than that region's cap, less the
+        person's own speed, allows; one it takes away is not capped (moving away lowers the
+        relative speed)."""
+        mon = self.monitor
+        if mon.separation_m >= self.free_m:
             return 1.0
-        key = (self.monitor.frame_time, self._evade_at)
-        if self._evade_cap_key != key:
-            rate, _ = self._cap(self._delta * self._top, lag=False)
-            self._evade_cap_key, self._evade_cap = key, 1.0 if rate is None else rate
-        return self._evade_cap
+        key = (mon.frame_time, self._evade_at, sign)
+        if self._evade_cap_key == key:
+            return self._evade_cap
+        m, d, cfg = self.model, self.data, self.cfg
+        qd = sign * self._top * self._delta
+        fromto, best = np.zeros(6), 1.0
+        for g_r, g_p in self._pairs():
+            dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, fromto) - self._travel
+            if dist >= self.free_m:
+                continue
+            mujoco.mj_jacGeom(m, d, self._jacp, self._jacr, g_r)
+            lin = self._jacp[:, self._dadr] @ qd
+            ang = self._jacr[:, self._dadr] @ qd
+            toward = fromto[3:] - fromto[:3]
+            n = float(math.sqrt(toward.dot(toward)))
+            closing = (float(lin.dot(toward)) / n if n > 1e-9 else float(
+                math.sqrt(lin.dot(lin)))) + float(math.sqrt(ang.dot(ang))) * self._rbound[g_r]
+            if closing <= 1e-9:
+                continue
+            region = mon.region[g_p]
+            v_max = self._v_max.get((g_r, region))
+            if v_max is None:
+                v_max = self._v_max[(g_r, region)] = permissible_speed(region, self._m_r[g_r])
+            cap = max(cfg.speed_cap(dist, v_max) - mon.person_speed(g_p), 0.0)
+            best = min(best, cap / closing)
+        self._evade_cap_key, self._evade_cap = key, best
+        return best
 
     def _plan_leave(self, track: Track, p: float) -> None:
         """The evasion from index ``p``: the blend toward home (``_delta``), the TCP's dip

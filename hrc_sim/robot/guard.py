@@ -439,26 +439,25 @@ class SafetyLayer(Evasion):
         return self._near
 
     def _frame_cap(self, track: Track, p: float, away: bool) -> tuple[float | None, str | None]:
-        """:meth:`_cap` of the planned joint speeds a frame ahead, taken once per suit frame
-        (and path, and direction)."""
+        """:meth:`_cap`, taken once per suit frame (and path, and direction)."""
         if self.monitor.separation_m >= self.free_m:
             return None, None
         key = (self.monitor.frame_time, id(track), away)
         if self._cap_key != key:
-            k = min(max(int(p) + self._frame_steps, 0), track.end)
-            self._cap_key, self._cap_now = key, self._cap(track.qd_ref[k], away)
+            self._cap_key, self._cap_now = key, self._cap(track, p, away)
         return self._cap_now
 
-    def _cap(self, qd: np.ndarray, away: bool = False, lag: bool = True,
+    def _cap(self, track: Track, p: float, away: bool = False,
              ) -> tuple[float | None, str | None]:
-        """The largest rate of the joint speeds ``qd`` within the PFL caps of the nearest pairs
-        (None: none binds), with the state text of the binding one, for the whole suit frame:
-        each pair's distance less what the robot can travel in a frame at its top speed.
-        Backing ``away``, the person's own speed is not subtracted (moving with the person
-        lowers the relative speed); with ``lag``, the speed a geom has beyond its reference
-        (the servo catching up) is."""
+        """The largest path rate within the PFL caps of the nearest pairs (None: none binds),
+        with the state text of the binding one, for the whole suit frame: each pair's distance
+        less what the robot can travel in a frame at its top speed, the planned joint speeds a
+        frame ahead. Backing ``away``, the person's own speed is not subtracted (moving with
+        the person lowers the relative speed)."""
         mon = self.monitor
         m, d, cfg = self.model, self.data, self.cfg
+        k = min(max(int(p) + self._frame_steps, 0), track.end)
+        qd = track.qd_ref[k]
         best, text, speed = math.inf, None, {}
         for g_r, g_p in self._pairs():
             dist = mujoco.mj_geomDistance(m, d, g_r, g_p, self.free_m, None) - self._travel
@@ -473,8 +472,8 @@ class SafetyLayer(Evasion):
                 cap = max(cap - mon.person_speed(g_p), 0.0)
             if g_r not in speed:
                 speed[g_r] = self._speeds(g_r, qd)
-            v, behind = speed[g_r]
-            cap = max(cap - behind, 0.0) if lag else cap
+            v, lag = speed[g_r]
+            cap = max(cap - lag, 0.0)
             if v > 1e-9 and cap / v < best:
                 best, text = cap / v, f"limited to {cap:.2f} m/s for {region.replace('_', ' ')}"
         return (best, text) if best < 1.0 else (None, None)
