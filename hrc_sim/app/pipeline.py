@@ -30,14 +30,14 @@ def episode_windows(env, episodes: Sequence[Episode] | None = None) -> list[np.n
 
 
 ENCODE_BATCH = 256
-"""Windows per encoder pass. The latents are the same bits at any batch size (measured at 128
-to 1024); 256 keeps a pass's activations in cache: 3x faster than 1024 on the 2 cores."""
+"""Windows per encoder pass: 256 keeps a pass's activations in cache, 3x faster than 1024 on
+the 2 cores. The latents do not depend on it (bit for bit at 128 to 1024 on our CPU)."""
 
 
 Q_CHUNK = 64
 """Episodes per LSTM pass of :func:`episode_q_values`. Sorted by length, a batch pads to its own
-longest (the lengths run from 10 to 100 decisions); the Q-values are the same bits as one
-padded batch of all, in half the time."""
+longest (the lengths run from 10 to 100 decisions): half the time of one padded batch of all,
+the same Q-values (bit for bit on our CPU; tested to 1e-6)."""
 
 
 def encode_episodes(vae, wins: Sequence[np.ndarray],
