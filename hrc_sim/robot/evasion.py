@@ -16,7 +16,6 @@ import mujoco
 import numpy as np
 
 from hrc_sim.robot.executor import Track
-from hrc_sim.robot.pfl import permissible_speed
 from hrc_sim.robot.planner import SIDE_SLICE, VMAX
 
 
@@ -86,7 +85,7 @@ class Evasion:
         key = (mon.frame_time, self._evade_at, sign)
         if self._evade_cap_key == key:
             return self._evade_cap
-        m, d, cfg = self.model, self.data, self.cfg
+        m, d = self.model, self.data
         qd = sign * self._top * self._delta
         fromto, best = np.zeros(6), 1.0
         for g_r, g_p in self._pairs():
@@ -102,12 +101,7 @@ class Evasion:
                 math.sqrt(lin.dot(lin)))) + float(math.sqrt(ang.dot(ang))) * self._rbound[g_r]
             if closing <= 1e-9:
                 continue
-            region = mon.region[g_p]
-            v_max = self._v_max.get((g_r, region))
-            if v_max is None:
-                v_max = self._v_max[(g_r, region)] = permissible_speed(region, self._m_r[g_r])
-            cap = max(cfg.speed_cap(dist, v_max) - mon.person_speed(g_p), 0.0)
-            best = min(best, cap / closing)
+            best = min(best, self._pair_cap(g_r, g_p, dist, True) / closing)
         self._evade_cap_key, self._evade_cap = key, best
         return best
 

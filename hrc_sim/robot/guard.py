@@ -455,7 +455,7 @@ class SafetyLayer(Evasion):
         frame ahead. Backing ``away``, the person's own speed is not subtracted (moving with
         the person lowers the relative speed)."""
         mon = self.monitor
-        m, d, cfg = self.model, self.data, self.cfg
+        m, d = self.model, self.data
         k = min(max(int(p) + self._frame_steps, 0), track.end)
         qd = track.qd_ref[k]
         best, text, speed = math.inf, None, {}
@@ -464,12 +464,7 @@ class SafetyLayer(Evasion):
             if dist >= self.free_m:
                 continue
             region = mon.region[g_p]
-            v_max = self._v_max.get((g_r, region))
-            if v_max is None:
-                v_max = self._v_max[(g_r, region)] = permissible_speed(region, self._m_r[g_r])
-            cap = cfg.speed_cap(dist, v_max)
-            if not (self._bound or away):
-                cap = max(cap - mon.person_speed(g_p), 0.0)
+            cap = self._pair_cap(g_r, g_p, dist, not (self._bound or away))
             if g_r not in speed:
                 speed[g_r] = self._speeds(g_r, qd)
             v, lag = speed[g_r]
@@ -477,6 +472,16 @@ class SafetyLayer(Evasion):
             if v > 1e-9 and cap / v < best:
                 best, text = cap / v, f"limited to {cap:.2f} m/s for {region.replace('_', ' ')}"
         return (best, text) if best < 1.0 else (None, None)
+
+    def _pair_cap(self, g_r: int, g_p: int, dist: float, person: bool) -> float:
+        """The PFL speed cap (m/s) of robot geom ``g_r`` at ``dist`` from person geom ``g_p``,
+        less that geom's own speed where ``person``."""
+        region = self.monitor.region[g_p]
+        v_max = self._v_max.get((g_r, region))
+        if v_max is None:
+            v_max = self._v_max[(g_r, region)] = permissible_speed(region, self._m_r[g_r])
+        cap = self.cfg.speed_cap(dist, v_max)
+        return max(cap - self.monitor.person_speed(g_p), 0.0) if person else cap
 
     def _speeds(self, g_robot: int, qd: np.ndarray) -> tuple[float, float]:
         """(the speed bound of robot geom ``g_robot`` at the planned rate ``qd``, how much
