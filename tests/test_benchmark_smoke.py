@@ -79,8 +79,8 @@ MODULES: dict[str, str] = {
 
 RUN = ("env_speed", "information", "learner_diagnosis", "learning", "measure_skills",
        "paper_fig4", "paper_fig6", "phase_diagnosis", "physics_vs_fast", "playback_speed",
-       "realism", "referee_profile", "render_speed", "retarget_speed", "safe_rewards", "safety",
-       "scene_speed", "soak", "style_probe")
+       "realism", "referee_profile", "render_speed", "rescore_fast", "retarget_speed",
+       "safe_rewards", "safety", "scene_speed", "soak", "style_probe")
 """Scripts run tiny by a test below."""
 
 TINY_TRAINING = ["--set", "vae_windows=64", "--set", "vae_epochs=1", "--set", "latent_dim=4",
@@ -594,6 +594,38 @@ def test_physics_vs_fast_compares_the_contact_verdicts(bench_env, tmp_path):
     assert s["contact_agreement"] == pytest.approx(same / 3)
     assert s["contact_missed"] + s["contact_false"] == 3 - same
     assert s["target_contact_agreement"] == 0.95
+
+
+def test_rescore_fast_finds_an_unchanged_model_and_the_recorded_figures(bench_env, tmp_path,
+                                                                       monkeypatch):
+    """Three trials whose fast side is the env's own (the referee 0.5 s slower, one contact
+    verdict the other way round): rescored, the model gives the same tables (no trial
+    changed), |fast - physics| 0.5 s and 2 of 3 verdicts equal, recorded and now; a file that
+    is not such a JSON is refused in one line."""
+    from hrc_sim.envs.packaging import PackagingEnv
+    from hrc_sim.work.task import ACTION_NAMES
+
+    monkeypatch.setenv("HRC_SIM_CACHE", bench_env["HRC_SIM_CACHE"])
+    env = PackagingEnv(split="test", sessions=8)
+    trials = []
+    for k in range(3):
+        ep = env.episodes[k]
+        fast, forecast = float(ep.rewards[1, 2]), bool(ep.contacts[1, 2])
+        trials.append({"episode": k, "t_b": float(ep.t_b[1]), "action": ACTION_NAMES[2],
+                       "fast_s": fast, "physics_s": fast - 0.5, "predicted_contact": forecast,
+                       "contact": forecast != (k == 2)})
+    summary = {"sessions": 8, "reward": "timing", "safety": "pfl", "seed": 0}
+    (tmp_path / "t.json").write_text(json.dumps({"summary": summary, "trials": trials}))
+    out = run_script(bench_env, "rescore_fast", tmp_path / "t.json").stdout
+    assert "3 trials: |fast - physics| 0.500 s recorded, 0.500 s now" in out
+    assert "contact verdicts 66.7% recorded, 66.7% now; 0 trials changed" in out
+    (tmp_path / "bad.json").write_text(json.dumps({"trials": []}))
+    res = subprocess.run([sys.executable, str(script_path("rescore_fast")), tmp_path / "bad.json"],
+                         env=bench_env, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        f"rescore_fast.py: {tmp_path / 'bad.json'}: not a physics_vs_fast.json (no summary "
+        "and trials)"]
 
 
 def test_referee_profile_splits_the_cpu_into_its_parts(bench_env, tmp_path):
