@@ -6,6 +6,8 @@ The plumbing (flags, sweep, outputs) is :mod:`hrc_sim.app.bench_sweep`; what is 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 PAPER_RL_S = 3.4
 """Paper §4.2: the trained models eliminate 3.4 s of waiting per phase on average."""
 PAPER_BASELINE_S = 2.9
@@ -22,3 +24,9 @@ UNIFORM_SCHEME = [0.833, 0.833]
 def scheme(job) -> list[float]:
     """The exploration scheme a sweep job trains with."""
     return [float(v) for v in job.overrides.get("explore_act", DEFAULT_SCHEME)]
+
+
+def setting(job) -> str:
+    """The reward model and the learner's size a sweep job trains with, in words."""
+    cfg = job.train_config(Path("."))
+    return f"{cfg.reward} rewards, latent {cfg.latent_dim} x LSTM {cfg.lstm_hidden}"

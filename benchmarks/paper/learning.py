@@ -6,8 +6,8 @@
 
 Targets: held-out mean time saved per phase >= 70% of the oracle's and far above
 random; the default run finishes in under 10 minutes on a 2-core machine. The jobs are the
-default configuration and live in ``runs/paper`` beside the paper-figure runs (Fig. 4's latent
-16 x hidden 64 and Fig. 5's unsupervised VAE are the same runs). Both exploration schemes run:
+default configuration (the timing rewards, latent 32 x LSTM 128) and live in ``runs/paper``
+beside the paper-figure runs; Fig. 6 shares them. Both exploration schemes run:
 the default (an exploratory decision acts with probability 0.05,
 ``explore_act=(0.05, 0.05)``) and uniformly random exploratory actions
 (``explore_act=(0.833, 0.833)``: 5 of the 6 actions act, textbook epsilon-greedy); the headline
@@ -91,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     dest.write_section(NAME, f"""
 ## The default learner over seeds (`benchmarks/paper/learning.py`)
 
-Run: {note}; timing rewards. Held-out = the test partners (never trained on), greedy policy.
+Run: {note}; {_paper.setting(results[0][0])}.
+Held-out = the test partners (never trained on), greedy policy.
 
 | seed | held-out time saved per phase [s] (95% CI) | wall [s] |
 | --- | --- | --- |

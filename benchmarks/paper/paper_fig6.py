@@ -6,10 +6,11 @@
     python benchmarks/paper/paper_fig6.py --end-to-end --set end_to_end=true --set threads=1 \\
         --out runs/e2e --jobs 1      # baselines and RL both end to end (paper §4.3 and §1)
 
-For each seed: the default RL run of ``benchmarks/sweeps/paper_fig6.json`` (shared with Fig. 4/5 in
-``runs/paper``), then :func:`hrc_sim.app.baselines.run_baselines` on that run's frozen VAE latents
-(bootstrapping, MC dropout, both; thresholds 0.05 to 0.95), written to the run's
-``baselines.json`` (reused on a rerun with the same baseline settings). The figure: held-out mean
+For each seed: the default RL run of ``benchmarks/sweeps/paper_fig6.json`` (the default
+learner, shared with ``learning.py`` in ``runs/paper``), then
+:func:`hrc_sim.app.baselines.run_baselines` on that run's frozen VAE latents (bootstrapping,
+MC dropout, both; thresholds 0.05 to 0.95), written to the run's ``baselines.json`` (reused
+on a rerun with the same baseline settings). The figure: held-out mean
 reward per phase against the threshold, mean +- std over seeds, with RL's held-out mean. Writes
 ``paper_fig6.{png,json}`` and the ``paper_fig6`` block of its page into ``--out``
 (``--publish``: the published ones).
@@ -136,8 +137,9 @@ def _section(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[str], 
     dest.write_section(NAME, f"""
 ## Fig. 6: supervised baselines against the threshold (`benchmarks/paper/paper_fig6.py`)
 
-Run: {note}; baselines: {bcfg.updates} Adam updates per classifier, {bcfg.n_heads} bootstrap
-heads, dropout {bcfg.dropout}, {bcfg.n_samples} MC samples, entropy uncertainty. Held-out mean
+Run: {note}; RL on {out['setting']}; baselines: {bcfg.updates} Adam updates per
+classifier, {bcfg.n_heads} bootstrap heads, dropout {bcfg.dropout}, {bcfg.n_samples} MC
+samples, entropy uncertainty. Held-out mean
 reward per phase (test partners). "best" = the threshold with the highest seed-mean reward on
 the test partners (the paper's protocol, optimistic for the baselines); "best on train" = the
 threshold chosen on the training partners, scored on the test partners.
@@ -288,7 +290,8 @@ def main(argv: list[str] | None = None) -> int:
     rl = np.array([s["rl"]["mean_reward_s"] for s in studies])
     plt = P.pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    out = {"protocol": note, "baseline_config": asdict(bcfg),
+    out = {"protocol": note, "setting": _paper.setting(results[0][0]),
+           "baseline_config": asdict(bcfg),
            "frozen_encoder": not bcfg.end_to_end,
            "rl_end_to_end": all(s.get("rl_end_to_end", False) for s in studies),
            "rl_mean_s": float(rl.mean()), "rl_std_s": float(rl.std()), "methods": {}}
