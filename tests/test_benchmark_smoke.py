@@ -304,7 +304,8 @@ def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(bench_en
     assert _is_png(bench_copy / "results" / "learning.png")
     assert not any(runs.glob("learning.*"))
     assert "![learning](../../benchmarks/results/learning.png)" in paper_runs["section"]
-    assert "1 seed(s), 2 iterations, 8 sessions" in doc["protocol"] and "REDUCED" in doc["protocol"]
+    assert "1 seed(s), 2 iterations (paper: 100), 8 sessions" in doc["protocol"]
+    assert "REDUCED" in doc["protocol"]
     assert doc["seeds"] == 1 and len(doc["per_seed"]) == 1
     held, oracle, rand = doc["heldout_mean_s"], doc["oracle_mean_s"], doc["random_mean_s"]
     assert _finite(held, -10, 10) and _finite(rand, -10, 10) and _finite(oracle, 0.5, 10)

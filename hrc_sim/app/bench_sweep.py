@@ -1,7 +1,7 @@
 """Shared plumbing of the benchmark scripts that run training sweeps: shrink flags, the sweep.
 
 A script reads its grid from ``benchmarks/sweeps/<script>.json`` (the paper's protocol: 5 seeds,
-100 iterations, 200 sessions), lets the flags shrink it, runs it with
+at least its 100 iterations, 200 sessions), lets the flags shrink it, runs it with
 :func:`hrc_sim.app.sweep.run_sweep` (jobs shared between scripts through ``--out``, default
 ``runs/paper/``), and writes its figure, JSON and section through
 :mod:`hrc_sim.app.bench_outputs`.
@@ -20,9 +20,12 @@ from typing import Any
 import numpy as np
 
 from hrc_sim.app import bench_outputs as O
+from hrc_sim.app.config import TrainConfig
 from hrc_sim.app.sweep import Sweep, load_results, parse_sweep, run_sweep
 from hrc_sim.envs.packaging import REWARDS
 
+PAPER_ITERATIONS = 100
+"""Paper §4.2: 100 training iterations of 50 minibatch updates."""
 HERE = O.HERE
 RESULTS_DIR = O.RESULTS_DIR
 
@@ -32,7 +35,9 @@ def parser(name: str, doc: str, out: Path = Path("runs/paper")) -> argparse.Argu
     p = argparse.ArgumentParser(description=doc,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=None, help="use the first N seeds (paper: 5)")
-    p.add_argument("--iterations", type=int, default=None, help="Q-learning iterations (100)")
+    p.add_argument("--iterations", type=int, default=None,
+                   help="Q-learning iterations (the sweep's, else the default "
+                        f"{TrainConfig.iterations}; paper: {PAPER_ITERATIONS})")
     p.add_argument("--sessions", type=int, default=None, help="synthetic sessions (200)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="any other TrainConfig override of every job (JSON value), e.g. "
@@ -88,16 +93,17 @@ def reduced_note(sweep: Sweep) -> tuple[bool, str]:
     """(is the paper's full protocol, a sentence saying what was run)."""
     job = sweep.jobs[0].overrides
     seeds = sorted({j.overrides["seed"] for j in sweep.jobs})
-    iters, sess = job.get("iterations", 100), job.get("sessions", 200)
+    iters, sess = job.get("iterations", TrainConfig.iterations), job.get("sessions", 200)
     others = {k: v for k, v in job.items()
               if k not in ("seed", "iterations", "sessions", "reward")
               and k not in {g for j in sweep.jobs for g in j.overrides
                             if j.overrides[g] != job[g]}}
-    full = len(seeds) >= 5 and iters == 100 and sess == 200 and not others
-    text = (f"{len(seeds)} seed(s), {iters} iterations, {sess} sessions"
+    full = len(seeds) >= 5 and iters >= PAPER_ITERATIONS and sess == 200 and not others
+    paper = "" if iters == PAPER_ITERATIONS else f" (paper: {PAPER_ITERATIONS})"
+    text = (f"{len(seeds)} seed(s), {iters} iterations{paper}, {sess} sessions"
             + (f", other overrides {others}" if others else "")
-            + ("" if full else " -- REDUCED, not the paper's protocol (5 seeds, 100 iterations, "
-                               "200 sessions)"))
+            + ("" if full else " -- REDUCED, not the paper's protocol (5 seeds, 100 iterations "
+                               "or more, 200 sessions)"))
     return full, text
 
 

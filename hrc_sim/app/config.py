@@ -28,8 +28,9 @@ class TrainConfig:
     either reward model: docs/results/safe_rewards.md)."""
     lstm_hidden: int = 128
     """LSTM hidden size of the Q-function (the paper swept it)."""
-    iterations: int = 100
-    """Training iterations (paper: 100)."""
+    iterations: int = 150
+    """Training iterations (paper: 100; 150 reach 85% of the safe oracle where 100 reach 81%,
+    at about 37 s more: docs/results/learning.md)."""
     updates_per_iteration: int = 50
     """Minibatch updates per iteration (paper: 50)."""
     batch_size: int = 128

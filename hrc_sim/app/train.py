@@ -1,9 +1,9 @@
 """Train the paper's learner: ST-GCN beta-VAE, then recurrent Q-learning (DRQN) on its latents.
 
 With no flags: the default synthetic data set, the physics-measured durations less the safety
-layer's holds for the recorded person (--reward timing), 100 iterations of 50 minibatch updates
-of 128 experiences (paper §4.2), scored on the test partners against reactive, random, oracle
-and best. The run folder --out (docs/design.md §14) gets
+layer's holds for the recorded person (--reward timing), 150 iterations of 50 minibatch updates
+of 128 experiences (paper §4.2: 100 iterations), scored on the test partners against reactive,
+random, oracle and best. The run folder --out (docs/design.md §14) gets
 config.json, vae.pt, checkpoint.pt (every iteration; --resume --out RUN continues it, --iterations
 raised to train longer), learning_curve.png, TensorBoard events and, last, metrics.json.
 --end-to-end also fine-tunes the VAE's encoder by the Q-loss (the --encoder-* flags).
