@@ -323,16 +323,17 @@ def test_learning_trains_a_sweep_and_writes_its_figure_json_and_section(bench_en
 
 
 def test_paper_fig4_reuses_the_finished_job_of_learning(bench_env, bench_copy, paper_runs):
-    """Fig. 4's 1 x 1 grid (latent 4 x hidden 8, learning.py's job) trains nothing: the figure
-    scripts share finished jobs through their folder."""
+    """Fig. 4's 1 x 1 grid (latent 4 x hidden 8, learning.py's job once ``--reward timing``
+    replaces the grid's own reward model) trains nothing: the figure scripts share finished jobs
+    through their folder."""
     learning = json.loads((bench_copy / "results" / "learning.json").read_text())
     runs = paper_runs["runs"]
     res = run_script(bench_env, "paper_fig4", *PAPER, "--latent", "4", "--hidden", "8",
-                     "--set", "explore_act=[0.05, 0.05]", "--out", runs)
+                     "--reward", "timing", "--set", "explore_act=[0.05, 0.05]", "--out", runs)
     assert "1 finished, 0 to run" in res.stdout + res.stderr
     doc = json.loads((runs / "paper_fig4.json").read_text())
     assert _is_png(runs / "paper_fig4.png")
-    assert doc["full_protocol"] is False and doc["reward_model"] == "nominal-timing"
+    assert doc["full_protocol"] is False and doc["reward_model"] == "timing"
     (cfg,) = doc["configs"]
     assert (cfg["latent_dim"], cfg["lstm_hidden"], cfg["seeds"]) == (4, 8, 1)
     assert cfg["heldout_mean_s"] == pytest.approx(learning["heldout_mean_s"])
