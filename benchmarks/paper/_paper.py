@@ -13,8 +13,6 @@ PAPER_RL_S = 3.4
 PAPER_BASELINE_S = 2.9
 """Paper §4.3: best baseline, bootstrapping + dropout at threshold 0.3: about 2.9 s."""
 PAPER_BASELINE_THRESHOLD = 0.3
-FULL = {"seeds": 5, "iterations": 100, "sessions": 200}
-"""The paper's protocol (what a run without shrink flags does)."""
 DEFAULT_SCHEME = [0.05, 0.05]
 """The default learner's exploration scheme (``explore_act``): act with p 0.05."""
 UNIFORM_SCHEME = [0.833, 0.833]
