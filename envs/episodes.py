@@ -126,8 +126,10 @@ PARALLEL_FROM = 8
 seconds to start)."""
 
 
-def _fill_one(reward: Any, session: Session, decision_frames: int, forecast: bool) -> None:
-    """Worker: one session's rewards built, which writes them to the cache."""
+def fill_session(reward: Any, session: Session, decision_frames: int = DECISION_FRAMES,
+                 forecast: bool = True) -> None:
+    """Worker: one session's rewards (and ``forecast``: contact forecast) built, which writes
+    what was not cached yet to the cache."""
     with progress_shown(False):
         build_episodes([session], reward, decision_frames, forecast)
 
@@ -140,7 +142,7 @@ def fill_session_rewards(reward: Any, sessions: Sequence[Session],
     them)."""
     todo = [(reward, s, decision_frames, forecast) for s in sessions
             if not session_rewards_path(reward, s).is_file()]
-    return fill_in_workers(_fill_one, todo, PARALLEL_FROM,
+    return fill_in_workers(fill_session, todo, PARALLEL_FROM,
                            f"{getattr(reward, 'name', 'reward')} rewards")
 
 
@@ -200,6 +202,11 @@ class SessionRewards:
                       decisions_s)
         self._new[key] = out
         return out
+
+    def forecast_cached(self) -> bool:
+        """Whether the cache holds a contact forecast for every phase whose rewards it holds."""
+        return bool(self._cached) and all(f"contact{key[len('phase'):]}" in self._cached
+                   for key in self._cached if key.startswith("phase"))
 
     def save(self) -> None:
         """Write the phases computed now (with the cached ones) atomically; a cache that

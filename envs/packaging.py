@@ -180,6 +180,9 @@ class PackagingEnv(gym.Env):
     - ``safety``: in ``mode="physics"``, ``"pfl"`` (the default: the safety layer of
       :mod:`hrc_sim.robot.guard` caps and holds the robot near the person) or ``"off"``
       (the robot as planned).
+    - ``forecast``: whether episodes carry the reward model's contact forecast
+      (``Episode.contacts``, :class:`hrc_sim.robot.holds.SafeTimingReward`); None, the
+      default: everywhere but the training split, which is read for its rewards only.
 
     ## Version History
     - v0: first release (hrc_sim 0.1.0).
@@ -195,7 +198,8 @@ class PackagingEnv(gym.Env):
                  data: str | None = None, sessions: int = 200, seed: int = 0,
                  durations: str | None = None, mode: str = "fast",
                  session_list: list[Session] | None = None,
-                 motion: str = DEFAULT_MOTION, safety: str = "pfl") -> None:
+                 motion: str = DEFAULT_MOTION, safety: str = "pfl",
+                 forecast: bool | None = None) -> None:
         if mode not in MODES:
             raise ValueError(f"unknown mode {mode!r}; expected one of {', '.join(MODES)}")
         if mode == "physics":
@@ -209,7 +213,8 @@ class PackagingEnv(gym.Env):
         self.mode = mode
         self.reward_model = (reward_model(reward, durations) if isinstance(reward, str)
                              else reward)
-        forecast = session_list is not None or split != "train"  # training reads rewards only
+        if forecast is None:  # training reads rewards only
+            forecast = session_list is not None or split != "train"
         if session_list is None:
             from hrc_sim.envs.data import load_sessions
 

@@ -158,12 +158,14 @@ def env_kwargs(rc: dict[str, Any]) -> dict[str, Any]:
     return config_env_kwargs(config_from_json(with_added_settings(rc)))
 
 
-def config_envs(cfg: TrainConfig) -> tuple[Any, Any]:
-    """(train env, test env) of a run's settings."""
+def config_envs(cfg: TrainConfig, test_forecast: bool = True) -> tuple[Any, Any]:
+    """(train env, test env) of a run's settings; ``test_forecast=False``: the test episodes
+    without their contact forecast (``PackagingEnv``'s ``forecast``)."""
     from hrc_sim.envs.packaging import PackagingEnv
 
     kw = config_env_kwargs(cfg)
-    return PackagingEnv(split="train", **kw), PackagingEnv(split="test", **kw)
+    return (PackagingEnv(split="train", **kw),
+            PackagingEnv(split="test", forecast=test_forecast, **kw))
 
 
 def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hrc_sim.app.config import RESUME_IGNORED, TrainConfig, config_from_json, config_json
-from hrc_sim.app.learner import Latents, Learner, learner_checkpoint, new_learner
+from hrc_sim.app.learner import Latents, Learner, new_learner
 from hrc_sim.app.run import (
     CHECKPOINT,
     CONFIG,
@@ -32,14 +32,15 @@ from hrc_sim.app.run import (
     load_run_checkpoint,
     load_run_config,
     resume_state,
-    save_run_checkpoint,
 )
 from hrc_sim.util.atomic import check_writable, save_figure_atomic, write_json_atomic
 from hrc_sim.util.cli import parse_tyro, progress_bar, progress_shown, run_cli
 from hrc_sim.work.task import DECISION_FRAMES
 
 if TYPE_CHECKING:
-    from hrc_sim.agents import BetaVAE, DRQNAgent
+    import torch
+
+    from hrc_sim.agents import BetaVAE
     from hrc_sim.app.end_to_end import EndToEndTuner
     from hrc_sim.envs.episodes import Episode
     from hrc_sim.envs.packaging import PackagingEnv
@@ -63,7 +64,7 @@ def _train(cfg: TrainConfig) -> dict[str, Any]:
     t_start = time.perf_counter()
     from_checkpoint = resume_state(cfg)
     _announce_first_use(cfg)
-    train_env, test_env = config_envs(cfg)
+    train_env, test_env = config_envs(cfg, test_forecast=False)  # beside the training
 
     import torch
 
@@ -85,11 +86,16 @@ def _train(cfg: TrainConfig) -> dict[str, Any]:
         tuner = EndToEndTuner(cfg, learner, lat, ckpt, str(ckpt_path))
     state = learner.state
     wall_before = state.wall_s + (time.perf_counter() - t_start)
-    t_loop = q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes, wall_before,
-                        tuner)
+    from hrc_sim.app.heldout_forecast import HeldoutForecast
+
+    with HeldoutForecast(test_env) as forecast:
+        t_loop = q_learning(cfg, learner, lat, train_env.episodes, test_env.episodes,
+                            wall_before, tuner)
+        contacts = forecast.contacts()
     wall_total = (state.wall_s if state.iteration >= cfg.iterations else
                   wall_before + (time.perf_counter() - t_loop))
-    metrics = heldout_metrics(cfg, learner, lat, train_env, test_env, wall_total, tuner)
+    metrics = heldout_metrics(cfg, learner, lat, train_env, test_env, wall_total, tuner,
+                              contacts)
     write_json_atomic(cfg.out / METRICS, metrics)
     plot_learning_curve(state.curve, cfg.out / CURVE, metrics)
     return metrics
@@ -147,11 +153,13 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_episodes:
     """The DRQN iterations still to do (a checkpoint after each); returns the loop's start.
 
     Each iteration: epsilon and the learning rate of the iteration, the tuner's latent refresh
-    when due, one collection of epsilon-greedy episodes into the replay, the minibatch updates,
-    the greedy policy scored on a training sample and on the test partners, the checkpoint."""
+    when due, one collection of epsilon-greedy episodes into the replay, the minibatch updates;
+    then, beside the next iteration (:mod:`hrc_sim.app.iteration_record`), the greedy policy
+    scored on a training sample and on the test partners, and the checkpoint."""
     from torch.utils.tensorboard import SummaryWriter
 
     from hrc_sim.agents import EpsilonSchedule, fit_iteration
+    from hrc_sim.app.iteration_record import IterationRecorder
 
     agent, state = learner.agent, learner.state
     curve_idx = np.random.default_rng(cfg.seed + 2).choice(
@@ -159,37 +167,38 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_episodes:
     curve_bt = [train_episodes[k].bt for k in curve_idx]
     curve_episodes = [train_episodes[k] for k in curve_idx]
     test_bt = [e.bt for e in test_episodes]
+
+    def score(net, train_lat: list[np.ndarray], test_lat: list[np.ndarray]) -> tuple[float, float]:
+        return (greedy_mean(net, train_lat, curve_bt, curve_episodes),
+                greedy_mean(net, test_lat, test_bt, test_episodes))
+
     schedule = EpsilonSchedule(cfg.epsilon_start, cfg.epsilon_end,
                                max(cfg.epsilon_decay * cfg.iterations, 1e-9))
     writer = SummaryWriter(str(cfg.out / TENSORBOARD), purge_step=state.iteration)
     bar = progress_bar(cfg.iterations, "q-learning", "iteration", cfg.progress, delay=0.0)
     bar.update(state.iteration)
     t_loop = time.perf_counter()
-    for it in range(state.iteration, cfg.iterations):
-        epsilon = schedule(it)
-        for group in agent.optimizer.param_groups:
-            group["lr"] = iteration_lr(cfg, it)
-        if tuner is not None:
-            tuner.refresh_if_due(it)
-        rollout = collect(cfg, learner, epsilon, train_episodes, lat.train)
-        loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
-                             batch_size=cfg.batch_size, rng=agent.rng,
-                             sync_every=cfg.target_sync,
-                             update=None if tuner is None else tuner.update)
-        point = {"iteration": it + 1, "epsilon": epsilon, "loss": float(loss),
-                 "rollout_reward_s": rollout,
-                 "mean_reward_s": greedy_mean(agent, [lat.train[k] for k in curve_idx],
-                                              curve_bt, curve_episodes),
-                 "heldout_reward_s": greedy_mean(agent, lat.test, test_bt, test_episodes)}
-        state.curve.append(point)
-        for key, value in point.items():
-            if key != "iteration":
-                writer.add_scalar(key, value, it + 1)
-        wall = wall_before + (time.perf_counter() - t_loop)
-        save_run_checkpoint({**learner_checkpoint(learner, it + 1, wall),
-                             **({} if tuner is None else tuner.checkpoint_entry())}, cfg.out)
-        bar.update(1)
-        bar.set_postfix(reward=f"{point['mean_reward_s']:+.2f}", eps=f"{epsilon:.2f}")
+    with IterationRecorder(learner, cfg.out, writer, score,
+                           None if tuner is None else tuner.checkpoint_entry) as recorder:
+        for it in range(state.iteration, cfg.iterations):
+            epsilon = schedule(it)
+            for group in agent.optimizer.param_groups:
+                group["lr"] = iteration_lr(cfg, it)
+            if tuner is not None:
+                tuner.refresh_if_due(it)
+            rollout = collect(cfg, learner, epsilon, train_episodes, lat.train)
+            loss = fit_iteration(agent, learner.replay, updates=cfg.updates_per_iteration,
+                                 batch_size=cfg.batch_size, rng=agent.rng,
+                                 sync_every=cfg.target_sync,
+                                 update=None if tuner is None else tuner.update)
+            point = {"iteration": it + 1, "epsilon": epsilon, "loss": float(loss),
+                     "rollout_reward_s": rollout}
+            recorder.submit(point, wall_before + (time.perf_counter() - t_loop),
+                            [lat.train[k] for k in curve_idx], lat.test)
+            bar.update(1)
+            last = recorder.last
+            if last is not None:
+                bar.set_postfix(reward=f"{last['mean_reward_s']:+.2f}", eps=f"{epsilon:.2f}")
     bar.close()
     writer.flush()
     writer.close()
@@ -230,20 +239,22 @@ def collect(cfg: TrainConfig, learner: Learner, epsilon: float, train_episodes: 
     return float(np.mean(rollout))
 
 
-def greedy_mean(agent: DRQNAgent, lat: list[np.ndarray], bts: list[np.ndarray],
+def greedy_mean(net: torch.nn.Module, lat: list[np.ndarray], bts: list[np.ndarray],
                 episodes: list[Episode]) -> float:
-    """Mean reward of the greedy policy of ``agent`` over ``episodes``."""
+    """Mean reward over ``episodes`` of the greedy policy of the Q-network ``net``."""
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
 
-    qs = episode_q_values(agent.online, lat, bts)
+    qs = episode_q_values(net, lat, bts)
     return float(np.mean([episodes[k].rewards[i, a] for k, q in enumerate(qs)
                           for i, a in [greedy_choice(q)]]))
 
 
 def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env: PackagingEnv,
                     test_env: PackagingEnv, wall_total: float,
-                    tuner: EndToEndTuner | None = None) -> dict[str, Any]:
-    """metrics.json: the greedy learner on the test partners beside the reference policies."""
+                    tuner: EndToEndTuner | None = None,
+                    contacts: list[np.ndarray] | None = None) -> dict[str, Any]:
+    """metrics.json: the greedy learner on the test partners beside the reference policies;
+    ``contacts``: the test episodes' contact forecast, where the reward model has one."""
     from hrc_sim.app.pipeline import episode_q_values, greedy_choice
     from hrc_sim.envs.evaluation import reference_scores, summarize
 
@@ -253,7 +264,6 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
     choices = [greedy_choice(q) for q in qs]
     rewards = [float(e.rewards[i, a]) for e, (i, a) in zip(test_episodes, choices, strict=True)]
     held = summarize(rewards, [e.kind for e in test_episodes])
-    forecast = all(e.contacts is not None for e in test_episodes)  # safe timing's forecast
     ref = reference_scores(test_episodes, cfg.seed + 3)
     oracle = ref["oracle"]["mean_reward_s"]
     return {
@@ -266,8 +276,8 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
         "reactive_mean_reward_s": ref["reactive"]["mean_reward_s"],
         "fraction_of_oracle": held["mean_reward_s"] / oracle if oracle else 0.0,
         "best_mean_reward_s": ref["best"]["mean_reward_s"],
-        "heldout_contacts": int(sum(bool(e.contacts[i, a]) for e, (i, a) in zip(
-            test_episodes, choices, strict=True))) if forecast else None,
+        "heldout_contacts": None if contacts is None else int(sum(
+            bool(c[i, a]) for c, (i, a) in zip(contacts, choices, strict=True))),
         "reward_model": train_env.reward_model.name,
         "train_episodes": len(train_env.episodes),
         "curve": [{k: v for k, v in p.items()} for p in learner.state.curve],
