@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -156,8 +157,8 @@ _CHANNELS = {"xposition", "yposition", "zposition", "xrotation", "yrotation", "z
 
 
 def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
-                  ) -> tuple[np.ndarray, float, list[int]]:
-    """Motion values (T, C), frame time, and the 1-based line number of each frame."""
+                  ) -> tuple[np.ndarray, float, int]:
+    """Motion values (T, C), frame time, and the 1-based line number of the first frame."""
     if motion_line == 0:
         raise MocapError(f"{src}:{len(lines)}: no MOTION section (truncated?)")
     header: dict[str, tuple[str, int]] = {}
@@ -186,6 +187,38 @@ def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
     if not frame_time > 0 or not math.isfinite(frame_time):
         raise MocapError(f"{src}:{header['frame time'][1]}: bad frame time "
                          f"{header['frame time'][0]!r}")
+    fast = _well_formed_values(lines, n, n_frames, n_channels)
+    if fast is not None:
+        return fast[0], frame_time, fast[1]
+    values, line_nos = _checked_values(src, lines, n, n_frames, n_channels, header["frames"][1])
+    return values, frame_time, line_nos[0]
+
+
+def _well_formed_values(lines: list[str], start: int, n_frames: int, n_channels: int
+                        ) -> tuple[np.ndarray, int] | None:
+    """The motion values read by numpy's C reader (the same doubles as ``float``, a third of
+    the time) and the line of the first frame, where the block is well formed: ``n_frames``
+    non-blank lines of ``n_channels`` finite, plausible numbers. None otherwise:
+    :func:`_checked_values` then finds the fault and names its line."""
+    first = next((k for k in range(start, len(lines)) if lines[k].strip()), None)
+    if first is None:
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            values = np.loadtxt(lines[first:], dtype=np.float64, comments=None, ndmin=2)
+    except ValueError:
+        return None
+    if (values.shape != (n_frames, n_channels) or not np.isfinite(values).all()
+            or (np.abs(values) > MAX_ABS_VALUE).any()):
+        return None
+    return values, first + 1
+
+
+def _checked_values(src: str, lines: list[str], n: int, n_frames: int, n_channels: int,
+                    frames_line: int) -> tuple[np.ndarray, list[int]]:
+    """The motion values (T, C) read line by line, each fault raised with its line; and the
+    1-based line number of each frame."""
     rows: list[list[str]] = []
     line_nos: list[int] = []
     for k in range(n, len(lines)):
@@ -205,7 +238,7 @@ def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
         raise MocapError(f"{src}:{line_nos[n_frames]}: motion line {n_frames + 1} beyond the "
                          f"declared Frames: {n_frames}")
     if n_frames == 0:
-        raise MocapError(f"{src}:{header['frames'][1]}: the clip has no frames")
+        raise MocapError(f"{src}:{frames_line}: the clip has no frames")
     try:
         values = np.array(rows, dtype=np.float64)
     except ValueError:
@@ -226,7 +259,7 @@ def _parse_motion(src: str, lines: list[str], motion_line: int, n_channels: int
         r, c = np.argwhere(huge)[0]
         raise MocapError(f"{src}:{line_nos[r]}: implausible value {rows[r][c]!r} in channel "
                          f"{c + 1} (|x| > {MAX_ABS_VALUE:g})")
-    return values.reshape(n_frames, n_channels), frame_time, line_nos
+    return values.reshape(n_frames, n_channels), line_nos
 
 
 def detect_unit_scale(hip_height_units: float, src: str = "<bvh>", line: int = 0) -> float:
@@ -277,7 +310,7 @@ def read_bvh(path: str | os.PathLike, scale: float | None = None) -> Clip:
     tk = _Tokens(src, lines)
     joints = _parse_hierarchy(tk)
     n_channels = sum(len(j.channels) for j in joints)
-    values, frame_time, line_nos = _parse_motion(src, lines, tk.motion_line, n_channels)
+    values, frame_time, first_line = _parse_motion(src, lines, tk.motion_line, n_channels)
     t = values.shape[0]
 
     root_line = joints[0].line
@@ -320,7 +353,7 @@ def read_bvh(path: str | os.PathLike, scale: float | None = None) -> Clip:
                         offsets_w, ends)
     rotations = matmul(matmul(p, local_b), p.T)
     meta = {"unit_scale": float(scale), "frame_time": frame_time,
-            "first_motion_line": line_nos[0]}
+            "first_motion_line": first_line}
     return Clip(skeleton, 1.0 / frame_time, apply(p, root_b) * scale, rotations, src, root_line,
                 meta)
 

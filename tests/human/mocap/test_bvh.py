@@ -109,6 +109,31 @@ def _expect_error(path: Path, line: int | None, pattern: str) -> None:
     assert pattern in msg, msg
 
 
+def test_the_fast_reader_gives_the_checked_readers_doubles(good_file: Path,
+                                                           cmu_dir: Path) -> None:
+    """Well-formed motion blocks (ours and a real CMU clip) are read by numpy's C reader: the
+    same doubles bit for bit as the line-by-line reader that names faults; a block with a short
+    line, a stray value or a NaN goes to the checked reader."""
+    from hrc_sim.human.mocap import bvh
+
+    for path in (good_file, cmu_dir / "02_01.bvh"):
+        lines = _lines(path)
+        start = _motion_start(lines)
+        n_frames = len([ln for ln in lines[start:] if ln.strip()])
+        n_channels = len(lines[start].split())
+        fast, first = bvh._well_formed_values(lines, start, n_frames, n_channels)
+        checked, line_nos = bvh._checked_values(str(path), lines, start, n_frames, n_channels, 0)
+        assert fast.tobytes() == checked.tobytes() and first == line_nos[0] == start + 1
+        short = list(lines)
+        short[start + 1] = " ".join(short[start + 1].split()[:-1])
+        assert bvh._well_formed_values(short, start, n_frames, n_channels) is None
+        assert bvh._well_formed_values(lines + ["1 " * n_channels], start, n_frames,
+                                       n_channels) is None
+        nan = list(lines)
+        nan[start] = "nan " + " ".join(nan[start].split()[1:])
+        assert bvh._well_formed_values(nan, start, n_frames, n_channels) is None
+
+
 def test_truncated_motion(good_file: Path) -> None:
     lines = _lines(good_file)
     good_file.write_text("\n".join(lines[:-3]) + "\n")
