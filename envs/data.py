@@ -97,8 +97,33 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
     """Load the sessions of ``split`` (the default synthetic set when ``data`` is None, in
     the generator's motion style ``motion``: :mod:`hrc_sim.human.mocap.styles`; for
     ``split="novel"`` the novel partners' set, whatever ``sessions`` and ``seed``)."""
+    return load_splits((split,), data, sessions, seed, motion)[0]
+
+
+def load_splits(splits: tuple[str, ...], data: str | Path | None = None, sessions: int = 200,
+                seed: int = 0, motion: str = DEFAULT_MOTION) -> list[list[Session]]:
+    """:func:`load_sessions` of each of ``splits``, the new frames of all of them parsed in one
+    fill (one start of the workers, not one per split)."""
     from hrc_sim.human.mocap import load_session
 
+    chosen = [_split_files(data, split, sessions, seed, motion) for split in splits]
+    _parse_new(list(dict.fromkeys(f for files, _ in chosen for f in files)), " and ".join(splits))
+    out = []
+    for split, (files, partners) in zip(splits, chosen, strict=True):
+        sessions_of = []
+        bar = progress_bar(len(files), f"reading {split} sessions", unit="session")
+        for f in files:
+            frames, fps, phases = _cached_frames(f, load_session)
+            sessions_of.append(Session(f.stem, partners[f], fps, frames, phases, str(f)))
+            bar.update(1)
+        bar.close()
+        out.append(sessions_of)
+    return out
+
+
+def _split_files(data: str | Path | None, split: str, sessions: int, seed: int, motion: str
+                 ) -> tuple[list[Path], dict[Path, str]]:
+    """The BVH files of ``split`` and each one's partner."""
     folder = data_folder(data, split, sessions, seed, motion)
     files = session_files(folder)
     partners = {f: _partner_of(f.with_suffix(".json")) for f in files}
@@ -108,15 +133,7 @@ def load_sessions(data: str | Path | None = None, split: str = "train", sessions
         raise DataError(f"{folder}: no session of the {split!r} split"
                         + (_too_few(sessions, split, motion)
                            if data is None and split in ("train", "test") else ""))
-    _parse_new(chosen, split)
-    out = []
-    bar = progress_bar(len(chosen), f"reading {split} sessions", unit="session")
-    for f in chosen:
-        frames, fps, phases = _cached_frames(f, load_session)
-        out.append(Session(f.stem, partners[f], fps, frames, phases, str(f)))
-        bar.update(1)
-    bar.close()
-    return out
+    return chosen, partners
 
 
 def _too_few(sessions: int, split: str, motion: str) -> str:

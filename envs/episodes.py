@@ -135,12 +135,14 @@ def fill_session(reward: Any, session: Session, decision_frames: int = DECISION_
 
 
 def fill_session_rewards(reward: Any, sessions: Sequence[Session],
-                         decision_frames: int = DECISION_FRAMES, forecast: bool = True) -> bool:
+                         decision_frames: int = DECISION_FRAMES,
+                         forecast: bool | Sequence[bool] = True) -> bool:
     """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
     (:func:`hrc_sim.util.pool.fill_in_workers`), with a bar; False (nothing done) where it
     starts none (fewer than :data:`PARALLEL_FROM` new, one core: the caller's loop builds
-    them)."""
-    todo = [(reward, s, decision_frames, forecast) for s in sessions
+    them). ``forecast``: the contact forecast too, for all of them or per session."""
+    flags = [forecast] * len(sessions) if isinstance(forecast, bool) else list(forecast)
+    todo = [(reward, s, decision_frames, f) for s, f in zip(sessions, flags, strict=True)
             if not session_rewards_path(reward, s).is_file()]
     return fill_in_workers(fill_session, todo, PARALLEL_FROM,
                            f"{getattr(reward, 'name', 'reward')} rewards")

@@ -160,12 +160,22 @@ def env_kwargs(rc: dict[str, Any]) -> dict[str, Any]:
 
 def config_envs(cfg: TrainConfig, test_forecast: bool = True) -> tuple[Any, Any]:
     """(train env, test env) of a run's settings; ``test_forecast=False``: the test episodes
-    without their contact forecast (``PackagingEnv``'s ``forecast``)."""
-    from hrc_sim.envs.packaging import PackagingEnv
+    without their contact forecast (``PackagingEnv``'s ``forecast``). Both splits' new frames
+    are parsed in one fill, and their new rewards built in one (one start of the workers each,
+    not one per split)."""
+    from hrc_sim.envs.data import load_splits
+    from hrc_sim.envs.episodes import fill_session_rewards
+    from hrc_sim.envs.packaging import PackagingEnv, reward_model
 
     kw = config_env_kwargs(cfg)
-    return (PackagingEnv(split="train", **kw),
-            PackagingEnv(split="test", forecast=test_forecast, **kw))
+    train, test = load_splits(("train", "test"), kw["data"], kw["sessions"], kw["seed"],
+                              kw["motion"])
+    reward = reward_model(kw["reward"], kw["durations"])
+    if hasattr(reward, "episode_rewards"):  # a per-session model (safe timing)
+        fill_session_rewards(reward, train + test,
+                             forecast=[False] * len(train) + [test_forecast] * len(test))
+    return (PackagingEnv(reward=reward, session_list=train, forecast=False),
+            PackagingEnv(reward=reward, session_list=test, forecast=test_forecast))
 
 
 def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:
