@@ -30,7 +30,7 @@ class TrainConfig:
     """LSTM hidden size of the Q-function (the paper swept it)."""
     iterations: int = 150
     """Training iterations (paper: 100; 150 reach 85% of the safe oracle where 100 reach 81%,
-    at 38 s more on 2 cores: docs/results/learning.md)."""
+    for about 35 s more of Q-learning on 2 cores: docs/results/learning.md)."""
     updates_per_iteration: int = 50
     """Minibatch updates per iteration (paper: 50)."""
     batch_size: int = 128
