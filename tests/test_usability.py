@@ -420,7 +420,7 @@ def test_first_use_says_how_long_from_the_size(monkeypatch, capsys):
 
     monkeypatch.setattr(dataset, "dataset_cached", lambda *a, **k: False)
     monkeypatch.setattr(os, "cpu_count", lambda: 2)
-    for sessions, said in ((100, "about 50 s"), (8, "about 4 s"), (200, "about 2 min")):
+    for sessions, said in ((100, "about 34 s"), (8, "about 3 s"), (200, "about 68 s")):
         _announce_first_use(TrainConfig(sessions=sessions))
         err = capsys.readouterr().err
         assert said in err and "few minutes" not in err, err

@@ -1,11 +1,11 @@
 """Paper Fig. 5: Q-learning on the VAE with and without the supervised auxiliary loss.
 
-    python benchmarks/paper/paper_fig5.py                    # 5 seeds, 100 iterations, 200 sessions
+    python benchmarks/paper/paper_fig5.py                    # 5 seeds, the default learner
     python benchmarks/paper/paper_fig5.py --seeds 2 --iterations 5 --sessions 24 \\
         --set vae_windows=1000
 
 Without the auxiliary loss (``aux_weight`` 0) the run is the default configuration, shared with
-Fig. 4's latent 16 x hidden 64 and Fig. 6's runs in ``runs/paper``. With it (``--aux-weight``,
+``learning.py``'s and Fig. 6's runs in ``runs/paper``. With it (``--aux-weight``,
 default 1.0) the VAE also classifies the annotated activity of each window
 (:data:`hrc_sim.app.train.ACTIVITIES`) from its latent mean. Writes ``paper_fig5.{png,json}``
 and the ``paper_fig5`` block of its page into ``--out`` (``--publish``: the published

@@ -86,17 +86,19 @@ def dataset_cached(sessions: int = 200, seed: int = 0, config: GeneratorConfig |
     return (cache_root() / "sessions" / key / "manifest.json").is_file()
 
 
-GENERATE_S = 0.4
-"""Seconds to generate one session on one core (measured: 0.3-0.4 s on a shared 2-core box)."""
-PARSE_S = 0.3
-"""Seconds to parse one session's BVH into the frame cache (``envs.data``; 0.2-0.35 s)."""
+GENERATE_S = 0.43
+"""Seconds to generate and write one session on one core (measured: 200 sessions in 43 s on a
+shared 2-core box)."""
+PARSE_S = 0.25
+"""Seconds to parse one session's BVH into the frame cache on one core (``envs.data``; measured:
+200 sessions in 25 s on the same box)."""
 
 
 def first_use_s(sessions: int, workers: int | None = None) -> float:
     """About how long the first use of a synthetic set of ``sessions`` takes: generating them
-    on ``workers`` processes (default: the CPUs) and parsing their frames in one."""
+    and parsing their frames, each on ``workers`` processes (default: the CPUs)."""
     procs = max(1, min(sessions, workers or os.cpu_count() or 1))
-    return sessions * (GENERATE_S / procs + PARSE_S)
+    return sessions * (GENERATE_S + PARSE_S) / procs
 
 
 def min_sessions(split: str, config: GeneratorConfig | None = None) -> int:
