@@ -1,18 +1,19 @@
-"""Does the paper's fixed reward table mislead the learner? Train with it and with the nominal
-timing rewards (durations measured in physics, nobody near), evaluate both policies under them.
+"""Does the paper's fixed reward table mislead the learner? Train the default learner with it
+and with the timing rewards (durations measured in physics less the safety layer's holds for
+the recorded person), evaluate both policies under both.
 
-    python benchmarks/studies/reward_sources.py                 # 5 seeds each, the paper's protocol
+    python benchmarks/studies/reward_sources.py                 # 5 seeds each, the default learner
     python benchmarks/studies/reward_sources.py --seeds 2 --iterations 5 --sessions 24 \\
         --set vae_windows=1000                            # a reduced check
 
-Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | nominal-timing x seeds; the
-timing runs are the runs shared with Figs. 4-6 in ``runs/paper``). Each trained policy (greedy
-over its Q-values) is scored on the test partners' episodes under both reward models: time saved
-per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and wrong-position
-rates; the physics referee (robot and humanoid in closed loop) plays the first
-:data:`PHYSICS_EPISODES` test episodes of each policy. Writes ``reward_sources.{png,json}``
-and the ``reward_sources`` block of its page into ``--out`` (``--publish``: the published
-ones).
+Grid: ``benchmarks/sweeps/reward_sources.json`` (reward fixed | timing x seeds; the timing runs
+are the default runs shared with ``learning.py`` and Figs. 5-6 in ``runs/paper``). Each trained
+policy (greedy over its Q-values) is scored on the test partners' episodes under both reward
+models: time saved per phase, action timing (mean ``t_b`` when acting), acting, wrong-action and
+wrong-position rates; the physics referee (robot and humanoid in closed loop, the safety layer
+on) plays the first :data:`PHYSICS_EPISODES` test episodes of each policy. Writes
+``reward_sources.{png,json}`` and the ``reward_sources`` block of its page into ``--out``
+(``--publish``: the published ones).
 """
 
 from __future__ import annotations
@@ -89,7 +90,7 @@ def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
     from hrc_sim.envs.packaging import PackagingEnv
 
     rc = json.loads((sweep.out / results[0][0].name / CONFIG).read_text())
-    kw = {**env_kwargs(rc), "reward": "nominal-timing"}
+    kw = {**env_kwargs(rc), "reward": "timing"}
     timing_env = PackagingEnv(split="test", **kw)
     fixed_env = PackagingEnv(reward="fixed", session_list=timing_env.sessions)
     penv = PackagingEnv(split="test", mode="physics", **kw)
@@ -121,6 +122,10 @@ def _summary(evals: dict[str, list[dict]]) -> dict[str, dict[str, tuple[float, f
         for key in ("mean_reward_s", "fast_mean_reward_s"):
             x = np.array([r["physics"][key] for r in rows], dtype=float)
             summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
+        plays = [r["physics"]["safety"]["summary"]["policy"] for r in rows]
+        summary[src]["physics.plays"] = int(sum(p["episodes"] for p in plays))
+        for key in ("contacts", "contacts_over_force_limit"):  # summed over the seeds' plays
+            summary[src][f"physics.{key}"] = int(sum(p[key] for p in plays))
     return summary
 
 
@@ -160,12 +165,17 @@ def _section(dest: O.Outputs, summary: dict, note: str, oracle: float, gap: floa
         f"{cell(src, 'under_timing', 'wrong_position_rate', '.2f')} |"
         for src in ("fixed", "timing"))
     phys = "\n".join([
-        f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene) played the first "
+        f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene, the safety layer "
+        f"on) played the first "
         f"{n_phys} test episodes of each policy; time saved per phase, mean ± std over seeds:",
         "", "| trained with | measured in physics [s] | predicted by the timing model, same "
-        "episodes [s] |", "| --- | --- | --- |",
+        "episodes [s] | contacts while moving (over the force limit) |",
+        "| --- | --- | --- | --- |",
         *(f"| {src} | {cell(src, 'physics', 'mean_reward_s')} | "
-          f"{cell(src, 'physics', 'fast_mean_reward_s')} |" for src in ("fixed", "timing")),
+          f"{cell(src, 'physics', 'fast_mean_reward_s')} | "
+          f"{summary[src]['physics.contacts']} of {summary[src]['physics.plays']} plays "
+          f"({summary[src]['physics.contacts_over_force_limit']}) |"
+          for src in ("fixed", "timing")),
         ""])
     dest.write_section(NAME, f"""
 ## Reward sources: fixed table vs timing rewards (`benchmarks/studies/reward_sources.py`)
