@@ -207,8 +207,8 @@ class SessionRewards:
 
     def forecast_cached(self) -> bool:
         """Whether the cache holds a contact forecast for every phase whose rewards it holds."""
-        return bool(self._cached) and all(f"contact{key[len('phase'):]}" in self._cached
-                   for key in self._cached if key.startswith("phase"))
+        phases = [key[len("phase"):] for key in self._cached if key.startswith("phase")]
+        return bool(phases) and all(f"contact{p}" in self._cached for p in phases)
 
     def save(self) -> None:
         """Write the phases computed now (with the cached ones) atomically; a cache that

@@ -168,7 +168,8 @@ def q_learning(cfg: TrainConfig, learner: Learner, lat: Latents, train_episodes:
     curve_episodes = [train_episodes[k] for k in curve_idx]
     test_bt = [e.bt for e in test_episodes]
 
-    def score(net, train_lat: list[np.ndarray], test_lat: list[np.ndarray]) -> tuple[float, float]:
+    def score(net: torch.nn.Module, train_lat: list[np.ndarray],
+              test_lat: list[np.ndarray]) -> tuple[float, float]:
         return (greedy_mean(net, train_lat, curve_bt, curve_episodes),
                 greedy_mean(net, test_lat, test_bt, test_episodes))
 
