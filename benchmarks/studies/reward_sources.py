@@ -27,6 +27,7 @@ from hrc_sim.app import bench_outputs as O
 from hrc_sim.app import bench_sweep as P
 from hrc_sim.app.run import CONFIG, env_kwargs, load_run_agent, load_run_vae
 from hrc_sim.envs.evaluation import score_choices
+from hrc_sim.work.task import PHASES
 
 NAME = "reward_sources"
 PHYSICS_EPISODES = 20
@@ -46,6 +47,19 @@ def _greedy_choices(run: Path, env) -> list[tuple[int, int]]:
     lat = encode_episodes(vae, episode_windows(env))
     return [greedy_choice(q) for q in
             episode_q_values(agent.online, lat, [e.bt for e in env.episodes])]
+
+
+def _by_phase(episodes, choices: list[tuple[int, int]]) -> dict[str, dict[str, float]]:
+    """Per phase: time saved and mean ``t_b`` when acting (how early the policy acts)."""
+    from hrc_sim.work.task import WAIT
+
+    out = {}
+    for phase in PHASES:
+        picked = [(e, i, a) for e, (i, a) in zip(episodes, choices, strict=True) if e.kind == phase]
+        acted = [float(e.t_b[i]) for e, i, a in picked if a != WAIT]
+        out[phase] = {"mean_reward_s": float(np.mean([e.rewards[i, a] for e, i, a in picked])),
+                      "mean_t_b_when_acting_s": float(np.mean(acted)) if acted else 0.0}
+    return out
 
 
 def _strip(d: dict) -> dict:
@@ -101,6 +115,7 @@ def _evaluate(sweep, results) -> tuple[dict[str, list[dict]], int, float]:
         choices = _greedy_choices(run, timing_env)
         row = {"job": job.name, "seed": job.overrides["seed"],
                "under_timing": _strip(score_choices(timing_env.episodes, choices)),
+               "by_phase_under_timing": _by_phase(timing_env.episodes, choices),
                "under_fixed": _strip(score_choices(fixed_env.episodes, choices)),
                "physics": evaluate_physics(penv, LearnerPolicy(run, penv), np.arange(n_phys))}
         evals["fixed" if job.overrides["reward"] == "fixed" else "timing"].append(row)
@@ -122,6 +137,10 @@ def _summary(evals: dict[str, list[dict]]) -> dict[str, dict[str, tuple[float, f
         for key in ("mean_reward_s", "fast_mean_reward_s"):
             x = np.array([r["physics"][key] for r in rows], dtype=float)
             summary[src][f"physics.{key}"] = (float(x.mean()), float(x.std()))
+        for phase in rows[0]["by_phase_under_timing"]:
+            for key in ("mean_reward_s", "mean_t_b_when_acting_s"):
+                x = np.array([r["by_phase_under_timing"][phase][key] for r in rows])
+                summary[src][f"{phase}.{key}"] = (float(x.mean()), float(x.std()))
         plays = [r["physics"]["safety"]["summary"]["policy"] for r in rows]
         summary[src]["physics.plays"] = int(sum(p["episodes"] for p in plays))
         for key in ("contacts", "contacts_over_force_limit"):  # summed over the seeds' plays
@@ -164,6 +183,10 @@ def _section(dest: O.Outputs, summary: dict, note: str, oracle: float, gap: floa
         f"{cell(src, 'under_timing', 'wrong_action_rate', '.2f')} | "
         f"{cell(src, 'under_timing', 'wrong_position_rate', '.2f')} |"
         for src in ("fixed", "timing"))
+    phases = "\n".join(
+        f"| {src} | " + " | ".join(cell(src, ph, "mean_reward_s") for ph in PHASES) + " | "
+        + " | ".join(cell(src, ph, "mean_t_b_when_acting_s", ".2f") for ph in PHASES) + " |"
+        for src in ("fixed", "timing"))
     phys = "\n".join([
         f"the closed-loop referee (YuMi and the humanoid in one MuJoCo scene, the safety layer "
         f"on) played the first "
@@ -191,6 +214,13 @@ acting rate | wrong-action rate | right item, wrong position |
 Rates are per episode. A wrong action is one the robot must undo (the wrong item; a lift in the
 bubble phase; an item in the wrap phase); the right item at the wrong position still saves
 time, less the reroute, and is counted apart.
+
+By phase, under the timing rewards: time saved, and how early the policy acts (mean t_b when
+acting), mean ± std over seeds:
+
+| trained with | box [s] | bubble [s] | wrap [s] | t_b box [s] | t_b bubble [s] | t_b wrap [s] |
+| --- | --- | --- | --- | --- | --- | --- |
+{phases}
 
 Timing-trained minus fixed-trained, both under the timing rewards: {gap:+.2f} s per phase.
 Physics mode: {phys}
