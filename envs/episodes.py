@@ -77,8 +77,7 @@ def build_episodes(sessions: Sequence[Session], reward: RewardModel,
     every core where many sessions are new: :func:`fill_session_rewards`). ``forecast``:
     the model's contact forecast too, where it has one (``Episode.contacts``; else None)."""
     episodes: list[Episode] = []
-    filled = hasattr(reward, "episode_rewards") and fill_session_rewards(
-        reward, sessions, decision_frames, forecast)
+    filled = fill_session_rewards(reward, sessions, decision_frames, forecast)
     bar = progress_bar(len(sessions), f"{getattr(reward, 'name', 'reward')} rewards",
                        unit="session", enabled=hasattr(reward, "episode_rewards") and not filled)
     for s_idx, session in enumerate(sessions):
@@ -140,7 +139,10 @@ def fill_session_rewards(reward: Any, sessions: Sequence[Session],
     """Build the cached rewards of ``sessions`` not cached yet on one worker process per core
     (:func:`hrc_sim.util.pool.fill_in_workers`), with a bar; False (nothing done) where it
     starts none (fewer than :data:`PARALLEL_FROM` new, one core: the caller's loop builds
-    them). ``forecast``: the contact forecast too, for all of them or per session."""
+    them; or where the model's rewards do not depend on the session: no ``episode_rewards``).
+    ``forecast``: the contact forecast too, for all of them or per session."""
+    if not hasattr(reward, "episode_rewards"):
+        return False
     flags = [forecast] * len(sessions) if isinstance(forecast, bool) else list(forecast)
     todo = [(reward, s, decision_frames, f) for s, f in zip(sessions, flags, strict=True)
             if not session_rewards_path(reward, s).is_file()]

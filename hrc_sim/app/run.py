@@ -171,9 +171,8 @@ def config_envs(cfg: TrainConfig, test_forecast: bool = True) -> tuple[Any, Any]
     train, test = load_splits(("train", "test"), kw["data"], kw["sessions"], kw["seed"],
                               kw["motion"])
     reward = reward_model(kw["reward"], kw["durations"])
-    if hasattr(reward, "episode_rewards"):  # a per-session model (safe timing)
-        fill_session_rewards(reward, train + test,
-                             forecast=[False] * len(train) + [test_forecast] * len(test))
+    fill_session_rewards(reward, train + test,
+                         forecast=[False] * len(train) + [test_forecast] * len(test))
     return (PackagingEnv(reward=reward, session_list=train, forecast=False),
             PackagingEnv(reward=reward, session_list=test, forecast=test_forecast))
 
