@@ -16,7 +16,8 @@ it is reported without), and a specialist is trained from scratch on the same 16
 Results go to ``adaptation.json`` in ``--out`` (``--publish``: ``benchmarks/results/``) after
 every (run, partner), so a stopped benchmark keeps what it measured and a rerun into the same
 folder continues (a row measured on another motion style than its run's, or before rows named
-their style, i.e. on v1, is redone); ``--summary`` (also run at the end) writes
+their style, i.e. on v1, is redone, and so is a row of a run trained again in its folder);
+``--summary`` (also run at the end) writes
 ``adaptation.png`` and the ``adaptation`` block of that folder's ``adaptation.md`` (``--publish``:
 ``docs/results/adaptation.md``) from what is there.
 
@@ -76,7 +77,7 @@ def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
 
     from hrc_sim.app.adapt_data import prepare_old, prepare_partner
     from hrc_sim.app.adaptation import adapt_rl, adapt_supervised, train_specialist
-    from hrc_sim.app.run import env_kwargs, load_run_agent, load_run_config
+    from hrc_sim.app.run import env_kwargs, load_run_agent, load_run_config, run_digest
     from hrc_sim.app.supervised_run import load_supervised, supervised_path
     from hrc_sim.envs.evaluation import reference_scores
 
@@ -84,9 +85,11 @@ def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
     have_sup = supervised_path(Path(run), "dropout").is_file()
     wanted = [m for m in methods if m != "supervised" or have_sup] + ["specialist"]
     motion = env_kwargs(load_run_config(Path(run)))["motion"]
-    rows = {r["partner"]: r for r in A.load(dest)["rows"]  # rows of other settings are redone
+    digest = run_digest(Path(run))
+    rows = {r["partner"]: r for r in A.load(dest)["rows"]  # rows of other settings are redone,
             if r["run"] == run and "settings" in r and r.get("motion", "v1") == motion
-            and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)}
+            and {**asdict(AdaptSettings()), **r["settings"]} == asdict(st)
+            and r.get("run_digest") == digest}  # and those of a run trained again there
     # (a setting a row predates counts as its default: a new setting must default to what ran)
     todo = [p for p in partners if any(m not in rows.get(p, {}) for m in wanted)]
     if not todo:
@@ -98,7 +101,8 @@ def measure(dest: O.Outputs, run: str, partners: list[str], methods: list[str],
         c1 = time.process_time()
         data = prepare_partner(Path(run), partner, st, old)
         row = rows.get(partner, {})
-        row.update({"run": run, "partner": partner, "split": data.split, "motion": motion,
+        row.update({"run": run, "run_digest": digest, "partner": partner, "split": data.split,
+                    "motion": motion,
                     "settings": asdict(st),
                     "prepare_s": data.prepare_s, "prepare_cpu_s": time.process_time() - c1,
                     "prepare_old_s": old_s, "prepare_old_cpu_s": old_cpu,

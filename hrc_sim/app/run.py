@@ -6,6 +6,7 @@ so a run is read one way.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,17 @@ def run_folder(path: Path) -> Path:
     if not path.exists():
         raise ValueError(f"{path}: no such run folder or checkpoint")
     return path if path.is_dir() else path.parent
+
+
+def run_digest(run: Path) -> str:
+    """A digest of what the run's training wrote about itself (its ``config.json`` and
+    ``metrics.json``, where present): results measured on a run keep it, so that a run
+    trained again into the same folder is measured again, not looked up."""
+    digest = hashlib.blake2b(digest_size=8)
+    for name in (CONFIG, METRICS):
+        path = Path(run) / name
+        digest.update(name.encode() + (path.read_bytes() if path.is_file() else b"-"))
+    return digest.hexdigest()
 
 
 def is_trained(run: Path) -> bool:
