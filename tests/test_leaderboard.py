@@ -57,3 +57,17 @@ def test_the_page_names_its_command_without_where_it_wrote():
     assert L.command_line(["--seeds", "1", "--out", "x", "--publish", "--train-args",
                            "--iterations 20"]) == (
         "python benchmarks/studies/leaderboard.py --seeds 1 --train-args '--iterations 20'")
+
+
+def test_the_work_folder_follows_the_defaults(monkeypatch):
+    """Runs and evaluations of another default learner (or reward model) are not reused."""
+    args = L.argparse.Namespace(sessions=200, train_args="", baseline_args="")
+    tag = L.work_tag(args)
+    assert tag == f"sessions200_{L.defaults_digest()}"
+    import hrc_sim.app.config as C
+
+    default = C.TrainConfig
+    monkeypatch.setattr(C, "TrainConfig", lambda: default(lstm_hidden=64))  # another default
+    assert L.work_tag(args) != tag
+    args.train_args = "--iterations 20"
+    assert L.work_tag(args).startswith(f"sessions200_{L.defaults_digest()}_")

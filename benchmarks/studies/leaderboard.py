@@ -17,8 +17,9 @@ the same episodes: all of the split in fast mode (or ``--episodes``), a seeded s
 the mean of the seeds' figures and a Student-t 95% interval over the seeds (one seed: that
 run's interval over the episodes).
 
-The runs, models and evaluation JSONs go to ``--work`` (default ``runs/leaderboard``) and a
-rerun reuses what is finished there; the tables ``leaderboard_tables.md``, its figures and
+The runs, models and evaluation JSONs go to ``--work`` (default ``runs/leaderboard``), in a
+subfolder per setting and per default learner (:func:`work_tag`), and a rerun reuses what is
+finished there; the tables ``leaderboard_tables.md``, its figures and
 ``leaderboard.json`` go to ``--out``, or with ``--publish`` to ``benchmarks/results/`` (with the
 ``leaderboard`` block of the page ``docs/results/leaderboard.md`` pointing to the tables).
 """
@@ -172,12 +173,28 @@ def evaluate(log: Log, key: str, who: list[str], split: str, mode: str,
     return out
 
 
+def defaults_digest() -> str:
+    """A digest of what a run of ``python -m hrc_sim.train`` with no flags is: the training
+    defaults and the default reward model's rules (its cache key). A changed default gets a
+    new work folder, so that runs and evaluations of the old one are not reused for it."""
+    from dataclasses import asdict
+
+    from hrc_sim.app.config import TrainConfig
+    from hrc_sim.envs.packaging import reward_model
+
+    cfg = TrainConfig()
+    rules = getattr(reward_model(cfg.reward, cfg.durations), "fingerprint", cfg.reward)
+    text = json.dumps(asdict(cfg), sort_keys=True, default=str) + rules
+    return hashlib.sha1(text.encode()).hexdigest()[:8]
+
+
 def work_tag(args: argparse.Namespace) -> str:
-    """The subfolder of ``--work`` for this training setting (runs of another are not
-    reused)."""
+    """The subfolder of ``--work`` for this training setting and these defaults
+    (:func:`defaults_digest`): runs of another are not reused."""
     extra = f"{args.train_args}|{args.baseline_args}"
     digest = hashlib.sha1(extra.encode()).hexdigest()[:8]
-    return f"sessions{args.sessions}" + (f"_{digest}" if extra != "|" else "")
+    return f"sessions{args.sessions}_{defaults_digest()}" + (
+        f"_{digest}" if extra != "|" else "")
 
 
 def _over_seeds(stats: list[dict[str, Any]]) -> dict[str, Any]:
