@@ -41,17 +41,20 @@ def partner_table(rows: list[dict], partners: list[str]) -> str:
 
 
 def distill_versus(rows: list[dict], other: list[dict], partners: list[str]) -> str:
-    """The benchmark's rows against the same benchmark with the distillation on
-    (``benchmarks/results/adaptation_distill.json``): per partner RL's score after 8 and 16
-    sessions and its forgetting, mean over the runs both have, and the paired difference of the
+    """The benchmark's rows without the distillation against the same benchmark with it
+    (``benchmarks/results/adaptation_distill_none.json`` and ``adaptation_distill.json``): per
+    partner RL's score after 8 and 16 sessions and its forgetting, mean over the runs both have
+    (the same run: its folder and its ``run_digest``), and the paired difference of the
     forgetting (distillation minus none, ± 95% over runs)."""
-    mine = {(r["run"], r["partner"]): r["rl"] for r in rows if "rl" in r}
-    theirs = {(r["run"], r["partner"]): r["rl"] for r in other if "rl" in r}
+    def keyed(rs: list[dict]) -> dict:
+        return {(r["run"], r.get("run_digest"), r["partner"]): r["rl"] for r in rs if "rl" in r}
+
+    mine, theirs = keyed(rows), keyed(other)
     lines = ["| partner | runs | RL after 8 / 16, none | with distillation | forgetting, none | "
              "with distillation | paired difference | CPU s of RL's updates and scoring, none / "
              "with |", "|" + " --- |" * 8]
     for p in partners:
-        keys = sorted(k for k in mine if k[1] == p and k in theirs)
+        keys = sorted((k for k in mine if k[2] == p and k in theirs), key=str)
         if not keys:
             continue
         a, b = [mine[k] for k in keys], [theirs[k] for k in keys]
@@ -237,8 +240,8 @@ def _targets(h: dict, cli: dict | None) -> str:
     return f"""Targets (novel partners {A.NOVEL[0]}..{A.NOVEL[-1]}; intervals 95%, over run x
 partner rows unless said). In short: the gap is shown; recovery {'met' if rec >= 0.5 else 'not met'}
 ({100 * rec:.0f}%); forgetting {'met' if fg and fg[0] <= 0.2 else 'not met'} on average
-({fg[0] if fg else float('nan'):+.2f} s) but {'not ' if by_p and max(v[0] for v in
-by_p.values()) > 0.2 else ''}for every partner (worst: {max(by_p, key=lambda p: by_p[p][0])
+({fg[0] if fg else float('nan'):+.2f} s) {'but not' if by_p and max(v[0] for v in
+by_p.values()) > 0.2 else 'and'} for every partner (worst: {max(by_p, key=lambda p: by_p[p][0])
 if by_p else '–'}, {max(v[0] for v in by_p.values()) if by_p else float('nan'):+.2f} s); under
 2 minutes {'met' if cpu is not None and cpu < 120 else 'not met'} ({_cpu(cpu)} of CPU).
 - Zero-shot gap (training partners' score minus the novel partner's, same run, before
@@ -354,7 +357,8 @@ cell: score after 8 / 16 sessions, forgetting after 16 (s)."""
 
 
 DISTILL_CHOICE = """\
-**Distillation against forgetting (the v2 runs; measured, not the default).** No variant above
+**Distillation against forgetting (the runs of the previous default learner, latent 16 x LSTM 64
+on the person-independent rewards; measured, not the default).** On those runs no variant above
 kept p10 from costing the training partners. `--distill W` adds to each minibatch's eq. 2 loss W
 times the mean squared difference between the online network's Q-values and a frozen copy of the
 unadapted network's, over every action of the minibatch's training-partner steps: learning
@@ -367,9 +371,10 @@ from 0.28-0.35 s to 0.10-0.21 s and keep its score after 16 sessions; 10 and mor
 training partners but p10 stops adapting. Weight 1 was then run over the whole benchmark
 (`--distill` default set to 1 for one `python benchmarks/adaptation/adaptation.py --jobs 2`, 24
 min wall; rows in `benchmarks/results/adaptation_distill.json`), the first table against the
-benchmark above: on the three runs it was not tuned on, p10's forgetting went 0.56 -> 0.22, 0.41
--> 0.59 and 0.24 -> 0.25 s, so over 5 runs it is not resolved (paired difference in the table),
-while the other partners lose ~0.05-0.15 s of their adapted score and forget a little more, and
-the updates cost ~1.7x the CPU as measured (then the online net ran its forward pass twice; it
-now shares the eq. 2 loss's, leaving the frozen net's). Not worth a default: the option stays,
-off. p10's forgetting remains the one target this scheme does not meet."""
+same runs without it (`benchmarks/results/adaptation_distill_none.json`): on the three runs it
+was not tuned on, p10's forgetting went 0.56 -> 0.22, 0.41 -> 0.59 and 0.24 -> 0.25 s, so over 5
+runs it is not resolved (paired difference in the table), while the other partners lose
+~0.05-0.15 s of their adapted score and forget a little more, and the updates cost ~1.7x the CPU
+as measured (then the online net ran its forward pass twice; it now shares the eq. 2 loss's,
+leaving the frozen net's). Not worth a default: the option stays, off. On the default learner's
+runs (the benchmark above) p10 forgets within the target without it."""

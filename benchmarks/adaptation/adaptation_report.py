@@ -186,9 +186,10 @@ def report(dest: O.Outputs, saved: dict, novel: tuple[str, ...]) -> None:
     tune_path = P.RESULTS_DIR / "adaptation_tune.json"
     tune = json.loads(tune_path.read_text()) if tune_path.is_file() else None
     distill = [json.loads(f.read_text()) for f in sorted(P.RESULTS_DIR.glob(f"{DISTILL}_s*.json"))]
-    bench = P.RESULTS_DIR / f"{DISTILL}.json"
-    versus = (G.distill_versus(rows, json.loads(bench.read_text())["rows"], partners)
-              if bench.is_file() else "(the 5-run comparison was not made)")
+    bench, none = P.RESULTS_DIR / f"{DISTILL}.json", P.RESULTS_DIR / f"{DISTILL}_none.json"
+    versus = (G.distill_versus(json.loads(none.read_text())["rows"],
+                               json.loads(bench.read_text())["rows"], partners)
+              if bench.is_file() and none.is_file() else "(the 5-run comparison was not made)")
     dest.write_section("adaptation", G.section(h, table, runs, partners, saved.get("settings", {}),
                                              saved.get("cli"),
                                              sum("supervised" in r for r in rows), tune,
@@ -197,7 +198,9 @@ def report(dest: O.Outputs, saved: dict, novel: tuple[str, ...]) -> None:
 
 
 DISTILL = "adaptation_distill"
-"""The distillation weight's tuning rows: ``results/adaptation_distill_sN.json``, one file per
+"""The 5-run comparison: ``results/adaptation_distill.json`` (the weight at 1) against
+``results/adaptation_distill_none.json`` (the same runs without it); the distillation weight's
+tuning rows: ``results/adaptation_distill_sN.json``, one file per
 tuning run (``adaptation_tune.py --results adaptation_distill_sN``)."""
 
 
