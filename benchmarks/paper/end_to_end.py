@@ -28,6 +28,11 @@ from hrc_sim.util.stats import ci95
 NAME = "end_to_end"
 
 
+def out_settings(costs: list[dict]) -> dict:
+    """The end-to-end settings the runs report (the first run's; {} where none)."""
+    return costs[0].get("settings") or {} if costs else {}
+
+
 def _frozen(folder: Path, results: list) -> list[dict]:
     """The metrics of the frozen runs of the same seeds in ``folder`` (``seed-N``), checked to
     differ from the end-to-end jobs in the end-to-end settings only."""
@@ -107,6 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     ref = [c.get("refresh_s", 0) / max(c.get("refreshes", 1), 1) for c in costs]
     out = {"protocol": note, "settings": costs[0].get("settings"),
            "encoder_update_mean_s": float(np.mean(enc)), "encoding_mean_s": float(np.mean(ref)),
+           "updates_per_run": int(round(np.mean([c.get("encoder_updates", 0) for c in costs])
+                                        * (out_settings(costs).get("encoder_every", 1)))),
            "frozen_mean_s": float(fz.mean()), "frozen_std_s": float(fz.std()),
            "e2e_mean_s": float(ee.mean()), "e2e_std_s": float(ee.std()),
            "diff_mean_s": float(diff.mean()), "diff_ci95_s": ci95(diff),
@@ -163,12 +170,13 @@ iterations before); at 1e-5 the drift between two refreshes is the column above.
 drift" = mean |latent change| of the training windows at the last re-encoding;
 "encoder change" = relative L2 distance of the encoder's weights from the pretrained ones.
 Cost: an update through the encoder took {out['encoder_update_mean_s']:.2f} s on average on
-this shared machine, against ~5 ms on cached latents, so sending all 5000 updates through it
-would add ~{out['encoder_update_mean_s'] * 4500 / 60:.0f} min per run; a re-encoding of both
+this shared machine, against ~5 ms on cached latents, so sending all {out['updates_per_run']}
+updates of a run through it would add ~{out['encoder_update_mean_s'] * out['updates_per_run']
+* 0.9 / 60:.0f} min per run; a re-encoding of both
 splits (~50k windows) took {out['encoding_mean_s']:.0f} s (test split only, at the end: ~8 s).
 The rest is the frozen run's work. The wall times of the two columns are not a controlled
-comparison: the frozen runs ran two at a time, the end-to-end ones one at a time beside two
-other jobs on the same 2 cores.
+comparison: the frozen runs and the end-to-end ones each ran beside other jobs on the same
+2 cores.
 """)
 
 
