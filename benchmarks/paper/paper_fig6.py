@@ -32,8 +32,10 @@ exploration scheme's runs.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from dataclasses import asdict
+from pathlib import Path
 
 import _paper
 import numpy as np
@@ -179,13 +181,15 @@ def _section_e2e(dest: O.Outputs, note: str, bcfg: BaselineConfig, rows: list[st
     frozen_path = next((p for p in (dest.folder / f"{NAME}.json", P.RESULTS_DIR / f"{NAME}.json")
                         if p.is_file()), None)
     frozen = json.loads(frozen_path.read_text()) if frozen_path is not None else None
+    frozen_link = (None if frozen_path is None else
+                   Path(os.path.relpath(frozen_path, dest.pages)).as_posix())
     beside = (f"no frozen-baseline results ({NAME}.json) to compare with" if frozen
-              is None else f"frozen-latent baselines ({frozen_path}, "
+              is None else f"frozen-latent baselines ([{NAME}.json]({frozen_link}), "
               f"{frozen['protocol']}): {_ranking(frozen['methods'])}; RL there "
               f"{frozen['rl_mean_s']:+.2f} s")
     idle = all(abs(v["by_phase_at_best_s"]["box"]) < 0.05 for v in out["methods"].values())
     box_note = (" No method acts before the barcode in the box phase at its best threshold, "
-                "where RL gains ~3 s." if idle else "")
+                f"where RL gains {out['rl_by_phase_s']['box']:+.2f} s." if idle else "")
     dest.write_section(f"{NAME}_e2e", f"""
 ## Fig. 6 end to end: the baselines train their encoder too (`paper_fig6.py --end-to-end`)
 
@@ -294,7 +298,11 @@ def main(argv: list[str] | None = None) -> int:
            "baseline_config": asdict(bcfg),
            "frozen_encoder": not bcfg.end_to_end,
            "rl_end_to_end": all(s.get("rl_end_to_end", False) for s in studies),
-           "rl_mean_s": float(rl.mean()), "rl_std_s": float(rl.std()), "methods": {}}
+           "rl_mean_s": float(rl.mean()), "rl_std_s": float(rl.std()),
+           "rl_by_phase_s": {ph: float(np.mean([s["rl"]["by_phase"][ph]["mean_reward_s"]
+                                                for s in studies]))
+                             for ph in ("box", "bubble", "wrap")},
+           "methods": {}}
     rows = []
     for method in METHODS:
         out["methods"][method], row = _method(ax, studies, method, th, rl)
