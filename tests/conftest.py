@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+import hrc_sim  # noqa: E402, F401  (first: it holds numpy's dispatch at x86-64-v3 before numpy loads)
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("HRC_SHARED_DIR", ROOT.parent / "shared"))

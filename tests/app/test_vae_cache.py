@@ -22,7 +22,8 @@ def test_vae_key_names_torch_and_its_kernels(monkeypatch: pytest.MonkeyPatch) ->
 
     base = key()
     assert key() == base
-    monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda: "AVX512")
+    other = "not-" + torch.backends.cpu.get_cpu_capability()  # other kernels than this CPU's
+    monkeypatch.setattr(torch.backends.cpu, "get_cpu_capability", lambda: other)
     kernels = key()
     monkeypatch.setattr(torch, "__version__", "0.0.1")
     assert len({base, kernels, key()}) == 3

@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ from hrc_sim.human.mocap.partners import NOVEL_PARTNERS, partners_for_split
 from hrc_sim.human.mocap.skeleton import MocapError
 from hrc_sim.human.mocap.styles import DEFAULT_MOTION
 from hrc_sim.human.mocap.suit import Placement, place_clip
+from hrc_sim.util.numpy_dispatch import ABOVE_V3, VARIABLE, active_above_v3
 from hrc_sim.work.task import phase_order_problem
 
 KINDS = ("box", "bubble", "wrap")
@@ -50,11 +52,12 @@ def cache_root() -> Path:
 
 def dataset_key(sessions: int, seed: int, config: GeneratorConfig) -> str:
     """Hash of everything that determines the data set's content: the parameters (the motion
-    style and its knobs too) and the numpy version, so a set generated under another numpy is
-    generated again, never silently reused."""
+    style and its knobs too), the numpy version and numpy's SIMD loops above x86-64-v3 where they
+    run (:mod:`hrc_sim.util.numpy_dispatch`), so a set generated under another numpy or its
+    AVX-512 loops is generated again, never silently reused."""
     spec = {"version": GENERATOR_VERSION, "sessions": sessions, "seed": seed,
             "config": config.key_dict(), "layout": repr(DEFAULT_LAYOUT),
-            "numpy": np.__version__}
+            "numpy": np.__version__, "numpy_simd_above_v3": list(active_above_v3())}
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -130,6 +133,11 @@ def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig 
     final = root / key
     if (final / "manifest.json").is_file():
         return final
+    if simd := active_above_v3():
+        warnings.warn(f"numpy was imported before hrc_sim and runs its {', '.join(simd)} loops:"
+                      f" the data set {key} will differ from every x86-64-v3 CPU's in its"
+                      f" last bits; import hrc_sim first or set {VARIABLE}="
+                      f"'{' '.join(ABOVE_V3)}'", stacklevel=2)
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
     try:
