@@ -1,15 +1,10 @@
-"""numpy's SIMD dispatch held at the x86-64-v3 level, so a seed makes the same data set on every
-x86-64 CPU.
+"""numpy's SIMD dispatch held at x86-64-v3, so a seed makes the same data set on every x86-64
+CPU (docs/design.md §6).
 
-numpy picks, at import, the widest SIMD loops the CPU runs; on an AVX-512 CPU (x86-64-v4) its
-float64 sin, cos, exp, arctan2 and power are other implementations than on an AVX2 one, and
-their last bits differ, so the motion generator would write other sessions (docs/design.md §6).
-``NPY_DISABLE_CPU_FEATURES`` turns those loops off, but numpy reads it only at its import:
-:func:`pin` sets it from ``hrc_sim/__init__.py``, before hrc_sim imports numpy. Where numpy was
-imported first, :func:`pinned` says so and the data set's key names the dispatch, so its cache
-never mixes the two.
-
-This module imports nothing but the standard library (it runs before numpy is imported).
+On an AVX-512 CPU numpy's float64 loops round otherwise and the generator would write other
+sessions; ``NPY_DISABLE_CPU_FEATURES`` turns them off but is read only when numpy is imported,
+so :func:`pin` runs first in ``hrc_sim/__init__.py``. Where numpy came first, :func:`pinned` says
+so and the data set's key names the loops. Imports only the standard library.
 """
 
 from __future__ import annotations
