@@ -135,8 +135,8 @@ def default_dataset(sessions: int = 200, seed: int = 0, config: GeneratorConfig 
         return final
     if simd := active_above_v3():
         warnings.warn(f"numpy was imported before hrc_sim and runs its {', '.join(simd)} loops:"
-                      f" the data set {key} will differ from every x86-64-v3 CPU's in its"
-                      f" last bits; import hrc_sim first or set {VARIABLE}="
+                      f" the data set {key} will differ from the one every x86-64-v3 CPU"
+                      f" generates; import hrc_sim first or set {VARIABLE}="
                       f"'{' '.join(ABOVE_V3)}'", stacklevel=2)
     root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{key}.", dir=root))
