@@ -36,7 +36,7 @@ def main(argv: list[str] | None = None) -> int:
                         "timing rewards check against the person")
     args = parser.parse_args(argv)
     if args.sweeps is not None:
-        return run_cli(lambda: _sweep(args.sweeps, args.seed))
+        return run_cli(lambda: _sweep(args.sweeps))
     if args.show is None:
         if args.trials < 1:
             parser.error("--trials must be >= 1")
@@ -45,13 +45,13 @@ def main(argv: list[str] | None = None) -> int:
     return run_cli(lambda: _show(args.show) if args.show is not None else _measure(args))
 
 
-def _sweep(path: Path, seed: int) -> int:
+def _sweep(path: Path) -> int:
     from hrc_sim.robot.sweep import save_sweeps, sweep_skills
 
     if path.is_dir():
         raise MeasureError(f"{path}: is a folder; --sweeps takes the .npz file to write")
     check_writable(path)
-    sweeps = sweep_skills(seed)
+    sweeps = sweep_skills()
     save_sweeps(path, sweeps)
     print(f"wrote {path}: {len(sweeps)} skill variants, "
           f"{sum(len(s.spheres) for s in sweeps.values())} samples of 10 ms")

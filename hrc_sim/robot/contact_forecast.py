@@ -136,7 +136,7 @@ def trace_contact(clock: Any, phase: PhaseKind, trace: list[tuple[str, float, fl
     for n, (v, t0, t1, waits) in enumerate(trace):
         if limit is not None and held_gap(clock, v, t0, t1, waits) < limit:
             return True
-        if v == "lift":
+        if v.split("@")[0] == "lift":
             nxt = trace[n + 1][1] if n + 1 < len(trace) else event_s
             if nxt > t1 and still_gap(clock, v, t1, nxt) < STILL_CONTACT_M:
                 return True

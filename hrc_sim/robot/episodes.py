@@ -58,9 +58,10 @@ def _failed(skill: str, why: str) -> SkillResult:
     return SkillResult(skill, False, 0.0, 0.0, 0.0, why)
 
 
-def run_episode(world: SkillWorld, spec: EpisodeSpec, seed: int) -> dict[str, SkillResult]:
-    """Run one episode in a freshly jittered scene; the results keyed by skill variant."""
-    rng = spec.rng(seed)
+def run_episode(world: SkillWorld, spec: EpisodeSpec, seed: int | None) -> dict[str, SkillResult]:
+    """Run one episode in a freshly jittered scene (``seed`` None: the nominal poses); the
+    results keyed by skill variant."""
+    rng = None if seed is None else spec.rng(seed)
     k, p, q = spec.k, spec.p, _other(spec.p)
     item = f"item{k}_{spec.t % world.layout.items_per_bin}"
     if spec.kind == "pick_place":

@@ -20,8 +20,9 @@ from typing import ClassVar
 import numpy as np
 
 from hrc_sim.robot import contact_forecast as cf
+from hrc_sim.robot import slowdowns
 from hrc_sim.robot.pfl import SafetyConfig
-from hrc_sim.robot.sweep import FRAME_S, SweptSkill
+from hrc_sim.robot.sweep import FRAME_S, SweptSkill, placed_variant
 from hrc_sim.work.task import ACTIONS, PhaseKind, Truth
 from hrc_sim.work.timing import (
     TimingReward,
@@ -31,7 +32,7 @@ from hrc_sim.work.timing import (
     return_variant,
 )
 
-MODEL_VERSION = 2
+MODEL_VERSION = 3
 """Bumped when the rules below change (a key of the env's reward cache)."""
 GRID_S = 0.04
 """The model's time step: the layer's check stride (20 physics steps of 2 ms)."""
@@ -58,6 +59,10 @@ WINDOW_AFTER_S = 16.0
 ready and a place, about 9.5 s) and its holds; later starts are not held."""
 REACTIVE_LEAD_S = 0.3
 """The reactive program starts this long before the event (the physics referee's, envs.physics)."""
+EVENT_LAG_S = {"box": 0.01, "bubble": 0.01, "wrap": 0.11}
+"""Per phase: how long after the annotation's event the referee's robot starts what the event
+asks for (its first skill after the event, median of 600 played trials; in the wrap phase the
+referee sees the tape picked up 0.1 s after the annotation does)."""
 
 
 def capsule_terms(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -68,9 +73,10 @@ def capsule_terms(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
     return a2, ab, np.maximum((ab * ab).sum(2), 1e-12), (a2 * ab).sum(2), (a2 * a2).sum(2)
 
 
-def terms_gaps(spheres: np.ndarray, terms: tuple[np.ndarray, ...],
-               radius: np.ndarray) -> np.ndarray:
-    """:func:`sphere_capsule_gaps` from :func:`capsule_terms` (the frames' terms computed once
+def capsule_gaps(spheres: np.ndarray, terms: tuple[np.ndarray, ...],
+                 radius: np.ndarray) -> np.ndarray:
+    """(K, S, C, T) float32: the gap (m) of each sample's each sphere (``spheres`` (K, S, 4))
+    to each capsule at each frame, from :func:`capsule_terms` (the frames' terms computed once
     for every set of spheres)."""
     a2, ab, ab2, a2ab, a2sq = terms
     k_n, s_n = spheres.shape[:2]
@@ -84,9 +90,15 @@ def terms_gaps(spheres: np.ndarray, terms: tuple[np.ndarray, ...],
         - 2.0 * t * cab + t * t * ab2
     gap = np.sqrt(np.maximum(sq, 0.0)).reshape(k_n, s_n, c_n, t_n)
     gap -= radius[:, None]
-    near = gap.min(axis=2)  # (K, S, T): over capsules, along contiguous rows of frames
-    near -= spheres[:, :, 3, None]
-    return near.min(axis=1).astype(np.float32)
+    gap -= spheres[:, :, 3, None, None]
+    return gap
+
+
+def terms_gaps(spheres: np.ndarray, terms: tuple[np.ndarray, ...],
+               radius: np.ndarray) -> np.ndarray:
+    """:func:`sphere_capsule_gaps` from :func:`capsule_terms`: :func:`capsule_gaps`, the
+    smallest over spheres and capsules."""
+    return capsule_gaps(spheres, terms, radius).min(axis=(1, 2)).astype(np.float32)
 
 
 def sphere_capsule_gaps(spheres: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -111,25 +123,45 @@ def _ahead_min(gaps: np.ndarray, ahead: int) -> np.ndarray:
     return out
 
 
-def finish_frames(blocked: np.ndarray, bound: int, cost: float) -> np.ndarray:
+def finish_frames(blocked: np.ndarray, bound: int, cost: float,
+                  rate: np.ndarray | None = None, held: np.ndarray | None = None) -> np.ndarray:
     """``F[t]``: the grid frame a skill started at grid frame ``t`` ends at (float), from
     ``blocked`` (K, T): the layer holds at sample k in frame t. A hold lasts until the first
     frame unblocked, at most ``bound`` frames, and costs ``cost`` frames more; past the last
-    frame nothing blocks."""
+    frame nothing blocks. ``rate`` (K, T): the share of a sample the arm covers in a frame
+    (the PFL cap; None: 1), so a sample begun at frame s ends where the rates from s sum to 1.
+    ``held`` (K, T): where a hold, once begun, goes on (the resume margin; None: ``blocked``)."""
     k_n, t_n = blocked.shape
     ar = np.arange(t_n)
-    free = np.where(~blocked, ar, t_n)
-    first = np.minimum.accumulate(free[:, ::-1], axis=1)[:, ::-1]  # first unblocked frame >= t
-    nxt = np.minimum(first, ar + bound) + 1
-    inside = nxt <= t_n
-    at = np.minimum(nxt, t_n)
-    beyond = nxt - t_n
-    extra = np.where(nxt - 1 > ar, cost, 0.0)  # held: the hold's cost
+    free = np.where(~(blocked if held is None else held), ar, t_n)
+    first = np.minimum.accumulate(free[:, ::-1], axis=1)[:, ::-1]  # first released frame >= t
+    begin = np.where(blocked, np.minimum(first, ar + bound), ar)
+    extra = np.where(begin > ar, cost, 0.0)  # held: the hold's cost
     f = np.arange(t_n + 1, dtype=np.float64)  # F after the last sample: it ends where it is
+    grid = np.arange(t_n + 1, dtype=np.float64)
     for k in range(k_n - 1, -1, -1):
-        f[:t_n] = np.where(inside[k], f[at[k]], f[t_n] + beyond[k]) + extra[k]
+        if rate is None:
+            done = begin[k] + 1.0
+        else:
+            done = sample_ends(rate[k])[np.minimum(begin[k], t_n)]
+        f[:t_n] = np.interp(done, grid, f) + np.maximum(done - t_n, 0.0) + extra[k]
         f[t_n] = f[t_n] + 1.0
     return f
+
+
+def sample_ends(rate: np.ndarray) -> np.ndarray:
+    """(T + 1,): where a sample begun at each frame ends (float frame), the arm covering
+    ``rate[t]`` of it in frame t (1 past the last frame)."""
+    t_n = len(rate)
+    cum = np.concatenate([[0.0], np.cumsum(rate, dtype=np.float64)])  # covered before frame t
+    goal = cum[:t_n] + 1.0
+    j = np.searchsorted(cum, goal, side="left")  # first frame boundary at or past the goal
+    inside = j <= t_n
+    jj = np.minimum(j, t_n)
+    prev = np.maximum(jj - 1, 0)
+    step = np.maximum(cum[jj] - cum[prev], 1e-12)
+    out = np.where(inside, prev + (goal - cum[prev]) / step, t_n + (goal - cum[t_n]))
+    return np.concatenate([out, [t_n + 1.0]])
 
 
 @dataclass
@@ -159,6 +191,10 @@ class PhaseClock:
         idx = np.clip(np.round((t0 + GRID_S * np.arange(self._n)) * self.fps).astype(int),
                       0, len(a) - 1)
         self._a, self._b, self._r = a[idx], b[idx], r
+        centre = (a[idx] + b[idx]) / 2.0
+        before = (a[np.maximum(idx - 1, 0)] + b[np.maximum(idx - 1, 0)]) / 2.0
+        self._person_v = np.linalg.norm(centre - before, axis=2).T * self.fps  # (C, T)
+        self._rates: dict[str, np.ndarray] = {}
         self._terms = capsule_terms(self._a, self._b)
         self._ends: dict[str, np.ndarray] = {}
         self._ahead: dict[str, np.ndarray] = {}
@@ -213,18 +249,39 @@ class PhaseClock:
             self._ahead[variant] = _ahead_min(self.tool_gap(variant), ahead)
         return self._ahead[variant]
 
+    def pfl_rate(self, variant: str) -> np.ndarray:
+        """(K, T): the path rate the PFL cap leaves at each grid sample of ``variant``, at
+        each frame (:func:`hrc_sim.robot.slowdowns.pfl_rate`; 1 where the person is beyond
+        every cap)."""
+        if variant not in self._rates:
+            spheres = self.sweeps[variant].spheres
+            rate = np.ones((len(spheres[::self._stride]), len(self._a)), np.float32)
+            near = np.flatnonzero(self.tool_gap(variant).min(axis=0)
+                                  < slowdowns.free_beyond_m(self.config))
+            if len(near):
+                gaps = capsule_gaps(spheres[::self._stride],
+                                    tuple(x[:, near] for x in self._terms), self._r)
+                rate[:, near] = slowdowns.pfl_rate(
+                    gaps, slowdowns.tool_speeds(spheres, self._stride),
+                    self._person_v[:, near], self.config)
+            self._rates[variant] = slowdowns.ramped(rate, GRID_S / self.config.ramp_s)
+        return self._rates[variant]
+
     def _finish(self, variant: str, waits: bool) -> np.ndarray:
         key = f"{variant}:{waits}"
         if key not in self._ends:
             cfg, sw = self.config, self.sweeps[variant]
-            clear = cfg.yield_clearance_m + cfg.resume_margin_m / 2.0
-            blocked = self.ahead_gap(variant) < clear
+            ahead = self.ahead_gap(variant)
+            blocked = ahead < cfg.yield_clearance_m  # a hold begins
+            held = ahead < cfg.yield_clearance_m + cfg.resume_margin_m  # and goes on
             if waits:  # it does not go to wait where the person works
-                last = sw.last_path[::self._stride]
-                near = self.wait_gap(variant) < cfg.wait_clearance_m + cfg.resume_margin_m / 2
-                blocked = blocked | (last[:, None] & near[None, :])
+                last = sw.last_path[::self._stride, None]
+                gap = self.wait_gap(variant)[None, :]
+                blocked = blocked | (last & (gap < cfg.wait_clearance_m))
+                held = held | (last & (gap < cfg.wait_clearance_m + cfg.resume_margin_m))
             bound = int(round(cfg.hold_max_s / GRID_S))
-            self._ends[key] = finish_frames(blocked, bound, HOLD_COST_S / GRID_S)
+            self._ends[key] = finish_frames(blocked, bound, HOLD_COST_S / GRID_S,
+                                            self.pfl_rate(variant), held)
         return self._ends[key]
 
     def end(self, variant: str, start_s: float, waits: bool = False) -> float:
@@ -280,7 +337,11 @@ def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phas
     ``clock`` None, nobody holds it (the swept durations alone). ``trace``: each skill run is
     appended to it as (variant, start, end, waits)."""
 
-    def run(variant: str, t: float, waits: bool = False) -> float:
+    event_s += EVENT_LAG_S[phase]
+
+    def run(variant: str, t: float, waits: bool = False, where: str | None = None) -> float:
+        placed = None if where is None else placed_variant(variant, where)
+        variant = placed if placed in sweeps else variant
         end = t + sweeps[variant].duration_s if clock is None else clock.end(variant, t, waits)
         if trace is not None:
             trace.append((variant, t, end, waits))
@@ -288,15 +349,16 @@ def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phas
 
     need = None if phase == "wrap" else (truth.box_type, truth.position)
     box = None if phase == "box" else (truth.box_type, truth.position)
+    lifted = None if box is None else f"box{box[0]}_{box[1]}"
 
     def fulfil(t: float, held: tuple[int, str] | None) -> float:
         if need is None:
             if held is not None:
-                t = run(return_variant(held[0]), t)
-            return run("lift", t)
+                t = run(return_variant(held[0]), t, where=held[1])
+            return run("lift", t, where=lifted)
         k, p = need
         if held is not None and held[0] != k:
-            t, held = run(return_variant(held[0]), t), None
+            t, held = run(return_variant(held[0]), t, where=held[1]), None
         if held is None:
             t = run(ready_variant(k, p), t)
         elif held[1] != p:
@@ -309,10 +371,10 @@ def program_end(clock: PhaseClock | None, sweeps: Mapping[str, SweptSkill], phas
     if a.kind == "lift":
         if box is None:
             return fulfil(max(start_s, event_s), None)
-        t = run("lift", start_s)
+        t = run("lift", start_s, where=lifted)
         if need is None:
             return max(t, event_s)
-        return fulfil(run("unlift", max(t, event_s)), None)
+        return fulfil(run("unlift", max(t, event_s), where=lifted), None)
     k, p = int(a.item), str(a.position)
     if box is not None:
         p = box[1]
@@ -380,7 +442,8 @@ class SafeTimingReward:
         digest.update(json.dumps(timing.durations.to_dict(), sort_keys=True).encode())
         digest.update(repr((self.config, GRID_S, HOLD_COST_S, CLEAR_AFTER_S, EVADE_RETURN_S,
                             STAY_REJOIN_S, FAR_M, WINDOW_AFTER_S, REACTIVE_LEAD_S, MODEL_VERSION,
-                            np.__version__)).encode())
+                            sorted(EVENT_LAG_S.items()), slowdowns.ROBOT_MASS_KG,
+                            slowdowns.MIN_RATE, np.__version__)).encode())
         digest.update(repr((cf.HOLD_CONTACT_M, cf.STILL_CONTACT_M, cf.SEEN_M)).encode())
         self.fingerprint = digest.hexdigest()
         """What the rewards and contacts depend on besides the session (the env's cache key)."""

@@ -18,14 +18,16 @@ import mujoco
 import numpy as np
 
 from hrc_sim.assets.yumi import SIDES, TCP_SITES
-from hrc_sim.robot.episodes import episode_specs, run_episode
+from hrc_sim.robot.episodes import EpisodeSpec, episode_specs, run_episode
 from hrc_sim.robot.executor import Executor
 from hrc_sim.robot.grippers import tool_spheres
 from hrc_sim.robot.guard import SafetyLayer
 from hrc_sim.robot.safety import SafetyMonitor, robot_geoms
 from hrc_sim.robot.skills import SkillWorld
+from hrc_sim.robot.waypoints import READY, RETURN
 from hrc_sim.util.atomic import atomic_path
-from hrc_sim.work.timing import SKILL_VARIANTS
+from hrc_sim.work.task import ITEMS, POSITIONS
+from hrc_sim.work.timing import SKILL_VARIANTS, return_variant
 
 FRAME_S = 0.01
 """Seconds between recorded samples (the suit's frame, and the layer's check of the person)."""
@@ -39,6 +41,22 @@ BODY_LINKS = ("yumi_link_3", "yumi_link_4", "yumi_link_5", "yumi_link_6", "yumi_
 """The bodies of an arm whose collision geoms the body spheres stand for (the links from the
 elbow on, and the gripper with its fingers: what the person's hands reach over the table)."""
 DEFAULT_SWEEPS = Path(__file__).parents[1] / "data" / "sweeps.npz"
+
+
+def placed_variant(variant: str, where: str) -> str:
+    """The sweep of ``variant`` at a place of the cell: ``lift@box1_R`` (the box of type 1 at
+    R), ``return_item2@L`` (the return from over position L, straight after the ready there).
+    The skills whose path depends on where the box is, or where the arm comes from, have one
+    sweep per such place."""
+    return f"{variant}@{where}"
+
+
+def sweep_specs() -> list[EpisodeSpec]:
+    """The measurement episodes the sweeps play: trial 0 of each, then the lifts of the other
+    box types and positions (the planner starts from what it planned before: trial 0 first
+    keeps its sweeps those of one trial per variant)."""
+    specs = [s for s in episode_specs(4) if s.t == 0 or s.kind == "lift_unlift"]
+    return sorted(specs, key=lambda s: s.t != 0)
 
 
 class SweepError(ValueError):
@@ -183,8 +201,9 @@ def _rows(sides: list[str], counts: dict[str, int]) -> list[int]:
     return keep
 
 
-def sweep_skills(seed: int = 0) -> dict[str, SweptSkill]:
-    """Every skill variant's swept tool, from one measurement trial each (nobody near)."""
+def sweep_skills() -> dict[str, SweptSkill]:
+    """Every skill variant's swept tool, from one trial each in the nominal scene (nobody near,
+    nothing jittered: the closed-loop world's poses), and the :func:`placed_variant` sweeps."""
     world = SkillWorld()
     world.governor = SafetyLayer(SafetyMonitor(world.model, world.data))  # as measure's
     world.executor.use(world.governor)  # (nobody near: it changes nothing, and tracks paths)
@@ -201,26 +220,51 @@ def sweep_skills(seed: int = 0) -> dict[str, SweptSkill]:
 
     world.run = recorded_run  # type: ignore[method-assign]
     sweeps: dict[str, SweptSkill] = {}
-    for spec in episode_specs(1):
+    for spec in sweep_specs():
         spans.clear()
-        results = run_episode(world, spec, seed)
-        for variant, result in results.items():
+        for variant, result in run_episode(world, spec, None).items():
             if not result.success:
                 raise SweepError(f"{variant}: the sweep's trial failed: {result.reason}")
-            a, b = spans[variant.split("_")[0]]  # ready_item1_L: the ready script's run
-            paths = np.array(rec.paths[a:b])
-            moving = np.flatnonzero(np.diff(paths, prepend=paths[0] - 1))  # each path's first
-            last = paths == paths[moving[-1]] if len(moving) else np.ones(len(paths), bool)
-            frames = np.stack(rec.frames[a:b])
-            moved = _moving(frames, rec.tools)
-            tool = _rows(moved, {s: len(rec.tools[s][0]) + 1 for s in SIDES})
-            body = _rows(moved, {s: len(rec.bodies[s][0]) for s in SIDES})
-            sweeps[variant] = SweptSkill(variant, frames[:, tool], last,
-                                         np.stack(rec.body[a:b:BODY_EVERY])[:, body])
+            swept = _swept(rec, variant, *spans[variant.split("_")[0]])  # ready_item1_L: ready's
+            if spec.kind == "lift_unlift":
+                name = placed_variant(variant, f"box{spec.k}_{spec.p}")
+                sweeps[name] = SweptSkill(name, swept.spheres, swept.last_path, swept.body)
+            if spec.t == 0:
+                sweeps[variant] = swept
+    for k in ITEMS:  # the wrong item's way back: its ready, then the return from there
+        for p in POSITIONS:
+            spans.clear()
+            name = placed_variant(return_variant(k), p)
+            _ready_return(world, k, p, name)
+            sweeps[name] = _swept(rec, name, *spans["return"])
     missing = [v for v in SKILL_VARIANTS if v not in sweeps]
     if missing:
         raise SweepError(f"no sweep of {', '.join(missing)}")
-    return {v: sweeps[v] for v in SKILL_VARIANTS}
+    return {v: sweeps[v] for v in (*SKILL_VARIANTS, *sorted(v for v in sweeps if "@" in v))}
+
+
+def _ready_return(world: SkillWorld, k: int, p: str, name: str) -> None:
+    """Item ``k``'s ready over ``p`` (box ``k`` there) and its return straight from there, as
+    the closed-loop world plays a wrong item."""
+    world.reset(None, box=(k, p))
+    ctx = world.context(k, f"item{k}_0", p, box_k=k)
+    for script, start in ((READY, None), (RETURN, world.plan_end(READY, ctx))):
+        result = world.run(script, ctx, start)
+        if not result.success:
+            raise SweepError(f"{name}: the sweep's {script.name} failed: {result.reason}")
+
+
+def _swept(rec: _Recorder, variant: str, a: int, b: int) -> SweptSkill:
+    """``variant``'s sweep from the recorder's frames ``a`` to ``b``: the moving arms' rows."""
+    paths = np.array(rec.paths[a:b])
+    moving = np.flatnonzero(np.diff(paths, prepend=paths[0] - 1))  # each path's first
+    last = paths == paths[moving[-1]] if len(moving) else np.ones(len(paths), bool)
+    frames = np.stack(rec.frames[a:b])
+    moved = _moving(frames, rec.tools)
+    tool = _rows(moved, {s: len(rec.tools[s][0]) + 1 for s in SIDES})
+    body = _rows(moved, {s: len(rec.bodies[s][0]) for s in SIDES})
+    return SweptSkill(variant, frames[:, tool], last,
+                      np.stack(rec.body[a:b:BODY_EVERY])[:, body])
 
 
 def save_sweeps(path: str | os.PathLike[str], sweeps: dict[str, SweptSkill]) -> None:
@@ -250,8 +294,8 @@ def load_sweeps(path: str | os.PathLike[str] = DEFAULT_SWEEPS) -> dict[str, Swep
     for v, s in sweeps.items():
         if s.spheres.ndim != 3 or s.spheres.shape[2] != 4 or not len(s.spheres):
             raise SweepError(f"{path}: {v}: expected (n, S, 4) spheres, got {s.spheres.shape}")
-    return {v: sweeps[v] for v in SKILL_VARIANTS}
+    return {v: sweeps[v] for v in (*SKILL_VARIANTS, *sorted(v for v in sweeps if "@" in v))}
 
 
 __all__ = ["DEFAULT_SWEEPS", "FRAME_S", "SweepError", "SweptSkill", "load_sweeps",
-           "save_sweeps", "sweep_skills"]
+           "placed_variant", "save_sweeps", "sweep_skills", "sweep_specs"]

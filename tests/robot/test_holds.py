@@ -10,6 +10,7 @@ from hrc_sim.human.mocap.skeleton import ROKOKO21
 from hrc_sim.robot.holds import (
     CLEAR_AFTER_S,
     EVADE_RETURN_S,
+    EVENT_LAG_S,
     GRID_S,
     HOLD_COST_S,
     STAY_REJOIN_S,
@@ -49,6 +50,21 @@ def test_finish_frames_holds_until_clear_or_the_bound():
     assert f[5] == 8.0 and f[9] == 12.0  # after the hold, and past the window: unheld
     bounded = finish_frames(blocked, bound=2, cost=0.5)
     assert bounded[1] == 6.5  # the hold ends at its bound (frame 4) instead
+
+
+def test_finish_frames_lets_a_slowed_sample_take_longer_and_a_hold_go_on_to_its_margin():
+    blocked = np.zeros((3, 10), bool)
+    rate = np.ones((3, 10))
+    rate[1, 1:3] = 0.25  # sample 1 at a quarter of the rate in frames 1 and 2
+    f = finish_frames(blocked, bound=50, cost=0.0, rate=rate)
+    # started at 0: sample 1 covers 0.25 + 0.25 in frames 1-2, the rest in frame 3 (half of
+    # it): it ends at 3.5, sample 2 at 4.5
+    assert f[0] == pytest.approx(4.5) and f[3] == pytest.approx(6.0)
+    blocked[1, 2] = True  # the hold begins where the stretch is within the yield clearance
+    held = np.zeros((3, 10), bool)
+    held[1, 2:6] = True  # and goes on while it is within that and the resume margin
+    f = finish_frames(blocked, bound=50, cost=0.0, held=held)
+    assert f[1] == 8.0 and f[3] == 6.0  # held from 2 to 5; from 3 on it is not held at all
 
 
 FAR = np.array([4.0, 3.0, 1.0])
@@ -140,7 +156,8 @@ def test_a_robot_that_backed_away_at_the_event_comes_back_after_the_person_clear
     assert gains.rejoin("box", v, 2.0, 5.0) == pytest.approx(want, abs=1e-6)
     trace: list = []
     program_end(gains, sweeps, "box", truth, 3, 0.0, 5.0, trace=trace)
-    assert trace[0][2] < 5.0 and trace[1][1] == pytest.approx(5.0 + want, abs=1e-6)
+    event = 5.0 + EVENT_LAG_S["box"]  # when the referee's robot sees it
+    assert trace[0][2] < 5.0 and trace[1][1] == pytest.approx(event + want, abs=1e-6)
     # the hand above the way back: backing would not gain, the arm left its path where it waits
     stays = clock_with(back + np.array([0.0, 0.0, 0.25]))
     assert stays.rejoin("box", v, 2.0, 5.0) == pytest.approx(

@@ -29,17 +29,18 @@ class Capsule:
     start: str
     end: str | None  # None: the start joint extended (the hand along the forearm, the head up)
     radius_m: float
+    region: str  # its ISO/TS 15066 body region (hrc_sim.robot.pfl.REGIONS)
 
 
 CAPSULES: tuple[Capsule, ...] = (
-    Capsule("l_upper_arm", "l_upper_arm", "l_forearm", 0.045),
-    Capsule("l_forearm", "l_forearm", "l_hand", 0.06),
-    Capsule("l_hand", "l_hand", None, 0.058),
-    Capsule("r_upper_arm", "r_upper_arm", "r_forearm", 0.045),
-    Capsule("r_forearm", "r_forearm", "r_hand", 0.06),
-    Capsule("r_hand", "r_hand", None, 0.058),
-    Capsule("head", "head", None, 0.11),
-    Capsule("torso", "hips", "spine", 0.155),
+    Capsule("l_upper_arm", "l_upper_arm", "l_forearm", 0.045, "upper_arm"),
+    Capsule("l_forearm", "l_forearm", "l_hand", 0.06, "lower_arm"),
+    Capsule("l_hand", "l_hand", None, 0.058, "hand"),
+    Capsule("r_upper_arm", "r_upper_arm", "r_forearm", 0.045, "upper_arm"),
+    Capsule("r_forearm", "r_forearm", "r_hand", 0.06, "lower_arm"),
+    Capsule("r_hand", "r_hand", None, 0.058, "hand"),
+    Capsule("head", "head", None, 0.11, "skull"),
+    Capsule("torso", "hips", "spine", 0.155, "chest"),
 )
 """The parts checked, with radii of dm_control's CMU humanoid (humerus 0.042, radius 0.03, hand
 0.035 half-width with fingers, head 0.095 plus the neck, thorax 0.095 by its 0.057 half-length
