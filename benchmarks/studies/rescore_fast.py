@@ -3,8 +3,8 @@ timing rewards' rules does to their agreement with the referee, in seconds rathe
 
     python benchmarks/studies/rescore_fast.py [FILE ...] [--out DIR] [--publish]
 
-Each FILE is a ``physics_vs_fast.json`` (default: the three published ones of the timing
-rewards, ``--seed`` 0, 1 and 2). Its trials' test episodes are rebuilt from the data set and
+Each FILE is a ``physics_vs_fast.json`` (default: the five published ones of the timing
+rewards, ``--seed`` 0 to 4). Its trials' test episodes are rebuilt from the data set and
 the reward model its summary names, as the code has them now (a changed rule changes the
 model's cache key, so its tables are built again), and each trial's decision and action get
 the env's reward and contact forecast. The referee's side, ``physics_s`` and the contact
@@ -29,7 +29,7 @@ from hrc_sim.envs.packaging import REWARDS, PackagingEnv
 from hrc_sim.work.task import ACTION_NAMES
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
-PUBLISHED = ("physics_vs_fast.json", "physics_vs_fast_seed1.json", "physics_vs_fast_seed2.json")
+PUBLISHED = ("physics_vs_fast.json", *(f"physics_vs_fast_seed{s}.json" for s in range(1, 5)))
 
 
 def load_trials(path: Path) -> dict[str, Any]:
