@@ -35,6 +35,7 @@ import numpy as np
 from safety import play_policies
 
 from hrc_sim.app import bench_outputs as O
+from hrc_sim.app.run import stale_rewards
 from hrc_sim.app.trial_pool import add_arguments as add_pool_arguments
 from hrc_sim.app.trial_pool import check_arguments as check_pool_arguments
 from hrc_sim.envs.evaluation import pick_episodes
@@ -62,6 +63,8 @@ def _trained(run: Path, flags: list[str]) -> Path:
         resume = ["--resume"] if (run / "config.json").is_file() else []
         _run([sys.executable, "-m", "hrc_sim.train", *flags, "--out", str(run), "--no-progress",
               *resume], f"train {run.name}")
+    elif (stale := stale_rewards(run)) is not None:
+        raise SystemExit(f"error: {stale}")
     return run
 
 

@@ -6,6 +6,7 @@ so a run is read one way.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -187,6 +188,28 @@ def config_envs(cfg: TrainConfig, test_forecast: bool = True) -> tuple[Any, Any]
                          forecast=[False] * len(train) + [test_forecast] * len(test))
     return (PackagingEnv(reward=reward, session_list=train, forecast=False),
             PackagingEnv(reward=reward, session_list=test, forecast=test_forecast))
+
+
+@functools.lru_cache(maxsize=8)
+def reward_fingerprint(reward: str, durations: str | None = None) -> str | None:
+    """The rules of reward model ``reward`` on ``durations`` as its cache key has them (None
+    for a model whose rewards do not depend on the session: its name and durations say it)."""
+    from hrc_sim.envs.packaging import reward_model
+
+    return getattr(reward_model(reward, durations), "fingerprint", None)
+
+
+def stale_rewards(run: Path) -> str | None:
+    """Why a finished run's rewards are not the ones its reward model gives now (its
+    ``metrics.json`` keeps the model's :func:`reward_fingerprint`; a run without one predates
+    it), or None where they are: such a run is not one of the current settings."""
+    saved = json.loads((run / METRICS).read_text()).get("reward_fingerprint")
+    kw = env_kwargs(load_run_config(run))
+    now = reward_fingerprint(kw["reward"], kw["durations"])
+    if saved == now:
+        return None
+    return (f"{run}: trained on other rewards than the {kw['reward']} model gives now (its "
+            f"rules {saved or 'unrecorded'}, now {now}); move the run away or train it again")
 
 
 def run_envs(rc: dict[str, Any]) -> tuple[Any, Any]:

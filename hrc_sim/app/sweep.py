@@ -22,7 +22,7 @@ from typing import Any
 from hrc_sim.app.config import config_json, with_added_settings
 from hrc_sim.app.executors import check_executor, import_ray, run_calls
 from hrc_sim.app.processes import Stopped, stop_on_signals
-from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS
+from hrc_sim.app.run import CHECKPOINT, CONFIG, METRICS, stale_rewards
 from hrc_sim.app.sweep_config import (  # noqa: F401  (the config's names, re-exported)
     CONFIG_FORMAT,
     IGNORED_ON_MATCH,
@@ -42,7 +42,8 @@ from hrc_sim.util.cli import HelpParser, progress_bar, run_cli
 def job_state(folder: Path, job: Job) -> str:
     """'done' (metrics.json present and config matches), 'partial' (checkpoint only) or 'new'.
 
-    Raises SweepConfigError when the folder holds a run of different settings.
+    Raises SweepConfigError when the folder holds a run of different settings, or one trained
+    on rewards its model no longer gives (:func:`~hrc_sim.app.run.stale_rewards`).
     """
     cfg_path = folder / CONFIG
     if cfg_path.is_file():
@@ -61,6 +62,9 @@ def job_state(folder: Path, job: Job) -> str:
             raise SweepConfigError(f"{cfg_path}: job {job.name} already holds a run with "
                                    f"other settings ({', '.join(differ)})")
     if (folder / METRICS).is_file():
+        stale = stale_rewards(folder)
+        if stale is not None:
+            raise SweepConfigError(f"job {job.name}: {stale}")
         return "done"
     return "partial" if (folder / CHECKPOINT).is_file() else "new"
 

@@ -280,6 +280,7 @@ def heldout_metrics(cfg: TrainConfig, learner: Learner, lat: Latents, train_env:
         "heldout_contacts": None if contacts is None else int(sum(
             bool(c[i, a]) for c, (i, a) in zip(contacts, choices, strict=True))),
         "reward_model": train_env.reward_model.name,
+        "reward_fingerprint": getattr(train_env.reward_model, "fingerprint", None),
         "train_episodes": len(train_env.episodes),
         "curve": [{k: v for k, v in p.items()} for p in learner.state.curve],
         "wall_s": float(wall_total),
