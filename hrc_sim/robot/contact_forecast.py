@@ -17,10 +17,11 @@ import numpy as np
 
 from hrc_sim.work.task import PhaseKind
 
-HOLD_CONTACT_M = {"box": None, "bubble": 0.0, "wrap": 0.0}
+HOLD_CONTACT_M = {"box": -0.03, "bubble": 0.0, "wrap": 0.0}
 """Per phase: a hold with the person's capsules this close to the arm's body spheres is a
-contact (None: holds in that phase are not). In the box phase the referee's robot got out of
-the way where the model's held pose overlaps the person (3 contacts in 58 of its trials)."""
+contact (negative: reaching that far into them). In the box phase the referee's robot gets out
+of the way of a person who only grazes its held pose; one reaching 0.03 m into it is struck
+(the middle of the plateau, 0 to 0.05 m, of the referee's trials of seeds 0-2)."""
 STILL_CONTACT_M = 0.06
 """The robot holding the box up until the event, the person this close to its arms' spheres:
 a contact (the box between the grippers is no robot geom, the person reaches around it)."""

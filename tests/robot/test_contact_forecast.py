@@ -65,8 +65,15 @@ def test_a_hand_that_comes_onto_the_moving_arm_is_a_contact_one_waiting_there_is
     truth = Truth(1, "L", "bubble")
     assert program_contact(late, "bubble", truth, ITEM1_L, 0.0, 10.0)
     assert not program_contact(early, "bubble", truth, ITEM1_L, 0.0, 10.0)
-    # the box phase's holds are not contacts (the referee's robot gets out of the way)
-    assert not program_contact(late, "box", truth, ITEM1_L, 0.0, 10.0)
+    # in the box phase a hold is a contact only where the person reaches 0.03 m into the arm
+    # (the referee's robot gets out of the way of one who grazes it)
+    assert program_contact(late, "box", truth, ITEM1_L, 0.0, 10.0)
+    a, b, r = person(4000, reach + np.array([0.08, 0.0, 0.0]))  # the hand 8 cm to the side
+    a[:n], b[:n] = far[0][:n], far[1][:n]
+    grazed = PhaseClock(sweeps, (a, b, r), FPS, (0.0, 30.0))
+    assert -0.03 < held_gap(grazed, v, 0.0, 4.0, False) < 0.0
+    assert program_contact(grazed, "bubble", truth, ITEM1_L, 0.0, 10.0)
+    assert not program_contact(grazed, "box", truth, ITEM1_L, 0.0, 10.0)
 
 
 def test_a_hand_at_the_box_held_up_for_the_event_is_a_contact(sweeps):
