@@ -1,11 +1,12 @@
-"""The safety layer's holds predicted without physics: swept tool against the recorded person.
+"""The safety layer's holds and slowdowns predicted without physics: swept tool against the person.
 
 The person's motion does not depend on the robot, so in one phase of one session a skill's end is
 a function of its start alone. :class:`PhaseClock` computes it for every start on a 40 ms grid at
 once, from the skill's swept tool (:mod:`hrc_sim.robot.sweep`) against the person's capsules
-(:mod:`hrc_sim.human.mocap.capsules`); :func:`program_delay` chains the skills of the robot's
-program for an action into the completion time the layer costs; :class:`SafeTimingReward` takes
-that off the timing rewards. The rules kept and those left out: docs/design.md §19.
+(:mod:`hrc_sim.human.mocap.capsules`), the PFL cap slowing it (:mod:`hrc_sim.robot.slowdowns`);
+:func:`program_delay` chains the skills of the robot's program for an action into the
+completion time the layer costs; :class:`SafeTimingReward` takes that off the timing rewards.
+The rules kept and those left out: docs/design.md §19.
 """
 
 from __future__ import annotations
