@@ -19,6 +19,7 @@ from hrc_sim.app.config import (
     config_json,
     with_added_settings,
 )
+from hrc_sim.util.atomic import clear_stale
 
 RUN_KIND = "TrainRun"
 """The ``kind`` of a training run's checkpoint (agents.checkpoint refuses another kind)."""
@@ -140,6 +141,8 @@ def resume_state(cfg: TrainConfig) -> bool:
         if ckpt.exists():
             raise ValueError(f"{out}: already holds a run; pass --resume or choose another --out")
         return False
+    if out.is_dir():
+        clear_stale(out)  # what a killed run was writing when it died
     if not (out / CONFIG).is_file():
         if ckpt.exists():
             raise ValueError(f"{out / CONFIG}: missing beside the checkpoint")

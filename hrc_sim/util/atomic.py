@@ -51,6 +51,16 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
         tmp.unlink(missing_ok=True)
 
 
+def clear_stale(folder: str | os.PathLike[str], suffix: str = ".tmp") -> list[Path]:
+    """Remove the temporary files :func:`atomic_path` left in ``folder`` when its writer was
+    killed mid-write (a SIGKILL runs no cleanup); the removed paths. Only for a folder no other
+    writer is working in, such as a run folder its resumed run owns."""
+    gone = [p for p in Path(folder).glob(f".*{suffix}") if p.is_file()]
+    for p in gone:
+        p.unlink(missing_ok=True)
+    return gone
+
+
 def _naming(exc: OSError, path: Path) -> OSError:
     """``exc`` as an error of ``path`` (the user's file), not of a temporary file."""
     return type(exc)(exc.errno, exc.strerror or str(exc), str(path))

@@ -47,3 +47,16 @@ def test_a_run_on_rewards_its_model_no_longer_gives_is_stale(tmp_path: Path) -> 
     assert "rules unrecorded" in stale_rewards(unrecorded)
     fixed = _run(tmp_path / "fixed", config_json(replace(TrainConfig(), reward="fixed")), {})
     assert stale_rewards(fixed) is None  # the table's rewards do not change under a run
+
+
+def test_resuming_clears_what_a_killed_run_was_writing(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from hrc_sim.app.config import TrainConfig, config_json
+    from hrc_sim.app.run import resume_state
+
+    cfg = replace(TrainConfig(), out=tmp_path / "run", resume=True)
+    _run(cfg.out, config_json(cfg), None)
+    (cfg.out / ".checkpoint.pt.k1ll3d.tmp").write_bytes(b"half a checkpoint")
+    assert resume_state(cfg) is False  # no checkpoint yet: the run starts over
+    assert sorted(p.name for p in cfg.out.iterdir()) == [CONFIG]

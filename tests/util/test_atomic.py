@@ -201,3 +201,14 @@ def test_finished_writes_get_the_mode_open_would_give(session, tmp_path) -> None
     for p in tmp_path.iterdir():
         assert stat.S_IMODE(p.stat().st_mode) == 0o644, p.name
     assert json.loads((tmp_path / "m.json").read_text()) == {"a": 1}
+
+
+def test_clear_stale_removes_what_a_killed_writer_left_and_nothing_else(tmp_path) -> None:
+    run = tmp_path / "run"
+    with atomic.atomic_path(run / "checkpoint.pt") as tmp:
+        tmp.write_bytes(b"half")
+        left = tmp.with_name(tmp.name + "x.tmp")  # as if a SIGKILL had come mid-write
+        left.write_bytes(b"half")
+    (run / "notes.tmp").write_text("a user's file")
+    assert atomic.clear_stale(run) == [left]
+    assert sorted(p.name for p in run.iterdir()) == ["checkpoint.pt", "notes.tmp"]
