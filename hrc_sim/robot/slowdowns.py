@@ -14,13 +14,11 @@ import numpy as np
 
 from hrc_sim.human.mocap.capsules import CAPSULES
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
+from hrc_sim.robot.sweep import FRAME_S  # the suit's frame: the layer takes the cap once a frame
 
 ROBOT_MASS_KG = 4.2934
 """m_R of ISO/TS 15066 eq. A.5 for a YuMi arm: half its moving mass (``safety.arm_masses`` of
 assets/yumi/yumi.xml; a test keeps the two equal)."""
-FRAME_S = 0.01
-"""The suit's frame: the layer takes the cap once a frame, less what the robot can close on the
-person in one at its top speed."""
 MIN_RATE = 0.02
 """The slowest rate the model lets a sample go at (a cap of 0 stops the arm until it rises)."""
 
@@ -57,7 +55,8 @@ def tool_speeds(spheres: np.ndarray, stride: int) -> np.ndarray:
 
 def pfl_rate(gaps: np.ndarray, speeds: np.ndarray, person_speed: np.ndarray,
              config: SafetyConfig) -> np.ndarray:
-    """(K, T) the path rate the cap leaves (in [:data:`MIN_RATE`, 1]).
+    """(K, T) the path rate the cap leaves (in [:data:`MIN_RATE`, 1]): ``SafetyConfig.speed_cap``
+    over arrays, less a frame's travel at the top speed, as the layer takes it.
 
     Args:
         gaps: (K, S, C, T) each sphere's gap to each capsule at each frame (m).
@@ -76,5 +75,5 @@ def pfl_rate(gaps: np.ndarray, speeds: np.ndarray, person_speed: np.ndarray,
     return np.clip(rate, MIN_RATE, 1.0).astype(np.float32)
 
 
-__all__ = ["FRAME_S", "MIN_RATE", "ROBOT_MASS_KG", "free_beyond_m", "pfl_rate", "ramped",
+__all__ = ["MIN_RATE", "ROBOT_MASS_KG", "free_beyond_m", "pfl_rate", "ramped",
            "region_speeds", "tool_speeds"]

@@ -14,6 +14,7 @@ from hrc_sim.robot import slowdowns
 from hrc_sim.robot.holds import PhaseClock
 from hrc_sim.robot.pfl import SafetyConfig, permissible_speed
 from hrc_sim.robot.safety import arm_masses, robot_geoms
+from hrc_sim.robot.sweep import FRAME_S
 from tests.robot.test_holds import FPS, person
 
 CFG = SafetyConfig()
@@ -42,7 +43,7 @@ def test_the_cap_is_the_hands_permissible_speed_less_the_hands_own():
     assert rate_at(0.05, 1.2, 0.5) == pytest.approx((v_hand - 1.2) / 0.5, rel=1e-5)
     assert rate_at(0.05, 1.5, 0.5) == pytest.approx(slowdowns.MIN_RATE)  # hand faster than cap
     # beyond the clearance the cap rises on the braking curve (a frame's travel less) ...
-    d = 0.15 - CFG.top_speed_m_s * slowdowns.FRAME_S - CFG.pfl_clearance_m
+    d = 0.15 - CFG.top_speed_m_s * FRAME_S - CFG.pfl_clearance_m
     cap = math.sqrt(v_hand ** 2 + 2 * CFG.brake_m_s2 * d)
     assert rate_at(0.15, 1.2, 0.5) == pytest.approx((cap - 1.2) / 0.5, rel=1e-5)
     # ... and past the gap where it passes the top speed, the layer takes no cap at all
